@@ -1,0 +1,1 @@
+//! The clutchwork component library.

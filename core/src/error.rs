@@ -1,0 +1,266 @@
+//! Errors of model construction and analysis. Each names the part of the model at fault.
+
+use std::fmt;
+
+/// An equation quoted in an error: the component that states it and its text.
+#[derive(Debug, Clone, PartialEq)]
+pub struct QuotedEquation {
+    /// The hierarchical name of the component (or `connection set` for connection equations).
+    pub origin: String,
+    /// The equation, printed with hierarchical names.
+    pub text: String,
+}
+
+impl fmt::Display for QuotedEquation {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}: {}", self.origin, self.text)
+    }
+}
+
+fn list(items: &[String]) -> String {
+    items.join(", ")
+}
+
+fn quoted(items: &[QuotedEquation]) -> String {
+    items
+        .iter()
+        .map(|q| format!("\n    {q}"))
+        .collect::<String>()
+}
+
+/// What went wrong building or analysing a model.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ModelError {
+    /// A parameter value is out of its range.
+    #[error("{component}: parameter '{parameter}' = {value} is invalid: {reason}")]
+    InvalidParameter {
+        /// The component.
+        component: String,
+        /// The parameter.
+        parameter: String,
+        /// The rejected value.
+        value: f64,
+        /// What the value must satisfy.
+        reason: String,
+    },
+    /// A parameter path that does not exist.
+    #[error("no parameter '{path}' in the model{}", suggestion(.nearest))]
+    UnknownParameter {
+        /// The path asked for.
+        path: String,
+        /// The closest existing parameter, if any.
+        nearest: Option<String>,
+    },
+    /// A variable path that does not exist.
+    #[error("no variable '{path}' in the model{}", suggestion(.nearest))]
+    UnknownVariable {
+        /// The path asked for.
+        path: String,
+        /// The closest existing variable, if any.
+        nearest: Option<String>,
+    },
+    /// Two things with the same hierarchical name.
+    #[error("the name '{path}' is used twice")]
+    DuplicateName {
+        /// The clashing name.
+        path: String,
+    },
+    /// A name that is empty or contains characters that break hierarchical paths.
+    #[error(
+        "'{name}' is not a valid name (use letters, digits and '_', starting with a letter or '_')"
+    )]
+    InvalidName {
+        /// The rejected name.
+        name: String,
+    },
+    /// A connector path that names no connector.
+    #[error("no connector '{connector}'{}{}", on_component(.component), offered(.available))]
+    UnknownConnector {
+        /// The path asked for.
+        connector: String,
+        /// The component the path points into, if it exists.
+        component: Option<String>,
+        /// The connectors that component has.
+        available: Vec<String>,
+    },
+    /// A connection between connectors of different domains.
+    #[error("cannot connect '{a}' ({domain_a}) to '{b}' ({domain_b}): the domains differ")]
+    DomainMismatch {
+        /// First connector.
+        a: String,
+        /// Its domain.
+        domain_a: String,
+        /// Second connector.
+        b: String,
+        /// Its domain.
+        domain_b: String,
+    },
+    /// A connector connected to itself.
+    #[error("cannot connect '{connector}' to itself")]
+    SelfConnection {
+        /// The connector.
+        connector: String,
+    },
+    /// Two signal outputs driven into the same connection set.
+    #[error("signal outputs '{a}' and '{b}' are connected together: a signal has one source")]
+    OutputsConnected {
+        /// First output.
+        a: String,
+        /// Second output.
+        b: String,
+    },
+    /// A signal input with nothing driving it.
+    #[error("signal input '{connector}' is not connected to any output")]
+    UnconnectedInput {
+        /// The input.
+        connector: String,
+    },
+    /// An equation that cannot be used.
+    #[error("{component}: {reason} in equation {equation}")]
+    InvalidEquation {
+        /// The component stating it.
+        component: String,
+        /// The equation text.
+        equation: String,
+        /// What is wrong.
+        reason: String,
+    },
+    /// A table with bad breakpoints.
+    #[error("table '{table}': {reason}")]
+    InvalidTable {
+        /// The table's owner.
+        table: String,
+        /// What is wrong.
+        reason: String,
+    },
+    /// A mode name or value that does not exist.
+    #[error("{component}: {reason}")]
+    InvalidMode {
+        /// The component.
+        component: String,
+        /// What is wrong.
+        reason: String,
+    },
+    /// More unknowns than equations (in a mode).
+    #[error(
+        "the model is under-determined in mode [{mode}]: no equation determines {}; components involved: {}",
+        list(.unknowns), list(.components)
+    )]
+    UnderDetermined {
+        /// The mode, printed.
+        mode: String,
+        /// The unknowns left free.
+        unknowns: Vec<String>,
+        /// The components owning them.
+        components: Vec<String>,
+    },
+    /// More equations than unknowns (in a mode), or equations that conflict.
+    #[error(
+        "the model is over-determined in mode [{mode}]: these equations conflict (components: {}):{}",
+        list(.components), quoted(.equations)
+    )]
+    OverDetermined {
+        /// The mode, printed.
+        mode: String,
+        /// The conflicting equations.
+        equations: Vec<QuotedEquation>,
+        /// The components stating them.
+        components: Vec<String>,
+    },
+    /// The impulse equations of entering a mode have no unique solution.
+    #[error(
+        "mode [{mode}]: the impulse equations are singular (the new constraints cannot all be met, or an impulse would act on a massless part); unknowns: {}",
+        list(.unknowns)
+    )]
+    SingularImpulse {
+        /// The mode entered, printed.
+        mode: String,
+        /// The impulse problem's unknowns.
+        unknowns: Vec<String>,
+    },
+    /// The Newton iteration of nonlinear impulse constraints did not converge.
+    #[error(
+        "mode [{mode}]: the impulse equations did not converge (largest residual {residual:e})"
+    )]
+    ImpulseDiverged {
+        /// The mode entered, printed.
+        mode: String,
+        /// The largest residual left.
+        residual: f64,
+    },
+    /// An algebraic loop that is not linear in its unknowns.
+    #[error(
+        "mode [{mode}]: the algebraic loop in {} is nonlinear, which is not supported; equations:{}",
+        list(.unknowns), quoted(.equations)
+    )]
+    NonlinearLoop {
+        /// The mode, printed.
+        mode: String,
+        /// The loop's unknowns.
+        unknowns: Vec<String>,
+        /// The loop's equations.
+        equations: Vec<QuotedEquation>,
+    },
+}
+
+fn suggestion(nearest: &Option<String>) -> String {
+    nearest
+        .as_ref()
+        .map(|n| format!(" (did you mean '{n}'?)"))
+        .unwrap_or_default()
+}
+
+fn on_component(component: &Option<String>) -> String {
+    component
+        .as_ref()
+        .map(|c| format!(" on component '{c}'"))
+        .unwrap_or_default()
+}
+
+fn offered(names: &[String]) -> String {
+    if names.is_empty() {
+        String::new()
+    } else {
+        format!(" (it has: {})", names.join(", "))
+    }
+}
+
+/// The candidate closest to `name` by edit distance, if reasonably close.
+pub fn nearest<'a>(name: &str, candidates: impl IntoIterator<Item = &'a str>) -> Option<String> {
+    let mut best: Option<(usize, &str)> = None;
+    for c in candidates {
+        let d = edit_distance(name, c);
+        if best.is_none_or(|(bd, _)| d < bd) {
+            best = Some((d, c));
+        }
+    }
+    let limit = (name.chars().count() / 3).max(2);
+    best.filter(|(d, _)| *d <= limit)
+        .map(|(_, c)| c.to_string())
+}
+
+fn edit_distance(a: &str, b: &str) -> usize {
+    let b: Vec<char> = b.chars().collect();
+    let mut prev: Vec<usize> = (0..=b.len()).collect();
+    for (i, ca) in a.chars().enumerate() {
+        let mut cur = vec![i + 1; b.len() + 1];
+        for (j, cb) in b.iter().enumerate() {
+            let sub = prev[j] + usize::from(ca != *cb);
+            cur[j + 1] = sub.min(prev[j + 1] + 1).min(cur[j] + 1);
+        }
+        prev = cur;
+    }
+    prev[b.len()]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn nearest_name() {
+        let names = ["Inertia", "IdealClutch", "Brake"];
+        assert_eq!(nearest("Inertai", names), Some("Inertia".into()));
+        assert_eq!(nearest("Zzzzzzzz", names), None);
+    }
+}

@@ -1,0 +1,83 @@
+//! Reference evaluation of an expression by walking the DAG (memoised). Slower than a
+//! [`crate::tape::Tape`]; used to check tapes and for one-off evaluations.
+
+use std::collections::HashMap;
+
+use crate::expr::{Expr, Node};
+use crate::linalg::DenseLu;
+use crate::tape::{EvalError, InputLayout, TapeArgs};
+
+/// Evaluates `e` with the inputs of `args` read through `layout`.
+pub fn eval(e: &Expr, layout: &InputLayout, args: &TapeArgs) -> Result<f64, EvalError> {
+    let mut memo = HashMap::new();
+    let mut solved: HashMap<usize, Vec<f64>> = HashMap::new();
+    eval_rec(e, layout, args, &mut memo, &mut solved)
+}
+
+fn eval_rec(
+    e: &Expr,
+    layout: &InputLayout,
+    a: &TapeArgs,
+    memo: &mut HashMap<usize, f64>,
+    solved: &mut HashMap<usize, Vec<f64>>,
+) -> Result<f64, EvalError> {
+    if let Some(v) = memo.get(&e.id()) {
+        return Ok(*v);
+    }
+    let rec = |x: &Expr, memo: &mut HashMap<usize, f64>, solved: &mut HashMap<usize, Vec<f64>>| {
+        eval_rec(x, layout, a, memo, solved)
+    };
+    let v = match e.node() {
+        Node::Const(c) => *c,
+        Node::Invalid(_) => f64::NAN,
+        Node::Time => a.t,
+        Node::Param(p) => a.p[p.index()],
+        Node::Var(v) => layout.vars.get(v).map_or(f64::NAN, |&k| a.x[k as usize]),
+        Node::Der(v) => layout.ders.get(v).map_or(f64::NAN, |&k| a.dx[k as usize]),
+        Node::Unary(op, x) => op.apply(rec(x, memo, solved)?),
+        Node::Binary(op, x, y) => {
+            let xv = rec(x, memo, solved)?;
+            op.apply(xv, rec(y, memo, solved)?)
+        }
+        Node::Select(d, cases) => {
+            let k = (a.d[d.index()] as usize).min(cases.len() - 1);
+            rec(&cases[k], memo, solved)?
+        }
+        Node::Interp(i) => {
+            let x = rec(&i.arg, memo, solved)?;
+            let s = match i.segment {
+                Some(d) => a.d[d.index()] as usize,
+                None => i.table.segment_of(x),
+            };
+            if i.slope {
+                i.table.slope_on(s)
+            } else {
+                i.table.value_on(s, x)
+            }
+        }
+        Node::Solve(sys, index) => {
+            let key = std::sync::Arc::as_ptr(sys) as usize;
+            if !solved.contains_key(&key) {
+                let n = sys.matrix.n;
+                let mut lu = DenseLu::new(n);
+                for (r, c, v) in &sys.matrix.entries {
+                    lu.set(*r, *c, rec(v, memo, solved)?);
+                }
+                let mut b = Vec::with_capacity(n);
+                for r in &sys.rhs {
+                    b.push(rec(r, memo, solved)?);
+                }
+                if !lu.factor() {
+                    return Err(EvalError::Singular {
+                        label: "expression".into(),
+                    });
+                }
+                lu.solve_in_place(&mut b);
+                solved.insert(key, b);
+            }
+            solved[&key][*index]
+        }
+    };
+    memo.insert(e.id(), v);
+    Ok(v)
+}

@@ -1,0 +1,912 @@
+//! Symbolic expressions: an immutable DAG of shared nodes.
+//!
+//! Components state their equations as [`Expr`]s. Nodes are reference counted, so a
+//! sub-expression used twice is stored once; the smart constructors fold constants and drop
+//! neutral and absorbing elements as the graph is built, so `0 * x` never reaches a tape.
+
+use std::collections::HashMap;
+use std::fmt;
+use std::ops;
+use std::sync::Arc;
+
+use crate::ids::{DiscreteId, ParamId, VarId};
+use crate::table::Table1d;
+
+/// A symbolic scalar expression (cheap to clone: a shared pointer to a node).
+#[derive(Clone)]
+pub struct Expr(Arc<Node>);
+
+/// One node of the expression DAG.
+#[derive(Debug)]
+pub enum Node {
+    /// A numeric constant.
+    Const(f64),
+    /// The simulation time `t`.
+    Time,
+    /// A model parameter (its value is read at evaluation time, so sweeps need no rebuild).
+    Param(ParamId),
+    /// A model variable.
+    Var(VarId),
+    /// The time derivative `der(v)` of a model variable.
+    Der(VarId),
+    /// A function of one argument.
+    Unary(UnaryOp, Expr),
+    /// A function of two arguments.
+    Binary(BinaryOp, Expr, Expr),
+    /// `cases[d]` where `d` is the value of a discrete variable.
+    Select(DiscreteId, Vec<Expr>),
+    /// A piecewise-linear table of `arg` (its value or its slope).
+    Interp(Interp),
+    /// Component `index` of the solution `z` of the linear system `A z = b`.
+    Solve(Arc<LinearSystem>, usize),
+    /// An expression that cannot be formed (e.g. a second derivative); rejected when an
+    /// equation containing it is stated, with this reason.
+    Invalid(Arc<str>),
+}
+
+/// Functions of one argument.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum UnaryOp {
+    Neg,
+    Sin,
+    Cos,
+    Exp,
+    Ln,
+    Sqrt,
+    Abs,
+    /// −1, 0 or 1.
+    Sign,
+    Tanh,
+}
+
+/// Functions of two arguments.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum BinaryOp {
+    Add,
+    Sub,
+    Mul,
+    Div,
+    Pow,
+    Min,
+    Max,
+}
+
+/// A table lookup node.
+#[derive(Debug, Clone)]
+pub struct Interp {
+    /// The breakpoints and values.
+    pub table: Arc<Table1d>,
+    /// The abscissa.
+    pub arg: Expr,
+    /// When set, the segment is this discrete variable's value (tables of time, whose
+    /// breakpoints are time events); otherwise it is searched for at each evaluation.
+    pub segment: Option<DiscreteId>,
+    /// Evaluate the slope of the segment instead of the value.
+    pub slope: bool,
+}
+
+/// A sparse square linear system `A z = b` whose entries are expressions.
+#[derive(Debug)]
+pub struct LinearSystem {
+    /// The matrix, shared between systems that differ only in `b` (one factorisation).
+    pub matrix: Arc<SparseMatrix>,
+    /// The right-hand side, one entry per row.
+    pub rhs: Vec<Expr>,
+}
+
+/// A square sparse matrix of expressions in triplet form.
+#[derive(Debug)]
+pub struct SparseMatrix {
+    /// The dimension.
+    pub n: usize,
+    /// `(row, column, value)`, each position at most once.
+    pub entries: Vec<(usize, usize, Expr)>,
+}
+
+impl UnaryOp {
+    /// Evaluates the function.
+    pub fn apply(self, x: f64) -> f64 {
+        match self {
+            UnaryOp::Neg => -x,
+            UnaryOp::Sin => x.sin(),
+            UnaryOp::Cos => x.cos(),
+            UnaryOp::Exp => x.exp(),
+            UnaryOp::Ln => x.ln(),
+            UnaryOp::Sqrt => x.sqrt(),
+            UnaryOp::Abs => x.abs(),
+            UnaryOp::Sign => sign(x),
+            UnaryOp::Tanh => x.tanh(),
+        }
+    }
+
+    /// The name used when printing.
+    pub fn name(self) -> &'static str {
+        match self {
+            UnaryOp::Neg => "-",
+            UnaryOp::Sin => "sin",
+            UnaryOp::Cos => "cos",
+            UnaryOp::Exp => "exp",
+            UnaryOp::Ln => "ln",
+            UnaryOp::Sqrt => "sqrt",
+            UnaryOp::Abs => "abs",
+            UnaryOp::Sign => "sign",
+            UnaryOp::Tanh => "tanh",
+        }
+    }
+}
+
+impl BinaryOp {
+    /// Evaluates the function.
+    pub fn apply(self, a: f64, b: f64) -> f64 {
+        match self {
+            BinaryOp::Add => a + b,
+            BinaryOp::Sub => a - b,
+            BinaryOp::Mul => a * b,
+            BinaryOp::Div => a / b,
+            BinaryOp::Pow => pow(a, b),
+            BinaryOp::Min => a.min(b),
+            BinaryOp::Max => a.max(b),
+        }
+    }
+}
+
+/// `x^y`, exact for small integer exponents so that tape and tree agree bit for bit.
+pub(crate) fn pow(x: f64, y: f64) -> f64 {
+    if y == 2.0 {
+        x * x
+    } else if y == 1.0 {
+        x
+    } else if y == 0.5 {
+        x.sqrt()
+    } else if y.fract() == 0.0 && y.abs() <= 64.0 {
+        x.powi(y as i32)
+    } else {
+        x.powf(y)
+    }
+}
+
+/// The sign function with `sign(0) = 0`.
+pub(crate) fn sign(x: f64) -> f64 {
+    if x > 0.0 {
+        1.0
+    } else if x < 0.0 {
+        -1.0
+    } else {
+        0.0
+    }
+}
+
+impl Expr {
+    fn new(node: Node) -> Expr {
+        Expr(Arc::new(node))
+    }
+
+    /// The node this expression points to.
+    pub fn node(&self) -> &Node {
+        &self.0
+    }
+
+    /// A stable identity of the node (equal for clones of the same expression).
+    pub fn id(&self) -> usize {
+        Arc::as_ptr(&self.0) as usize
+    }
+
+    /// Whether both point to the same node.
+    pub fn ptr_eq(&self, other: &Expr) -> bool {
+        Arc::ptr_eq(&self.0, &other.0)
+    }
+
+    /// Whether both are the same node or equal leaves (so `x - x` folds even when the two
+    /// `x` were created separately).
+    pub fn same(&self, other: &Expr) -> bool {
+        if self.ptr_eq(other) {
+            return true;
+        }
+        match (self.node(), other.node()) {
+            (Node::Var(a), Node::Var(b)) | (Node::Der(a), Node::Der(b)) => a == b,
+            (Node::Param(a), Node::Param(b)) => a == b,
+            (Node::Time, Node::Time) => true,
+            (Node::Const(a), Node::Const(b)) => a.to_bits() == b.to_bits(),
+            _ => false,
+        }
+    }
+
+    /// A constant.
+    pub fn c(value: f64) -> Expr {
+        Expr::new(Node::Const(value))
+    }
+
+    /// The constant zero.
+    pub fn zero() -> Expr {
+        Expr::c(0.0)
+    }
+
+    /// The constant one.
+    pub fn one() -> Expr {
+        Expr::c(1.0)
+    }
+
+    /// The simulation time.
+    pub fn time() -> Expr {
+        Expr::new(Node::Time)
+    }
+
+    /// A reference to a variable.
+    pub fn var(id: VarId) -> Expr {
+        Expr::new(Node::Var(id))
+    }
+
+    /// A reference to a parameter.
+    pub fn param(id: ParamId) -> Expr {
+        Expr::new(Node::Param(id))
+    }
+
+    /// `der(v)` of a variable.
+    pub fn der_of(id: VarId) -> Expr {
+        Expr::new(Node::Der(id))
+    }
+
+    /// The value if this is a constant.
+    pub fn as_const(&self) -> Option<f64> {
+        match self.node() {
+            Node::Const(c) => Some(*c),
+            _ => None,
+        }
+    }
+
+    /// Whether this is the constant `c`.
+    pub fn is_const(&self, c: f64) -> bool {
+        self.as_const() == Some(c)
+    }
+
+    /// The variable if this is a bare variable reference.
+    pub fn as_var(&self) -> Option<VarId> {
+        match self.node() {
+            Node::Var(v) => Some(*v),
+            _ => None,
+        }
+    }
+
+    /// A function of one argument, simplified.
+    pub fn unary(op: UnaryOp, a: Expr) -> Expr {
+        if let Some(x) = a.as_const() {
+            return Expr::c(op.apply(x));
+        }
+        match (op, a.node()) {
+            (UnaryOp::Neg, Node::Unary(UnaryOp::Neg, inner)) => inner.clone(),
+            (UnaryOp::Abs, Node::Unary(UnaryOp::Abs, _)) => a,
+            (UnaryOp::Sign, Node::Unary(UnaryOp::Sign, _)) => a,
+            _ => Expr::new(Node::Unary(op, a)),
+        }
+    }
+
+    /// A function of two arguments, simplified.
+    pub fn binary(op: BinaryOp, a: Expr, b: Expr) -> Expr {
+        if let (Some(x), Some(y)) = (a.as_const(), b.as_const()) {
+            return Expr::c(op.apply(x, y));
+        }
+        match op {
+            BinaryOp::Add => {
+                if a.is_const(0.0) {
+                    return b;
+                }
+                if b.is_const(0.0) {
+                    return a;
+                }
+                if let Node::Unary(UnaryOp::Neg, nb) = b.node() {
+                    return Expr::binary(BinaryOp::Sub, a, nb.clone());
+                }
+                if let Node::Unary(UnaryOp::Neg, na) = a.node() {
+                    return Expr::binary(BinaryOp::Sub, b, na.clone());
+                }
+            }
+            BinaryOp::Sub => {
+                if b.is_const(0.0) {
+                    return a;
+                }
+                if a.is_const(0.0) {
+                    return -b;
+                }
+                if a.same(&b) {
+                    return Expr::zero();
+                }
+                if let Node::Unary(UnaryOp::Neg, nb) = b.node() {
+                    return Expr::binary(BinaryOp::Add, a, nb.clone());
+                }
+            }
+            BinaryOp::Mul => {
+                if a.is_const(0.0) || b.is_const(0.0) {
+                    return Expr::zero();
+                }
+                if a.is_const(1.0) {
+                    return b;
+                }
+                if b.is_const(1.0) {
+                    return a;
+                }
+                if a.is_const(-1.0) {
+                    return -b;
+                }
+                if b.is_const(-1.0) {
+                    return -a;
+                }
+                // Keep constants on the left so that `2 * (3 * x)` folds.
+                if b.as_const().is_some() {
+                    return Expr::binary(BinaryOp::Mul, b, a);
+                }
+                if let (Some(x), Node::Binary(BinaryOp::Mul, l, r)) = (a.as_const(), b.node()) {
+                    if let Some(y) = l.as_const() {
+                        return Expr::binary(BinaryOp::Mul, Expr::c(x * y), r.clone());
+                    }
+                }
+                if let Node::Binary(BinaryOp::Div, one, x) = b.node() {
+                    if one.is_const(1.0) {
+                        return Expr::binary(BinaryOp::Div, a, x.clone());
+                    }
+                }
+                // (n/d)·d = n
+                if let Node::Binary(BinaryOp::Div, n, d) = a.node() {
+                    if d.same(&b) {
+                        return n.clone();
+                    }
+                }
+                if let Node::Binary(BinaryOp::Div, n, d) = b.node() {
+                    if d.same(&a) {
+                        return n.clone();
+                    }
+                }
+                match (a.node(), b.node()) {
+                    (Node::Unary(UnaryOp::Neg, na), Node::Unary(UnaryOp::Neg, nb)) => {
+                        return Expr::binary(BinaryOp::Mul, na.clone(), nb.clone());
+                    }
+                    (Node::Unary(UnaryOp::Neg, na), _) => {
+                        return -Expr::binary(BinaryOp::Mul, na.clone(), b);
+                    }
+                    (_, Node::Unary(UnaryOp::Neg, nb)) => {
+                        return -Expr::binary(BinaryOp::Mul, a, nb.clone());
+                    }
+                    _ => {}
+                }
+            }
+            BinaryOp::Div => {
+                if a.is_const(0.0) {
+                    return Expr::zero();
+                }
+                if b.is_const(1.0) {
+                    return a;
+                }
+                if b.is_const(-1.0) {
+                    return -a;
+                }
+                if a.same(&b) {
+                    return Expr::one();
+                }
+                if let Node::Unary(UnaryOp::Neg, na) = a.node() {
+                    return -Expr::binary(BinaryOp::Div, na.clone(), b);
+                }
+                if let Node::Unary(UnaryOp::Neg, nb) = b.node() {
+                    return -Expr::binary(BinaryOp::Div, a, nb.clone());
+                }
+                // a / (1/x) = a·x
+                if let Node::Binary(BinaryOp::Div, one, x) = b.node() {
+                    if one.is_const(1.0) {
+                        return Expr::binary(BinaryOp::Mul, a, x.clone());
+                    }
+                }
+            }
+            BinaryOp::Pow => {
+                if b.is_const(0.0) {
+                    return Expr::one();
+                }
+                if b.is_const(1.0) {
+                    return a;
+                }
+                if a.is_const(1.0) {
+                    return Expr::one();
+                }
+            }
+            BinaryOp::Min | BinaryOp::Max => {
+                if a.same(&b) {
+                    return a;
+                }
+            }
+        }
+        Expr::new(Node::Binary(op, a, b))
+    }
+
+    /// `cases[d]` for the discrete variable `d`; collapses when every case is the same node.
+    pub fn select(d: DiscreteId, cases: Vec<Expr>) -> Expr {
+        if let Some(first) = cases.first() {
+            if cases.iter().all(|c| c.same(first)) {
+                return first.clone();
+            }
+        }
+        Expr::new(Node::Select(d, cases))
+    }
+
+    /// The value of a piecewise-linear table at `arg`.
+    pub fn interp(table: Arc<Table1d>, arg: Expr, segment: Option<DiscreteId>) -> Expr {
+        Expr::interp_node(table, arg, segment, false)
+    }
+
+    /// The slope of a piecewise-linear table at `arg`.
+    pub fn interp_slope(table: Arc<Table1d>, arg: Expr, segment: Option<DiscreteId>) -> Expr {
+        Expr::interp_node(table, arg, segment, true)
+    }
+
+    fn interp_node(
+        table: Arc<Table1d>,
+        arg: Expr,
+        segment: Option<DiscreteId>,
+        slope: bool,
+    ) -> Expr {
+        if let Some(c) = table.as_constant() {
+            return Expr::c(if slope { 0.0 } else { c });
+        }
+        if let (Some(x), None) = (arg.as_const(), segment) {
+            return Expr::c(if slope {
+                table.slope_at(x)
+            } else {
+                table.value_at(x)
+            });
+        }
+        Expr::new(Node::Interp(Interp {
+            table,
+            arg,
+            segment,
+            slope,
+        }))
+    }
+
+    /// An expression that cannot be formed, carrying the reason.
+    pub fn invalid(reason: &str) -> Expr {
+        Expr::new(Node::Invalid(reason.into()))
+    }
+
+    /// The first reason found if the expression contains an invalid node.
+    pub fn invalid_reason(&self) -> Option<String> {
+        let mut reason = None;
+        self.visit(&mut |e| {
+            if let Node::Invalid(why) = e.node() {
+                reason.get_or_insert_with(|| why.to_string());
+            }
+        });
+        reason
+    }
+
+    /// Component `index` of the solution of `system`.
+    pub fn solve(system: Arc<LinearSystem>, index: usize) -> Expr {
+        Expr::new(Node::Solve(system, index))
+    }
+
+    /// `sin(self)`.
+    pub fn sin(&self) -> Expr {
+        Expr::unary(UnaryOp::Sin, self.clone())
+    }
+    /// `cos(self)`.
+    pub fn cos(&self) -> Expr {
+        Expr::unary(UnaryOp::Cos, self.clone())
+    }
+    /// `exp(self)`.
+    pub fn exp(&self) -> Expr {
+        Expr::unary(UnaryOp::Exp, self.clone())
+    }
+    /// `ln(self)`.
+    pub fn ln(&self) -> Expr {
+        Expr::unary(UnaryOp::Ln, self.clone())
+    }
+    /// `sqrt(self)`.
+    pub fn sqrt(&self) -> Expr {
+        Expr::unary(UnaryOp::Sqrt, self.clone())
+    }
+    /// `abs(self)`.
+    pub fn abs(&self) -> Expr {
+        Expr::unary(UnaryOp::Abs, self.clone())
+    }
+    /// `sign(self)`.
+    pub fn sign(&self) -> Expr {
+        Expr::unary(UnaryOp::Sign, self.clone())
+    }
+    /// `tanh(self)`.
+    pub fn tanh(&self) -> Expr {
+        Expr::unary(UnaryOp::Tanh, self.clone())
+    }
+    /// `self ^ e`.
+    pub fn pow(&self, e: impl Into<Expr>) -> Expr {
+        Expr::binary(BinaryOp::Pow, self.clone(), e.into())
+    }
+    /// `min(self, other)`.
+    pub fn min(&self, other: impl Into<Expr>) -> Expr {
+        Expr::binary(BinaryOp::Min, self.clone(), other.into())
+    }
+    /// `max(self, other)`.
+    pub fn max(&self, other: impl Into<Expr>) -> Expr {
+        Expr::binary(BinaryOp::Max, self.clone(), other.into())
+    }
+    /// `self` limited to `[lo, hi]`.
+    pub fn clamp(&self, lo: impl Into<Expr>, hi: impl Into<Expr>) -> Expr {
+        self.max(lo).min(hi)
+    }
+
+    /// Calls `f` on every node once, children before parents.
+    pub fn visit(&self, f: &mut dyn FnMut(&Expr)) {
+        let mut seen = std::collections::HashSet::new();
+        visit_rec(self, &mut seen, f);
+    }
+
+    /// The variables this expression reads (`Var` nodes), without duplicates, in first-seen order.
+    pub fn vars(&self) -> Vec<VarId> {
+        let mut out = Vec::new();
+        self.visit(&mut |e| {
+            if let Node::Var(v) = e.node() {
+                if !out.contains(v) {
+                    out.push(*v);
+                }
+            }
+        });
+        out
+    }
+
+    /// The variables whose derivative this expression reads (`Der` nodes).
+    pub fn ders(&self) -> Vec<VarId> {
+        let mut out = Vec::new();
+        self.visit(&mut |e| {
+            if let Node::Der(v) = e.node() {
+                if !out.contains(v) {
+                    out.push(*v);
+                }
+            }
+        });
+        out
+    }
+
+    /// Whether any `Var` or `Der` node satisfies `pred`.
+    pub fn depends_on(&self, pred: &dyn Fn(&Node) -> bool) -> bool {
+        let mut found = false;
+        self.visit(&mut |e| found |= pred(e.node()));
+        found
+    }
+
+    /// Whether the expression reads the time (directly, or through a table of time).
+    pub fn depends_on_time(&self) -> bool {
+        self.depends_on(&|n| matches!(n, Node::Time))
+    }
+
+    /// Whether the expression is free of variables, derivatives and time (parameters allowed).
+    pub fn is_parametric(&self) -> bool {
+        !self.depends_on(&|n| {
+            matches!(
+                n,
+                Node::Var(_) | Node::Der(_) | Node::Time | Node::Interp(_) | Node::Solve(..)
+            )
+        })
+    }
+
+    /// Rebuilds the expression bottom-up, replacing each leaf for which `f` returns a value.
+    /// Shared sub-expressions stay shared.
+    pub fn map_leaves(&self, f: &mut dyn FnMut(&Node) -> Option<Expr>) -> Expr {
+        let mut memo: HashMap<usize, Expr> = HashMap::new();
+        map_rec(self, f, &mut memo)
+    }
+}
+
+fn visit_rec(e: &Expr, seen: &mut std::collections::HashSet<usize>, f: &mut dyn FnMut(&Expr)) {
+    if !seen.insert(e.id()) {
+        return;
+    }
+    for child in e.children() {
+        visit_rec(child, seen, f);
+    }
+    f(e);
+}
+
+fn map_rec(
+    e: &Expr,
+    f: &mut dyn FnMut(&Node) -> Option<Expr>,
+    memo: &mut HashMap<usize, Expr>,
+) -> Expr {
+    if let Some(done) = memo.get(&e.id()) {
+        return done.clone();
+    }
+    let out = match e.node() {
+        Node::Const(_)
+        | Node::Time
+        | Node::Param(_)
+        | Node::Var(_)
+        | Node::Der(_)
+        | Node::Invalid(_) => f(e.node()).unwrap_or_else(|| e.clone()),
+        Node::Unary(op, a) => {
+            let na = map_rec(a, f, memo);
+            if na.ptr_eq(a) {
+                e.clone()
+            } else {
+                Expr::unary(*op, na)
+            }
+        }
+        Node::Binary(op, a, b) => {
+            let na = map_rec(a, f, memo);
+            let nb = map_rec(b, f, memo);
+            if na.ptr_eq(a) && nb.ptr_eq(b) {
+                e.clone()
+            } else {
+                Expr::binary(*op, na, nb)
+            }
+        }
+        Node::Select(d, cases) => {
+            let new: Vec<Expr> = cases.iter().map(|c| map_rec(c, f, memo)).collect();
+            if new.iter().zip(cases).all(|(n, c)| n.ptr_eq(c)) {
+                e.clone()
+            } else {
+                Expr::select(*d, new)
+            }
+        }
+        Node::Interp(i) => {
+            let na = map_rec(&i.arg, f, memo);
+            if na.ptr_eq(&i.arg) {
+                e.clone()
+            } else {
+                Expr::interp_node(i.table.clone(), na, i.segment, i.slope)
+            }
+        }
+        Node::Solve(sys, index) => {
+            let sys2 = map_system(sys, f, memo);
+            if Arc::ptr_eq(&sys2, sys) {
+                e.clone()
+            } else {
+                Expr::solve(sys2, *index)
+            }
+        }
+    };
+    memo.insert(e.id(), out.clone());
+    out
+}
+
+fn map_system(
+    sys: &Arc<LinearSystem>,
+    f: &mut dyn FnMut(&Node) -> Option<Expr>,
+    memo: &mut HashMap<usize, Expr>,
+) -> Arc<LinearSystem> {
+    let entries: Vec<(usize, usize, Expr)> = sys
+        .matrix
+        .entries
+        .iter()
+        .map(|(r, c, v)| (*r, *c, map_rec(v, f, memo)))
+        .collect();
+    let rhs: Vec<Expr> = sys.rhs.iter().map(|v| map_rec(v, f, memo)).collect();
+    let same_matrix = entries
+        .iter()
+        .zip(&sys.matrix.entries)
+        .all(|(a, b)| a.2.ptr_eq(&b.2));
+    let same_rhs = rhs.iter().zip(&sys.rhs).all(|(a, b)| a.ptr_eq(b));
+    if same_matrix && same_rhs {
+        return sys.clone();
+    }
+    let matrix = if same_matrix {
+        sys.matrix.clone()
+    } else {
+        Arc::new(SparseMatrix {
+            n: sys.matrix.n,
+            entries,
+        })
+    };
+    Arc::new(LinearSystem { matrix, rhs })
+}
+
+impl Expr {
+    /// The direct children of this node (for a `Solve`, every matrix and right-hand-side entry).
+    pub fn children(&self) -> Vec<&Expr> {
+        match self.node() {
+            Node::Const(_)
+            | Node::Time
+            | Node::Param(_)
+            | Node::Var(_)
+            | Node::Der(_)
+            | Node::Invalid(_) => vec![],
+            Node::Unary(_, a) => vec![a],
+            Node::Binary(_, a, b) => vec![a, b],
+            Node::Select(_, cases) => cases.iter().collect(),
+            Node::Interp(i) => vec![&i.arg],
+            Node::Solve(sys, _) => sys
+                .matrix
+                .entries
+                .iter()
+                .map(|(_, _, e)| e)
+                .chain(sys.rhs.iter())
+                .collect(),
+        }
+    }
+}
+
+impl From<f64> for Expr {
+    fn from(v: f64) -> Expr {
+        Expr::c(v)
+    }
+}
+
+impl From<&Expr> for Expr {
+    fn from(e: &Expr) -> Expr {
+        e.clone()
+    }
+}
+
+impl ops::Neg for Expr {
+    type Output = Expr;
+    fn neg(self) -> Expr {
+        Expr::unary(UnaryOp::Neg, self)
+    }
+}
+
+impl ops::Neg for &Expr {
+    type Output = Expr;
+    fn neg(self) -> Expr {
+        Expr::unary(UnaryOp::Neg, self.clone())
+    }
+}
+
+macro_rules! binop {
+    ($trait:ident, $method:ident, $op:expr) => {
+        impl<R: Into<Expr>> ops::$trait<R> for Expr {
+            type Output = Expr;
+            fn $method(self, rhs: R) -> Expr {
+                Expr::binary($op, self, rhs.into())
+            }
+        }
+        impl<R: Into<Expr>> ops::$trait<R> for &Expr {
+            type Output = Expr;
+            fn $method(self, rhs: R) -> Expr {
+                Expr::binary($op, self.clone(), rhs.into())
+            }
+        }
+        impl ops::$trait<Expr> for f64 {
+            type Output = Expr;
+            fn $method(self, rhs: Expr) -> Expr {
+                Expr::binary($op, Expr::c(self), rhs)
+            }
+        }
+        impl ops::$trait<&Expr> for f64 {
+            type Output = Expr;
+            fn $method(self, rhs: &Expr) -> Expr {
+                Expr::binary($op, Expr::c(self), rhs.clone())
+            }
+        }
+    };
+}
+
+binop!(Add, add, BinaryOp::Add);
+binop!(Sub, sub, BinaryOp::Sub);
+binop!(Mul, mul, BinaryOp::Mul);
+binop!(Div, div, BinaryOp::Div);
+
+/// Names the leaves of an expression when it is printed.
+pub trait Names {
+    /// The hierarchical name of a variable.
+    fn var_name(&self, v: VarId) -> String;
+    /// The hierarchical name of a parameter.
+    fn param_name(&self, p: ParamId) -> String;
+    /// The hierarchical name of a discrete variable.
+    fn discrete_name(&self, d: DiscreteId) -> String;
+}
+
+/// Prints leaves by their numeric ids (for debugging without a model).
+pub struct RawNames;
+
+impl Names for RawNames {
+    fn var_name(&self, v: VarId) -> String {
+        format!("v{}", v.0)
+    }
+    fn param_name(&self, p: ParamId) -> String {
+        format!("p{}", p.0)
+    }
+    fn discrete_name(&self, d: DiscreteId) -> String {
+        format!("d{}", d.0)
+    }
+}
+
+/// An expression bound to a naming scheme, for `Display`.
+pub struct Printed<'a> {
+    expr: &'a Expr,
+    names: &'a dyn Names,
+}
+
+impl Expr {
+    /// Displays the expression with hierarchical names.
+    pub fn display<'a>(&'a self, names: &'a dyn Names) -> Printed<'a> {
+        Printed { expr: self, names }
+    }
+}
+
+impl fmt::Debug for Expr {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}", self.display(&RawNames))
+    }
+}
+
+fn precedence(e: &Expr) -> u8 {
+    match e.node() {
+        Node::Binary(BinaryOp::Add | BinaryOp::Sub, ..) => 1,
+        Node::Binary(BinaryOp::Mul | BinaryOp::Div, ..) => 2,
+        Node::Unary(UnaryOp::Neg, _) => 3,
+        Node::Binary(BinaryOp::Pow, ..) => 4,
+        Node::Const(c) if *c < 0.0 => 3,
+        _ => 5,
+    }
+}
+
+/// Formats a number compactly and exactly enough to read back (shortest round-trip form).
+pub fn format_number(c: f64) -> String {
+    if c.fract() == 0.0 && c.abs() < 1e15 {
+        format!("{}", c as i64)
+    } else {
+        format!("{c}")
+    }
+}
+
+impl fmt::Display for Printed<'_> {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let names = self.names;
+        let sub = |e: &Expr, min_prec: u8, f: &mut fmt::Formatter<'_>| -> fmt::Result {
+            if precedence(e) < min_prec {
+                write!(f, "({})", e.display(names))
+            } else {
+                write!(f, "{}", e.display(names))
+            }
+        };
+        match self.expr.node() {
+            Node::Const(c) => write!(f, "{}", format_number(*c)),
+            Node::Time => write!(f, "time"),
+            Node::Param(p) => write!(f, "{}", names.param_name(*p)),
+            Node::Var(v) => write!(f, "{}", names.var_name(*v)),
+            Node::Der(v) => write!(f, "der({})", names.var_name(*v)),
+            Node::Unary(UnaryOp::Neg, a) => {
+                write!(f, "-")?;
+                sub(a, 4, f)
+            }
+            Node::Unary(op, a) => write!(f, "{}({})", op.name(), a.display(names)),
+            Node::Binary(op @ (BinaryOp::Min | BinaryOp::Max | BinaryOp::Pow), a, b)
+                if *op != BinaryOp::Pow =>
+            {
+                let name = if *op == BinaryOp::Min { "min" } else { "max" };
+                write!(f, "{name}({}, {})", a.display(names), b.display(names))
+            }
+            Node::Binary(op, a, b) => {
+                let (sym, p) = match op {
+                    BinaryOp::Add => (" + ", 1),
+                    BinaryOp::Sub => (" - ", 1),
+                    BinaryOp::Mul => ("*", 2),
+                    BinaryOp::Div => ("/", 2),
+                    _ => ("^", 4),
+                };
+                sub(a, p, f)?;
+                write!(f, "{sym}")?;
+                // Right operands of non-associative operators need parentheses at equal precedence.
+                let right_min = if matches!(op, BinaryOp::Sub | BinaryOp::Div | BinaryOp::Pow) {
+                    p + 1
+                } else {
+                    p
+                };
+                sub(b, right_min, f)
+            }
+            Node::Select(d, cases) => {
+                write!(f, "select({}", names.discrete_name(*d))?;
+                for c in cases {
+                    write!(f, ", {}", c.display(names))?;
+                }
+                write!(f, ")")
+            }
+            Node::Interp(i) => {
+                let what = if i.slope { "slope" } else { "table" };
+                write!(f, "{what}[{}]({})", i.table.name, i.arg.display(names))
+            }
+            Node::Solve(sys, index) => {
+                write!(f, "solve{}[{index}]", sys.matrix.n)
+            }
+            Node::Invalid(why) => write!(f, "<invalid: {why}>"),
+        }
+    }
+}
+
+/// The time derivative of an expression, by the chain rule:
+/// `d/dt e = Σ ∂e/∂v · der(v) + ∂e/∂t`.
+pub fn der(e: &Expr) -> Expr {
+    crate::diff::time_derivative(e)
+}

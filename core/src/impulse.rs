@@ -1,0 +1,335 @@
+//! Impulse equations: the instant a mode with new velocity-level constraints is entered.
+//!
+//! Integrating the DAE of the new mode over an instant, `der(x)` becomes the jump
+//! `x⁺ − x⁻`, algebraic (through) variables become impulses `ẑ = ∫z dt`, and finite terms
+//! vanish; the new mode's velocity-level constraints must hold after the jump. For two
+//! inertias meeting in a clutch this is the inelastic collision of the paper's eq. (12):
+//! `ω⁺ = (J_a ω_a + J_b ω_b)/(J_a + J_b)`; for any network of inertias, clutches, gears and
+//! brakes it conserves the momentum the constraints allow and dissipates the rest.
+
+use crate::diff::{diff, Wrt};
+use crate::error::ModelError;
+use crate::expr::Expr;
+use crate::flatten::{flatten, AliasLevel, FlatMode, SourceEquation};
+use crate::ids::VarId;
+use crate::linalg::DenseLu;
+use crate::model::{Model, VarKind};
+use crate::tape::{InputLayout, Tape, TapeArgs, TapeWorkspace};
+
+/// An unknown of the impulse problem.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Unknown {
+    /// The value of a state just after the instant.
+    Post(VarId),
+    /// The impulse of an algebraic variable over the instant.
+    Impulse(VarId),
+}
+
+/// One row of the impulse problem: `(column, output index)` pairs of its coefficients.
+#[derive(Clone, Debug)]
+enum Row {
+    /// `Σ a·(x⁺ − x⁻) + Σ c·ẑ = 0`, coefficients from the coefficient tape.
+    Impulse(Vec<(usize, usize)>),
+    /// `g(x⁺) = 0`: `g` is output `value` of the constraint tape, `∂g/∂x⁺` the others.
+    Constraint {
+        value: usize,
+        gradient: Vec<(usize, usize)>,
+    },
+}
+
+/// The compiled impulse problem of entering one mode.
+#[derive(Debug)]
+pub struct ImpulseSystem {
+    mode: String,
+    unknowns: Vec<Unknown>,
+    rows: Vec<Row>,
+    coefficients: Tape,
+    constraints: Tape,
+    /// Values of the variables eliminated as aliases, from their representatives.
+    aliases: Tape,
+    alias_vars: Vec<VarId>,
+}
+
+/// What an impulse did.
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct ImpulseReport {
+    /// The impulses carried by through variables (N·m·s, N·s, A·s), by variable, where
+    /// non-zero.
+    pub impulses: Vec<(VarId, f64)>,
+    /// Stored energy just before the instant.
+    pub energy_before: f64,
+    /// Stored energy just after.
+    pub energy_after: f64,
+    /// The largest violation of a new constraint before the jump.
+    pub violation: f64,
+}
+
+impl ImpulseReport {
+    /// The energy dissipated by the impulse.
+    pub fn energy_lost(&self) -> f64 {
+        self.energy_before - self.energy_after
+    }
+}
+
+/// Reusable buffers for [`ImpulseSystem::apply`].
+#[derive(Debug)]
+pub struct ImpulseWorkspace {
+    coefficients: TapeWorkspace,
+    constraints: TapeWorkspace,
+    aliases: TapeWorkspace,
+    lu: DenseLu,
+}
+
+impl ImpulseSystem {
+    /// Builds the impulse problem of entering mode `d`.
+    pub(crate) fn build(
+        model: &Model,
+        sources: &[SourceEquation],
+        d: &[u32],
+    ) -> Result<ImpulseSystem, ModelError> {
+        let flat: FlatMode = flatten(model, sources, d, AliasLevel::Invariant);
+        let mode = model.describe_mode(d);
+        let mut unknowns: Vec<Unknown> = flat.states.iter().map(|&v| Unknown::Post(v)).collect();
+        unknowns.extend(flat.algebraics.iter().map(|&v| Unknown::Impulse(v)));
+        let column = |u: Unknown| unknowns.iter().position(|&w| w == u);
+        let mut coefficient_exprs = Vec::new();
+        let mut constraint_exprs = Vec::new();
+        let mut rows = Vec::new();
+        for e in &flat.equations {
+            match &e.stated {
+                Some(g) => {
+                    let value = constraint_exprs.len();
+                    constraint_exprs.push(g.clone());
+                    let mut gradient = Vec::new();
+                    for v in g.vars() {
+                        if let Some(c) = column(Unknown::Post(v)) {
+                            gradient.push((c, constraint_exprs.len()));
+                            constraint_exprs.push(diff(g, Wrt::Var(v)));
+                        }
+                    }
+                    rows.push(Row::Constraint { value, gradient });
+                }
+                None => {
+                    let mut entries = Vec::new();
+                    for v in e.residual.ders() {
+                        if let Some(c) = column(Unknown::Post(v)) {
+                            entries.push((c, coefficient_exprs.len()));
+                            coefficient_exprs.push(diff(&e.residual, Wrt::Der(v)));
+                        }
+                    }
+                    for v in e.residual.vars() {
+                        if let Some(c) = column(Unknown::Impulse(v)) {
+                            entries.push((c, coefficient_exprs.len()));
+                            coefficient_exprs.push(diff(&e.residual, Wrt::Var(v)));
+                        }
+                    }
+                    rows.push(Row::Impulse(entries));
+                }
+            }
+        }
+        if rows.len() != unknowns.len() {
+            // The continuous analysis of the same mode reports this with the parts at fault.
+            return Err(ModelError::SingularImpulse {
+                mode,
+                unknowns: describe(model, &unknowns),
+            });
+        }
+        let all: Vec<VarId> = (0..model.vars().len() as u32).map(VarId).collect();
+        let layout = InputLayout::from_vars(&all);
+        let compile = |outs: &[Expr], what: &str| {
+            Tape::compile(outs, &layout, format!("impulse of [{mode}] {what}")).map_err(|_| {
+                ModelError::SingularImpulse {
+                    mode: mode.clone(),
+                    unknowns: describe(model, &unknowns),
+                }
+            })
+        };
+        let coefficients = compile(&coefficient_exprs, "coefficients")?;
+        let constraints = compile(&constraint_exprs, "constraints")?;
+        let alias_vars: Vec<VarId> = flat.aliases.iter().map(|a| a.var).collect();
+        let alias_exprs: Vec<Expr> = flat.aliases.iter().map(|a| a.value.clone()).collect();
+        let aliases = compile(&alias_exprs, "aliases")?;
+        Ok(ImpulseSystem {
+            mode,
+            unknowns,
+            rows,
+            coefficients,
+            constraints,
+            aliases,
+            alias_vars,
+        })
+    }
+
+    /// Fresh buffers.
+    pub fn workspace(&self) -> ImpulseWorkspace {
+        ImpulseWorkspace {
+            coefficients: self.coefficients.workspace(),
+            constraints: self.constraints.workspace(),
+            aliases: self.aliases.workspace(),
+            lu: DenseLu::new(self.unknowns.len()),
+        }
+    }
+
+    /// Applies the impulse to `values` (every model variable, just before the instant): the
+    /// states jump, aliases follow; algebraic values are left for the new mode to recompute.
+    pub fn apply(
+        &self,
+        model: &Model,
+        energy: &Tape,
+        ws: &mut ImpulseWorkspace,
+        t: f64,
+        p: &[f64],
+        d: &[u32],
+        values: &mut [f64],
+    ) -> Result<ImpulseReport, ModelError> {
+        let n = self.unknowns.len();
+        let pre = values.to_vec();
+        fn args<'a>(t: f64, x: &'a [f64], p: &'a [f64], d: &'a [u32]) -> TapeArgs<'a> {
+            TapeArgs {
+                t,
+                x,
+                dx: &[],
+                p,
+                d,
+            }
+        }
+        let mut energy_ws = energy.workspace();
+        energy
+            .eval(&args(t, &pre, p, d), &mut energy_ws)
+            .map_err(|_| self.singular(model))?;
+        let energy_before = energy.output(&energy_ws, 0);
+        self.coefficients
+            .eval(&args(t, &pre, p, d), &mut ws.coefficients)
+            .map_err(|_| self.singular(model))?;
+        let mut u: Vec<f64> = self
+            .unknowns
+            .iter()
+            .map(|u| match u {
+                Unknown::Post(v) => pre[v.index()],
+                Unknown::Impulse(_) => 0.0,
+            })
+            .collect();
+        let mut residual = vec![0.0; n];
+        let mut violation = 0.0f64;
+        let mut converged = false;
+        for iteration in 0..20 {
+            for (k, unk) in self.unknowns.iter().enumerate() {
+                if let Unknown::Post(v) = unk {
+                    values[v.index()] = u[k];
+                }
+            }
+            self.constraints
+                .eval(&args(t, values, p, d), &mut ws.constraints)
+                .map_err(|_| self.singular(model))?;
+            ws.lu.clear();
+            let mut worst = 0.0f64;
+            for (r, row) in self.rows.iter().enumerate() {
+                let mut res = 0.0;
+                match row {
+                    Row::Impulse(entries) => {
+                        for &(c, k) in entries {
+                            let a = self.coefficients.output(&ws.coefficients, k);
+                            ws.lu.set(r, c, a);
+                            res += a * match self.unknowns[c] {
+                                Unknown::Post(v) => u[c] - pre[v.index()],
+                                Unknown::Impulse(_) => u[c],
+                            };
+                        }
+                    }
+                    Row::Constraint { value, gradient } => {
+                        res = self.constraints.output(&ws.constraints, *value);
+                        if iteration == 0 {
+                            violation = violation.max(res.abs());
+                        }
+                        for &(c, k) in gradient {
+                            ws.lu.set(r, c, self.constraints.output(&ws.constraints, k));
+                        }
+                    }
+                }
+                residual[r] = -res;
+                worst = worst.max(res.abs());
+            }
+            let scale = u.iter().fold(1.0f64, |m, v| m.max(v.abs()));
+            if worst <= 1e-13 * scale && iteration > 0 {
+                converged = true;
+                break;
+            }
+            if !worst.is_finite() || !ws.lu.factor() {
+                return Err(self.singular(model));
+            }
+            ws.lu.solve_in_place(&mut residual);
+            for (uk, dk) in u.iter_mut().zip(&residual) {
+                *uk += dk;
+            }
+        }
+        if !converged {
+            return Err(ModelError::ImpulseDiverged {
+                mode: self.mode.clone(),
+                residual: residual.iter().fold(0.0f64, |m, v| m.max(v.abs())),
+            });
+        }
+        // Aliases follow their representatives; impulses of aliased through variables are
+        // the linear part of their alias expression, evaluated on the impulses.
+        self.aliases
+            .eval(&args(t, values, p, d), &mut ws.aliases)
+            .map_err(|_| self.singular(model))?;
+        for (k, v) in self.alias_vars.iter().enumerate() {
+            values[v.index()] = self.aliases.output(&ws.aliases, k);
+        }
+        let mut impulse_frame = vec![0.0; values.len()];
+        for (k, unk) in self.unknowns.iter().enumerate() {
+            if let Unknown::Impulse(v) = unk {
+                impulse_frame[v.index()] = u[k];
+            }
+        }
+        let zero_frame = vec![0.0; values.len()];
+        let mut on_impulses = vec![0.0; self.alias_vars.len()];
+        let mut on_zero = vec![0.0; self.alias_vars.len()];
+        self.aliases
+            .eval_into(
+                &args(t, &impulse_frame, p, d),
+                &mut ws.aliases,
+                &mut on_impulses,
+            )
+            .map_err(|_| self.singular(model))?;
+        self.aliases
+            .eval_into(&args(t, &zero_frame, p, d), &mut ws.aliases, &mut on_zero)
+            .map_err(|_| self.singular(model))?;
+        for (k, v) in self.alias_vars.iter().enumerate() {
+            impulse_frame[v.index()] = on_impulses[k] - on_zero[k];
+        }
+        let impulses = model
+            .vars()
+            .iter()
+            .enumerate()
+            .filter(|(i, info)| info.kind == VarKind::Through && impulse_frame[*i].abs() > 1e-12)
+            .map(|(i, _)| (VarId(i as u32), impulse_frame[i]))
+            .collect();
+        energy
+            .eval(&args(t, values, p, d), &mut energy_ws)
+            .map_err(|_| self.singular(model))?;
+        Ok(ImpulseReport {
+            impulses,
+            energy_before,
+            energy_after: energy.output(&energy_ws, 0),
+            violation,
+        })
+    }
+
+    fn singular(&self, model: &Model) -> ModelError {
+        ModelError::SingularImpulse {
+            mode: self.mode.clone(),
+            unknowns: describe(model, &self.unknowns),
+        }
+    }
+}
+
+fn describe(model: &Model, unknowns: &[Unknown]) -> Vec<String> {
+    unknowns
+        .iter()
+        .map(|u| match u {
+            Unknown::Post(v) => format!("{}(+)", model.vars()[v.index()].path),
+            Unknown::Impulse(v) => format!("impulse of {}", model.vars()[v.index()].path),
+        })
+        .collect()
+}

@@ -1,0 +1,162 @@
+//! A compiled mode: the explicit ODE of one mode, its exact Jacobian, the values of every
+//! variable, and the transition conditions it monitors, as tapes.
+
+use crate::causal::{in_states, solve, Solution};
+use crate::diff::{diff_all, Wrt};
+use crate::error::ModelError;
+use crate::expr::Expr;
+use crate::flatten::{flatten, AliasLevel, FlatMode, SourceEquation};
+use crate::hybrid::{Direction, LeafKind};
+use crate::ids::VarId;
+use crate::model::Model;
+use crate::structure::{analyse, Blt};
+use crate::tape::{InputLayout, Tape};
+
+/// A transition condition leaf monitored as a zero crossing.
+#[derive(Clone, Debug)]
+pub struct Guard {
+    /// Index into the leaf values ([`CompiledMode::leaves`] outputs).
+    pub leaf: usize,
+    /// The crossing direction that matters.
+    pub direction: Direction,
+    /// Whether the condition is an edge (`Crosses`) rather than a level.
+    pub edge: bool,
+    /// The global index of the transition it belongs to.
+    pub transition: usize,
+}
+
+/// A transition that can fire from this mode, with its leaves' place in the leaf outputs.
+#[derive(Clone, Debug)]
+pub struct ActiveTransition {
+    /// The global index of the transition ([`Model::transitions`]).
+    pub transition: usize,
+    /// The first leaf's output index.
+    pub first_leaf: usize,
+}
+
+/// One mode, flattened, analysed, solved and compiled.
+#[derive(Debug)]
+pub struct CompiledMode {
+    /// The flattened equations.
+    pub flat: FlatMode,
+    /// The block lower-triangular form.
+    pub blt: Blt,
+    /// The states, in the order of the ODE's state vector.
+    pub states: Vec<VarId>,
+    /// `x' = g(t, x)`.
+    pub rhs: Tape,
+    /// The structurally non-zero entries of `∂g/∂x`, as `(row, column)`, one output each.
+    pub jacobian_pattern: Vec<(usize, usize)>,
+    /// Evaluates the Jacobian entries in `jacobian_pattern` order.
+    pub jacobian: Tape,
+    /// Every model variable's value, then the derivative of each state.
+    pub values: Tape,
+    /// The values of the condition leaves of every transition that can fire from here.
+    pub leaves: Tape,
+    /// The transitions that can fire from this mode.
+    pub active: Vec<ActiveTransition>,
+    /// The leaves monitored as zero crossings (those that can change between events).
+    pub guards: Vec<Guard>,
+}
+
+impl CompiledMode {
+    /// Compiles the mode `d`.
+    pub(crate) fn compile(
+        model: &Model,
+        sources: &[SourceEquation],
+        d: &[u32],
+    ) -> Result<CompiledMode, ModelError> {
+        let flat = flatten(model, sources, d, AliasLevel::Mode);
+        let blt = analyse(model, &flat)?;
+        let sol: Solution = solve(model, &flat, &blt)?;
+        let layout = InputLayout::from_vars(&flat.states);
+        let label = format!("mode [{}]", model.describe_mode(d));
+        let tape = |outs: &[Expr], what: &str| {
+            Tape::compile(outs, &layout, format!("{label} {what}")).map_err(|e| {
+                ModelError::UnderDetermined {
+                    mode: model.describe_mode(d),
+                    unknowns: vec![model.vars()[e.var.index()].path.clone()],
+                    components: vec![model.instance_path(model.vars()[e.var.index()].owner)],
+                }
+            })
+        };
+        let rhs = tape(&sol.derivatives, "rhs")?;
+
+        // The exact Jacobian, column by column (one differentiation pass per state).
+        let mut pattern = Vec::new();
+        let mut entries = Vec::new();
+        for (j, &x) in flat.states.iter().enumerate() {
+            let column = diff_all(&sol.derivatives, Wrt::Var(x));
+            for (i, e) in column.into_iter().enumerate() {
+                if !e.is_const(0.0) {
+                    pattern.push((i, j));
+                    entries.push(e);
+                }
+            }
+        }
+        let order: Vec<usize> = {
+            let mut o: Vec<usize> = (0..pattern.len()).collect();
+            o.sort_by_key(|&k| (pattern[k].1, pattern[k].0));
+            o
+        };
+        let jacobian_pattern: Vec<(usize, usize)> = order.iter().map(|&k| pattern[k]).collect();
+        let entries: Vec<Expr> = order.iter().map(|&k| entries[k].clone()).collect();
+        let jacobian = tape(&entries, "jacobian")?;
+
+        let mut value_exprs = sol.values.clone();
+        value_exprs.extend(sol.derivatives.iter().cloned());
+        let values = tape(&value_exprs, "values")?;
+
+        // Transitions that can leave this mode, and their condition leaves.
+        let mut leaf_exprs = Vec::new();
+        let mut active = Vec::new();
+        let mut guards = Vec::new();
+        for (index, (_, t)) in model.transitions().iter().enumerate() {
+            if !t.from.contains(&d[t.discrete.index()]) {
+                continue;
+            }
+            active.push(ActiveTransition {
+                transition: index,
+                first_leaf: leaf_exprs.len(),
+            });
+            for leaf in t.when.leaves() {
+                let resolved = crate::flatten::resolve_modes(leaf.expr, model, d);
+                let s = in_states(&resolved, &flat, &sol);
+                if !s.is_parametric() {
+                    guards.push(Guard {
+                        leaf: leaf_exprs.len(),
+                        direction: leaf.direction(),
+                        edge: matches!(leaf.kind, LeafKind::Edge(_)),
+                        transition: index,
+                    });
+                }
+                leaf_exprs.push(s);
+            }
+        }
+        let leaves = tape(&leaf_exprs, "conditions")?;
+        Ok(CompiledMode {
+            states: flat.states.clone(),
+            flat,
+            blt,
+            rhs,
+            jacobian_pattern,
+            jacobian,
+            values,
+            leaves,
+            active,
+            guards,
+        })
+    }
+
+    /// The number of states.
+    pub fn n_states(&self) -> usize {
+        self.states.len()
+    }
+
+    /// Picks this mode's state vector out of a vector of every variable's value.
+    pub fn gather(&self, values: &[f64], x: &mut [f64]) {
+        for (xi, v) in x.iter_mut().zip(&self.states) {
+            *xi = values[v.index()];
+        }
+    }
+}

@@ -1,0 +1,263 @@
+//! Structural analysis of a flattened mode: a maximum matching of equations to unknowns
+//! (Hopcroft–Karp) proves the mode square and structurally non-singular, or finds the
+//! under- and over-determined parts (Dulmage–Mendelsohn); the strongly connected components
+//! of the dependency graph (Tarjan, from petgraph) give the block lower-triangular order.
+
+use std::collections::{BTreeSet, VecDeque};
+
+use petgraph::algo::tarjan_scc;
+use petgraph::graph::DiGraph;
+
+use crate::connector::Domain;
+use crate::error::ModelError;
+use crate::flatten::{var_domain, FlatMode};
+use crate::ids::VarId;
+use crate::model::Model;
+
+/// An unknown of a mode's algebraic problem.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum Unknown {
+    /// `der(v)` of a state.
+    Der(VarId),
+    /// An algebraic variable.
+    Var(VarId),
+}
+
+impl Unknown {
+    /// The variable.
+    pub fn var(self) -> VarId {
+        match self {
+            Unknown::Der(v) | Unknown::Var(v) => v,
+        }
+    }
+
+    /// A printable name.
+    pub fn describe(self, model: &Model) -> String {
+        match self {
+            Unknown::Der(v) => format!("der({})", model.vars()[v.index()].path),
+            Unknown::Var(v) => model.vars()[v.index()].path.clone(),
+        }
+    }
+}
+
+/// The block lower-triangular form of a mode: blocks of equations solved in order.
+#[derive(Clone, Debug)]
+pub struct Blt {
+    /// The unknowns, indexed as in `matching`.
+    pub unknowns: Vec<Unknown>,
+    /// `matching[e]` is the unknown equation `e` is solved for.
+    pub matching: Vec<usize>,
+    /// Blocks of equation indices in evaluation order.
+    pub blocks: Vec<Vec<usize>>,
+}
+
+/// The unknowns equation `e` reads, as indices into `unknowns`.
+fn incidence(flat: &FlatMode, index_of: &dyn Fn(Unknown) -> Option<usize>) -> Vec<Vec<usize>> {
+    flat.equations
+        .iter()
+        .map(|e| {
+            let mut set = BTreeSet::new();
+            for v in e.residual.ders() {
+                if let Some(i) = index_of(Unknown::Der(v)) {
+                    set.insert(i);
+                }
+            }
+            for v in e.residual.vars() {
+                if let Some(i) = index_of(Unknown::Var(v)) {
+                    set.insert(i);
+                }
+            }
+            set.into_iter().collect()
+        })
+        .collect()
+}
+
+/// Hopcroft–Karp maximum bipartite matching. `adj[e]` lists the unknowns of equation `e`.
+/// Returns `(eq_to_unknown, unknown_to_eq)`.
+fn hopcroft_karp(
+    adj: &[Vec<usize>],
+    n_unknowns: usize,
+) -> (Vec<Option<usize>>, Vec<Option<usize>>) {
+    let m = adj.len();
+    let mut eq_of: Vec<Option<usize>> = vec![None; n_unknowns];
+    let mut un_of: Vec<Option<usize>> = vec![None; m];
+    let mut dist = vec![usize::MAX; m];
+    loop {
+        // BFS from free equations, layering by alternating paths.
+        let mut queue = VecDeque::new();
+        for e in 0..m {
+            if un_of[e].is_none() {
+                dist[e] = 0;
+                queue.push_back(e);
+            } else {
+                dist[e] = usize::MAX;
+            }
+        }
+        let mut found = false;
+        while let Some(e) = queue.pop_front() {
+            for &u in &adj[e] {
+                match eq_of[u] {
+                    None => found = true,
+                    Some(e2) if dist[e2] == usize::MAX => {
+                        dist[e2] = dist[e] + 1;
+                        queue.push_back(e2);
+                    }
+                    _ => {}
+                }
+            }
+        }
+        if !found {
+            break;
+        }
+        for e in 0..m {
+            if un_of[e].is_none() {
+                augment(e, adj, &mut eq_of, &mut un_of, &mut dist);
+            }
+        }
+    }
+    (un_of, eq_of)
+}
+
+/// Iterative DFS along the BFS layers; flips the path if it reaches a free unknown.
+fn augment(
+    start: usize,
+    adj: &[Vec<usize>],
+    eq_of: &mut [Option<usize>],
+    un_of: &mut [Option<usize>],
+    dist: &mut [usize],
+) -> bool {
+    // Stack of (equation, next edge index to try).
+    let mut stack: Vec<(usize, usize)> = vec![(start, 0)];
+    let mut path: Vec<(usize, usize)> = Vec::new();
+    while let Some(&mut (e, ref mut next)) = stack.last_mut() {
+        if *next >= adj[e].len() {
+            dist[e] = usize::MAX;
+            stack.pop();
+            path.pop();
+            continue;
+        }
+        let u = adj[e][*next];
+        *next += 1;
+        match eq_of[u] {
+            None => {
+                path.push((e, u));
+                for &(pe, pu) in &path {
+                    un_of[pe] = Some(pu);
+                    eq_of[pu] = Some(pe);
+                }
+                return true;
+            }
+            Some(e2) if dist[e2] == dist[e] + 1 => {
+                path.push((e, u));
+                stack.push((e2, 0));
+            }
+            _ => {}
+        }
+    }
+    false
+}
+
+/// Whether `v` is an electrical potential (the across variable of a pin).
+fn is_potential(model: &Model, v: VarId) -> bool {
+    model.vars()[v.index()].kind == crate::model::VarKind::Across
+        && var_domain(model, v) == Some(Domain::Electrical)
+}
+
+/// Proves the mode square and structurally non-singular and sorts it into blocks, or
+/// returns the error naming the under- or over-determined part.
+pub fn analyse(model: &Model, flat: &FlatMode) -> Result<Blt, ModelError> {
+    let mut unknowns: Vec<Unknown> = flat.states.iter().map(|&v| Unknown::Der(v)).collect();
+    unknowns.extend(flat.algebraics.iter().map(|&v| Unknown::Var(v)));
+    let index: std::collections::HashMap<Unknown, usize> =
+        unknowns.iter().enumerate().map(|(i, u)| (*u, i)).collect();
+    let adj = incidence(flat, &|u| index.get(&u).copied());
+    let (un_of, eq_of) = hopcroft_karp(&adj, unknowns.len());
+    let mode = model.describe_mode(&flat.discretes);
+
+    let free_eqs: Vec<usize> = (0..adj.len()).filter(|&e| un_of[e].is_none()).collect();
+    let free_unknowns: Vec<usize> = (0..unknowns.len())
+        .filter(|&u| eq_of[u].is_none())
+        .collect();
+    // A circuit without ground has a free potential and a redundant current balance: report
+    // the missing ground, the cause, rather than the redundancy, its consequence.
+    let floating_circuit = !free_unknowns.is_empty()
+        && free_unknowns
+            .iter()
+            .all(|&u| is_potential(model, unknowns[u].var()));
+    if !free_eqs.is_empty() && !floating_circuit {
+        // Equations reachable from an unmatched one by alternating paths conflict.
+        let mut seen = BTreeSet::new();
+        let mut queue: VecDeque<usize> = free_eqs.iter().copied().collect();
+        while let Some(e) = queue.pop_front() {
+            if !seen.insert(e) {
+                continue;
+            }
+            for &u in &adj[e] {
+                if let Some(e2) = eq_of[u] {
+                    queue.push_back(e2);
+                }
+            }
+        }
+        let equations: Vec<_> = seen
+            .iter()
+            .map(|&e| flat.quote(model, &flat.equations[e]))
+            .collect();
+        let mut components = BTreeSet::new();
+        for &e in &seen {
+            for o in &flat.equations[e].origins {
+                components.extend(o.component(model));
+            }
+        }
+        return Err(ModelError::OverDetermined {
+            mode,
+            equations,
+            components: components.into_iter().collect(),
+        });
+    }
+    if !free_unknowns.is_empty() {
+        let mut names: Vec<String> = free_unknowns
+            .iter()
+            .map(|&u| unknowns[u].describe(model))
+            .collect();
+        if floating_circuit {
+            names.push("(an electrical circuit needs a Ground)".into());
+        }
+        let components: BTreeSet<String> = free_unknowns
+            .iter()
+            .map(|&u| model.instance_path(model.vars()[unknowns[u].var().index()].owner))
+            .collect();
+        return Err(ModelError::UnderDetermined {
+            mode,
+            unknowns: names,
+            components: components.into_iter().collect(),
+        });
+    }
+
+    // Block lower-triangular order: equation e depends on the equation solving each unknown
+    // it reads; Tarjan's SCCs come out dependencies first.
+    let matching: Vec<usize> = un_of.iter().map(|u| u.unwrap_or(0)).collect();
+    let mut g = DiGraph::<usize, ()>::with_capacity(adj.len(), adj.iter().map(Vec::len).sum());
+    let nodes: Vec<_> = (0..adj.len()).map(|e| g.add_node(e)).collect();
+    for (e, us) in adj.iter().enumerate() {
+        for &u in us {
+            if let Some(e2) = eq_of[u] {
+                if e2 != e {
+                    g.add_edge(nodes[e], nodes[e2], ());
+                }
+            }
+        }
+    }
+    let blocks = tarjan_scc(&g)
+        .into_iter()
+        .map(|scc| {
+            let mut b: Vec<usize> = scc.into_iter().map(|n| g[n]).collect();
+            b.sort_unstable();
+            b
+        })
+        .collect();
+    Ok(Blt {
+        unknowns,
+        matching,
+        blocks,
+    })
+}

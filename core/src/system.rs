@@ -1,0 +1,355 @@
+//! The hybrid system handed to an integrator: modes compiled on demand and cached, the
+//! discrete semantics (time events, transitions, re-initialisation) and impulses.
+//!
+//! The integrator needs nothing else from the model: it integrates a [`CompiledMode`]'s ODE,
+//! watches its guards, and at an event asks this type which transitions fire and what the
+//! state becomes.
+
+use std::collections::HashMap;
+use std::sync::{Arc, Mutex};
+
+use crate::error::ModelError;
+use crate::expr::Expr;
+use crate::flatten::{connection_equations, SourceEquation};
+use crate::hybrid::LeafKind;
+use crate::ids::{DiscreteId, VarId};
+use crate::impulse::{ImpulseReport, ImpulseSystem};
+use crate::mode::CompiledMode;
+use crate::model::{DiscreteKind, Model};
+use crate::table::Table1d;
+use crate::tape::{InputLayout, Tape, TapeArgs};
+
+/// A transition that fires at an event.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Firing {
+    /// The global index of the transition.
+    pub transition: usize,
+    /// The discrete variable it changes.
+    pub discrete: DiscreteId,
+    /// The value before.
+    pub from: u32,
+    /// The value after.
+    pub to: u32,
+}
+
+/// A model ready for simulation: validated, with its connection equations, and a cache of
+/// compiled modes shared by every run (and thread).
+#[derive(Debug)]
+pub struct HybridSystem {
+    model: Model,
+    sources: Vec<SourceEquation>,
+    modes: Mutex<HashMap<Vec<u32>, Arc<CompiledMode>>>,
+    impulses: Mutex<HashMap<Vec<u32>, Arc<ImpulseSystem>>>,
+    energy: Tape,
+    starts: Tape,
+    reinits: Vec<Option<Tape>>,
+}
+
+impl HybridSystem {
+    /// Validates the model's connections and prepares it for simulation.
+    pub fn new(model: Model) -> Result<HybridSystem, ModelError> {
+        let mut sources: Vec<SourceEquation> = model
+            .equations()
+            .iter()
+            .map(|e| SourceEquation {
+                residual: e.residual.clone(),
+                kind: e.kind,
+                when: e.when.clone(),
+                origin: crate::flatten::Origin::Component(
+                    e.owner.unwrap_or(crate::model::InstanceId(0)),
+                ),
+            })
+            .collect();
+        sources.extend(connection_equations(&model)?);
+        let all: Vec<VarId> = (0..model.vars().len() as u32).map(VarId).collect();
+        let layout = InputLayout::from_vars(&all);
+        let total_energy = model
+            .energies()
+            .iter()
+            .fold(Expr::zero(), |acc, e| acc + &e.energy);
+        let energy = Tape::compile(&[total_energy], &layout, "stored energy").map_err(|e| {
+            ModelError::UnknownVariable {
+                path: format!("{:?}", e.var),
+                nearest: None,
+            }
+        })?;
+        let start_exprs: Vec<Expr> = model
+            .vars()
+            .iter()
+            .map(|v| v.start.clone().unwrap_or_else(Expr::zero))
+            .collect();
+        let starts =
+            Tape::compile(&start_exprs, &InputLayout::default(), "start values").map_err(|e| {
+                ModelError::UnknownVariable {
+                    path: format!("{:?}", e.var),
+                    nearest: None,
+                }
+            })?;
+        let reinits = model
+            .transitions()
+            .iter()
+            .map(|(_, t)| {
+                if t.reinit.is_empty() {
+                    return Ok(None);
+                }
+                let exprs: Vec<Expr> = t.reinit.iter().map(|(_, e)| e.clone()).collect();
+                Tape::compile(&exprs, &layout, format!("reinit of {}", t.label))
+                    .map(Some)
+                    .map_err(|e| ModelError::UnknownVariable {
+                        path: format!("{:?}", e.var),
+                        nearest: None,
+                    })
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        Ok(HybridSystem {
+            model,
+            sources,
+            modes: Mutex::new(HashMap::new()),
+            impulses: Mutex::new(HashMap::new()),
+            energy,
+            starts,
+            reinits,
+        })
+    }
+
+    /// The model.
+    pub fn model(&self) -> &Model {
+        &self.model
+    }
+
+    /// The cache key of a discrete vector: the mode values, with segments cleared.
+    fn key(&self, d: &[u32]) -> Vec<u32> {
+        self.model
+            .discretes()
+            .iter()
+            .zip(d)
+            .map(|(info, v)| if info.is_mode() { *v } else { 0 })
+            .collect()
+    }
+
+    /// The compiled mode for the discrete values `d` (compiled on first use).
+    pub fn mode(&self, d: &[u32]) -> Result<Arc<CompiledMode>, ModelError> {
+        let key = self.key(d);
+        if let Some(m) = self
+            .modes
+            .lock()
+            .unwrap_or_else(|p| p.into_inner())
+            .get(&key)
+        {
+            return Ok(m.clone());
+        }
+        let compiled = Arc::new(CompiledMode::compile(&self.model, &self.sources, &key)?);
+        self.modes
+            .lock()
+            .unwrap_or_else(|p| p.into_inner())
+            .insert(key, compiled.clone());
+        Ok(compiled)
+    }
+
+    /// The number of modes compiled so far.
+    pub fn compiled_modes(&self) -> usize {
+        self.modes.lock().unwrap_or_else(|p| p.into_inner()).len()
+    }
+
+    fn impulse_system(&self, d: &[u32]) -> Result<Arc<ImpulseSystem>, ModelError> {
+        let key = self.key(d);
+        if let Some(m) = self
+            .impulses
+            .lock()
+            .unwrap_or_else(|p| p.into_inner())
+            .get(&key)
+        {
+            return Ok(m.clone());
+        }
+        let built = Arc::new(ImpulseSystem::build(&self.model, &self.sources, &key)?);
+        self.impulses
+            .lock()
+            .unwrap_or_else(|p| p.into_inner())
+            .insert(key, built.clone());
+        Ok(built)
+    }
+
+    /// The discrete values at `t0`: initial modes, and each table's segment at `t0`.
+    pub fn initial_discretes(&self, t0: f64) -> Vec<u32> {
+        self.model
+            .discretes()
+            .iter()
+            .map(|info| match &info.kind {
+                DiscreteKind::Mode { initial, .. } => *initial,
+                DiscreteKind::Segment(table) => table.segment_of(t0) as u32,
+            })
+            .collect()
+    }
+
+    /// Every variable's start value for parameters `p`.
+    pub fn start_values(&self, p: &[f64]) -> Vec<f64> {
+        let mut ws = self.starts.workspace();
+        let mut out = vec![0.0; self.model.vars().len()];
+        // Start values read parameters only, so evaluation cannot fail.
+        let _ = self.starts.eval_into(
+            &TapeArgs {
+                t: 0.0,
+                x: &[],
+                dx: &[],
+                p,
+                d: &[],
+            },
+            &mut ws,
+            &mut out,
+        );
+        out
+    }
+
+    /// The tables of time, with their discrete variables.
+    pub fn time_tables(&self) -> impl Iterator<Item = (DiscreteId, &Arc<Table1d>)> {
+        self.model
+            .discretes()
+            .iter()
+            .enumerate()
+            .filter_map(|(i, info)| match &info.kind {
+                DiscreteKind::Segment(t) => Some((DiscreteId(i as u32), t)),
+                DiscreteKind::Mode { .. } => None,
+            })
+    }
+
+    /// The first time event strictly after `t`.
+    pub fn next_time_event(&self, t: f64) -> Option<f64> {
+        self.time_tables()
+            .filter_map(|(_, table)| table.xs.iter().copied().find(|&x| x > t))
+            .min_by(f64::total_cmp)
+    }
+
+    /// Advances every table's segment to its value at `t` (right limit); returns the
+    /// discrete variables that changed.
+    pub fn advance_segments(&self, t: f64, d: &mut [u32]) -> Vec<DiscreteId> {
+        let mut changed = Vec::new();
+        for (id, table) in self.time_tables() {
+            let s = table.segment_of(t) as u32;
+            if d[id.index()] != s {
+                d[id.index()] = s;
+                changed.push(id);
+            }
+        }
+        changed
+    }
+
+    /// The transitions that fire in `mode` given its leaf values: a level leaf holds if its
+    /// relation holds or its guard just crossed; an edge leaf holds only in the first pass
+    /// of an event, if its guard crossed. At most one transition per discrete variable fires
+    /// (the first declared).
+    pub fn firings(
+        &self,
+        mode: &CompiledMode,
+        d: &[u32],
+        leaf_values: &[f64],
+        crossed: &dyn Fn(usize) -> bool,
+        first_pass: bool,
+    ) -> Vec<Firing> {
+        let mut out: Vec<Firing> = Vec::new();
+        for a in &mode.active {
+            let (_, t) = &self.model.transitions()[a.transition];
+            if out.iter().any(|f| f.discrete == t.discrete) {
+                continue;
+            }
+            let leaves = t.when.leaves();
+            let fires = t.when.evaluate(&mut |k| {
+                let index = a.first_leaf + k;
+                let hit = crossed(index);
+                match leaves[k].kind {
+                    LeafKind::Edge(_) => first_pass && hit,
+                    LeafKind::Level(rel) => rel.holds(leaf_values[index]) || hit,
+                }
+            });
+            if fires {
+                out.push(Firing {
+                    transition: a.transition,
+                    discrete: t.discrete,
+                    from: d[t.discrete.index()],
+                    to: t.to,
+                });
+            }
+        }
+        out
+    }
+
+    /// Applies a transition's re-initialisations to `values` (every variable's value).
+    pub fn reinit(
+        &self,
+        transition: usize,
+        t: f64,
+        p: &[f64],
+        d: &[u32],
+        values: &mut [f64],
+    ) -> Result<(), ModelError> {
+        let Some(tape) = &self.reinits[transition] else {
+            return Ok(());
+        };
+        let (_, tr) = &self.model.transitions()[transition];
+        let mut ws = tape.workspace();
+        let mut out = vec![0.0; tr.reinit.len()];
+        let pre = values.to_vec();
+        tape.eval_into(
+            &TapeArgs {
+                t,
+                x: &pre,
+                dx: &[],
+                p,
+                d,
+            },
+            &mut ws,
+            &mut out,
+        )
+        .map_err(|e| ModelError::InvalidMode {
+            component: self
+                .model
+                .instance_path(self.model.transitions()[transition].0),
+            reason: e.to_string(),
+        })?;
+        for ((v, _), value) in tr.reinit.iter().zip(out) {
+            values[v.index()] = value;
+        }
+        Ok(())
+    }
+
+    /// Enters mode `d` from `values` (every variable just before): solves the impulse
+    /// equations so that the mode's velocity-level constraints hold, updating the states.
+    pub fn impulse(
+        &self,
+        t: f64,
+        p: &[f64],
+        d: &[u32],
+        values: &mut [f64],
+    ) -> Result<ImpulseReport, ModelError> {
+        let system = self.impulse_system(d)?;
+        let mut ws = system.workspace();
+        system.apply(&self.model, &self.energy, &mut ws, t, p, d, values)
+    }
+
+    /// The total stored energy for `values`.
+    pub fn stored_energy(&self, t: f64, p: &[f64], d: &[u32], values: &[f64]) -> f64 {
+        let mut ws = self.energy.workspace();
+        let args = TapeArgs {
+            t,
+            x: values,
+            dx: &[],
+            p,
+            d,
+        };
+        match self.energy.eval(&args, &mut ws) {
+            Ok(()) => self.energy.output(&ws, 0),
+            Err(_) => f64::NAN,
+        }
+    }
+
+    /// A printable name of a transition: `component: label`.
+    pub fn describe_transition(&self, transition: usize) -> String {
+        let (owner, t) = &self.model.transitions()[transition];
+        format!("{}: {}", self.model.instance_path(*owner), t.label)
+    }
+
+    /// The component that declares a transition.
+    pub fn transition_owner(&self, transition: usize) -> String {
+        self.model
+            .instance_path(self.model.transitions()[transition].0)
+    }
+}

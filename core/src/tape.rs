@@ -1,0 +1,521 @@
+//! Compiled evaluation programs ("tapes").
+//!
+//! A [`Tape`] is a flat list of instructions in SSA form (instruction `i` writes register `i`)
+//! compiled from a set of expressions, with common sub-expressions merged structurally.
+//! Evaluating it walks the list once, reads the inputs from slices and allocates nothing:
+//! every buffer lives in a reusable [`TapeWorkspace`]. Linear systems inside expressions
+//! ([`Node::Solve`]) are factorised once per evaluation and shared by every right-hand side
+//! that uses the same matrix.
+
+use std::collections::HashMap;
+use std::sync::Arc;
+
+use crate::expr::{pow, sign, BinaryOp, Expr, LinearSystem, Node, UnaryOp};
+use crate::ids::VarId;
+use crate::linalg::DenseLu;
+use crate::table::Table1d;
+
+/// Where the tape reads each variable and derivative from.
+#[derive(Debug, Clone, Default)]
+pub struct InputLayout {
+    /// `Var(v)` is read from `args.x[slot]`.
+    pub vars: HashMap<VarId, u32>,
+    /// `Der(v)` is read from `args.dx[slot]`.
+    pub ders: HashMap<VarId, u32>,
+}
+
+impl InputLayout {
+    /// A layout reading `vars[i]` from `x[i]`.
+    pub fn from_vars(vars: &[VarId]) -> InputLayout {
+        InputLayout {
+            vars: vars
+                .iter()
+                .enumerate()
+                .map(|(i, v)| (*v, i as u32))
+                .collect(),
+            ders: HashMap::new(),
+        }
+    }
+}
+
+/// The values a tape reads.
+#[derive(Debug, Clone, Copy)]
+pub struct TapeArgs<'a> {
+    /// Time.
+    pub t: f64,
+    /// Variable values, indexed by the layout.
+    pub x: &'a [f64],
+    /// Derivative values, indexed by the layout.
+    pub dx: &'a [f64],
+    /// Parameter values, indexed by [`crate::ids::ParamId`].
+    pub p: &'a [f64],
+    /// Discrete values, indexed by [`crate::ids::DiscreteId`].
+    pub d: &'a [u32],
+}
+
+/// Why an evaluation failed.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum EvalError {
+    /// A linear system of the program was singular at this point.
+    #[error("the linear system '{label}' is singular at this point")]
+    Singular {
+        /// The label given to the system when the tape was compiled.
+        label: String,
+    },
+}
+
+#[derive(Debug, Clone, Copy)]
+enum Op {
+    Const(f64),
+    Time,
+    Param(u32),
+    Input(u32),
+    DerInput(u32),
+    Neg(u32),
+    Sin(u32),
+    Cos(u32),
+    Exp(u32),
+    Ln(u32),
+    Sqrt(u32),
+    Abs(u32),
+    Sign(u32),
+    Tanh(u32),
+    Add(u32, u32),
+    Sub(u32, u32),
+    Mul(u32, u32),
+    Div(u32, u32),
+    Pow(u32, u32),
+    Min(u32, u32),
+    Max(u32, u32),
+    /// `regs[cases[start + d[disc]]]`.
+    Select {
+        disc: u32,
+        start: u32,
+        count: u32,
+    },
+    /// A table lookup; `seg == NONE` searches the segment.
+    Interp {
+        table: u32,
+        arg: u32,
+        seg: u32,
+        slope: bool,
+    },
+    /// Solves a linear system; the register holds nothing useful.
+    Solve(u32),
+    /// Reads component `index` of a solved system.
+    SolveOut {
+        plan: u32,
+        index: u32,
+    },
+}
+
+const NONE: u32 = u32::MAX;
+
+#[derive(Debug, Clone)]
+struct MatrixPlan {
+    n: usize,
+    entries: Vec<(u32, u32, u32)>,
+}
+
+#[derive(Debug, Clone)]
+struct SolvePlan {
+    matrix: u32,
+    rhs: Vec<u32>,
+    /// The first plan of its matrix factorises it; later plans reuse the factors.
+    factor: bool,
+}
+
+/// A compiled program evaluating a list of expressions.
+#[derive(Debug, Clone)]
+pub struct Tape {
+    ops: Vec<Op>,
+    cases: Vec<u32>,
+    tables: Vec<Arc<Table1d>>,
+    matrices: Vec<MatrixPlan>,
+    solves: Vec<SolvePlan>,
+    outputs: Vec<u32>,
+    label: String,
+}
+
+/// Reusable buffers for evaluating one tape.
+#[derive(Debug, Clone)]
+pub struct TapeWorkspace {
+    regs: Vec<f64>,
+    lus: Vec<DenseLu>,
+    solutions: Vec<Vec<f64>>,
+}
+
+#[derive(Hash, PartialEq, Eq)]
+enum Key {
+    Const(u64),
+    Time,
+    Param(u32),
+    Input(u32),
+    DerInput(u32),
+    Unary(UnaryOp, u32),
+    Binary(BinaryOp, u32, u32),
+    Select(u32, Vec<u32>),
+    Interp(u32, u32, u32, bool),
+    SolveOut(u32, u32),
+}
+
+/// Builds a tape, merging structurally equal nodes.
+struct Compiler<'a> {
+    layout: &'a InputLayout,
+    tape: Tape,
+    regs: HashMap<usize, u32>,
+    keys: HashMap<Key, u32>,
+    tables: HashMap<usize, u32>,
+    matrices: HashMap<(usize, Vec<(u32, u32, u32)>), u32>,
+    solves: HashMap<(u32, Vec<u32>), u32>,
+    solve_ptrs: HashMap<usize, u32>,
+}
+
+/// A variable or derivative the layout does not provide.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("the expression reads {what} {var:?}, which is not an input of this program")]
+pub struct UnboundInput {
+    /// `"variable"` or `"derivative"`.
+    pub what: &'static str,
+    /// The variable.
+    pub var: VarId,
+}
+
+impl Tape {
+    /// Compiles `outputs` against `layout`; `label` names the program in errors.
+    pub fn compile(
+        outputs: &[Expr],
+        layout: &InputLayout,
+        label: impl Into<String>,
+    ) -> Result<Tape, UnboundInput> {
+        let mut c = Compiler {
+            layout,
+            tape: Tape {
+                ops: Vec::new(),
+                cases: Vec::new(),
+                tables: Vec::new(),
+                matrices: Vec::new(),
+                solves: Vec::new(),
+                outputs: Vec::new(),
+                label: label.into(),
+            },
+            regs: HashMap::new(),
+            keys: HashMap::new(),
+            tables: HashMap::new(),
+            matrices: HashMap::new(),
+            solves: HashMap::new(),
+            solve_ptrs: HashMap::new(),
+        };
+        for e in outputs {
+            let r = c.compile(e)?;
+            c.tape.outputs.push(r);
+        }
+        Ok(c.tape)
+    }
+
+    /// The number of outputs.
+    pub fn n_outputs(&self) -> usize {
+        self.outputs.len()
+    }
+
+    /// The number of instructions.
+    pub fn len(&self) -> usize {
+        self.ops.len()
+    }
+
+    /// Whether the tape has no instructions.
+    pub fn is_empty(&self) -> bool {
+        self.ops.is_empty()
+    }
+
+    /// Fresh buffers for evaluating this tape.
+    pub fn workspace(&self) -> TapeWorkspace {
+        TapeWorkspace {
+            regs: vec![0.0; self.ops.len()],
+            lus: self.matrices.iter().map(|m| DenseLu::new(m.n)).collect(),
+            solutions: self.solves.iter().map(|s| vec![0.0; s.rhs.len()]).collect(),
+        }
+    }
+
+    /// Evaluates every instruction.
+    pub fn eval(&self, a: &TapeArgs, ws: &mut TapeWorkspace) -> Result<(), EvalError> {
+        let r = &mut ws.regs;
+        for (i, op) in self.ops.iter().enumerate() {
+            let v = match *op {
+                Op::Const(c) => c,
+                Op::Time => a.t,
+                Op::Param(k) => a.p[k as usize],
+                Op::Input(k) => a.x[k as usize],
+                Op::DerInput(k) => a.dx[k as usize],
+                Op::Neg(x) => -r[x as usize],
+                Op::Sin(x) => r[x as usize].sin(),
+                Op::Cos(x) => r[x as usize].cos(),
+                Op::Exp(x) => r[x as usize].exp(),
+                Op::Ln(x) => r[x as usize].ln(),
+                Op::Sqrt(x) => r[x as usize].sqrt(),
+                Op::Abs(x) => r[x as usize].abs(),
+                Op::Sign(x) => sign(r[x as usize]),
+                Op::Tanh(x) => r[x as usize].tanh(),
+                Op::Add(x, y) => r[x as usize] + r[y as usize],
+                Op::Sub(x, y) => r[x as usize] - r[y as usize],
+                Op::Mul(x, y) => r[x as usize] * r[y as usize],
+                Op::Div(x, y) => r[x as usize] / r[y as usize],
+                Op::Pow(x, y) => pow(r[x as usize], r[y as usize]),
+                Op::Min(x, y) => r[x as usize].min(r[y as usize]),
+                Op::Max(x, y) => r[x as usize].max(r[y as usize]),
+                Op::Select { disc, start, count } => {
+                    let d = (a.d[disc as usize]).min(count - 1);
+                    r[self.cases[(start + d) as usize] as usize]
+                }
+                Op::Interp {
+                    table,
+                    arg,
+                    seg,
+                    slope,
+                } => {
+                    let t = &self.tables[table as usize];
+                    let x = r[arg as usize];
+                    let s = if seg == NONE {
+                        t.segment_of(x)
+                    } else {
+                        a.d[seg as usize] as usize
+                    };
+                    if slope {
+                        t.slope_on(s)
+                    } else {
+                        t.value_on(s, x)
+                    }
+                }
+                Op::Solve(plan) => {
+                    self.solve(plan as usize, r, &mut ws.lus, &mut ws.solutions)?;
+                    0.0
+                }
+                Op::SolveOut { plan, index } => ws.solutions[plan as usize][index as usize],
+            };
+            r[i] = v;
+        }
+        Ok(())
+    }
+
+    fn solve(
+        &self,
+        plan: usize,
+        r: &[f64],
+        lus: &mut [DenseLu],
+        solutions: &mut [Vec<f64>],
+    ) -> Result<(), EvalError> {
+        let sp = &self.solves[plan];
+        let m = sp.matrix as usize;
+        // Plans are emitted in creation order, so the factorising plan of a matrix runs first.
+        if sp.factor {
+            let mp = &self.matrices[m];
+            let lu = &mut lus[m];
+            lu.clear();
+            for &(row, col, reg) in &mp.entries {
+                lu.set(row as usize, col as usize, r[reg as usize]);
+            }
+            if !lu.factor() {
+                return Err(EvalError::Singular {
+                    label: self.label.clone(),
+                });
+            }
+        }
+        let out = &mut solutions[plan];
+        for (o, &reg) in out.iter_mut().zip(&sp.rhs) {
+            *o = r[reg as usize];
+        }
+        lus[m].solve_in_place(out);
+        Ok(())
+    }
+
+    /// Output `k` after [`Tape::eval`].
+    pub fn output(&self, ws: &TapeWorkspace, k: usize) -> f64 {
+        ws.regs[self.outputs[k] as usize]
+    }
+
+    /// Evaluates and copies every output into `out`.
+    pub fn eval_into(
+        &self,
+        a: &TapeArgs,
+        ws: &mut TapeWorkspace,
+        out: &mut [f64],
+    ) -> Result<(), EvalError> {
+        self.eval(a, ws)?;
+        for (o, &reg) in out.iter_mut().zip(&self.outputs) {
+            *o = ws.regs[reg as usize];
+        }
+        Ok(())
+    }
+}
+
+impl Compiler<'_> {
+    fn push(&mut self, key: Key, op: Op) -> u32 {
+        if let Some(&r) = self.keys.get(&key) {
+            return r;
+        }
+        let r = self.tape.ops.len() as u32;
+        self.tape.ops.push(op);
+        self.keys.insert(key, r);
+        r
+    }
+
+    fn compile(&mut self, e: &Expr) -> Result<u32, UnboundInput> {
+        if let Some(&r) = self.regs.get(&e.id()) {
+            return Ok(r);
+        }
+        let r = match e.node() {
+            Node::Const(c) => self.push(Key::Const(c.to_bits()), Op::Const(*c)),
+            Node::Invalid(_) => self.push(Key::Const(f64::NAN.to_bits()), Op::Const(f64::NAN)),
+            Node::Time => self.push(Key::Time, Op::Time),
+            Node::Param(p) => self.push(Key::Param(p.0), Op::Param(p.0)),
+            Node::Var(v) => {
+                let slot = *self.layout.vars.get(v).ok_or(UnboundInput {
+                    what: "variable",
+                    var: *v,
+                })?;
+                self.push(Key::Input(slot), Op::Input(slot))
+            }
+            Node::Der(v) => {
+                let slot = *self.layout.ders.get(v).ok_or(UnboundInput {
+                    what: "derivative",
+                    var: *v,
+                })?;
+                self.push(Key::DerInput(slot), Op::DerInput(slot))
+            }
+            Node::Unary(op, a) => {
+                let x = self.compile(a)?;
+                let ins = match op {
+                    UnaryOp::Neg => Op::Neg(x),
+                    UnaryOp::Sin => Op::Sin(x),
+                    UnaryOp::Cos => Op::Cos(x),
+                    UnaryOp::Exp => Op::Exp(x),
+                    UnaryOp::Ln => Op::Ln(x),
+                    UnaryOp::Sqrt => Op::Sqrt(x),
+                    UnaryOp::Abs => Op::Abs(x),
+                    UnaryOp::Sign => Op::Sign(x),
+                    UnaryOp::Tanh => Op::Tanh(x),
+                };
+                self.push(Key::Unary(*op, x), ins)
+            }
+            Node::Binary(op, a, b) => {
+                let x = self.compile(a)?;
+                let y = self.compile(b)?;
+                let ins = match op {
+                    BinaryOp::Add => Op::Add(x, y),
+                    BinaryOp::Sub => Op::Sub(x, y),
+                    BinaryOp::Mul => Op::Mul(x, y),
+                    BinaryOp::Div => Op::Div(x, y),
+                    BinaryOp::Pow => Op::Pow(x, y),
+                    BinaryOp::Min => Op::Min(x, y),
+                    BinaryOp::Max => Op::Max(x, y),
+                };
+                self.push(Key::Binary(*op, x, y), ins)
+            }
+            Node::Select(d, cases) => {
+                let regs = cases
+                    .iter()
+                    .map(|c| self.compile(c))
+                    .collect::<Result<Vec<u32>, _>>()?;
+                let key = Key::Select(d.0, regs.clone());
+                if let Some(&r) = self.keys.get(&key) {
+                    r
+                } else {
+                    let start = self.tape.cases.len() as u32;
+                    let count = regs.len() as u32;
+                    self.tape.cases.extend(regs);
+                    self.push(
+                        key,
+                        Op::Select {
+                            disc: d.0,
+                            start,
+                            count,
+                        },
+                    )
+                }
+            }
+            Node::Interp(i) => {
+                let arg = self.compile(&i.arg)?;
+                let ptr = Arc::as_ptr(&i.table) as usize;
+                let table = match self.tables.get(&ptr) {
+                    Some(&t) => t,
+                    None => {
+                        let t = self.tape.tables.len() as u32;
+                        self.tape.tables.push(i.table.clone());
+                        self.tables.insert(ptr, t);
+                        t
+                    }
+                };
+                let seg = i.segment.map_or(NONE, |d| d.0);
+                self.push(
+                    Key::Interp(table, arg, seg, i.slope),
+                    Op::Interp {
+                        table,
+                        arg,
+                        seg,
+                        slope: i.slope,
+                    },
+                )
+            }
+            Node::Solve(sys, index) => {
+                let plan = self.solve_plan(sys)?;
+                self.push(
+                    Key::SolveOut(plan, *index as u32),
+                    Op::SolveOut {
+                        plan,
+                        index: *index as u32,
+                    },
+                )
+            }
+        };
+        self.regs.insert(e.id(), r);
+        Ok(r)
+    }
+
+    fn solve_plan(&mut self, sys: &Arc<LinearSystem>) -> Result<u32, UnboundInput> {
+        let ptr = Arc::as_ptr(sys) as usize;
+        if let Some(&p) = self.solve_ptrs.get(&ptr) {
+            return Ok(p);
+        }
+        let mut entries = Vec::with_capacity(sys.matrix.entries.len());
+        for (row, col, v) in &sys.matrix.entries {
+            entries.push((*row as u32, *col as u32, self.compile(v)?));
+        }
+        let rhs = sys
+            .rhs
+            .iter()
+            .map(|b| self.compile(b))
+            .collect::<Result<Vec<u32>, _>>()?;
+        let mkey = (sys.matrix.n, entries.clone());
+        let matrix = match self.matrices.get(&mkey) {
+            Some(&m) => m,
+            None => {
+                let m = self.tape.matrices.len() as u32;
+                self.tape.matrices.push(MatrixPlan {
+                    n: sys.matrix.n,
+                    entries,
+                });
+                self.matrices.insert(mkey, m);
+                m
+            }
+        };
+        let skey = (matrix, rhs.clone());
+        let plan = match self.solves.get(&skey) {
+            Some(&p) => p,
+            None => {
+                let p = self.tape.solves.len() as u32;
+                let factor = self.tape.solves.iter().all(|s| s.matrix != matrix);
+                self.tape.solves.push(SolvePlan {
+                    matrix,
+                    rhs,
+                    factor,
+                });
+                self.solves.insert(skey, p);
+                // The solve instruction itself: its register is a placeholder.
+                self.tape.ops.push(Op::Solve(p));
+                p
+            }
+        };
+        self.solve_ptrs.insert(ptr, plan);
+        Ok(plan)
+    }
+}

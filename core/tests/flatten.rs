@@ -1,0 +1,230 @@
+//! Flattening a motor–inertia–clutch–inertia drive, and the structural errors that name the
+//! part at fault.
+
+mod common;
+
+use clutchwork_core::dump::dump;
+use clutchwork_core::{HybridSystem, Model, ModelError};
+use common::*;
+
+fn drive() -> Model {
+    let mut m = Model::new("drive");
+    m.add("source", VoltageSource { v: 12.0 }).unwrap();
+    m.add("ra", Resistor { r: 0.05 }).unwrap();
+    m.add("la", Inductor { l: 1e-3 }).unwrap();
+    m.add("emf", Emf { k: 1.0 }).unwrap();
+    m.add("ground", Ground).unwrap();
+    m.add("motor", Inertia { j: 0.5, w0: 3.0 }).unwrap();
+    m.add(
+        "clutch",
+        Clutch {
+            t_lock: 1.0,
+            initially_locked: false,
+        },
+    )
+    .unwrap();
+    m.add("wheel", Inertia { j: 90.0, w0: 0.0 }).unwrap();
+    for (a, b) in [
+        ("source.p", "ra.p"),
+        ("ra.n", "la.p"),
+        ("la.n", "emf.p"),
+        ("emf.n", "source.n"),
+        ("source.n", "ground.p"),
+        ("emf.flange", "motor.flange_a"),
+        ("motor.flange_b", "clutch.flange_a"),
+        ("clutch.flange_b", "wheel.flange_a"),
+    ] {
+        m.connect(a, b).unwrap();
+    }
+    m
+}
+
+fn names(model: &Model, vars: &[clutchwork_core::VarId]) -> Vec<String> {
+    vars.iter()
+        .map(|v| model.vars()[v.index()].path.clone())
+        .collect()
+}
+
+#[test]
+fn open_clutch_flattens_to_three_states_with_aliases_merged() {
+    let sys = HybridSystem::new(drive()).unwrap();
+    let d = sys.initial_discretes(0.0);
+    let mode = sys.mode(&d).unwrap();
+    let model = sys.model();
+    assert_eq!(names(model, &mode.states), ["la.i", "motor.w", "wheel.w"]);
+    // Square: one equation per unknown (the derivatives and the algebraic variables).
+    assert_eq!(
+        mode.flat.equations.len(),
+        mode.flat.states.len() + mode.flat.algebraics.len()
+    );
+    // Every connection equality and two-pin current balance became an alias.
+    let aliased = names(
+        model,
+        &mode.flat.aliases.iter().map(|a| a.var).collect::<Vec<_>>(),
+    );
+    for v in [
+        "ra.p.v",
+        "emf.n.v",
+        "ground.p.v",
+        "clutch.flange_a.w",
+        "la.p.i",
+    ] {
+        assert!(
+            aliased.iter().any(|a| a == v),
+            "{v} should be an alias: {aliased:?}"
+        );
+    }
+    insta::assert_snapshot!("drive_open", dump(model, &mode.flat, Some(&mode.blt)));
+}
+
+#[test]
+fn locked_clutch_merges_the_two_speeds() {
+    let sys = HybridSystem::new(drive()).unwrap();
+    let mut d = sys.initial_discretes(0.0);
+    let clutch = sys
+        .model()
+        .discretes()
+        .iter()
+        .position(|i| i.path == "clutch.mode")
+        .unwrap();
+    d[clutch] = 1;
+    let mode = sys.mode(&d).unwrap();
+    assert_eq!(names(sys.model(), &mode.states), ["la.i", "motor.w"]);
+    insta::assert_snapshot!(
+        "drive_locked",
+        dump(sys.model(), &mode.flat, Some(&mode.blt))
+    );
+}
+
+fn expect_err(model: Model) -> ModelError {
+    let sys = HybridSystem::new(model).unwrap();
+    let d = sys.initial_discretes(0.0);
+    sys.mode(&d).unwrap_err()
+}
+
+#[test]
+fn floating_circuit_is_under_determined_and_names_the_node() {
+    let mut m = Model::new("floating");
+    m.add("source", VoltageSource { v: 1.0 }).unwrap();
+    m.add("r", Resistor { r: 2.0 }).unwrap();
+    m.connect("source.p", "r.p").unwrap();
+    m.connect("source.n", "r.n").unwrap();
+    let e = expect_err(m);
+    let text = e.to_string();
+    assert!(matches!(e, ModelError::UnderDetermined { .. }), "{text}");
+    assert!(text.contains("needs a Ground"), "{text}");
+    assert!(text.contains(".v"), "names the floating potential: {text}");
+}
+
+#[test]
+fn parallel_voltage_sources_are_over_determined_and_both_named() {
+    let mut m = Model::new("parallel");
+    m.add("s1", VoltageSource { v: 10.0 }).unwrap();
+    m.add("s2", VoltageSource { v: 12.0 }).unwrap();
+    m.add("r", Resistor { r: 1.0 }).unwrap();
+    m.add("g", Ground).unwrap();
+    for (a, b) in [
+        ("s1.p", "s2.p"),
+        ("s1.p", "r.p"),
+        ("s1.n", "s2.n"),
+        ("s1.n", "r.n"),
+        ("s1.n", "g.p"),
+    ] {
+        m.connect(a, b).unwrap();
+    }
+    let e = expect_err(m);
+    let text = e.to_string();
+    assert!(matches!(e, ModelError::OverDetermined { .. }), "{text}");
+    assert!(text.contains("s1") && text.contains("s2"), "{text}");
+}
+
+#[test]
+fn inertia_with_two_prescribed_speeds_is_over_determined() {
+    let mut m = Model::new("two_speeds");
+    m.add(
+        "speed1",
+        Speed {
+            w0: 1.0,
+            slope: 0.0,
+        },
+    )
+    .unwrap();
+    m.add(
+        "speed2",
+        Speed {
+            w0: 2.0,
+            slope: 1.0,
+        },
+    )
+    .unwrap();
+    m.add("inertia", Inertia { j: 1.0, w0: 0.0 }).unwrap();
+    m.connect("speed1.flange", "inertia.flange_a").unwrap();
+    m.connect("speed2.flange", "inertia.flange_b").unwrap();
+    let e = expect_err(m);
+    let text = e.to_string();
+    assert!(matches!(e, ModelError::OverDetermined { .. }), "{text}");
+    assert!(text.contains("speed1") && text.contains("speed2"), "{text}");
+}
+
+#[test]
+fn one_prescribed_speed_drives_an_inertia() {
+    let mut m = Model::new("one_speed");
+    m.add(
+        "speed",
+        Speed {
+            w0: 1.0,
+            slope: 2.0,
+        },
+    )
+    .unwrap();
+    m.add("inertia", Inertia { j: 3.0, w0: 1.0 }).unwrap();
+    m.connect("speed.flange", "inertia.flange_a").unwrap();
+    let sys = HybridSystem::new(m).unwrap();
+    let mode = sys.mode(&sys.initial_discretes(0.0)).unwrap();
+    // The speed constraint on the inertia's state is used differentiated: der(w) = 2, and
+    // the inertia's torque is J·2 = 6.
+    let mut ws = mode.values.workspace();
+    let n = sys.model().vars().len();
+    let mut out = vec![0.0; n + mode.n_states()];
+    let args = clutchwork_core::tape::TapeArgs {
+        t: 0.5,
+        x: &[2.0],
+        dx: &[],
+        p: &sys.model().param_values(),
+        d: &sys.initial_discretes(0.0),
+    };
+    mode.values.eval_into(&args, &mut ws, &mut out).unwrap();
+    assert_eq!(out[n], 2.0);
+    let tau = sys.model().var_id("speed.flange.tau").unwrap();
+    assert_eq!(out[tau.index()], -6.0);
+}
+
+#[test]
+fn wiring_errors_name_the_connector() {
+    let mut m = drive();
+    let e = m.connect("motor.flange_c", "wheel.flange_b").unwrap_err();
+    let text = e.to_string();
+    assert!(
+        text.contains("motor.flange_c") && text.contains("flange_a, flange_b"),
+        "{text}"
+    );
+    let e = m.connect("motor.flange_b", "la.p").unwrap_err();
+    assert!(matches!(e, ModelError::DomainMismatch { .. }), "{e}");
+    let e = m.add("motor", Inertia { j: 1.0, w0: 0.0 }).unwrap_err();
+    assert!(matches!(e, ModelError::DuplicateName { .. }), "{e}");
+    let e = m.add("bad", Inertia { j: -1.0, w0: 0.0 }).unwrap_err();
+    assert_eq!(
+        e.to_string(),
+        "bad: parameter 'J' = -1 is invalid: it must be positive"
+    );
+    let e = m
+        .add(
+            "nan",
+            Inertia {
+                j: f64::NAN,
+                w0: 0.0,
+            },
+        )
+        .unwrap_err();
+    assert!(e.to_string().contains("finite"), "{e}");
+}

@@ -1,0 +1,1 @@
+//! The clutchwork hybrid simulation engine.

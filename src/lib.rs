@@ -1,0 +1,5 @@
+//! clutchwork: hybrid (event-driven) drivetrain dynamics.
+pub use clutchwork_components as components;
+pub use clutchwork_core as core;
+pub use clutchwork_models as models;
+pub use clutchwork_solvers as solvers;
