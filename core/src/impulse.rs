@@ -14,7 +14,7 @@ use crate::flatten::{flatten, AliasLevel, FlatMode, SourceEquation};
 use crate::ids::VarId;
 use crate::linalg::DenseLu;
 use crate::model::{Model, VarKind};
-use crate::tape::{InputLayout, Tape, TapeArgs, TapeWorkspace};
+use crate::tape::{InputLayout, Instant, Tape, TapeWorkspace};
 
 /// An unknown of the impulse problem.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -177,29 +177,18 @@ impl ImpulseSystem {
         model: &Model,
         energy: &Tape,
         ws: &mut ImpulseWorkspace,
-        t: f64,
-        p: &[f64],
-        d: &[u32],
+        at: Instant,
         values: &mut [f64],
     ) -> Result<ImpulseReport, ModelError> {
         let n = self.unknowns.len();
         let pre = values.to_vec();
-        fn args<'a>(t: f64, x: &'a [f64], p: &'a [f64], d: &'a [u32]) -> TapeArgs<'a> {
-            TapeArgs {
-                t,
-                x,
-                dx: &[],
-                p,
-                d,
-            }
-        }
         let mut energy_ws = energy.workspace();
         energy
-            .eval(&args(t, &pre, p, d), &mut energy_ws)
+            .eval(&at.args(&pre), &mut energy_ws)
             .map_err(|_| self.singular(model))?;
         let energy_before = energy.output(&energy_ws, 0);
         self.coefficients
-            .eval(&args(t, &pre, p, d), &mut ws.coefficients)
+            .eval(&at.args(&pre), &mut ws.coefficients)
             .map_err(|_| self.singular(model))?;
         let mut u: Vec<f64> = self
             .unknowns
@@ -219,7 +208,7 @@ impl ImpulseSystem {
                 }
             }
             self.constraints
-                .eval(&args(t, values, p, d), &mut ws.constraints)
+                .eval(&at.args(values), &mut ws.constraints)
                 .map_err(|_| self.singular(model))?;
             ws.lu.clear();
             let mut worst = 0.0f64;
@@ -271,7 +260,7 @@ impl ImpulseSystem {
         // Aliases follow their representatives; impulses of aliased through variables are
         // the linear part of their alias expression, evaluated on the impulses.
         self.aliases
-            .eval(&args(t, values, p, d), &mut ws.aliases)
+            .eval(&at.args(values), &mut ws.aliases)
             .map_err(|_| self.singular(model))?;
         for (k, v) in self.alias_vars.iter().enumerate() {
             values[v.index()] = self.aliases.output(&ws.aliases, k);
@@ -286,14 +275,10 @@ impl ImpulseSystem {
         let mut on_impulses = vec![0.0; self.alias_vars.len()];
         let mut on_zero = vec![0.0; self.alias_vars.len()];
         self.aliases
-            .eval_into(
-                &args(t, &impulse_frame, p, d),
-                &mut ws.aliases,
-                &mut on_impulses,
-            )
+            .eval_into(&at.args(&impulse_frame), &mut ws.aliases, &mut on_impulses)
             .map_err(|_| self.singular(model))?;
         self.aliases
-            .eval_into(&args(t, &zero_frame, p, d), &mut ws.aliases, &mut on_zero)
+            .eval_into(&at.args(&zero_frame), &mut ws.aliases, &mut on_zero)
             .map_err(|_| self.singular(model))?;
         for (k, v) in self.alias_vars.iter().enumerate() {
             impulse_frame[v.index()] = on_impulses[k] - on_zero[k];
@@ -306,7 +291,7 @@ impl ImpulseSystem {
             .map(|(i, _)| (VarId(i as u32), impulse_frame[i]))
             .collect();
         energy
-            .eval(&args(t, values, p, d), &mut energy_ws)
+            .eval(&at.args(values), &mut energy_ws)
             .map_err(|_| self.singular(model))?;
         Ok(ImpulseReport {
             impulses,

@@ -2,7 +2,7 @@
 //! variable, and the transition conditions it monitors, as tapes.
 
 use crate::causal::{in_states, solve, Solution};
-use crate::diff::{diff_all, Wrt};
+use crate::diff::{diff_all, time_derivative, Wrt};
 use crate::error::ModelError;
 use crate::expr::Expr;
 use crate::flatten::{flatten, AliasLevel, FlatMode, SourceEquation};
@@ -53,6 +53,9 @@ pub struct CompiledMode {
     pub values: Tape,
     /// The values of the condition leaves of every transition that can fire from here.
     pub leaves: Tape,
+    /// The time derivatives of the leaves, which tell where a leaf that sits on zero after
+    /// an event is heading.
+    pub leaf_rates: Tape,
     /// The transitions that can fire from this mode.
     pub active: Vec<ActiveTransition>,
     /// The leaves monitored as zero crossings (those that can change between events).
@@ -134,6 +137,11 @@ impl CompiledMode {
             }
         }
         let leaves = tape(&leaf_exprs, "conditions")?;
+        let rate_exprs: Vec<Expr> = leaf_exprs
+            .iter()
+            .map(|e| in_states(&time_derivative(e), &flat, &sol))
+            .collect();
+        let leaf_rates = tape(&rate_exprs, "condition rates")?;
         Ok(CompiledMode {
             states: flat.states.clone(),
             flat,
@@ -143,6 +151,7 @@ impl CompiledMode {
             jacobian,
             values,
             leaves,
+            leaf_rates,
             active,
             guards,
         })

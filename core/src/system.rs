@@ -17,7 +17,7 @@ use crate::impulse::{ImpulseReport, ImpulseSystem};
 use crate::mode::CompiledMode;
 use crate::model::{DiscreteKind, Model};
 use crate::table::Table1d;
-use crate::tape::{InputLayout, Tape, TapeArgs};
+use crate::tape::{InputLayout, Instant, Tape, TapeArgs};
 
 /// A transition that fires at an event.
 #[derive(Clone, Debug, PartialEq)]
@@ -322,7 +322,13 @@ impl HybridSystem {
     ) -> Result<ImpulseReport, ModelError> {
         let system = self.impulse_system(d)?;
         let mut ws = system.workspace();
-        system.apply(&self.model, &self.energy, &mut ws, t, p, d, values)
+        system.apply(
+            &self.model,
+            &self.energy,
+            &mut ws,
+            Instant { t, p, d },
+            values,
+        )
     }
 
     /// The total stored energy for `values`.

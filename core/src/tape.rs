@@ -53,6 +53,30 @@ pub struct TapeArgs<'a> {
     pub d: &'a [u32],
 }
 
+/// Where something is evaluated: the time, the parameter values and the discrete values.
+#[derive(Debug, Clone, Copy)]
+pub struct Instant<'a> {
+    /// Time.
+    pub t: f64,
+    /// Parameter values, indexed by [`crate::ids::ParamId`].
+    pub p: &'a [f64],
+    /// Discrete values, indexed by [`crate::ids::DiscreteId`].
+    pub d: &'a [u32],
+}
+
+impl<'a> Instant<'a> {
+    /// The tape arguments reading variables from `x`.
+    pub fn args(&self, x: &'a [f64]) -> TapeArgs<'a> {
+        TapeArgs {
+            t: self.t,
+            x,
+            dx: &[],
+            p: self.p,
+            d: self.d,
+        }
+    }
+}
+
 /// Why an evaluation failed.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum EvalError {
@@ -159,6 +183,9 @@ enum Key {
     SolveOut(u32, u32),
 }
 
+/// A matrix's dimension and `(row, column, register)` entries.
+type MatrixKey = (usize, Vec<(u32, u32, u32)>);
+
 /// Builds a tape, merging structurally equal nodes.
 struct Compiler<'a> {
     layout: &'a InputLayout,
@@ -166,7 +193,7 @@ struct Compiler<'a> {
     regs: HashMap<usize, u32>,
     keys: HashMap<Key, u32>,
     tables: HashMap<usize, u32>,
-    matrices: HashMap<(usize, Vec<(u32, u32, u32)>), u32>,
+    matrices: HashMap<MatrixKey, u32>,
     solves: HashMap<(u32, Vec<u32>), u32>,
     solve_ptrs: HashMap<usize, u32>,
 }

@@ -1,1 +1,19 @@
-//! The clutchwork hybrid simulation engine.
+//! clutchwork-solvers: the hybrid simulation engine.
+//!
+//! A [`clutchwork_core::HybridSystem`] is integrated mode by mode with diffsol (BDF by
+//! default, ESDIRK34 or TR-BDF2 on request) using each mode's exact Jacobian. Guards are
+//! watched after every step and their crossings located on the dense output; time events
+//! are hit exactly. At each event the transitions fire, the event iteration runs to a fixed
+//! point, impulses restore new kinematic constraints, and the integrator restarts.
+
+pub mod engine;
+pub mod equations;
+pub mod error;
+pub mod events;
+pub mod options;
+pub mod results;
+
+pub use engine::{simulate, simulate_with};
+pub use error::SimError;
+pub use options::{LinearSolver, Method, OutputGrid, SimOptions};
+pub use results::{EventKind, EventRecord, SimResult, Stats, TransitionRecord};

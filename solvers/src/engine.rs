@@ -1,0 +1,872 @@
+//! The hybrid integration loop: continuous phases on diffsol between events, zero-crossing
+//! detection and location on the dense output, time events hit exactly, and event handling.
+
+use std::cell::RefCell;
+
+use clutchwork_core::mode::CompiledMode;
+use clutchwork_core::tape::EvalError;
+use clutchwork_core::{Direction, HybridSystem};
+use diffsol::error::DiffsolError;
+use diffsol::matrix::MatrixRef;
+use diffsol::ode_solver::state::StateCommon;
+use diffsol::ode_solver::OdeSolverStatistics;
+use diffsol::{
+    BdfState, DefaultDenseMatrix, FaerSparseLU, FaerSparseMat, LinearSolver as DiffsolLinearSolver,
+    NalgebraLU, NalgebraMat, NonLinearOp, OdeBuilder, OdeEquations, OdeSolverMethod,
+    OdeSolverState, OdeSolverStopReason, Op, RkState, Vector, VectorRef,
+};
+
+use crate::equations::{Counters, EngineMatrix, ModeEquations};
+use crate::error::SimError;
+use crate::events::{
+    evaluate, event_iteration, gather, leaf_rates, leaf_values, EventLimits, ZenoGuard,
+};
+use crate::options::{LinearSolver, Method, SimOptions};
+use crate::results::{EventKind, SimResult, Stats};
+
+/// Simulates `sys` with its parameters' default values.
+pub fn simulate(sys: &HybridSystem, opts: &SimOptions) -> Result<SimResult, SimError> {
+    simulate_with(sys, &sys.model().param_values(), opts)
+}
+
+/// Simulates `sys` with parameter values `p` (indexed by parameter id; see
+/// [`clutchwork_core::Model::param_values`]).
+pub fn simulate_with(
+    sys: &HybridSystem,
+    p: &[f64],
+    opts: &SimOptions,
+) -> Result<SimResult, SimError> {
+    check_options(sys, p, opts)?;
+    Run::new(sys, p, opts)?.run()
+}
+
+fn check_options(sys: &HybridSystem, p: &[f64], opts: &SimOptions) -> Result<(), SimError> {
+    let bad = |m: String| Err(SimError::Options(m));
+    if !(opts.start.is_finite() && opts.stop.is_finite() && opts.stop > opts.start) {
+        return bad(format!(
+            "the stop time {} must be after the start time {}",
+            opts.stop, opts.start
+        ));
+    }
+    if !(opts.rtol > 0.0 && opts.rtol < 1.0 && opts.atol > 0.0) {
+        return bad(format!(
+            "tolerances must be positive (rtol {}, atol {})",
+            opts.rtol, opts.atol
+        ));
+    }
+    if let Some(h) = opts.max_step {
+        if h.is_nan() || h <= 0.0 {
+            return bad(format!("max_step must be positive, not {h}"));
+        }
+    }
+    if let Some(h) = opts.first_step {
+        if h.is_nan() || h <= 0.0 {
+            return bad(format!("first_step must be positive, not {h}"));
+        }
+    }
+    if let crate::options::OutputGrid::Interval(dt) = opts.output {
+        if dt.is_nan() || dt <= 0.0 {
+            return bad(format!("the output interval must be positive, not {dt}"));
+        }
+    }
+    if p.len() != sys.model().params().len() {
+        return bad(format!(
+            "{} parameter values given, the model has {}",
+            p.len(),
+            sys.model().params().len()
+        ));
+    }
+    for (i, v) in p.iter().enumerate() {
+        sys.model()
+            .check_param(clutchwork_core::ParamId(i as u32), *v)
+            .map_err(|e| SimError::Options(e.to_string()))?;
+    }
+    Ok(())
+}
+
+/// Samples variables into the result.
+struct Recorder {
+    grid: Vec<f64>,
+    next: usize,
+    selected: Vec<usize>,
+    result: SimResult,
+}
+
+impl Recorder {
+    fn push(&mut self, t: f64, values: &[f64]) {
+        self.result.time.push(t);
+        for (col, &v) in self.result.columns.iter_mut().zip(&self.selected) {
+            col.push(values[v]);
+        }
+    }
+
+    /// The next grid time not yet written, if it is `≤ t` (or `< t` when `strict`).
+    fn due(&self, t: f64, strict: bool) -> Option<f64> {
+        let g = *self.grid.get(self.next)?;
+        (if strict { g < t } else { g <= t }).then_some(g)
+    }
+
+    /// Skips grid times `≤ t` (covered by an event's rows).
+    fn skip_through(&mut self, t: f64) {
+        while self.grid.get(self.next).is_some_and(|&g| g <= t) {
+            self.next += 1;
+        }
+    }
+}
+
+/// How a continuous phase ended.
+enum PhaseEnd {
+    /// At the phase's stop time.
+    Reached { t: f64, x: Vec<f64> },
+    /// At a zero crossing: the state just after it, and the guard leaves that crossed
+    /// (`immediate`: guards sitting on zero at the phase start, heading across).
+    Crossing {
+        t: f64,
+        x: Vec<f64>,
+        crossed: Vec<usize>,
+        immediate: bool,
+    },
+}
+
+struct Run<'s> {
+    sys: &'s HybridSystem,
+    p: &'s [f64],
+    opts: &'s SimOptions,
+    rec: Recorder,
+    stats: Stats,
+    zeno: ZenoGuard,
+    n_vars: usize,
+    /// Whether a phase may end at once on guards that sit on zero heading across.
+    allow_immediate: bool,
+}
+
+impl<'s> Run<'s> {
+    fn new(sys: &'s HybridSystem, p: &'s [f64], opts: &'s SimOptions) -> Result<Run<'s>, SimError> {
+        let model = sys.model();
+        let selected: Vec<usize> = if opts.record.is_empty() {
+            (0..model.vars().len()).collect()
+        } else {
+            opts.record
+                .iter()
+                .map(|name| {
+                    model
+                        .var_id(name)
+                        .map(|v| v.index())
+                        .map_err(|e| SimError::Options(e.to_string()))
+                })
+                .collect::<Result<_, _>>()?
+        };
+        let variables = selected
+            .iter()
+            .map(|&i| model.vars()[i].path.clone())
+            .collect();
+        let columns = vec![Vec::new(); selected.len()];
+        Ok(Run {
+            sys,
+            p,
+            opts,
+            rec: Recorder {
+                grid: opts.grid(),
+                next: 0,
+                selected,
+                result: SimResult {
+                    variables,
+                    columns,
+                    ..SimResult::default()
+                },
+            },
+            stats: Stats::default(),
+            zeno: ZenoGuard::new(opts.zeno_events, opts.zeno_window),
+            n_vars: model.vars().len(),
+            allow_immediate: true,
+        })
+    }
+
+    fn run(mut self) -> Result<SimResult, SimError> {
+        let sys = self.sys;
+        let (p, opts) = (self.p, self.opts);
+        let limits = EventLimits {
+            max_iterations: opts.max_event_iterations,
+        };
+        let mut t = opts.start;
+        let mut d = sys.initial_discretes(t);
+        let mut values = sys.start_values(p);
+        let initial = event_iteration(
+            sys,
+            t,
+            p,
+            &mut d,
+            &mut values,
+            &|_| false,
+            EventKind::Initial,
+            Vec::new(),
+            &limits,
+        )?;
+        self.rec.result.events.push(initial);
+        let mut mode = sys
+            .mode(&d)
+            .map_err(|e| SimError::Model { time: t, source: e })?;
+        self.rec.push(t, &values);
+        self.rec.skip_through(t);
+        let mut first_step = opts.first_step;
+        loop {
+            let next_time_event = sys.next_time_event(t).filter(|&te| te < opts.stop);
+            let phase_stop = next_time_event.unwrap_or(opts.stop);
+            let x0 = gather(&mode, &values);
+            let end = self.phase(&mode, &d, t, &x0, phase_stop, first_step.take())?;
+            let (t_e, x_e, crossed) = match end {
+                PhaseEnd::Reached { t, x } => (t, x, None),
+                PhaseEnd::Crossing {
+                    t,
+                    x,
+                    crossed,
+                    immediate,
+                } => {
+                    // A phase started on the same instant must not report the same guards
+                    // again: they are then taken from where they head.
+                    self.allow_immediate = !immediate;
+                    (t, x, Some(crossed))
+                }
+            };
+            if crossed.is_none() {
+                self.allow_immediate = true;
+            }
+            t = t_e;
+            // The values just before the event, in the mode that was integrated.
+            let before = evaluate(&mode, t, &x_e, p, &d, &mut None, self.n_vars)
+                .map_err(|e| self.eval_error(&mode, t, e))?;
+            values.copy_from_slice(&before.full[..self.n_vars]);
+            if crossed.is_none() && t >= opts.stop {
+                self.rec.push(t, &values);
+                self.rec.skip_through(t);
+                break;
+            }
+            self.rec.push(t, &values);
+            let (kind, causes, crossed) = match crossed {
+                Some(c) => {
+                    self.stats.state_events += 1;
+                    let causes = c
+                        .iter()
+                        .map(|&k| {
+                            let g = mode.guards.iter().find(|g| g.leaf == k);
+                            g.map_or_else(String::new, |g| sys.describe_transition(g.transition))
+                        })
+                        .collect();
+                    (EventKind::State, causes, c)
+                }
+                None => {
+                    self.stats.time_events += 1;
+                    (EventKind::Time, Vec::new(), Vec::new())
+                }
+            };
+            sys.advance_segments(t, &mut d);
+            let record = event_iteration(
+                sys,
+                t,
+                p,
+                &mut d,
+                &mut values,
+                &|k| crossed.contains(&k),
+                kind,
+                causes,
+                &limits,
+            )?;
+            self.zeno.record(&record)?;
+            self.rec.result.events.push(record);
+            if self.rec.result.events.len() > opts.max_events {
+                return Err(SimError::TooManyEvents {
+                    time: t,
+                    limit: opts.max_events,
+                });
+            }
+            mode = sys
+                .mode(&d)
+                .map_err(|e| SimError::Model { time: t, source: e })?;
+            let x = gather(&mode, &values);
+            let after = evaluate(&mode, t, &x, p, &d, &mut None, self.n_vars)
+                .map_err(|e| self.eval_error(&mode, t, e))?;
+            values.copy_from_slice(&after.full[..self.n_vars]);
+            self.rec.push(t, &values);
+            self.rec.skip_through(t);
+            if t >= opts.stop {
+                break;
+            }
+        }
+        self.rec.result.stats = self.stats;
+        Ok(self.rec.result)
+    }
+
+    fn unresolved(&self, transition: usize, t: f64) -> SimError {
+        SimError::Unresolved {
+            time: t,
+            transition: self.sys.describe_transition(transition),
+        }
+    }
+
+    fn eval_failure(&self, mode: &CompiledMode, t: f64, e: DiffsolError) -> SimError {
+        SimError::Integrator {
+            time: t,
+            mode: self.sys.model().describe_mode(&mode.flat.discretes),
+            message: e.to_string(),
+            detail: None,
+        }
+    }
+
+    fn eval_error(&self, mode: &CompiledMode, t: f64, e: EvalError) -> SimError {
+        SimError::Integrator {
+            time: t,
+            mode: self.sys.model().describe_mode(&mode.flat.discretes),
+            message: "cannot evaluate the mode".into(),
+            detail: Some(e.to_string()),
+        }
+    }
+
+    /// Integrates one continuous phase of `mode` from `(t0, x0)` to `stop` or the first zero
+    /// crossing, recording the grid samples on the way.
+    fn phase(
+        &mut self,
+        mode: &CompiledMode,
+        d: &[u32],
+        t0: f64,
+        x0: &[f64],
+        stop: f64,
+        first_step: Option<f64>,
+    ) -> Result<PhaseEnd, SimError> {
+        self.stats.restarts += 1;
+        if mode.n_states() == 0 {
+            return self.algebraic_phase(mode, d, t0, stop);
+        }
+        let sparse = match self.opts.linear_solver {
+            LinearSolver::Dense => false,
+            LinearSolver::Sparse => true,
+            LinearSolver::Auto => mode.n_states() > self.opts.sparse_threshold,
+        };
+        if sparse {
+            self.phase_with::<FaerSparseMat<f64>, FaerSparseLU<f64>>(
+                mode, d, t0, x0, stop, first_step,
+            )
+        } else {
+            self.phase_with::<NalgebraMat<f64>, NalgebraLU<f64>>(mode, d, t0, x0, stop, first_step)
+        }
+    }
+
+    fn phase_with<M, LS>(
+        &mut self,
+        mode: &CompiledMode,
+        d: &[u32],
+        t0: f64,
+        x0: &[f64],
+        stop: f64,
+        first_step: Option<f64>,
+    ) -> Result<PhaseEnd, SimError>
+    where
+        M: EngineMatrix,
+        LS: DiffsolLinearSolver<M>,
+        M::V: DefaultDenseMatrix<T = f64, C = M::C>,
+        for<'b> &'b M: MatrixRef<M>,
+        for<'b> &'b M::V: VectorRef<M::V>,
+    {
+        let counters = Counters::default();
+        let failure = RefCell::new(None);
+        let n = mode.n_states();
+        let eqn = ModeEquations::<M>::new(mode, self.p, d, x0, &counters, &failure);
+        let fail = |e: DiffsolError, failure: &RefCell<Option<EvalError>>, t: f64| -> SimError {
+            SimError::Integrator {
+                time: t,
+                mode: self.sys.model().describe_mode(d),
+                message: e.to_string(),
+                detail: failure.borrow().as_ref().map(|e| e.to_string()),
+            }
+        };
+        let mut problem = OdeBuilder::<M>::new()
+            .rtol(self.opts.rtol)
+            .atol(vec![self.opts.atol; n])
+            .t0(t0)
+            .h0(first_step.unwrap_or(1e-6))
+            .build_from_eqn(eqn)
+            .map_err(|e| fail(e, &failure, t0))?;
+        problem.ode_options.max_number_timesteps =
+            self.opts.max_steps.saturating_sub(self.stats.steps).max(1);
+        let ctx = problem.eqn.context().clone();
+        let y = M::V::from_slice(x0, ctx.clone());
+        let mut dy = M::V::zeros(n, ctx.clone());
+        problem.eqn.rhs().call_inplace(&y, t0, &mut dy);
+        let e = || M::V::zeros(0, ctx.clone());
+        let common = StateCommon {
+            y,
+            dy,
+            g: e(),
+            dg: e(),
+            s: e(),
+            ds: e(),
+            sg: e(),
+            dsg: e(),
+            t: t0,
+            h: first_step.unwrap_or(1.0),
+        };
+        let result = match self.opts.method {
+            Method::Bdf => {
+                let mut state = BdfState::new_from_common(common);
+                if first_step.is_none() {
+                    state
+                        .as_mut()
+                        .set_step_size(1.0, &problem.atol, problem.rtol, &problem.eqn, 1);
+                }
+                let mut solver = problem
+                    .bdf_solver::<LS>(state)
+                    .map_err(|e| fail(e, &failure, t0))?;
+                let r = self.step_loop(&mut solver, mode, d, t0, stop);
+                self.add_stats(solver.get_statistics(), &counters);
+                r
+            }
+            Method::Esdirk34 | Method::TrBdf2 => {
+                let mut state = RkState::new_from_common(common);
+                if first_step.is_none() {
+                    state
+                        .as_mut()
+                        .set_step_size(1.0, &problem.atol, problem.rtol, &problem.eqn, 3);
+                }
+                let r = if self.opts.method == Method::Esdirk34 {
+                    let mut solver = problem
+                        .esdirk34_solver::<LS>(state)
+                        .map_err(|e| fail(e, &failure, t0))?;
+                    let r = self.step_loop(&mut solver, mode, d, t0, stop);
+                    self.add_stats(solver.get_statistics(), &counters);
+                    r
+                } else {
+                    let mut solver = problem
+                        .tr_bdf2_solver::<LS>(state)
+                        .map_err(|e| fail(e, &failure, t0))?;
+                    let r = self.step_loop(&mut solver, mode, d, t0, stop);
+                    self.add_stats(solver.get_statistics(), &counters);
+                    r
+                };
+                r
+            }
+        };
+        result.map_err(|(e, t)| match e {
+            StepFailure::Solver(e) => fail(e, &failure, t),
+            StepFailure::Eval(e) => self.eval_error(mode, t, e),
+            StepFailure::Unresolved(transition) => self.unresolved(transition, t),
+        })
+    }
+
+    fn add_stats(&mut self, s: &OdeSolverStatistics, c: &Counters) {
+        self.stats.steps += s.number_of_steps;
+        self.stats.rejected_steps += s.number_of_error_test_failures;
+        self.stats.factorisations += s.number_of_linear_solver_setups;
+        self.stats.newton_iterations += s.number_of_nonlinear_solver_iterations;
+        self.stats.rhs_evaluations += c.rhs.get();
+        self.stats.jacobian_evaluations += c.jacobian.get();
+    }
+
+    /// Steps the solver to `stop`, watching the guards after every step.
+    fn step_loop<'a, Eqn, S>(
+        &mut self,
+        solver: &mut S,
+        mode: &CompiledMode,
+        d: &[u32],
+        t0: f64,
+        stop: f64,
+    ) -> Result<PhaseEnd, (StepFailure, f64)>
+    where
+        Eqn: OdeEquations<T = f64> + 'a,
+        S: OdeSolverMethod<'a, Eqn>,
+    {
+        let n = mode.n_states();
+        let mut buf = Eqn::V::zeros(n, solver.state().y.context().clone());
+        let mut x = vec![0.0; n];
+        let mut chunk_stop = self.chunk_end(t0, stop);
+        solver
+            .set_stop_time(chunk_stop)
+            .map_err(|e| (StepFailure::Solver(e), t0))?;
+        let n_leaves = mode.leaves.n_outputs();
+        let mut leaves = vec![0.0; n_leaves];
+        copy_out(solver.state().y, &mut x);
+        leaf_values(mode, t0, &x, self.p, d, &mut leaves)
+            .map_err(|e| (StepFailure::Eval(e), t0))?;
+        let mut rates = vec![0.0; n_leaves];
+        leaf_rates(mode, t0, &x, self.p, d, &mut rates).map_err(|e| (StepFailure::Eval(e), t0))?;
+        let (mut reference, immediate) = references(mode, t0, &leaves, &rates);
+        if !immediate.is_empty() && self.allow_immediate {
+            return Ok(PhaseEnd::Crossing {
+                t: t0,
+                x,
+                crossed: immediate,
+                immediate: true,
+            });
+        }
+        let mut t_prev = t0;
+        loop {
+            let reason = solver
+                .step()
+                .map_err(|e| (StepFailure::Solver(e), solver.state().t))?;
+            let t = solver.state().t;
+            copy_out(solver.state().y, &mut x);
+            leaf_values(mode, t, &x, self.p, d, &mut leaves)
+                .map_err(|e| (StepFailure::Eval(e), t))?;
+            let crossing: Vec<usize> = (0..mode.guards.len())
+                .filter(|&k| {
+                    crosses(
+                        mode.guards[k].direction,
+                        reference[k],
+                        leaves[mode.guards[k].leaf],
+                    )
+                })
+                .collect();
+            if !crossing.is_empty() {
+                let mut g =
+                    |s: f64, leaves: &mut [f64], xb: &mut [f64]| -> Result<(), DiffsolError> {
+                        solver.interpolate_inplace(s, &mut buf)?;
+                        copy_out(&buf, xb);
+                        leaf_values(mode, s, xb, self.p, d, leaves)
+                            .map_err(|_| DiffsolError::Other("cannot evaluate the guards".into()))
+                    };
+                // Locate each crossing; the earliest one is the event.
+                let mut earliest = t;
+                for &k in &crossing {
+                    let guard = &mode.guards[k];
+                    let tr = locate(
+                        &mut g,
+                        guard.leaf,
+                        guard.direction,
+                        t_prev,
+                        t,
+                        &mut leaves.clone(),
+                        &mut x.clone(),
+                    )
+                    .map_err(|e| (StepFailure::Solver(e), t))?
+                    .ok_or((StepFailure::Unresolved(guard.transition), t_prev))?;
+                    earliest = earliest.min(tr);
+                }
+                g(earliest, &mut leaves, &mut x).map_err(|e| (StepFailure::Solver(e), earliest))?;
+                let crossed: Vec<usize> = (0..mode.guards.len())
+                    .filter(|&k| {
+                        crosses(
+                            mode.guards[k].direction,
+                            reference[k],
+                            leaves[mode.guards[k].leaf],
+                        )
+                    })
+                    .map(|k| mode.guards[k].leaf)
+                    .collect();
+                self.emit_until(solver, &mut buf, mode, d, earliest, true)
+                    .map_err(|e| (e, earliest))?;
+                return Ok(PhaseEnd::Crossing {
+                    t: earliest,
+                    x,
+                    crossed,
+                    immediate: false,
+                });
+            }
+            for (k, g) in mode.guards.iter().enumerate() {
+                let v = leaves[g.leaf];
+                if v != 0.0 {
+                    reference[k] = sign(v);
+                }
+            }
+            let strict = matches!(reason, OdeSolverStopReason::TstopReached)
+                && t >= stop
+                && t < self.opts.stop;
+            self.emit_until(solver, &mut buf, mode, d, t, strict)
+                .map_err(|e| (e, t))?;
+            t_prev = t;
+            if let OdeSolverStopReason::TstopReached = reason {
+                if t >= stop {
+                    return Ok(PhaseEnd::Reached { t: stop, x });
+                }
+                chunk_stop = self.chunk_end(t, stop);
+                solver
+                    .set_stop_time(chunk_stop)
+                    .map_err(|e| (StepFailure::Solver(e), t))?;
+            }
+        }
+    }
+
+    /// The next stop time: `stop`, or one `max_step` ahead if that is sooner.
+    fn chunk_end(&self, t: f64, stop: f64) -> f64 {
+        match self.opts.max_step {
+            Some(h) if t + h < stop => t + h,
+            _ => stop,
+        }
+    }
+
+    /// Writes the grid samples up to `t` (before `t` if `strict`) from the dense output.
+    fn emit_until<'a, Eqn, S>(
+        &mut self,
+        solver: &S,
+        buf: &mut Eqn::V,
+        mode: &CompiledMode,
+        d: &[u32],
+        t: f64,
+        strict: bool,
+    ) -> Result<(), StepFailure>
+    where
+        Eqn: OdeEquations<T = f64> + 'a,
+        S: OdeSolverMethod<'a, Eqn>,
+    {
+        let mut x = vec![0.0; mode.n_states()];
+        let mut ws = None;
+        while let Some(g) = self.rec.due(t, strict) {
+            solver
+                .interpolate_inplace(g, buf)
+                .map_err(StepFailure::Solver)?;
+            copy_out(buf, &mut x);
+            let snap = evaluate(mode, g, &x, self.p, d, &mut ws, self.n_vars)
+                .map_err(StepFailure::Eval)?;
+            self.rec.push(g, &snap.full);
+            self.rec.next += 1;
+        }
+        Ok(())
+    }
+
+    /// A phase of a mode without states: every variable is a function of time. Samples the
+    /// grid and watches the guards between samples.
+    fn algebraic_phase(
+        &mut self,
+        mode: &CompiledMode,
+        d: &[u32],
+        t0: f64,
+        stop: f64,
+    ) -> Result<PhaseEnd, SimError> {
+        let mut leaves = vec![0.0; mode.leaves.n_outputs()];
+        let eval_leaves = |s: f64, leaves: &mut [f64]| leaf_values(mode, s, &[], self.p, d, leaves);
+        eval_leaves(t0, &mut leaves).map_err(|e| self.eval_error(mode, t0, e))?;
+        let mut rates = vec![0.0; leaves.len()];
+        leaf_rates(mode, t0, &[], self.p, d, &mut rates)
+            .map_err(|e| self.eval_error(mode, t0, e))?;
+        let (mut reference, _) = references(mode, t0, &leaves, &rates);
+        let h = self
+            .opts
+            .max_step
+            .unwrap_or((stop - t0) / 100.0)
+            .min(stop - t0);
+        let mut t_prev = t0;
+        while t_prev < stop {
+            let t = (t_prev + h).min(stop);
+            eval_leaves(t, &mut leaves).map_err(|e| self.eval_error(mode, t, e))?;
+            let crossing: Vec<usize> = (0..mode.guards.len())
+                .filter(|&k| {
+                    crosses(
+                        mode.guards[k].direction,
+                        reference[k],
+                        leaves[mode.guards[k].leaf],
+                    )
+                })
+                .collect();
+            if !crossing.is_empty() {
+                let mut g =
+                    |s: f64, leaves: &mut [f64], _x: &mut [f64]| -> Result<(), DiffsolError> {
+                        eval_leaves(s, leaves)
+                            .map_err(|_| DiffsolError::Other("cannot evaluate the guards".into()))
+                    };
+                let mut earliest = t;
+                for &k in &crossing {
+                    let guard = &mode.guards[k];
+                    let tr = locate(
+                        &mut g,
+                        guard.leaf,
+                        guard.direction,
+                        t_prev,
+                        t,
+                        &mut leaves.clone(),
+                        &mut [],
+                    )
+                    .map_err(|e| self.eval_failure(mode, t, e))?
+                    .ok_or_else(|| self.unresolved(guard.transition, t_prev))?;
+                    earliest = earliest.min(tr);
+                }
+                eval_leaves(earliest, &mut leaves)
+                    .map_err(|e| self.eval_error(mode, earliest, e))?;
+                let crossed = (0..mode.guards.len())
+                    .filter(|&k| {
+                        crosses(
+                            mode.guards[k].direction,
+                            reference[k],
+                            leaves[mode.guards[k].leaf],
+                        )
+                    })
+                    .map(|k| mode.guards[k].leaf)
+                    .collect();
+                self.emit_algebraic(mode, d, earliest, true)?;
+                return Ok(PhaseEnd::Crossing {
+                    t: earliest,
+                    x: Vec::new(),
+                    crossed,
+                    immediate: false,
+                });
+            }
+            for (k, g) in mode.guards.iter().enumerate() {
+                if leaves[g.leaf] != 0.0 {
+                    reference[k] = sign(leaves[g.leaf]);
+                }
+            }
+            let strict = t >= stop && t < self.opts.stop;
+            self.emit_algebraic(mode, d, t, strict)?;
+            t_prev = t;
+        }
+        Ok(PhaseEnd::Reached {
+            t: stop,
+            x: Vec::new(),
+        })
+    }
+
+    fn emit_algebraic(
+        &mut self,
+        mode: &CompiledMode,
+        d: &[u32],
+        t: f64,
+        strict: bool,
+    ) -> Result<(), SimError> {
+        let mut ws = None;
+        while let Some(g) = self.rec.due(t, strict) {
+            let snap = evaluate(mode, g, &[], self.p, d, &mut ws, self.n_vars)
+                .map_err(|e| self.eval_error(mode, g, e))?;
+            self.rec.push(g, &snap.full);
+            self.rec.next += 1;
+        }
+        Ok(())
+    }
+}
+
+/// Why a step loop stopped early.
+enum StepFailure {
+    Solver(DiffsolError),
+    Eval(EvalError),
+    /// A guard of this transition returned to zero too fast to be resolved.
+    Unresolved(usize),
+}
+
+fn sign(v: f64) -> f64 {
+    if v > 0.0 {
+        1.0
+    } else if v < 0.0 {
+        -1.0
+    } else {
+        0.0
+    }
+}
+
+/// The sign each guard is taken to have at the start of a phase, and the guards that sit on
+/// zero heading across (they cross at once). A guard on zero (within what its rate covers in
+/// 1e-12 of the time) takes the sign it is heading to, so it fires when it comes back.
+fn references(
+    mode: &CompiledMode,
+    t: f64,
+    leaves: &[f64],
+    rates: &[f64],
+) -> (Vec<f64>, Vec<usize>) {
+    let mut immediate = Vec::new();
+    let reference = mode
+        .guards
+        .iter()
+        .map(|g| {
+            let (v, r) = (leaves[g.leaf], rates[g.leaf]);
+            let on_zero = v == 0.0 || v.abs() <= r.abs() * 1e-12 * t.abs().max(1.0);
+            if !on_zero {
+                return sign(v);
+            }
+            let heading_across = match g.direction {
+                Direction::Rising => r > 0.0,
+                Direction::Falling => r < 0.0,
+            };
+            if heading_across {
+                immediate.push(g.leaf);
+            }
+            sign(r)
+        })
+        .collect();
+    (reference, immediate)
+}
+
+/// Whether a guard whose last non-zero sign was `reference` has crossed in `direction` to
+/// reach `value`.
+fn crosses(direction: Direction, reference: f64, value: f64) -> bool {
+    match direction {
+        Direction::Rising => reference < 0.0 && value > 0.0,
+        Direction::Falling => reference > 0.0 && value < 0.0,
+    }
+}
+
+/// Locates the crossing of leaf `leaf` in `(a, b)` by the Illinois method on the dense
+/// output; returns a time just after the crossing, within a few ulps of it, or `None` if the
+/// guard left zero and came back within the step too briefly to be resolved.
+/// Evaluates the guard leaves at a time (into the leaf buffer, using the state buffer).
+type Probe<'a> = dyn FnMut(f64, &mut [f64], &mut [f64]) -> Result<(), DiffsolError> + 'a;
+
+fn locate(
+    g: &mut Probe<'_>,
+    leaf: usize,
+    direction: Direction,
+    mut a: f64,
+    mut b: f64,
+    leaves: &mut [f64],
+    x: &mut [f64],
+) -> Result<Option<f64>, DiffsolError> {
+    let after = |v: f64| match direction {
+        Direction::Rising => v > 0.0,
+        Direction::Falling => v < 0.0,
+    };
+    g(b, leaves, x)?;
+    let mut fb = leaves[leaf];
+    g(a, leaves, x)?;
+    let mut fa = leaves[leaf];
+    if after(fa) || fa == 0.0 {
+        // The guard left zero heading back (taken from its rate): find where it was on the
+        // other side within the step, or the excursion is too short to resolve.
+        let before = (1..32)
+            .map(|k| a + (b - a) * k as f64 / 32.0)
+            .find_map(|c| match g(c, leaves, x) {
+                Ok(()) if !after(leaves[leaf]) && leaves[leaf] != 0.0 => {
+                    Some(Ok((c, leaves[leaf])))
+                }
+                Ok(()) => None,
+                Err(e) => Some(Err(e)),
+            });
+        match before {
+            Some(found) => (a, fa) = found?,
+            None => return Ok(None),
+        }
+    }
+    let tol = 4.0 * f64::EPSILON * b.abs().max(1e-6);
+    let mut side = 0;
+    for iteration in 0..200 {
+        if b - a <= tol {
+            break;
+        }
+        // Regula falsi with the Illinois weight halving; bisect every fourth step so that
+        // the bracket always shrinks.
+        let mut c = if iteration % 4 == 3 || fa == fb {
+            0.5 * (a + b)
+        } else {
+            (a * fb - b * fa) / (fb - fa)
+        };
+        if !(c > a && c < b) {
+            c = 0.5 * (a + b);
+        }
+        g(c, leaves, x)?;
+        let fc = leaves[leaf];
+        if after(fc) {
+            b = c;
+            fb = fc;
+            if side == -1 {
+                fa *= 0.5;
+            }
+            side = -1;
+        } else {
+            a = c;
+            fa = fc;
+            if side == 1 {
+                fb *= 0.5;
+            }
+            side = 1;
+        }
+    }
+    Ok(Some(b))
+}
+
+fn copy_out<V: Vector<T = f64>>(v: &V, out: &mut [f64]) {
+    for (i, o) in out.iter_mut().enumerate() {
+        *o = v.get_index(i);
+    }
+}

@@ -1,0 +1,287 @@
+//! What happens at an event instant: transitions, event iteration to a fixed point,
+//! re-initialisation, impulses and consistent algebraic values; and Zeno detection.
+
+use std::collections::VecDeque;
+
+use clutchwork_core::impulse::ImpulseReport;
+use clutchwork_core::mode::CompiledMode;
+use clutchwork_core::tape::{TapeArgs, TapeWorkspace};
+use clutchwork_core::HybridSystem;
+
+use crate::error::SimError;
+use crate::results::{EventKind, EventRecord, TransitionRecord};
+
+/// Values of every variable of a mode at one instant.
+pub(crate) struct Snapshot {
+    /// Every model variable, then the derivative of each state.
+    pub full: Vec<f64>,
+}
+
+/// Evaluates every variable of `mode` at `(t, x)`.
+pub(crate) fn evaluate(
+    mode: &CompiledMode,
+    t: f64,
+    x: &[f64],
+    p: &[f64],
+    d: &[u32],
+    ws: &mut Option<TapeWorkspace>,
+    n_vars: usize,
+) -> Result<Snapshot, clutchwork_core::tape::EvalError> {
+    let ws = ws.get_or_insert_with(|| mode.values.workspace());
+    let mut full = vec![0.0; n_vars + mode.n_states()];
+    mode.values.eval_into(
+        &TapeArgs {
+            t,
+            x,
+            dx: &[],
+            p,
+            d,
+        },
+        ws,
+        &mut full,
+    )?;
+    Ok(Snapshot { full })
+}
+
+/// The leaf values of `mode`'s transition conditions at `(t, x)`.
+pub(crate) fn leaf_values(
+    mode: &CompiledMode,
+    t: f64,
+    x: &[f64],
+    p: &[f64],
+    d: &[u32],
+    out: &mut [f64],
+) -> Result<(), clutchwork_core::tape::EvalError> {
+    let mut ws = mode.leaves.workspace();
+    mode.leaves.eval_into(
+        &TapeArgs {
+            t,
+            x,
+            dx: &[],
+            p,
+            d,
+        },
+        &mut ws,
+        out,
+    )
+}
+
+/// The time derivatives of `mode`'s condition leaves at `(t, x)`.
+pub(crate) fn leaf_rates(
+    mode: &CompiledMode,
+    t: f64,
+    x: &[f64],
+    p: &[f64],
+    d: &[u32],
+    out: &mut [f64],
+) -> Result<(), clutchwork_core::tape::EvalError> {
+    let mut ws = mode.leaf_rates.workspace();
+    mode.leaf_rates.eval_into(
+        &TapeArgs {
+            t,
+            x,
+            dx: &[],
+            p,
+            d,
+        },
+        &mut ws,
+        out,
+    )
+}
+
+/// Limits on the discrete part of a run.
+pub(crate) struct EventLimits {
+    pub max_iterations: usize,
+}
+
+fn model_error(time: f64, source: clutchwork_core::ModelError) -> SimError {
+    SimError::Model { time, source }
+}
+
+fn singular(
+    time: f64,
+    mode: &CompiledMode,
+    sys: &HybridSystem,
+    e: clutchwork_core::tape::EvalError,
+) -> SimError {
+    SimError::Integrator {
+        time,
+        mode: sys.model().describe_mode(&mode.flat.discretes),
+        message: "cannot evaluate the mode".into(),
+        detail: Some(e.to_string()),
+    }
+}
+
+/// Runs the event iteration at `t`: fires transitions until none fires, applying
+/// re-initialisations and impulses after each pass. `values` (every variable) and `d` are
+/// updated in place; `crossed(k)` tells whether leaf `k` of the mode in force before the
+/// event crossed its guard. Returns the event's record.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn event_iteration(
+    sys: &HybridSystem,
+    t: f64,
+    p: &[f64],
+    d: &mut [u32],
+    values: &mut [f64],
+    crossed: &dyn Fn(usize) -> bool,
+    kind: EventKind,
+    causes: Vec<String>,
+    limits: &EventLimits,
+) -> Result<EventRecord, SimError> {
+    let n_vars = sys.model().vars().len();
+    let mut record = EventRecord {
+        time: t,
+        kind,
+        causes,
+        transitions: Vec::new(),
+        impulses: Vec::new(),
+        energy_lost: 0.0,
+    };
+    let mut mode = sys.mode(d).map_err(|e| model_error(t, e))?;
+    // At the start the values are raw start values: make them consistent with the mode first.
+    if record.kind == EventKind::Initial {
+        let report = sys
+            .impulse(t, p, d, values)
+            .map_err(|e| model_error(t, e))?;
+        add_impulse(sys, &mut record, &report);
+        consistent(sys, &mode, t, p, d, values, n_vars)?;
+    }
+    let mut leaves = vec![0.0; mode.leaves.n_outputs()];
+    let mut pass = 0;
+    loop {
+        let x = gather(&mode, values);
+        leaf_values(&mode, t, &x, p, d, &mut leaves).map_err(|e| singular(t, &mode, sys, e))?;
+        let first = pass == 0;
+        let firings = sys.firings(&mode, d, &leaves, &|k| first && crossed(k), first);
+        if firings.is_empty() {
+            break;
+        }
+        pass += 1;
+        if pass > limits.max_iterations {
+            let mut components: Vec<String> = firings
+                .iter()
+                .map(|f| sys.transition_owner(f.transition))
+                .collect();
+            components.dedup();
+            return Err(SimError::EventIteration {
+                time: t,
+                passes: pass - 1,
+                components,
+            });
+        }
+        for f in &firings {
+            let info = &sys.model().discretes()[f.discrete.index()];
+            record.transitions.push(TransitionRecord {
+                component: sys.transition_owner(f.transition),
+                transition: sys.model().transitions()[f.transition].1.label.clone(),
+                from: info.value_name(f.from),
+                to: info.value_name(f.to),
+            });
+            d[f.discrete.index()] = f.to;
+        }
+        for f in &firings {
+            sys.reinit(f.transition, t, p, d, values)
+                .map_err(|e| model_error(t, e))?;
+        }
+        mode = sys.mode(d).map_err(|e| model_error(t, e))?;
+        let report = sys
+            .impulse(t, p, d, values)
+            .map_err(|e| model_error(t, e))?;
+        add_impulse(sys, &mut record, &report);
+        consistent(sys, &mode, t, p, d, values, n_vars)?;
+        leaves.resize(mode.leaves.n_outputs(), 0.0);
+    }
+    Ok(record)
+}
+
+/// Picks the mode's states out of every variable's value.
+pub(crate) fn gather(mode: &CompiledMode, values: &[f64]) -> Vec<f64> {
+    let mut x = vec![0.0; mode.n_states()];
+    mode.gather(values, &mut x);
+    x
+}
+
+/// Recomputes every variable from the states, in `mode`.
+fn consistent(
+    sys: &HybridSystem,
+    mode: &CompiledMode,
+    t: f64,
+    p: &[f64],
+    d: &[u32],
+    values: &mut [f64],
+    n_vars: usize,
+) -> Result<(), SimError> {
+    let x = gather(mode, values);
+    let snap =
+        evaluate(mode, t, &x, p, d, &mut None, n_vars).map_err(|e| singular(t, mode, sys, e))?;
+    values.copy_from_slice(&snap.full[..n_vars]);
+    Ok(())
+}
+
+fn add_impulse(sys: &HybridSystem, record: &mut EventRecord, report: &ImpulseReport) {
+    for (v, value) in &report.impulses {
+        let name = &sys.model().vars()[v.index()].path;
+        match record.impulses.iter_mut().find(|(n, _)| n == name) {
+            Some((_, acc)) => *acc += value,
+            None => record.impulses.push((name.clone(), *value)),
+        }
+    }
+    let lost = report.energy_lost();
+    // Round-off of an impulse that changed nothing is not a loss worth reporting.
+    if lost.abs() > 1e-12 * report.energy_before.abs().max(1e-300) {
+        record.energy_lost += lost;
+    }
+}
+
+/// Counts recent events to detect chattering and accumulation points.
+pub(crate) struct ZenoGuard {
+    window: f64,
+    limit: usize,
+    recent: VecDeque<(f64, Vec<String>)>,
+}
+
+impl ZenoGuard {
+    pub fn new(limit: usize, window: f64) -> ZenoGuard {
+        ZenoGuard {
+            window,
+            limit,
+            recent: VecDeque::new(),
+        }
+    }
+
+    /// Records an event; an error if too many fell within the window.
+    pub fn record(&mut self, event: &EventRecord) -> Result<(), SimError> {
+        if event.transitions.is_empty() && event.kind != EventKind::State {
+            return Ok(());
+        }
+        let components: Vec<String> = event
+            .transitions
+            .iter()
+            .map(|t| t.component.clone())
+            .collect();
+        self.recent.push_back((event.time, components));
+        while let Some((t0, _)) = self.recent.front() {
+            if event.time - t0 > self.window {
+                self.recent.pop_front();
+            } else {
+                break;
+            }
+        }
+        if self.recent.len() > self.limit {
+            let mut components: Vec<String> = self
+                .recent
+                .iter()
+                .flat_map(|(_, c)| c.iter().cloned())
+                .collect();
+            components.sort();
+            components.dedup();
+            return Err(SimError::Zeno {
+                time: event.time,
+                count: self.recent.len(),
+                window: self.window,
+                components,
+            });
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,139 @@
+//! Simulation results: sampled variables (event instants as two rows, as in Modelica result
+//! files), the event log and solver statistics; serialisable, with a CSV writer.
+
+use std::io::{self, Write};
+
+use serde::{Deserialize, Serialize};
+
+/// What caused an event.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum EventKind {
+    /// Consistent initialisation at the start.
+    Initial,
+    /// A scheduled time (an input breakpoint).
+    Time,
+    /// A zero crossing.
+    State,
+}
+
+/// One mode change at an event.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TransitionRecord {
+    /// The component.
+    pub component: String,
+    /// The transition's label.
+    pub transition: String,
+    /// The mode left.
+    pub from: String,
+    /// The mode entered.
+    pub to: String,
+}
+
+/// One event.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct EventRecord {
+    /// When.
+    pub time: f64,
+    /// Why.
+    pub kind: EventKind,
+    /// The guards that crossed (component: transition), for state events.
+    pub causes: Vec<String>,
+    /// The mode changes, in order (over all event-iteration passes).
+    pub transitions: Vec<TransitionRecord>,
+    /// Impulses carried by through variables: (variable, impulse).
+    pub impulses: Vec<(String, f64)>,
+    /// Stored energy dissipated by the impulses (J).
+    pub energy_lost: f64,
+}
+
+/// Integrator statistics of a run.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Stats {
+    /// Accepted steps.
+    pub steps: usize,
+    /// Rejected steps (error-test failures).
+    pub rejected_steps: usize,
+    /// Right-hand-side evaluations.
+    pub rhs_evaluations: usize,
+    /// Jacobian evaluations.
+    pub jacobian_evaluations: usize,
+    /// LU factorisations.
+    pub factorisations: usize,
+    /// Newton iterations.
+    pub newton_iterations: usize,
+    /// Time events.
+    pub time_events: usize,
+    /// State events.
+    pub state_events: usize,
+    /// Integrator (re)starts.
+    pub restarts: usize,
+}
+
+/// The result of a simulation.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct SimResult {
+    /// Recorded variable names.
+    pub variables: Vec<String>,
+    /// Sample times; an event instant appears twice (before, after).
+    pub time: Vec<f64>,
+    /// One column per variable, aligned with `time`.
+    pub columns: Vec<Vec<f64>>,
+    /// Every event, in order.
+    pub events: Vec<EventRecord>,
+    /// Integrator statistics.
+    pub stats: Stats,
+}
+
+impl SimResult {
+    /// The samples of a variable.
+    pub fn column(&self, name: &str) -> Option<&[f64]> {
+        self.variables
+            .iter()
+            .position(|v| v == name)
+            .map(|i| self.columns[i].as_slice())
+    }
+
+    /// The value of a variable at `t`, linearly interpolated between samples (the value after
+    /// the event at an event instant).
+    pub fn value_at(&self, name: &str, t: f64) -> Option<f64> {
+        let col = self.column(name)?;
+        let k = self.time.partition_point(|&s| s <= t);
+        if k == 0 {
+            return col.first().copied();
+        }
+        if k >= self.time.len() {
+            return col.last().copied();
+        }
+        let (t0, t1) = (self.time[k - 1], self.time[k]);
+        let (y0, y1) = (col[k - 1], col[k]);
+        Some(if t1 == t0 {
+            y1
+        } else {
+            y0 + (y1 - y0) * (t - t0) / (t1 - t0)
+        })
+    }
+
+    /// The events whose transitions include `component`.
+    pub fn events_of<'a>(&'a self, component: &'a str) -> impl Iterator<Item = &'a EventRecord> {
+        self.events
+            .iter()
+            .filter(move |e| e.transitions.iter().any(|t| t.component == component))
+    }
+
+    /// Writes the samples as CSV: a header of quoted names, `time` first.
+    pub fn write_csv(&self, out: &mut impl Write) -> io::Result<()> {
+        write!(out, "\"time\"")?;
+        for v in &self.variables {
+            write!(out, ",\"{v}\"")?;
+        }
+        writeln!(out)?;
+        for (k, t) in self.time.iter().enumerate() {
+            write!(out, "{t}")?;
+            for c in &self.columns {
+                write!(out, ",{}", c[k])?;
+            }
+            writeln!(out)?;
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,354 @@
+//! The hybrid engine against closed-form results: a DC motor breaking away from static
+//! friction (the paper's eq. 26), a bouncing ball, simultaneous guards, lock-up momentum.
+
+use clutchwork_core::model::Check;
+use clutchwork_core::{
+    der, Component, Condition, Domain, Expr, HybridSystem, Model, ModelError, Scope,
+};
+use clutchwork_solvers::{simulate, EventKind, Method, OutputGrid, SimError, SimOptions};
+
+/// A DC motor on a shaft held by static friction: L di/dt = u − R i − K w,
+/// J dw/dt = K i − T_k while sliding; w = 0 while stuck (|K i| ≤ T_s).
+struct StictionMotor {
+    u: f64,
+    r: f64,
+    l: f64,
+    k: f64,
+    j: f64,
+    t_static: f64,
+    t_kinetic: f64,
+}
+
+impl Component for StictionMotor {
+    fn type_name(&self) -> &'static str {
+        "StictionMotor"
+    }
+    fn build(&self, s: &mut Scope) -> Result<(), ModelError> {
+        let (u, r, l, k, j) = (self.u, self.r, self.l, self.k, self.j);
+        let ts = s.param("T_s", self.t_static, "N.m", Check::NonNegative)?;
+        let tk = s.param("T_k", self.t_kinetic, "N.m", Check::NonNegative)?;
+        let i = s.var("i", "A")?;
+        let w = s.var("w", "rad/s")?;
+        let tf = s.var("tau_friction", "N.m")?;
+        let mode = s.modes("mode", &["stuck", "sliding"], 0)?;
+        s.eq(l * der(&i), u - r * &i - k * &w)?;
+        s.eq(j * der(&w), k * &i - &tf)?;
+        s.constraint_in(mode.is(&[0]), w.clone())?;
+        s.eq_in(mode.is(&[1]), &tf, &tk)?;
+        s.transition(mode, &[0], 1, Condition::gt(k * &i - &ts), "breakaway")?;
+        s.energy(0.5 * j * &w * &w + 0.5 * l * &i * &i);
+        Ok(())
+    }
+}
+
+#[test]
+fn stiction_breakaway_time_matches_eq_26() {
+    let m = StictionMotor {
+        u: 6.0,
+        r: 0.05,
+        l: 1e-3,
+        k: 1.0115,
+        j: 90.5,
+        t_static: 88.3,
+        t_kinetic: 29.4,
+    };
+    let tau_a = m.l / m.r;
+    // The paper's eq. (26) with the logarithm's sign corrected: t_d = −τ_a ln(1 − T_s R/(u K)).
+    let t_d = -tau_a * (1.0 - m.t_static * m.r / (m.u * m.k)).ln();
+    let mut model = Model::new("stiction");
+    model.add("drive", m).unwrap();
+    let sys = HybridSystem::new(model).unwrap();
+    let opts = SimOptions::until(0.2).tolerances(1e-12, 1e-12).every(0.01);
+    let res = simulate(&sys, &opts).unwrap();
+    let breakaway: Vec<_> = res
+        .events
+        .iter()
+        .filter(|e| e.kind == EventKind::State)
+        .collect();
+    assert_eq!(breakaway.len(), 1, "{:#?}", res.events);
+    let t = breakaway[0].time;
+    assert!(
+        ((t - t_d) / t_d).abs() < 1e-8,
+        "breakaway at {t}, eq. (26) gives {t_d}"
+    );
+    assert_eq!(breakaway[0].transitions[0].to, "sliding");
+    // Held still until then.
+    let w = res.column("drive.w").unwrap();
+    for (k, &tk) in res.time.iter().enumerate() {
+        if tk < t {
+            assert_eq!(w[k], 0.0);
+        }
+    }
+    assert!(*w.last().unwrap() > 0.0);
+}
+
+/// A ball: der(h) = v, der(v) = −g; at impact (h falls through 0) v ← −e·v, or it comes to
+/// rest (v = 0 on the floor) when the rebound speed would be below `v_rest`.
+struct Ball {
+    h0: f64,
+    e: f64,
+    v_rest: f64,
+}
+
+impl Component for Ball {
+    fn type_name(&self) -> &'static str {
+        "Ball"
+    }
+    fn build(&self, s: &mut Scope) -> Result<(), ModelError> {
+        let g = 9.81;
+        let h = s.var_start("h", "m", self.h0)?;
+        let v = s.var("v", "m/s")?;
+        let f = s.var("f_floor", "N")?;
+        let mode = s.modes("mode", &["flying", "resting"], 0)?;
+        s.eq(der(&h), &v)?;
+        s.eq(der(&v), &f - g)?;
+        s.eq_in(mode.is(&[0]), &f, 0.0)?;
+        s.constraint_in(mode.is(&[1]), v.clone())?;
+        // Declared first, so it wins when both could fire.
+        s.transition(
+            mode,
+            &[0],
+            1,
+            Condition::falls(h.clone()).and(Condition::le(-self.e * &v - self.v_rest)),
+            "comes to rest",
+        )?;
+        s.transition_with_reinit(
+            mode,
+            &[0],
+            0,
+            Condition::falls(h.clone()),
+            vec![(v.clone(), -self.e * &v)],
+            "bounce",
+        )?;
+        Ok(())
+    }
+}
+
+fn ball(e: f64, v_rest: f64) -> HybridSystem {
+    let mut m = Model::new("ball");
+    m.add("ball", Ball { h0: 1.0, e, v_rest }).unwrap();
+    HybridSystem::new(m).unwrap()
+}
+
+#[test]
+fn bouncing_ball_impacts_match_the_closed_form() {
+    let (g, e, h0) = (9.81f64, 0.8f64, 1.0f64);
+    let sys = ball(e, 0.0);
+    for method in [Method::Bdf, Method::Esdirk34] {
+        let opts = SimOptions::until(3.7)
+            .tolerances(1e-12, 1e-12)
+            .method(method);
+        let res = simulate(&sys, &opts).unwrap();
+        let impacts: Vec<_> = res
+            .events
+            .iter()
+            .filter(|e| e.kind == EventKind::State)
+            .collect();
+        assert!(impacts.len() >= 10, "{method:?}: {} impacts", impacts.len());
+        let t1 = (2.0 * h0 / g).sqrt();
+        let v1 = g * t1;
+        for (n, ev) in impacts.iter().take(10).enumerate() {
+            // t_n = t1 (1 + 2 e (1 − e^(n−1)) / (1 − e)); impact speed v1 e^(n−1).
+            let n = n as i32;
+            let t_exact = t1 * (1.0 + 2.0 * e * (1.0 - e.powi(n)) / (1.0 - e));
+            assert!(
+                ((ev.time - t_exact) / t_exact).abs() < 1e-9,
+                "{method:?} impact {n}: {} vs {t_exact}",
+                ev.time
+            );
+            let k = res.time.iter().position(|&t| t == ev.time).unwrap();
+            let v_before = res.column("ball.v").unwrap()[k];
+            let v_exact = -v1 * e.powi(n);
+            assert!(
+                ((v_before - v_exact) / v_exact).abs() < 1e-9,
+                "{v_before} vs {v_exact}"
+            );
+            let v_after = res.column("ball.v").unwrap()[k + 1];
+            assert!(((v_after + e * v_before) / v_before).abs() < 1e-14);
+        }
+    }
+}
+
+#[test]
+fn bouncing_ball_accumulation_is_detected_and_named() {
+    let (g, e, h0) = (9.81f64, 0.8f64, 1.0f64);
+    let t_inf = (2.0 * h0 / g).sqrt() * (1.0 + e) / (1.0 - e);
+    let sys = ball(e, 0.0);
+    let err = simulate(&sys, &SimOptions::until(10.0).tolerances(1e-10, 1e-12)).unwrap_err();
+    // Either the event count in a short window or a guard that returns to zero within one
+    // step ends the run, at the accumulation point, naming the ball.
+    let time = match &err {
+        SimError::Zeno {
+            time, components, ..
+        } => {
+            assert_eq!(components, &vec!["ball".to_string()]);
+            *time
+        }
+        SimError::Unresolved { time, transition } => {
+            assert!(transition.starts_with("ball: "), "{err}");
+            *time
+        }
+        other => panic!("expected the accumulation to be detected, got {other}"),
+    };
+    assert!(
+        (time - t_inf).abs() < 1e-6 * t_inf,
+        "{err} (t_inf = {t_inf})"
+    );
+}
+
+#[test]
+fn bouncing_ball_comes_to_rest_by_its_transition() {
+    let (g, e, h0) = (9.81f64, 0.8f64, 1.0f64);
+    let t_inf = (2.0 * h0 / g).sqrt() * (1.0 + e) / (1.0 - e);
+    let sys = ball(e, 1e-3);
+    let res = simulate(&sys, &SimOptions::until(6.0).tolerances(1e-10, 1e-12)).unwrap();
+    let rest = res
+        .events
+        .iter()
+        .find(|ev| ev.transitions.iter().any(|t| t.to == "resting"))
+        .expect("the ball comes to rest");
+    assert!(
+        rest.time < t_inf && rest.time > 0.99 * t_inf,
+        "{}",
+        rest.time
+    );
+    assert_eq!(*res.column("ball.v").unwrap().last().unwrap(), 0.0);
+    let h_end = *res.column("ball.h").unwrap().last().unwrap();
+    assert!(h_end.abs() < 1e-6, "{h_end}");
+    // Resting: the floor carries the weight.
+    assert!((res.column("ball.f_floor").unwrap().last().unwrap() - g).abs() < 1e-12);
+}
+
+/// Two counters of time that cross their thresholds at the same instant, and one that
+/// starts exactly at its threshold.
+struct Clocks;
+
+impl Component for Clocks {
+    fn type_name(&self) -> &'static str {
+        "Clocks"
+    }
+    fn build(&self, s: &mut Scope) -> Result<(), ModelError> {
+        let a = s.var("a", "1")?;
+        let b = s.var_start("b", "1", 2.0)?;
+        let c = s.var("c", "1")?;
+        let ma = s.modes("ma", &["below", "above"], 0)?;
+        let mb = s.modes("mb", &["below", "above"], 0)?;
+        let mc = s.modes("mc", &["start", "left", "back"], 0)?;
+        s.eq(der(&a), 1.0)?;
+        s.eq(der(&b), 2.0)?;
+        // c starts at 0 (its guard is zero at the start), rises, then falls back through 0.
+        s.eq(der(&c), 1.0 - Expr::time())?;
+        s.transition(ma, &[0], 1, Condition::rises(&a - 0.75), "a up")?;
+        s.transition(mb, &[0], 1, Condition::rises(&b - 3.5), "b up")?;
+        s.transition(mc, &[0], 2, Condition::falls(c.clone()), "c back")?;
+        Ok(())
+    }
+}
+
+#[test]
+fn simultaneous_guards_fire_in_one_event_and_a_zero_start_still_fires() {
+    let mut m = Model::new("clocks");
+    m.add("clocks", Clocks).unwrap();
+    let sys = HybridSystem::new(m).unwrap();
+    let res = simulate(&sys, &SimOptions::until(3.0).tolerances(1e-10, 1e-12)).unwrap();
+    let states: Vec<_> = res
+        .events
+        .iter()
+        .filter(|e| e.kind == EventKind::State)
+        .collect();
+    assert_eq!(states.len(), 2, "{states:#?}");
+    // a = t and b = 2 + 2t cross 0.75 and 3.5 both at t = 0.75: one event, both handled,
+    // in declaration order.
+    assert!((states[0].time - 0.75).abs() < 1e-9);
+    let names: Vec<&str> = states[0]
+        .transitions
+        .iter()
+        .map(|t| t.transition.as_str())
+        .collect();
+    assert_eq!(names, ["a up", "b up"]);
+    // c = t − t²/2 is zero at the start and falls back through zero at t = 2.
+    assert!((states[1].time - 2.0).abs() < 1e-9, "{}", states[1].time);
+    assert_eq!(states[1].transitions[0].transition, "c back");
+}
+
+/// An inertia with a clutch to a second inertia that locks at `t_lock`.
+struct Inertia(f64, f64);
+
+impl Component for Inertia {
+    fn type_name(&self) -> &'static str {
+        "Inertia"
+    }
+    fn build(&self, s: &mut Scope) -> Result<(), ModelError> {
+        let w = s.var_start("w", "rad/s", self.1)?;
+        let a = s.port_on("flange_a", Domain::Rotational, &w)?;
+        let b = s.port_on("flange_b", Domain::Rotational, &w)?;
+        s.eq(self.0 * der(&w), a.tau() + b.tau())?;
+        s.energy(0.5 * self.0 * &w * &w);
+        Ok(())
+    }
+}
+
+struct LockingClutch(f64);
+
+impl Component for LockingClutch {
+    fn type_name(&self) -> &'static str {
+        "LockingClutch"
+    }
+    fn build(&self, s: &mut Scope) -> Result<(), ModelError> {
+        let a = s.flange("flange_a")?;
+        let b = s.flange("flange_b")?;
+        let mode = s.modes("mode", &["open", "locked"], 0)?;
+        s.eq(a.tau() + b.tau(), 0.0)?;
+        s.eq_in(mode.is(&[0]), b.tau().clone(), 0.0)?;
+        s.constraint_in(mode.is(&[1]), b.w() - a.w())?;
+        let cmd = s.time_table("command", vec![self.0, self.0], vec![0.0, 1.0])?;
+        s.transition(mode, &[0], 1, Condition::gt(cmd - 0.5), "lock")?;
+        Ok(())
+    }
+}
+
+#[test]
+fn lock_up_conserves_momentum_and_logs_the_energy_lost() {
+    let (je, jv, w0) = (0.5, 90.0, 3.0);
+    let mut m = Model::new("lockup");
+    m.add("motor", Inertia(je, w0)).unwrap();
+    m.add("clutch", LockingClutch(1.0)).unwrap();
+    m.add("wheel", Inertia(jv, 0.0)).unwrap();
+    m.connect("motor.flange_b", "clutch.flange_a").unwrap();
+    m.connect("clutch.flange_b", "wheel.flange_a").unwrap();
+    let sys = HybridSystem::new(m).unwrap();
+    let res = simulate(&sys, &SimOptions::until(2.0).every(0.1)).unwrap();
+    let lock = res
+        .events
+        .iter()
+        .find(|e| e.kind == EventKind::Time)
+        .unwrap();
+    assert_eq!(lock.time, 1.0);
+    let lost = 0.5 * je * jv / (je + jv) * w0 * w0;
+    assert!(((lock.energy_lost - lost) / lost).abs() < 1e-12, "{lock:?}");
+    let w1 = je * w0 / (je + jv);
+    let after = res.value_at("wheel.w", 1.5).unwrap();
+    let momentum = je * res.value_at("motor.w", 1.5).unwrap() + jv * after;
+    assert!(((momentum - je * w0) / (je * w0)).abs() < 1e-12);
+    assert!(((after - w1) / w1).abs() < 1e-12);
+    // Two rows at the event: before and after.
+    let rows: Vec<usize> = (0..res.time.len())
+        .filter(|&k| res.time[k] == 1.0)
+        .collect();
+    assert_eq!(rows.len(), 2);
+    assert_eq!(res.column("wheel.w").unwrap()[rows[0]], 0.0);
+}
+
+#[test]
+fn options_are_checked() {
+    let sys = ball(0.8, 0.0);
+    let mut o = SimOptions::until(1.0);
+    o.rtol = -1.0;
+    assert!(matches!(simulate(&sys, &o), Err(SimError::Options(_))));
+    let mut o = SimOptions::until(1.0);
+    o.output = OutputGrid::Interval(0.0);
+    assert!(matches!(simulate(&sys, &o), Err(SimError::Options(_))));
+    let o = SimOptions::until(1.0).record(&["ball.hh"]);
+    let e = simulate(&sys, &o).unwrap_err().to_string();
+    assert!(e.contains("did you mean 'ball.h'"), "{e}");
+}
