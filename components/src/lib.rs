@@ -1,1 +1,9 @@
-//! The clutchwork component library.
+//! clutchwork-components: the acausal component library.
+//!
+//! Every component is a plain struct of its parameters implementing
+//! [`clutchwork_core::Component`]; its doc comment states its equations, sign conventions,
+//! modes and guards. Parameters are checked when the component is added to a model, and a
+//! bad value is reported with the component's path and the parameter's name.
+
+pub mod rotational;
+pub mod signals;

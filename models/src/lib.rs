@@ -1,1 +1,4 @@
-//! The paper models.
+//! clutchwork-models: the paper's vehicle and test rig, their scenarios, strategies and
+//! figures, and the reference examples of other tools.
+
+pub mod reference;

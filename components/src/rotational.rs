@@ -1,0 +1,177 @@
+//! Rotational mechanics: inertias, supports, sources and sensors.
+//!
+//! Sign conventions as in the Modelica Standard Library: a flange's torque is the torque
+//! acting on the component at that flange (positive into it); connecting flanges makes their
+//! speeds equal and their torques sum to zero.
+
+use clutchwork_core::model::Check;
+use clutchwork_core::{der, Component, Domain, ModelError, Scope};
+
+/// A rigid rotating body: `J·der(w) = flange_a.tau + flange_b.tau`, `der(phi) = w`,
+/// `a = der(w)`. Stores `½·J·w²`.
+#[derive(Clone, Debug)]
+pub struct Inertia {
+    /// Moment of inertia (kg·m²).
+    pub j: f64,
+    /// Initial speed (rad/s).
+    pub w0: f64,
+    /// Initial angle (rad).
+    pub phi0: f64,
+}
+
+impl Inertia {
+    /// An inertia at rest.
+    pub fn new(j: f64) -> Inertia {
+        Inertia {
+            j,
+            w0: 0.0,
+            phi0: 0.0,
+        }
+    }
+
+    /// An inertia spinning at `w0`.
+    pub fn spinning(j: f64, w0: f64) -> Inertia {
+        Inertia { j, w0, phi0: 0.0 }
+    }
+}
+
+impl Component for Inertia {
+    fn type_name(&self) -> &'static str {
+        "Inertia"
+    }
+    fn build(&self, s: &mut Scope) -> Result<(), ModelError> {
+        let j = s.param("J", self.j, "kg.m2", Check::Positive)?;
+        let w0 = s.param("w0", self.w0, "rad/s", Check::Finite)?;
+        let phi0 = s.param("phi0", self.phi0, "rad", Check::Finite)?;
+        let w = s.var_start("w", "rad/s", w0)?;
+        let phi = s.var_start("phi", "rad", phi0)?;
+        let a = s.var("a", "rad/s2")?;
+        let fa = s.port_on("flange_a", Domain::Rotational, &w)?;
+        let fb = s.port_on("flange_b", Domain::Rotational, &w)?;
+        s.eq(der(&phi), &w)?;
+        s.eq(&a, der(&w))?;
+        s.eq(&j * &a, fa.tau() + fb.tau())?;
+        s.energy(0.5 * &j * &w * &w);
+        Ok(())
+    }
+}
+
+/// A flange held still: `w = 0` (a kinematic constraint; an impulse stops what hits it).
+#[derive(Clone, Debug, Default)]
+pub struct Fixed;
+
+impl Component for Fixed {
+    fn type_name(&self) -> &'static str {
+        "Fixed"
+    }
+    fn build(&self, s: &mut Scope) -> Result<(), ModelError> {
+        let f = s.flange("flange")?;
+        s.constraint(f.w().clone())
+    }
+}
+
+/// Drives its flange with the input torque `tau` (reacting on a fixed support):
+/// `flange.tau = −tau`.
+#[derive(Clone, Debug, Default)]
+pub struct TorqueSource;
+
+impl Component for TorqueSource {
+    fn type_name(&self) -> &'static str {
+        "TorqueSource"
+    }
+    fn build(&self, s: &mut Scope) -> Result<(), ModelError> {
+        let tau = s.input("tau", Domain::Real)?;
+        let f = s.flange("flange")?;
+        s.eq(f.tau(), -tau)
+    }
+}
+
+/// Prescribes its flange's speed from the input `w_ref`: `flange.w = w_ref` (a kinematic
+/// constraint: on an inertia the integrator uses `der(w) = der(w_ref)`).
+#[derive(Clone, Debug, Default)]
+pub struct SpeedSource;
+
+impl Component for SpeedSource {
+    fn type_name(&self) -> &'static str {
+        "SpeedSource"
+    }
+    fn build(&self, s: &mut Scope) -> Result<(), ModelError> {
+        let w_ref = s.input("w_ref", Domain::Real)?;
+        let f = s.flange("flange")?;
+        s.constraint(f.w() - w_ref)
+    }
+}
+
+/// Measures its flange's speed: output `w`; carries no torque.
+#[derive(Clone, Debug, Default)]
+pub struct SpeedSensor;
+
+impl Component for SpeedSensor {
+    fn type_name(&self) -> &'static str {
+        "SpeedSensor"
+    }
+    fn build(&self, s: &mut Scope) -> Result<(), ModelError> {
+        let f = s.flange("flange")?;
+        let y = s.output("w", Domain::Real)?;
+        s.eq(f.tau(), 0.0)?;
+        s.eq(y, f.w().clone())
+    }
+}
+
+/// Measures its flange's angle (integrating its speed from `phi0`): output `phi`.
+#[derive(Clone, Debug, Default)]
+pub struct AngleSensor {
+    /// The angle at the start (rad).
+    pub phi0: f64,
+}
+
+impl Component for AngleSensor {
+    fn type_name(&self) -> &'static str {
+        "AngleSensor"
+    }
+    fn build(&self, s: &mut Scope) -> Result<(), ModelError> {
+        let phi0 = s.param("phi0", self.phi0, "rad", Check::Finite)?;
+        let f = s.flange("flange")?;
+        let y = s.output("phi", Domain::Real)?;
+        s.set_start(&y, phi0)?;
+        s.eq(f.tau(), 0.0)?;
+        s.eq(der(&y), f.w().clone())
+    }
+}
+
+/// Measures the torque transmitted from `flange_a` to `flange_b` (a rigid connection):
+/// output `tau = flange_a.tau`.
+#[derive(Clone, Debug, Default)]
+pub struct TorqueSensor;
+
+impl Component for TorqueSensor {
+    fn type_name(&self) -> &'static str {
+        "TorqueSensor"
+    }
+    fn build(&self, s: &mut Scope) -> Result<(), ModelError> {
+        let a = s.flange("flange_a")?;
+        let b = s.flange("flange_b")?;
+        let y = s.output("tau", Domain::Real)?;
+        s.constraint(a.w() - b.w())?;
+        s.eq(a.tau() + b.tau(), 0.0)?;
+        s.eq(y, a.tau().clone())
+    }
+}
+
+/// Measures the power transmitted from `flange_a` to `flange_b`: output `power = tau·w`.
+#[derive(Clone, Debug, Default)]
+pub struct PowerSensor;
+
+impl Component for PowerSensor {
+    fn type_name(&self) -> &'static str {
+        "PowerSensor"
+    }
+    fn build(&self, s: &mut Scope) -> Result<(), ModelError> {
+        let a = s.flange("flange_a")?;
+        let b = s.flange("flange_b")?;
+        let y = s.output("power", Domain::Real)?;
+        s.constraint(a.w() - b.w())?;
+        s.eq(a.tau() + b.tau(), 0.0)?;
+        s.eq(y, a.tau() * a.w())
+    }
+}
