@@ -1,4 +1,5 @@
 //! clutchwork-models: the paper's vehicle and test rig, their scenarios, strategies and
 //! figures, and the reference examples of other tools.
 
+pub mod msl;
 pub mod reference;

@@ -1,0 +1,5 @@
+//! Examples of the Modelica Standard Library, built from our components, with the reference
+//! results they must reproduce (`models/data/reference`).
+
+pub mod coupled_clutches;
+pub mod dcpm_start;
