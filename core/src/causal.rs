@@ -89,12 +89,33 @@ pub fn solve(model: &Model, flat: &FlatMode, blt: &Blt) -> Result<Solution, Mode
                 -f.map_leaves(&mut |n| unknowns.iter().any(|&u| is_leaf(n, u)).then(Expr::zero))
             })
             .collect();
+        if entries.is_empty() {
+            // Matched structurally, but the unknown cancels out of its equation.
+            return Err(ModelError::OverDetermined {
+                mode: model.describe_mode(&flat.discretes),
+                equations: block
+                    .iter()
+                    .map(|&e| flat.quote(model, &flat.equations[e]))
+                    .collect(),
+                components: block
+                    .iter()
+                    .flat_map(|&e| {
+                        flat.equations[e]
+                            .origins
+                            .iter()
+                            .filter_map(|o| o.component(model))
+                    })
+                    .collect(),
+            });
+        }
         if unknowns.len() == 1 {
             let a = entries.pop().map(|(_, _, a)| a).unwrap_or_else(Expr::zero);
             known.insert(unknowns[0], &rhs[0] / a);
         } else {
+            let label: Vec<String> = unknowns.iter().map(|u| u.describe(model)).collect();
             let system = Arc::new(LinearSystem {
                 matrix: Arc::new(SparseMatrix {
+                    label: label.join(", ").into(),
                     n: unknowns.len(),
                     entries,
                 }),

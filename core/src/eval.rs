@@ -69,7 +69,7 @@ fn eval_rec(
                 }
                 if !lu.factor() {
                     return Err(EvalError::Singular {
-                        label: "expression".into(),
+                        label: format!("the linear system for {}", sys.matrix.label),
                     });
                 }
                 lu.solve_in_place(&mut b);

@@ -97,6 +97,8 @@ pub struct LinearSystem {
 /// A square sparse matrix of expressions in triplet form.
 #[derive(Debug)]
 pub struct SparseMatrix {
+    /// What the columns are (the unknowns solved for), for error messages.
+    pub label: Arc<str>,
     /// The dimension.
     pub n: usize,
     /// `(row, column, value)`, each position at most once.
@@ -416,6 +418,9 @@ impl Expr {
 
     /// `cases[d]` for the discrete variable `d`; collapses when every case is the same node.
     pub fn select(d: DiscreteId, cases: Vec<Expr>) -> Expr {
+        if cases.is_empty() {
+            return Expr::invalid("a select needs at least one case");
+        }
         if let Some(first) = cases.first() {
             if cases.iter().all(|c| c.same(first)) {
                 return first.clone();
@@ -685,6 +690,7 @@ fn map_system(
         sys.matrix.clone()
     } else {
         Arc::new(SparseMatrix {
+            label: sys.matrix.label.clone(),
             n: sys.matrix.n,
             entries,
         })

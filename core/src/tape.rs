@@ -81,7 +81,7 @@ impl<'a> Instant<'a> {
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum EvalError {
     /// A linear system of the program was singular at this point.
-    #[error("the linear system '{label}' is singular at this point")]
+    #[error("{label} is singular at this point")]
     Singular {
         /// The label given to the system when the tape was compiled.
         label: String,
@@ -137,6 +137,7 @@ const NONE: u32 = u32::MAX;
 
 #[derive(Debug, Clone)]
 struct MatrixPlan {
+    label: Arc<str>,
     n: usize,
     entries: Vec<(u32, u32, u32)>,
 }
@@ -343,7 +344,7 @@ impl Tape {
             }
             if !lu.factor() {
                 return Err(EvalError::Singular {
-                    label: self.label.clone(),
+                    label: format!("{}: the linear system for {}", self.label, mp.label),
                 });
             }
         }
@@ -518,6 +519,7 @@ impl Compiler<'_> {
             None => {
                 let m = self.tape.matrices.len() as u32;
                 self.tape.matrices.push(MatrixPlan {
+                    label: sys.matrix.label.clone(),
                     n: sys.matrix.n,
                     entries,
                 });

@@ -23,6 +23,7 @@ fn cases() -> Vec<(&'static str, Expr)> {
     let p = Expr::param(ParamId(0));
     let table = Arc::new(Table1d::new("t", vec![-1.0, 0.5, 2.0], vec![0.0, 2.0, -1.0]).unwrap());
     let m = Arc::new(SparseMatrix {
+        label: "test".into(),
         n: 2,
         entries: vec![
             (0, 0, 2.0 + &a * &a),

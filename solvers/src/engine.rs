@@ -69,6 +69,15 @@ fn check_options(sys: &HybridSystem, p: &[f64], opts: &SimOptions) -> Result<(),
             return bad(format!("the output interval must be positive, not {dt}"));
         }
     }
+    if let crate::options::OutputGrid::Interval(dt) = opts.output {
+        let points = (opts.stop - opts.start) / dt;
+        if points > 1e8 {
+            return bad(format!(
+                "an output interval of {dt} s over {} s gives {points:.0} samples; the limit is 1e8",
+                opts.stop - opts.start
+            ));
+        }
+    }
     if p.len() != sys.model().params().len() {
         return bad(format!(
             "{} parameter values given, the model has {}",

@@ -1,0 +1,116 @@
+//! No panic on any user input: random wirings of random components with random (also
+//! invalid) parameters either build and analyse, or fail with a typed error.
+
+mod common;
+
+use clutchwork_core::{Component, HybridSystem, Model};
+use common::*;
+
+fn component(
+    rng: &mut Rng,
+) -> Box<dyn Fn(&mut Model, &str) -> Result<(), clutchwork_core::ModelError>> {
+    let pick = (rng.next_f64() * 9.0) as usize;
+    let value = match (rng.next_f64() * 6.0) as usize {
+        0 => f64::NAN,
+        1 => -1.0,
+        2 => 0.0,
+        3 => f64::INFINITY,
+        _ => rng.range(0.1, 10.0),
+    };
+    fn add<C: Component + 'static>(
+        c: C,
+    ) -> Box<dyn Fn(&mut Model, &str) -> Result<(), clutchwork_core::ModelError>> {
+        let c = std::rc::Rc::new(c);
+        Box::new(move |m: &mut Model, name: &str| {
+            struct Wrap<C>(std::rc::Rc<C>);
+            impl<C: Component> Component for Wrap<C> {
+                fn type_name(&self) -> &'static str {
+                    self.0.type_name()
+                }
+                fn build(
+                    &self,
+                    s: &mut clutchwork_core::Scope,
+                ) -> Result<(), clutchwork_core::ModelError> {
+                    self.0.build(s)
+                }
+            }
+            m.add(name, Wrap(c.clone())).map(|_| ())
+        })
+    }
+    match pick {
+        0 => add(Inertia {
+            j: value,
+            w0: rng.range(-5.0, 5.0),
+        }),
+        1 => add(Clutch {
+            t_lock: rng.range(0.0, 2.0),
+            initially_locked: rng.next_f64() < 0.5,
+        }),
+        2 => add(StuckBrake),
+        3 => add(Speed {
+            w0: value,
+            slope: 1.0,
+        }),
+        4 => add(Ground),
+        5 => add(Resistor { r: value }),
+        6 => add(Inductor { l: value }),
+        7 => add(VoltageSource { v: value }),
+        _ => add(Emf { k: value }),
+    }
+}
+
+const CONNECTORS: [&str; 8] = [
+    "flange_a", "flange_b", "flange", "p", "n", "pin", "x", "flange_c",
+];
+
+#[test]
+fn random_models_never_panic() {
+    let mut rng = Rng(0xdead_beef_cafe_f00d);
+    let mut outcomes = [0usize; 3];
+    for _ in 0..300 {
+        let mut m = Model::new("random");
+        let n = 1 + (rng.next_f64() * 6.0) as usize;
+        let mut names = Vec::new();
+        for k in 0..n {
+            let name = if rng.next_f64() < 0.05 {
+                "bad name".to_string()
+            } else {
+                format!("c{k}")
+            };
+            if component(&mut rng)(&mut m, &name).is_ok() {
+                names.push(name);
+            }
+        }
+        for _ in 0..(rng.next_f64() * 8.0) as usize {
+            let pick = |rng: &mut Rng| {
+                let c = &names[(rng.next_f64() * names.len() as f64) as usize % names.len().max(1)];
+                format!("{c}.{}", CONNECTORS[(rng.next_f64() * 8.0) as usize % 8])
+            };
+            if names.is_empty() {
+                break;
+            }
+            let (a, b) = (pick(&mut rng), pick(&mut rng));
+            let _ = m.connect(&a, &b);
+        }
+        let Ok(sys) = HybridSystem::new(m) else {
+            outcomes[0] += 1;
+            continue;
+        };
+        let d = sys.initial_discretes(0.0);
+        match sys.mode(&d) {
+            Err(e) => {
+                assert!(!e.to_string().is_empty());
+                outcomes[1] += 1;
+            }
+            Ok(_) => {
+                let p = sys.model().param_values();
+                let mut values = sys.start_values(&p);
+                let _ = sys.impulse(0.0, &p, &d, &mut values);
+                outcomes[2] += 1;
+            }
+        }
+    }
+    // The generator reaches both outcomes of the analysis, so errors and successes are
+    // exercised (connection-set errors need signal components, which this palette lacks).
+    assert!(outcomes[1] > 0 && outcomes[2] > 0, "{outcomes:?}");
+}
