@@ -3,13 +3,11 @@
 
 mod common;
 
-use clutchwork_core::{Component, HybridSystem, Model};
+use clutchwork_core::{HybridSystem, Model, ModelError};
 use common::*;
 
-fn component(
-    rng: &mut Rng,
-) -> Box<dyn Fn(&mut Model, &str) -> Result<(), clutchwork_core::ModelError>> {
-    let pick = (rng.next_f64() * 9.0) as usize;
+/// Adds a random component with a random (possibly invalid) parameter value.
+fn add_random(m: &mut Model, name: &str, rng: &mut Rng) -> Result<(), ModelError> {
     let value = match (rng.next_f64() * 6.0) as usize {
         0 => f64::NAN,
         1 => -1.0,
@@ -17,46 +15,32 @@ fn component(
         3 => f64::INFINITY,
         _ => rng.range(0.1, 10.0),
     };
-    fn add<C: Component + 'static>(
-        c: C,
-    ) -> Box<dyn Fn(&mut Model, &str) -> Result<(), clutchwork_core::ModelError>> {
-        let c = std::rc::Rc::new(c);
-        Box::new(move |m: &mut Model, name: &str| {
-            struct Wrap<C>(std::rc::Rc<C>);
-            impl<C: Component> Component for Wrap<C> {
-                fn type_name(&self) -> &'static str {
-                    self.0.type_name()
-                }
-                fn build(
-                    &self,
-                    s: &mut clutchwork_core::Scope,
-                ) -> Result<(), clutchwork_core::ModelError> {
-                    self.0.build(s)
-                }
-            }
-            m.add(name, Wrap(c.clone())).map(|_| ())
-        })
+    let w0 = rng.range(-5.0, 5.0);
+    let flag = rng.next_f64() < 0.5;
+    match (rng.next_f64() * 9.0) as usize {
+        0 => m.add(name, Inertia { j: value, w0 }),
+        1 => m.add(
+            name,
+            Clutch {
+                t_lock: w0.abs(),
+                initially_locked: flag,
+            },
+        ),
+        2 => m.add(name, StuckBrake),
+        3 => m.add(
+            name,
+            Speed {
+                w0: value,
+                slope: 1.0,
+            },
+        ),
+        4 => m.add(name, Ground),
+        5 => m.add(name, Resistor { r: value }),
+        6 => m.add(name, Inductor { l: value }),
+        7 => m.add(name, VoltageSource { v: value }),
+        _ => m.add(name, Emf { k: value }),
     }
-    match pick {
-        0 => add(Inertia {
-            j: value,
-            w0: rng.range(-5.0, 5.0),
-        }),
-        1 => add(Clutch {
-            t_lock: rng.range(0.0, 2.0),
-            initially_locked: rng.next_f64() < 0.5,
-        }),
-        2 => add(StuckBrake),
-        3 => add(Speed {
-            w0: value,
-            slope: 1.0,
-        }),
-        4 => add(Ground),
-        5 => add(Resistor { r: value }),
-        6 => add(Inductor { l: value }),
-        7 => add(VoltageSource { v: value }),
-        _ => add(Emf { k: value }),
-    }
+    .map(|_| ())
 }
 
 const CONNECTORS: [&str; 8] = [
@@ -77,7 +61,7 @@ fn random_models_never_panic() {
             } else {
                 format!("c{k}")
             };
-            if component(&mut rng)(&mut m, &name).is_ok() {
+            if add_random(&mut m, &name, &mut rng).is_ok() {
                 names.push(name);
             }
         }
