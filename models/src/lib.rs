@@ -2,4 +2,5 @@
 //! figures, and the reference examples of other tools.
 
 pub mod msl;
+pub mod plot;
 pub mod reference;
