@@ -5,7 +5,7 @@ use std::cell::RefCell;
 
 use clutchwork_core::mode::CompiledMode;
 use clutchwork_core::tape::EvalError;
-use clutchwork_core::{Direction, HybridSystem};
+use clutchwork_core::HybridSystem;
 use diffsol::error::DiffsolError;
 use diffsol::matrix::MatrixRef;
 use diffsol::ode_solver::state::StateCommon;
@@ -18,11 +18,11 @@ use diffsol::{
 
 use crate::equations::{Counters, EngineMatrix, ModeEquations};
 use crate::error::SimError;
-use crate::events::{
-    evaluate, event_iteration, gather, leaf_rates, leaf_values, EventLimits, ZenoGuard,
-};
+use crate::events::{event_iteration, gather, EventLimits, ZenoGuard};
 use crate::options::{LinearSolver, Method, SimOptions};
+use crate::probe::Probe;
 use crate::results::{EventKind, SimResult, Stats};
+use crate::watch::{StateAt, WatchError, Watcher};
 
 /// Simulates `sys` with its parameters' default values.
 pub fn simulate(sys: &HybridSystem, opts: &SimOptions) -> Result<SimResult, SimError> {
@@ -242,9 +242,11 @@ impl<'s> Run<'s> {
             }
             t = t_e;
             // The values just before the event, in the mode that was integrated.
-            let before = evaluate(&mode, t, &x_e, p, &d, &mut None, self.n_vars)
+            let mut probe = Probe::new(&mode, p, &d, self.n_vars);
+            probe
+                .values(t, &x_e)
                 .map_err(|e| self.eval_error(&mode, t, e))?;
-            values.copy_from_slice(&before.full[..self.n_vars]);
+            values.copy_from_slice(&probe.values[..self.n_vars]);
             if crossed.is_none() && t >= opts.stop {
                 self.rec.push(t, &values);
                 self.rec.skip_through(t);
@@ -292,9 +294,11 @@ impl<'s> Run<'s> {
                 .mode(&d)
                 .map_err(|e| SimError::Model { time: t, source: e })?;
             let x = gather(&mode, &values);
-            let after = evaluate(&mode, t, &x, p, &d, &mut None, self.n_vars)
+            let mut probe = Probe::new(&mode, p, &d, self.n_vars);
+            probe
+                .values(t, &x)
                 .map_err(|e| self.eval_error(&mode, t, e))?;
-            values.copy_from_slice(&after.full[..self.n_vars]);
+            values.copy_from_slice(&probe.values[..self.n_vars]);
             self.rec.push(t, &values);
             self.rec.skip_through(t);
             if t >= opts.stop {
@@ -303,22 +307,6 @@ impl<'s> Run<'s> {
         }
         self.rec.result.stats = self.stats;
         Ok(self.rec.result)
-    }
-
-    fn unresolved(&self, transition: usize, t: f64) -> SimError {
-        SimError::Unresolved {
-            time: t,
-            transition: self.sys.describe_transition(transition),
-        }
-    }
-
-    fn eval_failure(&self, mode: &CompiledMode, t: f64, e: DiffsolError) -> SimError {
-        SimError::Integrator {
-            time: t,
-            mode: self.sys.model().describe_mode(&mode.flat.discretes),
-            message: e.to_string(),
-            detail: None,
-        }
     }
 
     fn eval_error(&self, mode: &CompiledMode, t: f64, e: EvalError) -> SimError {
@@ -453,10 +441,9 @@ impl<'s> Run<'s> {
                 r
             }
         };
-        result.map_err(|(e, t)| match e {
-            StepFailure::Solver(e) => fail(e, &failure, t),
-            StepFailure::Eval(e) => self.eval_error(mode, t, e),
-            StepFailure::Unresolved(transition) => self.unresolved(transition, t),
+        result.map_err(|(e, t)| {
+            let detail = failure.borrow().as_ref().map(|e| e.to_string());
+            self.step_failure(mode, e, t, detail)
         })
     }
 
@@ -483,20 +470,12 @@ impl<'s> Run<'s> {
         S: OdeSolverMethod<'a, Eqn>,
     {
         let n = mode.n_states();
+        let mut probe = Probe::new(mode, self.p, d, self.n_vars);
         let mut buf = Eqn::V::zeros(n, solver.state().y.context().clone());
         let mut x = vec![0.0; n];
-        let mut chunk_stop = self.chunk_end(t0, stop);
-        solver
-            .set_stop_time(chunk_stop)
-            .map_err(|e| (StepFailure::Solver(e), t0))?;
-        let n_leaves = mode.leaves.n_outputs();
-        let mut leaves = vec![0.0; n_leaves];
         copy_out(solver.state().y, &mut x);
-        leaf_values(mode, t0, &x, self.p, d, &mut leaves)
-            .map_err(|e| (StepFailure::Eval(e), t0))?;
-        let mut rates = vec![0.0; n_leaves];
-        leaf_rates(mode, t0, &x, self.p, d, &mut rates).map_err(|e| (StepFailure::Eval(e), t0))?;
-        let (mut reference, immediate) = references(mode, t0, &leaves, &rates);
+        let (mut watcher, immediate) =
+            Watcher::start(&mut probe, t0, &x).map_err(|e| (e.into(), t0))?;
         if !immediate.is_empty() && self.allow_immediate {
             return Ok(PhaseEnd::Crossing {
                 t: t0,
@@ -505,6 +484,9 @@ impl<'s> Run<'s> {
                 immediate: true,
             });
         }
+        solver
+            .set_stop_time(self.chunk_end(t0, stop))
+            .map_err(|e| (StepFailure::Solver(e), t0))?;
         let mut t_prev = t0;
         loop {
             let reason = solver
@@ -512,81 +494,36 @@ impl<'s> Run<'s> {
                 .map_err(|e| (StepFailure::Solver(e), solver.state().t))?;
             let t = solver.state().t;
             copy_out(solver.state().y, &mut x);
-            leaf_values(mode, t, &x, self.p, d, &mut leaves)
-                .map_err(|e| (StepFailure::Eval(e), t))?;
-            let crossing: Vec<usize> = (0..mode.guards.len())
-                .filter(|&k| {
-                    crosses(
-                        mode.guards[k].direction,
-                        reference[k],
-                        leaves[mode.guards[k].leaf],
-                    )
-                })
-                .collect();
-            if !crossing.is_empty() {
-                let mut g =
-                    |s: f64, leaves: &mut [f64], xb: &mut [f64]| -> Result<(), DiffsolError> {
-                        solver.interpolate_inplace(s, &mut buf)?;
-                        copy_out(&buf, xb);
-                        leaf_values(mode, s, xb, self.p, d, leaves)
-                            .map_err(|_| DiffsolError::Other("cannot evaluate the guards".into()))
-                    };
-                // Locate each crossing; the earliest one is the event.
-                let mut earliest = t;
-                for &k in &crossing {
-                    let guard = &mode.guards[k];
-                    let tr = locate(
-                        &mut g,
-                        guard.leaf,
-                        guard.direction,
-                        t_prev,
-                        t,
-                        &mut leaves.clone(),
-                        &mut x.clone(),
-                    )
-                    .map_err(|e| (StepFailure::Solver(e), t))?
-                    .ok_or((StepFailure::Unresolved(guard.transition), t_prev))?;
-                    earliest = earliest.min(tr);
-                }
-                g(earliest, &mut leaves, &mut x).map_err(|e| (StepFailure::Solver(e), earliest))?;
-                let crossed: Vec<usize> = (0..mode.guards.len())
-                    .filter(|&k| {
-                        crosses(
-                            mode.guards[k].direction,
-                            reference[k],
-                            leaves[mode.guards[k].leaf],
-                        )
-                    })
-                    .map(|k| mode.guards[k].leaf)
-                    .collect();
-                self.emit_until(solver, &mut buf, mode, d, earliest, true)
-                    .map_err(|e| (e, earliest))?;
+            let mut state_at = |s: f64, xs: &mut [f64]| -> Result<(), String> {
+                solver
+                    .interpolate_inplace(s, &mut buf)
+                    .map_err(|e| e.to_string())?;
+                copy_out(&buf, xs);
+                Ok(())
+            };
+            let crossing = watcher
+                .step(&mut probe, t_prev, t, &x, &mut state_at)
+                .map_err(|e| (e.into(), t))?;
+            if let Some(c) = crossing {
+                self.emit(&mut probe, &mut state_at, c.t, true)
+                    .map_err(|e| (e, c.t))?;
                 return Ok(PhaseEnd::Crossing {
-                    t: earliest,
-                    x,
-                    crossed,
+                    t: c.t,
+                    x: c.x,
+                    crossed: c.crossed,
                     immediate: false,
                 });
             }
-            for (k, g) in mode.guards.iter().enumerate() {
-                let v = leaves[g.leaf];
-                if v != 0.0 {
-                    reference[k] = sign(v);
-                }
-            }
-            let strict = matches!(reason, OdeSolverStopReason::TstopReached)
-                && t >= stop
-                && t < self.opts.stop;
-            self.emit_until(solver, &mut buf, mode, d, t, strict)
+            let at_stop = matches!(reason, OdeSolverStopReason::TstopReached) && t >= stop;
+            self.emit(&mut probe, &mut state_at, t, at_stop && t < self.opts.stop)
                 .map_err(|e| (e, t))?;
             t_prev = t;
             if let OdeSolverStopReason::TstopReached = reason {
                 if t >= stop {
                     return Ok(PhaseEnd::Reached { t: stop, x });
                 }
-                chunk_stop = self.chunk_end(t, stop);
                 solver
-                    .set_stop_time(chunk_stop)
+                    .set_stop_time(self.chunk_end(t, stop))
                     .map_err(|e| (StepFailure::Solver(e), t))?;
             }
         }
@@ -600,30 +537,19 @@ impl<'s> Run<'s> {
         }
     }
 
-    /// Writes the grid samples up to `t` (before `t` if `strict`) from the dense output.
-    fn emit_until<'a, Eqn, S>(
+    /// Writes the grid samples up to `t` (before `t` if `strict`) from the trajectory.
+    fn emit(
         &mut self,
-        solver: &S,
-        buf: &mut Eqn::V,
-        mode: &CompiledMode,
-        d: &[u32],
+        probe: &mut Probe,
+        state_at: &mut StateAt<'_>,
         t: f64,
         strict: bool,
-    ) -> Result<(), StepFailure>
-    where
-        Eqn: OdeEquations<T = f64> + 'a,
-        S: OdeSolverMethod<'a, Eqn>,
-    {
-        let mut x = vec![0.0; mode.n_states()];
-        let mut ws = None;
+    ) -> Result<(), StepFailure> {
+        let mut x = vec![0.0; probe.mode.n_states()];
         while let Some(g) = self.rec.due(t, strict) {
-            solver
-                .interpolate_inplace(g, buf)
-                .map_err(StepFailure::Solver)?;
-            copy_out(buf, &mut x);
-            let snap = evaluate(mode, g, &x, self.p, d, &mut ws, self.n_vars)
-                .map_err(StepFailure::Eval)?;
-            self.rec.push(g, &snap.full);
+            state_at(g, &mut x).map_err(StepFailure::Trajectory)?;
+            probe.values(g, &x).map_err(StepFailure::Eval)?;
+            self.rec.push(g, &probe.values);
             self.rec.next += 1;
         }
         Ok(())
@@ -638,80 +564,47 @@ impl<'s> Run<'s> {
         t0: f64,
         stop: f64,
     ) -> Result<PhaseEnd, SimError> {
-        let mut leaves = vec![0.0; mode.leaves.n_outputs()];
-        let eval_leaves = |s: f64, leaves: &mut [f64]| leaf_values(mode, s, &[], self.p, d, leaves);
-        eval_leaves(t0, &mut leaves).map_err(|e| self.eval_error(mode, t0, e))?;
-        let mut rates = vec![0.0; leaves.len()];
-        leaf_rates(mode, t0, &[], self.p, d, &mut rates)
-            .map_err(|e| self.eval_error(mode, t0, e))?;
-        let (mut reference, _) = references(mode, t0, &leaves, &rates);
+        let mut probe = Probe::new(mode, self.p, d, self.n_vars);
+        let fail = |e: StepFailure, t: f64| self.step_failure(mode, e, t, None);
+        let (mut watcher, immediate) =
+            Watcher::start(&mut probe, t0, &[]).map_err(|e| fail(e.into(), t0))?;
+        if !immediate.is_empty() && self.allow_immediate {
+            return Ok(PhaseEnd::Crossing {
+                t: t0,
+                x: Vec::new(),
+                crossed: immediate,
+                immediate: true,
+            });
+        }
         let h = self
             .opts
             .max_step
             .unwrap_or((stop - t0) / 100.0)
             .min(stop - t0);
+        let mut state_at = |_: f64, _: &mut [f64]| -> Result<(), String> { Ok(()) };
         let mut t_prev = t0;
         while t_prev < stop {
             let t = (t_prev + h).min(stop);
-            eval_leaves(t, &mut leaves).map_err(|e| self.eval_error(mode, t, e))?;
-            let crossing: Vec<usize> = (0..mode.guards.len())
-                .filter(|&k| {
-                    crosses(
-                        mode.guards[k].direction,
-                        reference[k],
-                        leaves[mode.guards[k].leaf],
-                    )
-                })
-                .collect();
-            if !crossing.is_empty() {
-                let mut g =
-                    |s: f64, leaves: &mut [f64], _x: &mut [f64]| -> Result<(), DiffsolError> {
-                        eval_leaves(s, leaves)
-                            .map_err(|_| DiffsolError::Other("cannot evaluate the guards".into()))
-                    };
-                let mut earliest = t;
-                for &k in &crossing {
-                    let guard = &mode.guards[k];
-                    let tr = locate(
-                        &mut g,
-                        guard.leaf,
-                        guard.direction,
-                        t_prev,
-                        t,
-                        &mut leaves.clone(),
-                        &mut [],
-                    )
-                    .map_err(|e| self.eval_failure(mode, t, e))?
-                    .ok_or_else(|| self.unresolved(guard.transition, t_prev))?;
-                    earliest = earliest.min(tr);
-                }
-                eval_leaves(earliest, &mut leaves)
-                    .map_err(|e| self.eval_error(mode, earliest, e))?;
-                let crossed = (0..mode.guards.len())
-                    .filter(|&k| {
-                        crosses(
-                            mode.guards[k].direction,
-                            reference[k],
-                            leaves[mode.guards[k].leaf],
-                        )
-                    })
-                    .map(|k| mode.guards[k].leaf)
-                    .collect();
-                self.emit_algebraic(mode, d, earliest, true)?;
+            let crossing = watcher
+                .step(&mut probe, t_prev, t, &[], &mut state_at)
+                .map_err(|e| self.step_failure(mode, e.into(), t, None))?;
+            if let Some(c) = crossing {
+                self.emit(&mut probe, &mut state_at, c.t, true)
+                    .map_err(|e| self.step_failure(mode, e, c.t, None))?;
                 return Ok(PhaseEnd::Crossing {
-                    t: earliest,
+                    t: c.t,
                     x: Vec::new(),
-                    crossed,
+                    crossed: c.crossed,
                     immediate: false,
                 });
             }
-            for (k, g) in mode.guards.iter().enumerate() {
-                if leaves[g.leaf] != 0.0 {
-                    reference[k] = sign(leaves[g.leaf]);
-                }
-            }
-            let strict = t >= stop && t < self.opts.stop;
-            self.emit_algebraic(mode, d, t, strict)?;
+            self.emit(
+                &mut probe,
+                &mut state_at,
+                t,
+                t >= stop && t < self.opts.stop,
+            )
+            .map_err(|e| self.step_failure(mode, e, t, None))?;
             t_prev = t;
         }
         Ok(PhaseEnd::Reached {
@@ -720,158 +613,54 @@ impl<'s> Run<'s> {
         })
     }
 
-    fn emit_algebraic(
-        &mut self,
+    /// The error of a failed phase at `t`.
+    fn step_failure(
+        &self,
         mode: &CompiledMode,
-        d: &[u32],
+        e: StepFailure,
         t: f64,
-        strict: bool,
-    ) -> Result<(), SimError> {
-        let mut ws = None;
-        while let Some(g) = self.rec.due(t, strict) {
-            let snap = evaluate(mode, g, &[], self.p, d, &mut ws, self.n_vars)
-                .map_err(|e| self.eval_error(mode, g, e))?;
-            self.rec.push(g, &snap.full);
-            self.rec.next += 1;
+        detail: Option<String>,
+    ) -> SimError {
+        let mode_name = self.sys.model().describe_mode(&mode.flat.discretes);
+        match e {
+            StepFailure::Solver(e) => SimError::Integrator {
+                time: t,
+                mode: mode_name,
+                message: e.to_string(),
+                detail,
+            },
+            StepFailure::Trajectory(message) => SimError::Integrator {
+                time: t,
+                mode: mode_name,
+                message,
+                detail,
+            },
+            StepFailure::Eval(e) => self.eval_error(mode, t, e),
+            StepFailure::Unresolved(transition) => SimError::Unresolved {
+                time: t,
+                transition: self.sys.describe_transition(transition),
+            },
         }
-        Ok(())
     }
 }
 
 /// Why a step loop stopped early.
 enum StepFailure {
     Solver(DiffsolError),
+    Trajectory(String),
     Eval(EvalError),
     /// A guard of this transition returned to zero too fast to be resolved.
     Unresolved(usize),
 }
 
-fn sign(v: f64) -> f64 {
-    if v > 0.0 {
-        1.0
-    } else if v < 0.0 {
-        -1.0
-    } else {
-        0.0
-    }
-}
-
-/// The sign each guard is taken to have at the start of a phase, and the guards that sit on
-/// zero heading across (they cross at once). A guard on zero (within what its rate covers in
-/// 1e-12 of the time) takes the sign it is heading to, so it fires when it comes back.
-fn references(
-    mode: &CompiledMode,
-    t: f64,
-    leaves: &[f64],
-    rates: &[f64],
-) -> (Vec<f64>, Vec<usize>) {
-    let mut immediate = Vec::new();
-    let reference = mode
-        .guards
-        .iter()
-        .map(|g| {
-            let (v, r) = (leaves[g.leaf], rates[g.leaf]);
-            let on_zero = v == 0.0 || v.abs() <= r.abs() * 1e-12 * t.abs().max(1.0);
-            if !on_zero {
-                return sign(v);
-            }
-            let heading_across = match g.direction {
-                Direction::Rising => r > 0.0,
-                Direction::Falling => r < 0.0,
-            };
-            if heading_across {
-                immediate.push(g.leaf);
-            }
-            sign(r)
-        })
-        .collect();
-    (reference, immediate)
-}
-
-/// Whether a guard whose last non-zero sign was `reference` has crossed in `direction` to
-/// reach `value`.
-fn crosses(direction: Direction, reference: f64, value: f64) -> bool {
-    match direction {
-        Direction::Rising => reference < 0.0 && value > 0.0,
-        Direction::Falling => reference > 0.0 && value < 0.0,
-    }
-}
-
-/// Locates the crossing of leaf `leaf` in `(a, b)` by the Illinois method on the dense
-/// output; returns a time just after the crossing, within a few ulps of it, or `None` if the
-/// guard left zero and came back within the step too briefly to be resolved.
-/// Evaluates the guard leaves at a time (into the leaf buffer, using the state buffer).
-type Probe<'a> = dyn FnMut(f64, &mut [f64], &mut [f64]) -> Result<(), DiffsolError> + 'a;
-
-fn locate(
-    g: &mut Probe<'_>,
-    leaf: usize,
-    direction: Direction,
-    mut a: f64,
-    mut b: f64,
-    leaves: &mut [f64],
-    x: &mut [f64],
-) -> Result<Option<f64>, DiffsolError> {
-    let after = |v: f64| match direction {
-        Direction::Rising => v > 0.0,
-        Direction::Falling => v < 0.0,
-    };
-    g(b, leaves, x)?;
-    let mut fb = leaves[leaf];
-    g(a, leaves, x)?;
-    let mut fa = leaves[leaf];
-    if after(fa) || fa == 0.0 {
-        // The guard left zero heading back (taken from its rate): find where it was on the
-        // other side within the step, or the excursion is too short to resolve.
-        let before = (1..32)
-            .map(|k| a + (b - a) * k as f64 / 32.0)
-            .find_map(|c| match g(c, leaves, x) {
-                Ok(()) if !after(leaves[leaf]) && leaves[leaf] != 0.0 => {
-                    Some(Ok((c, leaves[leaf])))
-                }
-                Ok(()) => None,
-                Err(e) => Some(Err(e)),
-            });
-        match before {
-            Some(found) => (a, fa) = found?,
-            None => return Ok(None),
+impl From<WatchError> for StepFailure {
+    fn from(e: WatchError) -> StepFailure {
+        match e {
+            WatchError::Eval(e) => StepFailure::Eval(e),
+            WatchError::Trajectory(m) => StepFailure::Trajectory(m),
+            WatchError::Unresolved(t) => StepFailure::Unresolved(t),
         }
     }
-    let tol = 4.0 * f64::EPSILON * b.abs().max(1e-6);
-    let mut side = 0;
-    for iteration in 0..200 {
-        if b - a <= tol {
-            break;
-        }
-        // Regula falsi with the Illinois weight halving; bisect every fourth step so that
-        // the bracket always shrinks.
-        let mut c = if iteration % 4 == 3 || fa == fb {
-            0.5 * (a + b)
-        } else {
-            (a * fb - b * fa) / (fb - fa)
-        };
-        if !(c > a && c < b) {
-            c = 0.5 * (a + b);
-        }
-        g(c, leaves, x)?;
-        let fc = leaves[leaf];
-        if after(fc) {
-            b = c;
-            fb = fc;
-            if side == -1 {
-                fa *= 0.5;
-            }
-            side = -1;
-        } else {
-            a = c;
-            fa = fc;
-            if side == 1 {
-                fb *= 0.5;
-            }
-            side = 1;
-        }
-    }
-    Ok(Some(b))
 }
 
 fn copy_out<V: Vector<T = f64>>(v: &V, out: &mut [f64]) {

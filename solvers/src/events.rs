@@ -5,89 +5,11 @@ use std::collections::VecDeque;
 
 use clutchwork_core::impulse::ImpulseReport;
 use clutchwork_core::mode::CompiledMode;
-use clutchwork_core::tape::{TapeArgs, TapeWorkspace};
 use clutchwork_core::HybridSystem;
 
 use crate::error::SimError;
+use crate::probe::Probe;
 use crate::results::{EventKind, EventRecord, TransitionRecord};
-
-/// Values of every variable of a mode at one instant.
-pub(crate) struct Snapshot {
-    /// Every model variable, then the derivative of each state.
-    pub full: Vec<f64>,
-}
-
-/// Evaluates every variable of `mode` at `(t, x)`.
-pub(crate) fn evaluate(
-    mode: &CompiledMode,
-    t: f64,
-    x: &[f64],
-    p: &[f64],
-    d: &[u32],
-    ws: &mut Option<TapeWorkspace>,
-    n_vars: usize,
-) -> Result<Snapshot, clutchwork_core::tape::EvalError> {
-    let ws = ws.get_or_insert_with(|| mode.values.workspace());
-    let mut full = vec![0.0; n_vars + mode.n_states()];
-    mode.values.eval_into(
-        &TapeArgs {
-            t,
-            x,
-            dx: &[],
-            p,
-            d,
-        },
-        ws,
-        &mut full,
-    )?;
-    Ok(Snapshot { full })
-}
-
-/// The leaf values of `mode`'s transition conditions at `(t, x)`.
-pub(crate) fn leaf_values(
-    mode: &CompiledMode,
-    t: f64,
-    x: &[f64],
-    p: &[f64],
-    d: &[u32],
-    out: &mut [f64],
-) -> Result<(), clutchwork_core::tape::EvalError> {
-    let mut ws = mode.leaves.workspace();
-    mode.leaves.eval_into(
-        &TapeArgs {
-            t,
-            x,
-            dx: &[],
-            p,
-            d,
-        },
-        &mut ws,
-        out,
-    )
-}
-
-/// The time derivatives of `mode`'s condition leaves at `(t, x)`.
-pub(crate) fn leaf_rates(
-    mode: &CompiledMode,
-    t: f64,
-    x: &[f64],
-    p: &[f64],
-    d: &[u32],
-    out: &mut [f64],
-) -> Result<(), clutchwork_core::tape::EvalError> {
-    let mut ws = mode.leaf_rates.workspace();
-    mode.leaf_rates.eval_into(
-        &TapeArgs {
-            t,
-            x,
-            dx: &[],
-            p,
-            d,
-        },
-        &mut ws,
-        out,
-    )
-}
 
 /// Limits on the discrete part of a run.
 pub(crate) struct EventLimits {
@@ -146,13 +68,15 @@ pub(crate) fn event_iteration(
         add_impulse(sys, &mut record, &report);
         consistent(sys, &mode, t, p, d, values, n_vars)?;
     }
-    let mut leaves = vec![0.0; mode.leaves.n_outputs()];
     let mut pass = 0;
     loop {
         let x = gather(&mode, values);
-        leaf_values(&mode, t, &x, p, d, &mut leaves).map_err(|e| singular(t, &mode, sys, e))?;
+        let mut probe = Probe::new(&mode, p, d, n_vars);
+        probe
+            .leaves(t, &x)
+            .map_err(|e| singular(t, &mode, sys, e))?;
         let first = pass == 0;
-        let firings = sys.firings(&mode, d, &leaves, &|k| first && crossed(k), first);
+        let firings = sys.firings(&mode, d, &probe.leaves, &|k| first && crossed(k), first);
         if firings.is_empty() {
             break;
         }
@@ -189,7 +113,6 @@ pub(crate) fn event_iteration(
             .map_err(|e| model_error(t, e))?;
         add_impulse(sys, &mut record, &report);
         consistent(sys, &mode, t, p, d, values, n_vars)?;
-        leaves.resize(mode.leaves.n_outputs(), 0.0);
     }
     Ok(record)
 }
@@ -212,9 +135,9 @@ fn consistent(
     n_vars: usize,
 ) -> Result<(), SimError> {
     let x = gather(mode, values);
-    let snap =
-        evaluate(mode, t, &x, p, d, &mut None, n_vars).map_err(|e| singular(t, mode, sys, e))?;
-    values.copy_from_slice(&snap.full[..n_vars]);
+    let mut probe = Probe::new(mode, p, d, n_vars);
+    probe.values(t, &x).map_err(|e| singular(t, mode, sys, e))?;
+    values.copy_from_slice(&probe.values[..n_vars]);
     Ok(())
 }
 

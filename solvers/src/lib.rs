@@ -11,7 +11,9 @@ pub mod equations;
 pub mod error;
 pub mod events;
 pub mod options;
+mod probe;
 pub mod results;
+mod watch;
 
 pub use engine::{simulate, simulate_with};
 pub use error::SimError;

@@ -1,0 +1,242 @@
+//! Zero-crossing detection: the guards of a mode are compared after every step with the sign
+//! they had last time they were non-zero; a crossing is located on the dense output by the
+//! Illinois method, and every guard that crossed by then belongs to the same event.
+
+use clutchwork_core::mode::CompiledMode;
+use clutchwork_core::tape::EvalError;
+use clutchwork_core::Direction;
+
+use crate::probe::Probe;
+
+/// Why watching failed.
+#[derive(Debug)]
+pub(crate) enum WatchError {
+    /// The mode could not be evaluated.
+    Eval(EvalError),
+    /// The dense output could not be evaluated.
+    Trajectory(String),
+    /// The guard of this transition left zero and came back within one step, too briefly
+    /// to be resolved.
+    Unresolved(usize),
+}
+
+impl From<EvalError> for WatchError {
+    fn from(e: EvalError) -> WatchError {
+        WatchError::Eval(e)
+    }
+}
+
+/// A located crossing: the time just after it, the state there, and the leaves that crossed.
+pub(crate) struct Crossing {
+    pub t: f64,
+    pub x: Vec<f64>,
+    pub crossed: Vec<usize>,
+}
+
+/// The state of a phase's trajectory at a time within the last step.
+pub(crate) type StateAt<'a> = dyn FnMut(f64, &mut [f64]) -> Result<(), String> + 'a;
+
+/// Watches one mode's guards along a continuous phase.
+pub(crate) struct Watcher {
+    reference: Vec<f64>,
+    x: Vec<f64>,
+}
+
+fn sign(v: f64) -> f64 {
+    if v > 0.0 {
+        1.0
+    } else if v < 0.0 {
+        -1.0
+    } else {
+        0.0
+    }
+}
+
+fn crosses(direction: Direction, reference: f64, value: f64) -> bool {
+    match direction {
+        Direction::Rising => reference < 0.0 && value > 0.0,
+        Direction::Falling => reference > 0.0 && value < 0.0,
+    }
+}
+
+fn after(direction: Direction, v: f64) -> bool {
+    match direction {
+        Direction::Rising => v > 0.0,
+        Direction::Falling => v < 0.0,
+    }
+}
+
+impl Watcher {
+    /// Starts watching at `(t0, x0)`. A guard sitting on zero (within what its rate covers in
+    /// 1e-12 of the time) takes the sign it is heading to, so it fires when it comes back but
+    /// not at once; the second value lists the guards on zero heading across, which cross at
+    /// once.
+    pub fn start(
+        probe: &mut Probe,
+        t0: f64,
+        x0: &[f64],
+    ) -> Result<(Watcher, Vec<usize>), WatchError> {
+        probe.leaves(t0, x0)?;
+        probe.rates(t0, x0)?;
+        let mut immediate = Vec::new();
+        let reference = probe
+            .mode
+            .guards
+            .iter()
+            .map(|g| {
+                let (v, r) = (probe.leaves[g.leaf], probe.rates[g.leaf]);
+                let on_zero = v == 0.0 || v.abs() <= r.abs() * 1e-12 * t0.abs().max(1.0);
+                if !on_zero {
+                    return sign(v);
+                }
+                if after(g.direction, r) {
+                    immediate.push(g.leaf);
+                }
+                sign(r)
+            })
+            .collect();
+        Ok((
+            Watcher {
+                reference,
+                x: x0.to_vec(),
+            },
+            immediate,
+        ))
+    }
+
+    fn crossed(&self, mode: &CompiledMode, leaves: &[f64]) -> Vec<usize> {
+        (0..mode.guards.len())
+            .filter(|&k| {
+                crosses(
+                    mode.guards[k].direction,
+                    self.reference[k],
+                    leaves[mode.guards[k].leaf],
+                )
+            })
+            .collect()
+    }
+
+    /// Checks the step `(t_prev, t]` that ended at state `x`; returns the first crossing in it,
+    /// located on `state_at`, or updates the references and returns `None`.
+    pub fn step(
+        &mut self,
+        probe: &mut Probe,
+        t_prev: f64,
+        t: f64,
+        x: &[f64],
+        state_at: &mut StateAt<'_>,
+    ) -> Result<Option<Crossing>, WatchError> {
+        probe.leaves(t, x)?;
+        let crossing = self.crossed(probe.mode, &probe.leaves);
+        if crossing.is_empty() {
+            for (k, g) in probe.mode.guards.iter().enumerate() {
+                let v = probe.leaves[g.leaf];
+                if v != 0.0 {
+                    self.reference[k] = sign(v);
+                }
+            }
+            return Ok(None);
+        }
+        let mut earliest = t;
+        for &k in &crossing {
+            let guard = &probe.mode.guards[k];
+            match self.locate(probe, state_at, guard.leaf, guard.direction, t_prev, t)? {
+                Some(tr) => earliest = earliest.min(tr),
+                None => return Err(WatchError::Unresolved(guard.transition)),
+            }
+        }
+        self.eval(probe, state_at, earliest)?;
+        let crossed = self
+            .crossed(probe.mode, &probe.leaves)
+            .into_iter()
+            .map(|k| probe.mode.guards[k].leaf)
+            .collect();
+        Ok(Some(Crossing {
+            t: earliest,
+            x: self.x.clone(),
+            crossed,
+        }))
+    }
+
+    fn eval(
+        &mut self,
+        probe: &mut Probe,
+        state_at: &mut StateAt<'_>,
+        t: f64,
+    ) -> Result<(), WatchError> {
+        state_at(t, &mut self.x).map_err(WatchError::Trajectory)?;
+        probe.leaves(t, &self.x)?;
+        Ok(())
+    }
+
+    /// Locates leaf `leaf`'s crossing in `(a, b)` by the Illinois method; returns a time just
+    /// after it, within a few ulps, or `None` if the guard left zero and came back within
+    /// the step too briefly to be resolved.
+    fn locate(
+        &mut self,
+        probe: &mut Probe,
+        state_at: &mut StateAt<'_>,
+        leaf: usize,
+        direction: Direction,
+        mut a: f64,
+        mut b: f64,
+    ) -> Result<Option<f64>, WatchError> {
+        self.eval(probe, state_at, b)?;
+        let mut fb = probe.leaves[leaf];
+        self.eval(probe, state_at, a)?;
+        let mut fa = probe.leaves[leaf];
+        if after(direction, fa) || fa == 0.0 {
+            // The guard left zero heading back (its reference came from its rate): find where
+            // it was on the other side within the step.
+            let mut found = None;
+            for k in 1..32 {
+                let c = a + (b - a) * k as f64 / 32.0;
+                self.eval(probe, state_at, c)?;
+                let v = probe.leaves[leaf];
+                if !after(direction, v) && v != 0.0 {
+                    found = Some((c, v));
+                    break;
+                }
+            }
+            match found {
+                Some(f) => (a, fa) = f,
+                None => return Ok(None),
+            }
+        }
+        let tol = 4.0 * f64::EPSILON * b.abs().max(1e-6);
+        let mut side = 0;
+        for iteration in 0..200 {
+            if b - a <= tol {
+                break;
+            }
+            // Regula falsi with Illinois weight halving; every fourth step bisects so the
+            // bracket always shrinks.
+            let mut c = if iteration % 4 == 3 || fa == fb {
+                0.5 * (a + b)
+            } else {
+                (a * fb - b * fa) / (fb - fa)
+            };
+            if !(c > a && c < b) {
+                c = 0.5 * (a + b);
+            }
+            self.eval(probe, state_at, c)?;
+            let fc = probe.leaves[leaf];
+            if after(direction, fc) {
+                b = c;
+                fb = fc;
+                if side == -1 {
+                    fa *= 0.5;
+                }
+                side = -1;
+            } else {
+                a = c;
+                fa = fc;
+                if side == 1 {
+                    fb *= 0.5;
+                }
+                side = 1;
+            }
+        }
+        Ok(Some(b))
+    }
+}
