@@ -19,6 +19,27 @@ use crate::model::{DiscreteKind, Model};
 use crate::table::Table1d;
 use crate::tape::{InputLayout, Instant, Tape, TapeArgs};
 
+/// Mode-keyed caches, shared by every run and thread.
+type Cache<T> = Mutex<HashMap<Vec<u32>, Arc<T>>>;
+
+/// The cached value for `key`, built (outside the lock) on first use.
+fn cached<T>(
+    cache: &Cache<T>,
+    key: Vec<u32>,
+    build: impl FnOnce(&[u32]) -> Result<T, ModelError>,
+) -> Result<Arc<T>, ModelError> {
+    // A poisoned lock only means another thread panicked mid-insert; the map is still valid.
+    if let Some(hit) = cache.lock().unwrap_or_else(|p| p.into_inner()).get(&key) {
+        return Ok(hit.clone());
+    }
+    let built = Arc::new(build(&key)?);
+    cache
+        .lock()
+        .unwrap_or_else(|p| p.into_inner())
+        .insert(key, built.clone());
+    Ok(built)
+}
+
 /// A transition that fires at an event.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Firing {
@@ -38,8 +59,8 @@ pub struct Firing {
 pub struct HybridSystem {
     model: Model,
     sources: Vec<SourceEquation>,
-    modes: Mutex<HashMap<Vec<u32>, Arc<CompiledMode>>>,
-    impulses: Mutex<HashMap<Vec<u32>, Arc<ImpulseSystem>>>,
+    modes: Cache<CompiledMode>,
+    impulses: Cache<ImpulseSystem>,
     energy: Tape,
     starts: Tape,
     reinits: Vec<Option<Tape>>,
@@ -129,21 +150,9 @@ impl HybridSystem {
 
     /// The compiled mode for the discrete values `d` (compiled on first use).
     pub fn mode(&self, d: &[u32]) -> Result<Arc<CompiledMode>, ModelError> {
-        let key = self.key(d);
-        if let Some(m) = self
-            .modes
-            .lock()
-            .unwrap_or_else(|p| p.into_inner())
-            .get(&key)
-        {
-            return Ok(m.clone());
-        }
-        let compiled = Arc::new(CompiledMode::compile(&self.model, &self.sources, &key)?);
-        self.modes
-            .lock()
-            .unwrap_or_else(|p| p.into_inner())
-            .insert(key, compiled.clone());
-        Ok(compiled)
+        cached(&self.modes, self.key(d), |key| {
+            CompiledMode::compile(&self.model, &self.sources, key)
+        })
     }
 
     /// The number of modes compiled so far.
@@ -152,21 +161,9 @@ impl HybridSystem {
     }
 
     fn impulse_system(&self, d: &[u32]) -> Result<Arc<ImpulseSystem>, ModelError> {
-        let key = self.key(d);
-        if let Some(m) = self
-            .impulses
-            .lock()
-            .unwrap_or_else(|p| p.into_inner())
-            .get(&key)
-        {
-            return Ok(m.clone());
-        }
-        let built = Arc::new(ImpulseSystem::build(&self.model, &self.sources, &key)?);
-        self.impulses
-            .lock()
-            .unwrap_or_else(|p| p.into_inner())
-            .insert(key, built.clone());
-        Ok(built)
+        cached(&self.impulses, self.key(d), |key| {
+            ImpulseSystem::build(&self.model, &self.sources, key)
+        })
     }
 
     /// The discrete values at `t0`: initial modes, and each table's segment at `t0`.

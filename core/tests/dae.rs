@@ -5,43 +5,18 @@ mod common;
 
 use clutchwork_core::dae::Dae;
 use clutchwork_core::tape::TapeArgs;
-use clutchwork_core::{HybridSystem, Model};
+use clutchwork_core::HybridSystem;
 use common::*;
 
 #[test]
 fn dae_form_is_consistent_with_the_explicit_ode() {
-    let mut m = Model::new("drive");
-    m.add("source", VoltageSource { v: 12.0 }).unwrap();
-    m.add("la", Inductor { l: 1e-3 }).unwrap();
-    m.add("emf", Emf { k: 1.0 }).unwrap();
-    m.add("ground", Ground).unwrap();
-    m.add("motor", Inertia { j: 0.5, w0: 3.0 }).unwrap();
-    m.add(
-        "clutch",
-        Clutch {
-            t_lock: 1.0,
-            initially_locked: true,
-        },
-    )
-    .unwrap();
-    m.add("wheel", Inertia { j: 90.0, w0: 3.0 }).unwrap();
-    for (a, b) in [
-        ("source.p", "la.p"),
-        ("la.n", "emf.p"),
-        ("emf.n", "source.n"),
-        ("source.n", "ground.p"),
-        ("emf.flange", "motor.flange_a"),
-        ("motor.flange_b", "clutch.flange_a"),
-        ("clutch.flange_b", "wheel.flange_a"),
-    ] {
-        m.connect(a, b).unwrap();
-    }
+    let m = drive(true);
     let sys = HybridSystem::new(m).unwrap();
     let d = sys.initial_discretes(0.0);
     let mode = sys.mode(&d).unwrap();
     let p = sys.model().param_values();
     // A consistent point from the causalised mode: states, every variable, derivatives.
-    let x = [5.0, 2.0];
+    let x = [5.0, 2.0]; // la.i, motor.w (the wheel shares the motor's speed)
     let n_vars = sys.model().vars().len();
     let mut full = vec![0.0; n_vars + mode.n_states()];
     let args = TapeArgs {

@@ -7,38 +7,6 @@ use clutchwork_core::dump::dump;
 use clutchwork_core::{HybridSystem, Model, ModelError};
 use common::*;
 
-fn drive() -> Model {
-    let mut m = Model::new("drive");
-    m.add("source", VoltageSource { v: 12.0 }).unwrap();
-    m.add("ra", Resistor { r: 0.05 }).unwrap();
-    m.add("la", Inductor { l: 1e-3 }).unwrap();
-    m.add("emf", Emf { k: 1.0 }).unwrap();
-    m.add("ground", Ground).unwrap();
-    m.add("motor", Inertia { j: 0.5, w0: 3.0 }).unwrap();
-    m.add(
-        "clutch",
-        Clutch {
-            t_lock: 1.0,
-            initially_locked: false,
-        },
-    )
-    .unwrap();
-    m.add("wheel", Inertia { j: 90.0, w0: 0.0 }).unwrap();
-    for (a, b) in [
-        ("source.p", "ra.p"),
-        ("ra.n", "la.p"),
-        ("la.n", "emf.p"),
-        ("emf.n", "source.n"),
-        ("source.n", "ground.p"),
-        ("emf.flange", "motor.flange_a"),
-        ("motor.flange_b", "clutch.flange_a"),
-        ("clutch.flange_b", "wheel.flange_a"),
-    ] {
-        m.connect(a, b).unwrap();
-    }
-    m
-}
-
 fn names(model: &Model, vars: &[clutchwork_core::VarId]) -> Vec<String> {
     vars.iter()
         .map(|v| model.vars()[v.index()].path.clone())
@@ -47,7 +15,7 @@ fn names(model: &Model, vars: &[clutchwork_core::VarId]) -> Vec<String> {
 
 #[test]
 fn open_clutch_flattens_to_three_states_with_aliases_merged() {
-    let sys = HybridSystem::new(drive()).unwrap();
+    let sys = HybridSystem::new(drive(false)).unwrap();
     let d = sys.initial_discretes(0.0);
     let mode = sys.mode(&d).unwrap();
     let model = sys.model();
@@ -79,7 +47,7 @@ fn open_clutch_flattens_to_three_states_with_aliases_merged() {
 
 #[test]
 fn locked_clutch_merges_the_two_speeds() {
-    let sys = HybridSystem::new(drive()).unwrap();
+    let sys = HybridSystem::new(drive(false)).unwrap();
     let mut d = sys.initial_discretes(0.0);
     let clutch = sys
         .model()
@@ -201,7 +169,7 @@ fn one_prescribed_speed_drives_an_inertia() {
 
 #[test]
 fn wiring_errors_name_the_connector() {
-    let mut m = drive();
+    let mut m = drive(false);
     let e = m.connect("motor.flange_c", "wheel.flange_b").unwrap_err();
     let text = e.to_string();
     assert!(

@@ -13,7 +13,7 @@ use diffsol::ode_solver::OdeSolverStatistics;
 use diffsol::{
     BdfState, DefaultDenseMatrix, FaerSparseLU, FaerSparseMat, LinearSolver as DiffsolLinearSolver,
     NalgebraLU, NalgebraMat, NonLinearOp, OdeBuilder, OdeEquations, OdeSolverMethod,
-    OdeSolverState, OdeSolverStopReason, Op, RkState, Vector, VectorRef,
+    OdeSolverState, OdeSolverStopReason, Op, RkState, Tableau, Vector, VectorRef,
 };
 
 use crate::equations::{Counters, EngineMatrix, ModeEquations};
@@ -417,27 +417,22 @@ impl<'s> Run<'s> {
                 r
             }
             Method::Esdirk34 | Method::TrBdf2 => {
-                let mut state = RkState::new_from_common(common);
+                let mut state: RkState<M::V> = RkState::new_from_common(common);
                 if first_step.is_none() {
                     state
                         .as_mut()
                         .set_step_size(1.0, &problem.atol, problem.rtol, &problem.eqn, 3);
                 }
-                let r = if self.opts.method == Method::Esdirk34 {
-                    let mut solver = problem
-                        .esdirk34_solver::<LS>(state)
-                        .map_err(|e| fail(e, &failure, t0))?;
-                    let r = self.step_loop(&mut solver, mode, d, t0, stop);
-                    self.add_stats(solver.get_statistics(), &counters);
-                    r
+                let tableau = if self.opts.method == Method::Esdirk34 {
+                    Tableau::esdirk34()
                 } else {
-                    let mut solver = problem
-                        .tr_bdf2_solver::<LS>(state)
-                        .map_err(|e| fail(e, &failure, t0))?;
-                    let r = self.step_loop(&mut solver, mode, d, t0, stop);
-                    self.add_stats(solver.get_statistics(), &counters);
-                    r
+                    Tableau::tr_bdf2()
                 };
+                let mut solver = problem
+                    .sdirk_solver::<LS, _>(state, tableau)
+                    .map_err(|e| fail(e, &failure, t0))?;
+                let r = self.step_loop(&mut solver, mode, d, t0, stop);
+                self.add_stats(solver.get_statistics(), &counters);
                 r
             }
         };

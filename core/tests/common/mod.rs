@@ -2,7 +2,7 @@
 #![allow(dead_code)]
 
 use clutchwork_core::model::Check;
-use clutchwork_core::{der, Component, Condition, Domain, Expr, ModelError, Scope};
+use clutchwork_core::{der, Component, Condition, Domain, Expr, Model, ModelError, Scope};
 
 /// J·der(w) = flange_a.tau + flange_b.tau.
 pub struct Inertia {
@@ -174,6 +174,40 @@ impl Component for Emf {
         s.eq(&v, &k * f.w())?;
         s.eq(f.tau(), -(k * i))
     }
+}
+
+/// Source, armature resistance and inductance, EMF, motor inertia, clutch and wheel inertia:
+/// the motor–inertia–clutch–inertia drive the core tests flatten.
+pub fn drive(clutch_locked: bool) -> Model {
+    let mut m = Model::new("drive");
+    m.add("source", VoltageSource { v: 12.0 }).unwrap();
+    m.add("ra", Resistor { r: 0.05 }).unwrap();
+    m.add("la", Inductor { l: 1e-3 }).unwrap();
+    m.add("emf", Emf { k: 1.0 }).unwrap();
+    m.add("ground", Ground).unwrap();
+    m.add("motor", Inertia { j: 0.5, w0: 3.0 }).unwrap();
+    m.add(
+        "clutch",
+        Clutch {
+            t_lock: 1.0,
+            initially_locked: clutch_locked,
+        },
+    )
+    .unwrap();
+    m.add("wheel", Inertia { j: 90.0, w0: 0.0 }).unwrap();
+    for (a, b) in [
+        ("source.p", "ra.p"),
+        ("ra.n", "la.p"),
+        ("la.n", "emf.p"),
+        ("emf.n", "source.n"),
+        ("source.n", "ground.p"),
+        ("emf.flange", "motor.flange_a"),
+        ("motor.flange_b", "clutch.flange_a"),
+        ("clutch.flange_b", "wheel.flange_a"),
+    ] {
+        m.connect(a, b).unwrap();
+    }
+    m
 }
 
 /// A tiny deterministic random number generator for property-style tests.
