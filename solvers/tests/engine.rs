@@ -5,7 +5,9 @@ use clutchwork_core::model::Check;
 use clutchwork_core::{
     der, Component, Condition, Domain, Expr, HybridSystem, Model, ModelError, Scope,
 };
-use clutchwork_solvers::{simulate, EventKind, Method, OutputGrid, SimError, SimOptions};
+use clutchwork_solvers::{
+    simulate, EventKind, LinearSolver, Method, OutputGrid, SimError, SimOptions,
+};
 
 /// A DC motor on a shaft held by static friction: L di/dt = u − R i − K w,
 /// J dw/dt = K i − T_k while sliding; w = 0 while stuck (|K i| ≤ T_s).
@@ -351,4 +353,95 @@ fn options_are_checked() {
     let o = SimOptions::until(1.0).record(&["ball.hh"]);
     let e = simulate(&sys, &o).unwrap_err().to_string();
     assert!(e.contains("did you mean 'ball.h'"), "{e}");
+}
+
+#[test]
+fn methods_and_linear_solvers_agree_on_the_breakaway() {
+    let motor = || StictionMotor {
+        u: 6.0,
+        r: 0.05,
+        l: 1e-3,
+        k: 1.0115,
+        j: 90.5,
+        t_static: 88.3,
+        t_kinetic: 29.4,
+    };
+    let mut model = Model::new("stiction");
+    model.add("drive", motor()).unwrap();
+    let sys = HybridSystem::new(model).unwrap();
+    let base = SimOptions::until(1.0).tolerances(1e-9, 1e-10).every(0.1);
+    let reference = simulate(&sys, &base).unwrap();
+    let w_ref = reference.value_at("drive.w", 1.0).unwrap();
+    for (method, solver) in [
+        (Method::Esdirk34, LinearSolver::Dense),
+        (Method::TrBdf2, LinearSolver::Dense),
+        (Method::Bdf, LinearSolver::Sparse),
+    ] {
+        let mut opts = base.clone().method(method);
+        opts.linear_solver = solver;
+        let res = simulate(&sys, &opts).unwrap();
+        let w = res.value_at("drive.w", 1.0).unwrap();
+        assert!(
+            ((w - w_ref) / w_ref).abs() < 1e-6,
+            "{method:?}/{solver:?}: {w} vs {w_ref}"
+        );
+        let t_event = res
+            .events
+            .iter()
+            .find(|e| e.kind == EventKind::State)
+            .unwrap()
+            .time;
+        let t_ref = reference
+            .events
+            .iter()
+            .find(|e| e.kind == EventKind::State)
+            .unwrap()
+            .time;
+        assert!((t_event - t_ref).abs() < 1e-7, "{t_event} vs {t_ref}");
+    }
+}
+
+#[test]
+fn max_step_and_first_step_are_honoured() {
+    let sys = ball(0.8, 0.0);
+    let free = simulate(&sys, &SimOptions::until(0.4)).unwrap();
+    let mut opts = SimOptions::until(0.4);
+    opts.max_step = Some(0.002);
+    let limited = simulate(&sys, &opts).unwrap();
+    // Falling freely needs few steps; limited to 2 ms it needs at least 200.
+    assert!(free.stats.steps < 100, "{:?}", free.stats);
+    assert!(limited.stats.steps >= 200, "{:?}", limited.stats);
+    let mut opts = SimOptions::until(0.4);
+    opts.first_step = Some(1e-9);
+    let tiny = simulate(&sys, &opts).unwrap();
+    assert!(
+        tiny.stats.steps > free.stats.steps,
+        "{:?} vs {:?}",
+        tiny.stats,
+        free.stats
+    );
+}
+
+#[test]
+fn results_serialise_and_write_csv() {
+    let sys = ball(0.8, 0.0);
+    let res = simulate(
+        &sys,
+        &SimOptions::until(0.5)
+            .every(0.25)
+            .record(&["ball.h", "ball.v"]),
+    )
+    .unwrap();
+    let mut csv = Vec::new();
+    res.write_csv(&mut csv).unwrap();
+    let text = String::from_utf8(csv).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    assert_eq!(lines[0], "\"time\",\"ball.h\",\"ball.v\"");
+    assert_eq!(lines[1], "0,1,0");
+    // The impact at 0.4515 s appears as two rows: before and after.
+    let impact: Vec<&&str> = lines.iter().filter(|l| l.starts_with("0.4515")).collect();
+    assert_eq!(impact.len(), 2, "{text}");
+    let json = serde_json::to_string(&res).unwrap();
+    let back: clutchwork_solvers::SimResult = serde_json::from_str(&json).unwrap();
+    assert_eq!(back, res);
 }
