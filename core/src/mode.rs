@@ -85,12 +85,27 @@ impl CompiledMode {
         };
         let rhs = tape(&sol.derivatives, "rhs")?;
 
-        // The exact Jacobian, column by column (one differentiation pass per state).
+        // The exact Jacobian, column by column: each state's column differentiates only the
+        // derivatives that read it, so a large sparse model costs what its pattern costs.
+        let state_column: std::collections::HashMap<VarId, usize> = flat
+            .states
+            .iter()
+            .enumerate()
+            .map(|(j, v)| (*v, j))
+            .collect();
+        let mut readers: Vec<Vec<usize>> = vec![Vec::new(); flat.states.len()];
+        for (i, g) in sol.derivatives.iter().enumerate() {
+            for v in g.vars() {
+                if let Some(&j) = state_column.get(&v) {
+                    readers[j].push(i);
+                }
+            }
+        }
         let mut pattern = Vec::new();
         let mut entries = Vec::new();
         for (j, &x) in flat.states.iter().enumerate() {
-            let column = diff_all(&sol.derivatives, Wrt::Var(x));
-            for (i, e) in column.into_iter().enumerate() {
+            let rows: Vec<Expr> = readers[j].iter().map(|&i| sol.derivatives[i].clone()).collect();
+            for (&i, e) in readers[j].iter().zip(diff_all(&rows, Wrt::Var(x))) {
                 if !e.is_const(0.0) {
                     pattern.push((i, j));
                     entries.push(e);
