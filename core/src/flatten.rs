@@ -345,27 +345,40 @@ struct AliasSet {
 }
 
 impl AliasSet {
-    /// `v = factor·root + offset` (or a constant), following the chain to the root.
-    fn resolve(&self, v: VarId) -> Affine {
-        let mut cur = Affine {
-            rep: Some(v),
-            factor: Expr::one(),
-            offset: Expr::zero(),
-            origins: BTreeSet::new(),
-        };
-        while let Some(r) = cur.rep {
-            let Some(link) = self.parent.get(&r) else {
-                break;
-            };
-            // cur = f·r + o and r = f2·rep2 + o2  ⇒  cur = f·f2·rep2 + (f·o2 + o)
-            cur = Affine {
-                rep: link.rep,
-                factor: &cur.factor * &link.factor,
-                offset: &cur.factor * &link.offset + &cur.offset,
-                origins: cur.origins.union(&link.origins).copied().collect(),
-            };
+    /// `v = factor·root + offset` (or a constant), following the chain to the root and
+    /// compressing it, so that chains of aliases cost their length once.
+    fn resolve(&mut self, v: VarId) -> Affine {
+        let mut chain = Vec::new();
+        let mut cur = v;
+        while let Some(link) = self.parent.get(&cur) {
+            chain.push(cur);
+            match link.rep {
+                Some(r) if r != cur => cur = r,
+                _ => break,
+            }
         }
-        cur
+        let Some(&last) = chain.last() else {
+            return Affine {
+                rep: Some(v),
+                factor: Expr::one(),
+                offset: Expr::zero(),
+                origins: BTreeSet::new(),
+            };
+        };
+        // The last link points at the root (or is a constant); compose back down the chain:
+        // u = f·next + o and next = f2·root + o2  ⇒  u = f·f2·root + (f·o2 + o).
+        let mut acc = self.parent[&last].clone();
+        for &u in chain.iter().rev().skip(1) {
+            let link = &self.parent[&u];
+            acc = Affine {
+                rep: acc.rep,
+                factor: &link.factor * &acc.factor,
+                offset: &link.factor * &acc.offset + &link.offset,
+                origins: link.origins.union(&acc.origins).copied().collect(),
+            };
+            self.parent.insert(u, acc.clone());
+        }
+        acc
     }
 }
 
@@ -423,10 +436,14 @@ pub(crate) fn flatten(
 
     // 3. Substitute the aliases.
     let all_vars: Vec<VarId> = (0..model.vars().len() as u32).map(VarId).collect();
-    let resolved: HashMap<VarId, Affine> = all_vars
+    let eliminated: Vec<VarId> = all_vars
         .iter()
+        .copied()
         .filter(|v| aliases.parent.contains_key(v))
-        .map(|v| (*v, aliases.resolve(*v)))
+        .collect();
+    let resolved: HashMap<VarId, Affine> = eliminated
+        .into_iter()
+        .map(|v| (v, aliases.resolve(v)))
         .collect();
     let value_of = |a: &Affine| match a.rep {
         Some(r) => &a.factor * Expr::var(r) + &a.offset,

@@ -104,7 +104,10 @@ impl CompiledMode {
         let mut pattern = Vec::new();
         let mut entries = Vec::new();
         for (j, &x) in flat.states.iter().enumerate() {
-            let rows: Vec<Expr> = readers[j].iter().map(|&i| sol.derivatives[i].clone()).collect();
+            let rows: Vec<Expr> = readers[j]
+                .iter()
+                .map(|&i| sol.derivatives[i].clone())
+                .collect();
             for (&i, e) in readers[j].iter().zip(diff_all(&rows, Wrt::Var(x))) {
                 if !e.is_const(0.0) {
                     pattern.push((i, j));
