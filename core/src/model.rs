@@ -37,6 +37,8 @@ pub enum Check {
     Positive,
     /// `≥ 0`.
     NonNegative,
+    /// `≠ 0` (a ratio whose sign means a direction).
+    NonZero,
     /// `≥ bound`.
     AtLeast(f64),
     /// Within `[lo, hi]`.
@@ -53,6 +55,7 @@ impl Check {
             Check::Finite => None,
             Check::Positive => (v <= 0.0).then(|| "it must be positive".into()),
             Check::NonNegative => (v < 0.0).then(|| "it must not be negative".into()),
+            Check::NonZero => (v == 0.0).then(|| "it must not be zero".into()),
             Check::AtLeast(b) => (v < b).then(|| format!("it must be at least {b}")),
             Check::Within(lo, hi) => {
                 (v < lo || v > hi).then(|| format!("it must lie within [{lo}, {hi}]"))
