@@ -1,1 +1,427 @@
-//! (being written)
+//! Electrical (analog) components and DC machines.
+//!
+//! Sign conventions as in the Modelica Standard Library: a pin's current `i` is positive into
+//! the component. A two-pin component (a one-port) has pins `p` and `n`, voltage
+//! `v = p.v − n.v` and current `i = p.i = −n.i` flowing from `p` through it to `n`, so `v·i`
+//! is the power it takes in. Connecting pins makes their potentials equal and their currents
+//! sum to zero; every circuit needs a [`Ground`].
+//!
+//! The machines are subsystems built from the parts here and in
+//! [`rotational`](crate::rotational), so their inner variables have paths such as
+//! `motor.la.i` (armature current), `motor.emf.tau` (electrical torque) and `motor.rotor.w`.
+
+use clutchwork_core::model::Check;
+use clutchwork_core::{der, Component, Domain, Expr, ModelError, Scope};
+
+use crate::checked;
+use crate::rotational::Inertia;
+
+/// The voltage across and the current through a two-pin component.
+struct OnePort {
+    v: Expr,
+    i: Expr,
+}
+
+/// Declares the pins `p`, `n` of a one-port whose voltage and current are `v` and `i`:
+/// `v = p.v − n.v`, `i = p.i`, `p.i + n.i = 0`.
+fn pins(s: &mut Scope, p: &str, n: &str, v: Expr, i: Expr) -> Result<OnePort, ModelError> {
+    let pin_p = s.pin(p)?;
+    let pin_n = s.pin(n)?;
+    s.eq(&v, pin_p.v() - pin_n.v())?;
+    s.eq(&i, pin_p.i())?;
+    s.eq(pin_p.i() + pin_n.i(), 0.0)?;
+    Ok(OnePort { v, i })
+}
+
+/// A one-port on pins `p`, `n` with fresh variables `v` and `i`.
+fn one_port(s: &mut Scope) -> Result<OnePort, ModelError> {
+    let v = s.var("v", "V")?;
+    let i = s.var("i", "A")?;
+    pins(s, "p", "n", v, i)
+}
+
+/// The electromechanical coupling of a DC air gap with flux linkage `flux` (V·s/rad) on the
+/// armature one-port: `v = flux·w`, `tau = flux·i`, `flange.tau = −tau` (the stator is the
+/// fixed support). Declares the flange `flange` and the electrical torque `tau`.
+fn air_gap(s: &mut Scope, flux: &Expr, armature: &OnePort) -> Result<(), ModelError> {
+    let flange = s.flange("flange")?;
+    let tau = s.var("tau", "N.m")?;
+    s.eq(&armature.v, flux * flange.w())?;
+    s.eq(&tau, flux * &armature.i)?;
+    s.eq(flange.tau(), -tau)
+}
+
+/// The reference potential: `p.v = 0` (its pin takes whatever current the circuit returns).
+#[derive(Clone, Debug, Default)]
+pub struct Ground;
+
+impl Component for Ground {
+    fn type_name(&self) -> &'static str {
+        "Ground"
+    }
+    fn build(&self, s: &mut Scope) -> Result<(), ModelError> {
+        let p = s.pin("p")?;
+        s.eq(p.v().clone(), 0.0)
+    }
+}
+
+/// An ideal linear resistor: `v = R·i`. `r` must be positive (a short circuit is a plain
+/// connection).
+#[derive(Clone, Debug)]
+pub struct Resistor {
+    /// Resistance (Ω).
+    pub r: f64,
+}
+
+impl Component for Resistor {
+    fn type_name(&self) -> &'static str {
+        "Resistor"
+    }
+    fn build(&self, s: &mut Scope) -> Result<(), ModelError> {
+        let r = s.param("R", self.r, "Ohm", Check::Positive)?;
+        let port = one_port(s)?;
+        s.eq(port.v, r * port.i)
+    }
+}
+
+/// An ideal linear inductor: `v = L·der(i)`, `i(0) = i0`. Stores `½·L·i²`. `l` must be
+/// positive.
+#[derive(Clone, Debug)]
+pub struct Inductor {
+    /// Inductance (H).
+    pub l: f64,
+    /// Initial current (A).
+    pub i0: f64,
+}
+
+impl Component for Inductor {
+    fn type_name(&self) -> &'static str {
+        "Inductor"
+    }
+    fn build(&self, s: &mut Scope) -> Result<(), ModelError> {
+        let l = s.param("L", self.l, "H", Check::Positive)?;
+        let i0 = s.param("i0", self.i0, "A", Check::Finite)?;
+        let port = one_port(s)?;
+        s.set_start(&port.i, i0)?;
+        s.energy(0.5 * &l * &port.i * &port.i);
+        s.eq(port.v, l * der(&port.i))
+    }
+}
+
+/// An ideal linear capacitor: `i = C·der(v)`, `v(0) = v0`. Stores `½·C·v²`. `c` must be
+/// positive.
+#[derive(Clone, Debug)]
+pub struct Capacitor {
+    /// Capacitance (F).
+    pub c: f64,
+    /// Initial voltage (V).
+    pub v0: f64,
+}
+
+impl Component for Capacitor {
+    fn type_name(&self) -> &'static str {
+        "Capacitor"
+    }
+    fn build(&self, s: &mut Scope) -> Result<(), ModelError> {
+        let c = s.param("C", self.c, "F", Check::Positive)?;
+        let v0 = s.param("v0", self.v0, "V", Check::Finite)?;
+        let port = one_port(s)?;
+        s.set_start(&port.v, v0)?;
+        s.energy(0.5 * &c * &port.v * &port.v);
+        s.eq(port.i, c * der(&port.v))
+    }
+}
+
+/// Imposes the real input `v` as its voltage: `p.v − n.v = v`; `i` is the current through it
+/// from `p` to `n` (negative while it delivers power).
+#[derive(Clone, Debug, Default)]
+pub struct VoltageSource;
+
+impl Component for VoltageSource {
+    fn type_name(&self) -> &'static str {
+        "VoltageSource"
+    }
+    fn build(&self, s: &mut Scope) -> Result<(), ModelError> {
+        let v = s.input("v", Domain::Real)?;
+        let i = s.var("i", "A")?;
+        pins(s, "p", "n", v, i).map(drop)
+    }
+}
+
+/// Imposes the real input `i` as the current through it from `p` to `n`: `p.i = i`; `v` is
+/// its voltage `p.v − n.v`.
+#[derive(Clone, Debug, Default)]
+pub struct CurrentSource;
+
+impl Component for CurrentSource {
+    fn type_name(&self) -> &'static str {
+        "CurrentSource"
+    }
+    fn build(&self, s: &mut Scope) -> Result<(), ModelError> {
+        let i = s.input("i", Domain::Real)?;
+        let v = s.var("v", "V")?;
+        pins(s, "p", "n", v, i).map(drop)
+    }
+}
+
+/// A switch commanded by the boolean input `closed`, as MSL's `IdealClosingSwitch`: closed,
+/// `v = R_on·i`; open, `i = G_off·v`. Stated as the one equation
+/// `closed·(v − R_on·i) + (1 − closed)·(i − G_off·v) = 0`, so a switching is a change of
+/// values, not of modes. `r_on` and `g_off` must be positive (they keep an open switch in
+/// series with an inductor, or a closed one across a capacitor, solvable).
+#[derive(Clone, Debug)]
+pub struct IdealSwitch {
+    /// Resistance when closed (Ω).
+    pub r_on: f64,
+    /// Conductance when open (S).
+    pub g_off: f64,
+}
+
+impl Default for IdealSwitch {
+    /// MSL's defaults: `R_on = 1e-5 Ω`, `G_off = 1e-5 S`.
+    fn default() -> Self {
+        IdealSwitch {
+            r_on: 1e-5,
+            g_off: 1e-5,
+        }
+    }
+}
+
+impl Component for IdealSwitch {
+    fn type_name(&self) -> &'static str {
+        "IdealSwitch"
+    }
+    fn build(&self, s: &mut Scope) -> Result<(), ModelError> {
+        let r_on = s.param("R_on", self.r_on, "Ohm", Check::Positive)?;
+        let g_off = s.param("G_off", self.g_off, "S", Check::Positive)?;
+        let closed = s.input("closed", Domain::Boolean)?;
+        let port = one_port(s)?;
+        let on = &closed * (&port.v - r_on * &port.i);
+        let off = (1.0 - &closed) * (&port.i - g_off * &port.v);
+        s.eq(on + off, 0.0)
+    }
+}
+
+/// An electromotive force (ideal DC machine without losses): `v = k·w`, `tau = k·i`,
+/// `flange.tau = −tau`, with K_e = K_T = `k`. Pins `p`, `n`; rotational flange `flange`; the
+/// stator is fixed. Positive current from `p` to `n` drives the flange forwards. `k` must be
+/// positive.
+#[derive(Clone, Debug)]
+pub struct Emf {
+    /// EMF (= torque) constant (V·s/rad = N·m/A).
+    pub k: f64,
+}
+
+impl Component for Emf {
+    fn type_name(&self) -> &'static str {
+        "Emf"
+    }
+    fn build(&self, s: &mut Scope) -> Result<(), ModelError> {
+        let k = s.param("k", self.k, "V.s/rad", Check::Positive)?;
+        let armature = one_port(s)?;
+        air_gap(s, &k, &armature)
+    }
+}
+
+/// The air gap of a separately excited DC machine: the field current `i_f` through the field
+/// pins `fp` → `fn` (no voltage across them: `v_f = 0`; the winding's resistance and
+/// inductance are outside) sets the flux `psi = k_f·i_f`, and the armature pins `p`, `n` and
+/// the flange `flange` couple as an [`Emf`] with `k = psi`: `v = psi·w`, `tau = psi·i`,
+/// `flange.tau = −tau`. `k_f` must be positive.
+#[derive(Clone, Debug)]
+pub struct AirGapDc {
+    /// Mutual inductance between field and armature (H): `K = k_f·i_f`.
+    pub k_f: f64,
+}
+
+impl Component for AirGapDc {
+    fn type_name(&self) -> &'static str {
+        "AirGapDc"
+    }
+    fn build(&self, s: &mut Scope) -> Result<(), ModelError> {
+        let k_f = s.param("k_f", self.k_f, "H", Check::Positive)?;
+        let v_f = s.var("v_f", "V")?;
+        let i_f = s.var("i_f", "A")?;
+        let field = pins(s, "fp", "fn", v_f, i_f)?;
+        s.eq(&field.v, 0.0)?;
+        let psi = s.var("psi", "V.s/rad")?;
+        s.eq(&psi, k_f * &field.i)?;
+        let armature = one_port(s)?;
+        air_gap(s, &psi, &armature)
+    }
+}
+
+/// `(U_N − I_N·R_a)/ω_N`: the EMF constant that gives rated speed at rated voltage and current.
+fn rated_emf_constant(u_n: f64, i_n: f64, n_n_rpm: f64, r_a: f64) -> f64 {
+    (u_n - i_n * r_a) / (n_n_rpm * std::f64::consts::PI / 30.0)
+}
+
+/// The armature path and rotor common to the DC machines: pins `p` → `ra` (R_a) → `la`
+/// (L_a, starting without current) → the air gap `gap` (already added under that name) → `n`;
+/// the gap's flange drives `rotor` (J_r, starting at `w0`), whose far flange is the machine's
+/// `flange`.
+fn armature_and_rotor(
+    s: &mut Scope,
+    gap: &str,
+    r_a: f64,
+    l_a: f64,
+    j_r: f64,
+    w0: f64,
+) -> Result<(), ModelError> {
+    s.add("ra", Resistor { r: r_a })?;
+    s.add("la", Inductor { l: l_a, i0: 0.0 })?;
+    s.add("rotor", Inertia::spinning(j_r, w0))?;
+    s.expose("p", "ra.p")?;
+    s.connect("ra.n", "la.p")?;
+    s.connect("la.n", &format!("{gap}.p"))?;
+    s.expose("n", &format!("{gap}.n"))?;
+    s.connect(&format!("{gap}.flange"), "rotor.flange_a")?;
+    s.expose("flange", "rotor.flange_b")
+}
+
+/// A permanent-magnet DC machine (MSL `DC_PermanentMagnet` without losses other than the
+/// armature resistance):
+/// `v = R_a·i + L_a·der(i) + k·w`, `J_r·der(w) = k·i + flange.tau`.
+///
+/// Armature pins `p`, `n` (motoring current flows in at `p`), shaft flange `flange`. Inside:
+/// `ra` ([`Resistor`]), `la` ([`Inductor`], armature current `la.i`, starting at 0), `emf`
+/// ([`Emf`], electrical torque `emf.tau`), `rotor` ([`Inertia`], `rotor.w`, `rotor.phi`).
+/// `r_a`, `l_a`, `k`, `j_r` must be positive and `w0` finite; errors name the machine and
+/// these fields.
+#[derive(Clone, Debug)]
+pub struct DcPmMachine {
+    /// Armature resistance R_a (Ω).
+    pub r_a: f64,
+    /// Armature inductance L_a (H).
+    pub l_a: f64,
+    /// EMF and torque constant k = K_e = K_T (V·s/rad).
+    pub k: f64,
+    /// Rotor inertia J_r (kg·m²).
+    pub j_r: f64,
+    /// Initial rotor speed (rad/s).
+    pub w0: f64,
+}
+
+impl DcPmMachine {
+    /// A machine at rest from its rating: rated voltage `u_n` (V), current `i_n` (A) and speed
+    /// `n_n_rpm` (r/min), with `k = (U_N − I_N·R_a)/ω_N` (so rated voltage and current give
+    /// rated speed). Values that give no positive finite `k` are reported when the machine is
+    /// added to a model, as an invalid `k`.
+    pub fn from_rating(u_n: f64, i_n: f64, n_n_rpm: f64, r_a: f64, l_a: f64, j_r: f64) -> Self {
+        DcPmMachine {
+            r_a,
+            l_a,
+            k: rated_emf_constant(u_n, i_n, n_n_rpm, r_a),
+            j_r,
+            w0: 0.0,
+        }
+    }
+}
+
+impl Component for DcPmMachine {
+    fn type_name(&self) -> &'static str {
+        "DcPmMachine"
+    }
+    fn build(&self, s: &mut Scope) -> Result<(), ModelError> {
+        let r_a = checked(s, "r_a", self.r_a, Check::Positive)?;
+        let l_a = checked(s, "l_a", self.l_a, Check::Positive)?;
+        let k = checked(s, "k", self.k, Check::Positive)?;
+        let j_r = checked(s, "j_r", self.j_r, Check::Positive)?;
+        let w0 = checked(s, "w0", self.w0, Check::Finite)?;
+        s.add("emf", Emf { k })?;
+        armature_and_rotor(s, "emf", r_a, l_a, j_r, w0)
+    }
+}
+
+/// The rated field of a separately excited machine, for [`DcSeMachine::from_rating`].
+#[derive(Clone, Copy, Debug)]
+pub struct DcField {
+    /// Rated field voltage U_f (V).
+    pub u_f: f64,
+    /// Rated field current I_f (A).
+    pub i_f: f64,
+    /// Field inductance L_f (H).
+    pub l_f: f64,
+}
+
+/// A separately excited DC machine: the armature as in [`DcPmMachine`] with the flux set by
+/// the field current, `K = k_f·i_f`:
+/// `v = R_a·i + L_a·der(i) + K·w`, `v_f = R_f·i_f + L_f·der(i_f)`, `J_r·der(w) = K·i + flange.tau`.
+///
+/// Armature pins `p`, `n`; field pins `fp`, `fn` (the field circuit needs its own source and
+/// ground, or shares the armature's); shaft flange `flange`. Inside: `ra`, `la` (armature
+/// current `la.i`, starting at 0), `rf`, `lf` (field current `lf.i`, starting at `i_f0`),
+/// `airgap` ([`AirGapDc`]: flux `airgap.psi`, torque `airgap.tau`), `rotor` ([`Inertia`]).
+/// `r_a`, `l_a`, `r_f`, `l_f`, `k_f`, `j_r` must be positive, `w0` and `i_f0` finite.
+#[derive(Clone, Debug)]
+pub struct DcSeMachine {
+    /// Armature resistance R_a (Ω).
+    pub r_a: f64,
+    /// Armature inductance L_a (H).
+    pub l_a: f64,
+    /// Field resistance R_f (Ω).
+    pub r_f: f64,
+    /// Field inductance L_f (H).
+    pub l_f: f64,
+    /// Field-armature mutual inductance k_f (H): `K = k_f·i_f`.
+    pub k_f: f64,
+    /// Rotor inertia J_r (kg·m²).
+    pub j_r: f64,
+    /// Initial rotor speed (rad/s).
+    pub w0: f64,
+    /// Initial field current (A).
+    pub i_f0: f64,
+}
+
+impl DcSeMachine {
+    /// A machine at rest, already excited, from its rating: rated armature voltage `u_n` (V),
+    /// current `i_n` (A), speed `n_n_rpm` (r/min) and the rated field. `R_f = U_f/I_f`,
+    /// `k_f = (U_N − I_N·R_a)/(ω_N·I_f)` (rated speed at rated voltage, current and field),
+    /// and the field current starts at `I_f`. The paper's rig motor (Table 2): 110 V, 35 A,
+    /// 750 r/min, R_a = 0.412 Ω, U_f = 220 V, I_f = 1.36 A. Values that give no positive
+    /// finite `r_f`, `k_f` are reported when the machine is added to a model.
+    pub fn from_rating(
+        u_n: f64,
+        i_n: f64,
+        n_n_rpm: f64,
+        r_a: f64,
+        l_a: f64,
+        j_r: f64,
+        field: DcField,
+    ) -> Self {
+        DcSeMachine {
+            r_a,
+            l_a,
+            r_f: field.u_f / field.i_f,
+            l_f: field.l_f,
+            k_f: rated_emf_constant(u_n, i_n, n_n_rpm, r_a) / field.i_f,
+            j_r,
+            w0: 0.0,
+            i_f0: field.i_f,
+        }
+    }
+}
+
+impl Component for DcSeMachine {
+    fn type_name(&self) -> &'static str {
+        "DcSeMachine"
+    }
+    fn build(&self, s: &mut Scope) -> Result<(), ModelError> {
+        let r_a = checked(s, "r_a", self.r_a, Check::Positive)?;
+        let l_a = checked(s, "l_a", self.l_a, Check::Positive)?;
+        let r_f = checked(s, "r_f", self.r_f, Check::Positive)?;
+        let l_f = checked(s, "l_f", self.l_f, Check::Positive)?;
+        let k_f = checked(s, "k_f", self.k_f, Check::Positive)?;
+        let j_r = checked(s, "j_r", self.j_r, Check::Positive)?;
+        let w0 = checked(s, "w0", self.w0, Check::Finite)?;
+        let i_f0 = checked(s, "i_f0", self.i_f0, Check::Finite)?;
+        s.add("airgap", AirGapDc { k_f })?;
+        s.add("rf", Resistor { r: r_f })?;
+        s.add("lf", Inductor { l: l_f, i0: i_f0 })?;
+        s.expose("fp", "rf.p")?;
+        s.connect("rf.n", "lf.p")?;
+        s.connect("lf.n", "airgap.fp")?;
+        s.expose("fn", "airgap.fn")?;
+        armature_and_rotor(s, "airgap", r_a, l_a, j_r, w0)
+    }
+}

@@ -1,0 +1,462 @@
+//! Electrical components and DC machines against closed-form results, and their errors.
+
+use std::error::Error;
+
+use clutchwork_components::electrical::{
+    Capacitor, CurrentSource, DcField, DcPmMachine, DcSeMachine, Ground, IdealSwitch, Inductor,
+    Resistor, VoltageSource,
+};
+use clutchwork_components::rotational::{Inertia, TorqueSource};
+use clutchwork_components::signals::{BooleanSchedule, Constant};
+use clutchwork_core::{Component, HybridSystem, Model, ModelError};
+use clutchwork_solvers::{simulate, SimError, SimOptions, SimResult};
+
+type TestResult = Result<(), Box<dyn Error>>;
+
+/// Adds a constant voltage source `src` (with its minus pin grounded) of `u` volts.
+fn grounded_source(m: &mut Model, u: f64) -> Result<(), ModelError> {
+    m.add("u", Constant { k: u })?;
+    m.add("src", VoltageSource)?;
+    m.add("ground", Ground)?;
+    m.connect("u.y", "src.v")?;
+    m.connect("src.n", "ground.p")
+}
+
+/// Closes the loop `src.p → parts[0] → parts[1] → … → src.n` through one-ports already added.
+fn series(m: &mut Model, parts: &[&str]) -> Result<(), ModelError> {
+    let mut from = "src.p".to_string();
+    for name in parts {
+        m.connect(&from, &format!("{name}.p"))?;
+        from = format!("{name}.n");
+    }
+    m.connect(&from, "src.n")
+}
+
+fn run(m: Model, stop: f64, every: f64) -> Result<SimResult, Box<dyn Error>> {
+    let sys = HybridSystem::new(m)?;
+    Ok(simulate(
+        &sys,
+        &SimOptions::until(stop).every(every).tolerances(1e-9, 1e-11),
+    )?)
+}
+
+fn col<'a>(res: &'a SimResult, name: &str) -> Result<&'a [f64], Box<dyn Error>> {
+    res.column(name)
+        .ok_or_else(|| format!("no column {name}").into())
+}
+
+#[test]
+fn rl_step_current_rises_exponentially() -> TestResult {
+    let (u, r, l) = (10.0, 2.0, 0.5);
+    let mut m = Model::new("rl");
+    grounded_source(&mut m, u)?;
+    m.add("r", Resistor { r })?;
+    m.add("l", Inductor { l, i0: 0.0 })?;
+    series(&mut m, &["r", "l"])?;
+    let res = run(m, 2.0, 0.05)?;
+    let i = col(&res, "l.i")?;
+    let v_l = col(&res, "l.v")?;
+    for (k, &t) in res.time.iter().enumerate() {
+        let exact = u / r * (1.0 - (-t * r / l).exp());
+        assert!(
+            (i[k] - exact).abs() < 1e-7 * u / r,
+            "i({t}) = {} vs {exact}",
+            i[k]
+        );
+        let v_exact = u * (-t * r / l).exp();
+        assert!((v_l[k] - v_exact).abs() < 1e-6 * u, "v_L({t}) = {}", v_l[k]);
+    }
+    // The source delivers the current: it flows out of its plus pin.
+    for (src, coil) in col(&res, "src.i")?.iter().zip(i) {
+        assert_eq!(*src, -coil);
+    }
+    Ok(())
+}
+
+#[test]
+fn rc_step_voltage_and_current() -> TestResult {
+    let (u, r, c) = (5.0, 1e3, 1e-4);
+    let tau = r * c;
+    let mut m = Model::new("rc");
+    grounded_source(&mut m, u)?;
+    m.add("r", Resistor { r })?;
+    m.add("c", Capacitor { c, v0: 0.0 })?;
+    series(&mut m, &["r", "c"])?;
+    let res = run(m, 5.0 * tau, tau / 10.0)?;
+    let (v, i) = (col(&res, "c.v")?, col(&res, "c.i")?);
+    for (k, &t) in res.time.iter().enumerate() {
+        let decay = (-t / tau).exp();
+        assert!(
+            (v[k] - u * (1.0 - decay)).abs() < 1e-7 * u,
+            "v({t}) = {}",
+            v[k]
+        );
+        assert!(
+            (i[k] - u / r * decay).abs() < 1e-6 * u / r,
+            "i({t}) = {}",
+            i[k]
+        );
+    }
+    Ok(())
+}
+
+#[test]
+fn capacitor_discharges_through_a_current_source() -> TestResult {
+    // A constant current drawn from a charged capacitor: v(t) = v0 − I·t/C.
+    let (v0, cap, current) = (12.0, 2e-3, 0.5);
+    let mut m = Model::new("discharge");
+    m.add("ground", Ground)?;
+    m.add("c", Capacitor { c: cap, v0 })?;
+    m.add("draw", Constant { k: current })?;
+    m.add("load", CurrentSource)?;
+    m.connect("draw.y", "load.i")?;
+    m.connect("c.p", "load.p")?;
+    m.connect("c.n", "load.n")?;
+    m.connect("c.n", "ground.p")?;
+    let res = run(m, 0.04, 0.01)?;
+    for (k, &t) in res.time.iter().enumerate() {
+        let exact = v0 - current * t / cap;
+        assert!((col(&res, "c.v")?[k] - exact).abs() < 1e-9 * v0, "t = {t}");
+        assert!((col(&res, "load.v")?[k] - exact).abs() < 1e-9 * v0);
+    }
+    Ok(())
+}
+
+#[test]
+fn switch_closes_an_rl_circuit() -> TestResult {
+    let (u, r, l, t_close) = (10.0, 2.0, 0.5, 0.1);
+    let sw = IdealSwitch::default();
+    let mut m = Model::new("switched");
+    grounded_source(&mut m, u)?;
+    m.add("cmd", BooleanSchedule::on_at(t_close))?;
+    m.add("sw", sw.clone())?;
+    m.add("r", Resistor { r })?;
+    m.add("l", Inductor { l, i0: 0.0 })?;
+    series(&mut m, &["sw", "r", "l"])?;
+    m.connect("cmd.y", "sw.closed")?;
+    let res = run(m, 1.0, 0.01)?;
+    let i = col(&res, "l.i")?;
+    // Open: i settles within microseconds at U/(R + 1/G_off).
+    let i_open = u / (r + 1.0 / sw.g_off);
+    let tau_closed = l / (r + sw.r_on);
+    let i_closed = u / (r + sw.r_on);
+    for (k, &t) in res.time.iter().enumerate() {
+        let exact = if t < t_close || (t == t_close && res.time.get(k + 1) == Some(&t)) {
+            i_open
+        } else {
+            i_closed + (i_open - i_closed) * (-(t - t_close) / tau_closed).exp()
+        };
+        if t > 1e-3 {
+            assert!(
+                (i[k] - exact).abs() < 1e-7 * i_closed,
+                "i({t}) = {} vs {exact}",
+                i[k]
+            );
+        }
+    }
+    // The switch voltage: U·(1/G_off)/(R + 1/G_off) open, R_on·i closed.
+    let v_sw = res.value_at("sw.v", 1.0).ok_or("no sw.v")?;
+    assert!((v_sw - sw.r_on * i[i.len() - 1]).abs() < 1e-12);
+    Ok(())
+}
+
+/// ω(t) of a lossless-shaft PM machine started from rest by a voltage step `u`:
+/// s² + (R/L)s + k²/(LJ) = 0 with real roots s1, s2 (overdamped), and i = J/k·dω/dt.
+fn dc_step_response(u: f64, r: f64, l: f64, k: f64, j: f64, t: f64) -> (f64, f64) {
+    let (b, c) = (r / l, k * k / (l * j));
+    let disc = (b * b - 4.0 * c).sqrt();
+    let (s1, s2) = ((-b + disc) / 2.0, (-b - disc) / 2.0);
+    let (e1, e2) = ((s1 * t).exp(), (s2 * t).exp());
+    let w = u / k * (1.0 + (s2 * e1 - s1 * e2) / (s1 - s2));
+    let i = j / k * u / k * s1 * s2 * (e1 - e2) / (s1 - s2);
+    (w, i)
+}
+
+#[test]
+fn pm_machine_voltage_step_matches_the_second_order_response() -> TestResult {
+    let machine = DcPmMachine {
+        r_a: 1.0,
+        l_a: 0.01,
+        k: 0.5,
+        j_r: 0.1,
+        w0: 0.0,
+    };
+    let u = 24.0;
+    let mut m = Model::new("pm_step");
+    grounded_source(&mut m, u)?;
+    m.add("motor", machine.clone())?;
+    m.connect("src.p", "motor.p")?;
+    m.connect("motor.n", "src.n")?;
+    let res = run(m, 6.0, 0.05)?;
+    let (w, i) = (col(&res, "motor.rotor.w")?, col(&res, "motor.la.i")?);
+    let tau = col(&res, "motor.emf.tau")?;
+    for (k, &t) in res.time.iter().enumerate() {
+        let (we, ie) = dc_step_response(u, machine.r_a, machine.l_a, machine.k, machine.j_r, t);
+        assert!(
+            (w[k] - we).abs() < 1e-6 * u / machine.k,
+            "w({t}) = {} vs {we}",
+            w[k]
+        );
+        assert!(
+            (i[k] - ie).abs() < 1e-6 * u / machine.r_a,
+            "i({t}) = {} vs {ie}",
+            i[k]
+        );
+        assert!((tau[k] - machine.k * i[k]).abs() < 1e-12);
+    }
+    // No load, no losses: it ends at u/k drawing no current (slow root −2.57/s: e^−15 left).
+    assert!((w[w.len() - 1] - u / machine.k).abs() < 1e-5 * u / machine.k);
+    assert!(i[i.len() - 1].abs() < 1e-5 * u / machine.r_a);
+    Ok(())
+}
+
+/// Rated voltage on the armature, a load torque `tau_load` on the shaft (against +w).
+fn loaded_machine(m: &mut Model, motor: impl Component, u: f64, tau_load: f64) -> TestResult {
+    grounded_source(m, u)?;
+    m.add("motor", motor)?;
+    m.add("load_torque", Constant { k: -tau_load })?;
+    m.add("load", TorqueSource)?;
+    m.connect("src.p", "motor.p")?;
+    m.connect("motor.n", "src.n")?;
+    m.connect("load_torque.y", "load.tau")?;
+    m.connect("load.flange", "motor.flange")?;
+    Ok(())
+}
+
+#[test]
+fn pm_machine_from_the_papers_rating_runs_at_rated_speed_under_rated_load() -> TestResult {
+    // Table 1: 60 V, 56 A, 540 r/min, R_a = 0.05 Ω, J_e = 0.5 kg m² (L_a not given: 1 mH).
+    let machine = DcPmMachine::from_rating(60.0, 56.0, 540.0, 0.05, 1e-3, 0.5);
+    let w_n = 540.0 * std::f64::consts::PI / 30.0;
+    assert!((machine.k - 57.2 / w_n).abs() < 1e-15);
+    assert!((machine.k - 1.011518).abs() < 1e-6);
+    let mut m = Model::new("rated_pm");
+    loaded_machine(&mut m, machine.clone(), 60.0, machine.k * 56.0)?;
+    let res = run(m, 1.5, 0.5)?;
+    let w = res.value_at("motor.rotor.w", 1.5).ok_or("no w")?;
+    let i = res.value_at("motor.la.i", 1.5).ok_or("no i")?;
+    // Eigenvalues −25 ± 35j /s: settled to ~e^−37 by 1.5 s.
+    assert!((w - w_n).abs() < 1e-6 * w_n, "w = {w}, rated {w_n}");
+    assert!((i - 56.0).abs() < 1e-6 * 56.0, "i = {i}");
+    Ok(())
+}
+
+/// The rig's driving motor (Table 2) with a 10 H field winding (L_f is not given).
+fn rig_motor() -> DcSeMachine {
+    DcSeMachine::from_rating(
+        110.0,
+        35.0,
+        750.0,
+        0.412,
+        5e-3,
+        0.5,
+        DcField {
+            u_f: 220.0,
+            i_f: 1.36,
+            l_f: 10.0,
+        },
+    )
+}
+
+/// Adds a field supply `uf` (with its own ground) on the machine `motor`'s field pins.
+fn field_supply(m: &mut Model, u_f: f64) -> TestResult {
+    m.add("uf", Constant { k: u_f })?;
+    m.add("field_src", VoltageSource)?;
+    m.add("field_ground", Ground)?;
+    m.connect("uf.y", "field_src.v")?;
+    m.connect("field_src.p", "motor.fp")?;
+    m.connect("motor.fn", "field_src.n")?;
+    m.connect("field_src.n", "field_ground.p")?;
+    Ok(())
+}
+
+#[test]
+fn separately_excited_rig_motor_runs_at_rated_speed_under_rated_load() -> TestResult {
+    let motor = rig_motor();
+    assert!((motor.r_f - 220.0 / 1.36).abs() < 1e-12);
+    let w_n = 750.0 * std::f64::consts::PI / 30.0;
+    let k_rated = (110.0 - 35.0 * 0.412) / w_n;
+    assert!((motor.k_f * 1.36 - k_rated).abs() < 1e-14);
+    let mut m = Model::new("rated_se");
+    loaded_machine(&mut m, motor, 110.0, k_rated * 35.0)?;
+    field_supply(&mut m, 220.0)?;
+    let res = run(m, 3.0, 0.5)?;
+    let at_end = |n: &str| res.value_at(n, 3.0).ok_or(format!("no {n}"));
+    assert!((at_end("motor.rotor.w")? - w_n).abs() < 1e-6 * w_n);
+    assert!((at_end("motor.la.i")? - 35.0).abs() < 1e-6 * 35.0);
+    // Excited from the start, the field stays at its rated current.
+    for &i_f in col(&res, "motor.lf.i")? {
+        assert!((i_f - 1.36).abs() < 1e-9, "i_f = {i_f}");
+    }
+    assert!((at_end("motor.airgap.psi")? - k_rated).abs() < 1e-9);
+    Ok(())
+}
+
+#[test]
+fn field_current_builds_up_with_the_field_time_constant() -> TestResult {
+    let motor = DcSeMachine {
+        i_f0: 0.0,
+        ..rig_motor()
+    };
+    let tau_f = motor.l_f / motor.r_f;
+    let mut m = Model::new("field");
+    // Armature short-circuited through the source at 0 V: no torque while the field builds.
+    loaded_machine(&mut m, motor, 0.0, 0.0)?;
+    field_supply(&mut m, 220.0)?;
+    let res = run(m, 5.0 * tau_f, tau_f / 4.0)?;
+    for (k, &t) in res.time.iter().enumerate() {
+        let exact = 1.36 * (1.0 - (-t / tau_f).exp());
+        let i_f = col(&res, "motor.lf.i")?[k];
+        assert!((i_f - exact).abs() < 1e-7, "i_f({t}) = {i_f} vs {exact}");
+        assert!(col(&res, "motor.rotor.w")?[k].abs() < 1e-12);
+    }
+    Ok(())
+}
+
+fn expect_invalid(c: impl Component, component: &str, parameter: &str) {
+    let mut m = Model::new("bad");
+    match m.add(component, c) {
+        Err(ModelError::InvalidParameter {
+            component: c,
+            parameter: p,
+            ..
+        }) => assert_eq!((c.as_str(), p.as_str()), (component, parameter)),
+        other => panic!("expected an invalid {component}.{parameter}, got {other:?}"),
+    }
+}
+
+#[test]
+fn bad_parameters_are_named() {
+    expect_invalid(Resistor { r: -1.0 }, "r", "R");
+    expect_invalid(Resistor { r: 0.0 }, "r", "R");
+    expect_invalid(Inductor { l: 0.0, i0: 0.0 }, "l", "L");
+    expect_invalid(
+        Inductor {
+            l: 1.0,
+            i0: f64::NAN,
+        },
+        "l",
+        "i0",
+    );
+    expect_invalid(
+        Capacitor {
+            c: f64::INFINITY,
+            v0: 0.0,
+        },
+        "c",
+        "C",
+    );
+    expect_invalid(
+        IdealSwitch {
+            r_on: 1e-5,
+            g_off: 0.0,
+        },
+        "sw",
+        "G_off",
+    );
+    let pm = DcPmMachine::from_rating(60.0, 56.0, 540.0, 0.05, 1e-3, 0.5);
+    expect_invalid(
+        DcPmMachine {
+            k: 0.0,
+            ..pm.clone()
+        },
+        "motor",
+        "k",
+    );
+    expect_invalid(
+        DcPmMachine {
+            l_a: -1e-3,
+            ..pm.clone()
+        },
+        "motor",
+        "l_a",
+    );
+    expect_invalid(DcPmMachine { w0: f64::NAN, ..pm }, "motor", "w0");
+    // A rating that gives no positive EMF constant: I_N·R_a above U_N, or zero speed.
+    expect_invalid(
+        DcPmMachine::from_rating(60.0, 56.0, 540.0, 2.0, 1e-3, 0.5),
+        "motor",
+        "k",
+    );
+    expect_invalid(
+        DcPmMachine::from_rating(60.0, 56.0, 0.0, 0.05, 1e-3, 0.5),
+        "motor",
+        "k",
+    );
+    expect_invalid(
+        DcSeMachine {
+            r_f: -1.0,
+            ..rig_motor()
+        },
+        "motor",
+        "r_f",
+    );
+    let zero_field = DcField {
+        u_f: 220.0,
+        i_f: 0.0,
+        l_f: 1.0,
+    };
+    expect_invalid(
+        DcSeMachine::from_rating(110.0, 35.0, 750.0, 0.412, 5e-3, 0.5, zero_field),
+        "motor",
+        "r_f",
+    );
+}
+
+#[test]
+fn bad_wiring_is_named() -> TestResult {
+    // A pin connected to a flange (named by the inner pin the machine exposes as `p`).
+    let mut m = Model::new("wiring");
+    m.add(
+        "motor",
+        DcPmMachine::from_rating(60.0, 56.0, 540.0, 0.05, 1e-3, 0.5),
+    )?;
+    m.add("body", Inertia::new(1.0))?;
+    match m.connect("motor.p", "body.flange_a") {
+        Err(ModelError::DomainMismatch { a, b, .. }) => {
+            assert_eq!((a.as_str(), b.as_str()), ("motor.ra.p", "body.flange_a"))
+        }
+        other => panic!("{other:?}"),
+    }
+    // A connector the machine does not have: the error lists the ones it has.
+    match m.connect("motor.pin_ap", "body.flange_a") {
+        Err(ModelError::UnknownConnector { available, .. }) => {
+            assert_eq!(available, ["flange", "n", "p"])
+        }
+        other => panic!("{other:?}"),
+    }
+
+    // A circuit without ground: its potentials are free, found when the first mode is compiled.
+    let mut m = Model::new("floating");
+    m.add("u", Constant { k: 1.0 })?;
+    m.add("src", VoltageSource)?;
+    m.add("r", Resistor { r: 1.0 })?;
+    m.connect("u.y", "src.v")?;
+    m.connect("src.p", "r.p")?;
+    m.connect("r.n", "src.n")?;
+    let sys = HybridSystem::new(m)?;
+    match simulate(&sys, &SimOptions::until(1.0)) {
+        Err(SimError::Model {
+            source: ModelError::UnderDetermined { unknowns, .. },
+            ..
+        }) => assert!(
+            unknowns.iter().any(|u| u.contains("needs a Ground")),
+            "{unknowns:?}"
+        ),
+        other => panic!(
+            "expected the floating circuit to be rejected, got {:?}",
+            other.err()
+        ),
+    }
+
+    // A source whose voltage input is left open.
+    let mut m = Model::new("open_input");
+    m.add("src", VoltageSource)?;
+    m.add("ground", Ground)?;
+    m.connect("src.n", "ground.p")?;
+    match HybridSystem::new(m) {
+        Err(ModelError::UnconnectedInput { connector }) => assert_eq!(connector, "src.v"),
+        other => panic!("{:?}", other.err()),
+    }
+    Ok(())
+}
