@@ -5,7 +5,7 @@
 //! speeds equal and their torques sum to zero.
 
 use clutchwork_core::model::Check;
-use clutchwork_core::{der, Component, Domain, ModelError, Scope};
+use clutchwork_core::{der, Component, Domain, Expr, ModelError, Scope};
 
 /// A rigid rotating body: `J·der(w) = flange_a.tau + flange_b.tau`, `der(phi) = w`,
 /// `a = der(w)`. Stores `½·J·w²`.
@@ -173,5 +173,134 @@ impl Component for PowerSensor {
         s.constraint(a.w() - b.w())?;
         s.eq(a.tau() + b.tau(), 0.0)?;
         s.eq(y, a.tau() * a.w())
+    }
+}
+
+/// The relative motion of a two-flange element and the torque `tau` it transmits (MSL
+/// `PartialCompliant`): `w_rel = flange_b.w − flange_a.w`, `flange_b.tau = tau`,
+/// `flange_a.tau = −tau` (`tau` acts on the element at `flange_b`, so a positive `tau`
+/// resists a positive `w_rel` and drags `flange_a` forwards).
+struct Compliant {
+    w_rel: Expr,
+    tau: Expr,
+}
+
+fn compliant(s: &mut Scope) -> Result<Compliant, ModelError> {
+    let a = s.flange("flange_a")?;
+    let b = s.flange("flange_b")?;
+    let w_rel = s.var("w_rel", "rad/s")?;
+    let tau = s.var("tau", "N.m")?;
+    s.eq(&w_rel, b.w() - a.w())?;
+    s.eq(b.tau(), &tau)?;
+    s.eq(a.tau(), -&tau)?;
+    Ok(Compliant { w_rel, tau })
+}
+
+/// The spring part of a compliant element: the relative angle `phi_rel` as a state,
+/// `der(phi_rel) = w_rel`, starting relaxed at `phi_rel0`; returns the spring torque
+/// `c·(phi_rel − phi_rel0)` and declares its energy `½·c·(phi_rel − phi_rel0)²`.
+fn spring_torque(
+    s: &mut Scope,
+    rel: &Compliant,
+    c: f64,
+    phi_rel0: f64,
+) -> Result<Expr, ModelError> {
+    let c = s.param("c", c, "N.m/rad", Check::Positive)?;
+    let phi_rel0 = s.param("phi_rel0", phi_rel0, "rad", Check::Finite)?;
+    let phi_rel = s.var_start("phi_rel", "rad", &phi_rel0)?;
+    s.eq(der(&phi_rel), &rel.w_rel)?;
+    let stretch = &phi_rel - &phi_rel0;
+    s.energy(0.5 * &c * &stretch * &stretch);
+    Ok(c * stretch)
+}
+
+/// A linear torsional spring: `tau = c·(phi_rel − phi_rel0)` with
+/// `der(phi_rel) = w_rel = flange_b.w − flange_a.w`, `flange_b.tau = tau = −flange_a.tau`.
+/// The relative angle `phi_rel` starts at `phi_rel0` (relaxed). Stores `½·c·(phi_rel − phi_rel0)²`.
+/// `c` must be positive.
+#[derive(Clone, Debug)]
+pub struct Spring {
+    /// Stiffness (N·m/rad).
+    pub c: f64,
+    /// Relative angle of the relaxed spring (rad).
+    pub phi_rel0: f64,
+}
+
+impl Component for Spring {
+    fn type_name(&self) -> &'static str {
+        "Spring"
+    }
+    fn build(&self, s: &mut Scope) -> Result<(), ModelError> {
+        let rel = compliant(s)?;
+        let spring = spring_torque(s, &rel, self.c, self.phi_rel0)?;
+        s.eq(&rel.tau, spring)
+    }
+}
+
+/// A linear torsional damper: `tau = d·w_rel`, `w_rel = flange_b.w − flange_a.w`,
+/// `flange_b.tau = tau = −flange_a.tau`. `d` must be positive.
+#[derive(Clone, Debug)]
+pub struct Damper {
+    /// Damping (N·m·s/rad).
+    pub d: f64,
+}
+
+impl Component for Damper {
+    fn type_name(&self) -> &'static str {
+        "Damper"
+    }
+    fn build(&self, s: &mut Scope) -> Result<(), ModelError> {
+        let d = s.param("d", self.d, "N.m.s/rad", Check::Positive)?;
+        let rel = compliant(s)?;
+        s.eq(&rel.tau, d * &rel.w_rel)
+    }
+}
+
+/// A spring and a damper in parallel: `tau = c·(phi_rel − phi_rel0) + d·w_rel` with
+/// `der(phi_rel) = w_rel = flange_b.w − flange_a.w`, `flange_b.tau = tau = −flange_a.tau`.
+/// The relative angle starts at `phi_rel0` (relaxed). Stores `½·c·(phi_rel − phi_rel0)²`.
+/// `c` and `d` must be positive.
+#[derive(Clone, Debug)]
+pub struct SpringDamper {
+    /// Stiffness (N·m/rad).
+    pub c: f64,
+    /// Damping (N·m·s/rad).
+    pub d: f64,
+    /// Relative angle of the relaxed spring (rad).
+    pub phi_rel0: f64,
+}
+
+impl Component for SpringDamper {
+    fn type_name(&self) -> &'static str {
+        "SpringDamper"
+    }
+    fn build(&self, s: &mut Scope) -> Result<(), ModelError> {
+        let d = s.param("d", self.d, "N.m.s/rad", Check::Positive)?;
+        let rel = compliant(s)?;
+        let spring = spring_torque(s, &rel, self.c, self.phi_rel0)?;
+        s.eq(&rel.tau, spring + d * &rel.w_rel)
+    }
+}
+
+/// An ideal gear without inertia or losses (MSL `IdealGear`): `w_a = ratio·w_b` (a kinematic
+/// constraint, so it works between inertias), `0 = ratio·flange_a.tau + flange_b.tau` (power
+/// balance). `ratio` is `flange_a.phi/flange_b.phi`: above 1 it reduces speed towards
+/// `flange_b`; negative reverses the direction; it must not be zero.
+#[derive(Clone, Debug)]
+pub struct IdealGear {
+    /// Transmission ratio `w_a/w_b`.
+    pub ratio: f64,
+}
+
+impl Component for IdealGear {
+    fn type_name(&self) -> &'static str {
+        "IdealGear"
+    }
+    fn build(&self, s: &mut Scope) -> Result<(), ModelError> {
+        let ratio = s.param("ratio", self.ratio, "1", Check::NonZero)?;
+        let a = s.flange("flange_a")?;
+        let b = s.flange("flange_b")?;
+        s.constraint(a.w() - &ratio * b.w())?;
+        s.eq(ratio * a.tau() + b.tau(), 0.0)
     }
 }

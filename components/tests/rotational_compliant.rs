@@ -1,0 +1,232 @@
+//! Springs, dampers and gears against closed-form results.
+
+use std::error::Error;
+use std::f64::consts::PI;
+
+use clutchwork_components::rotational::{
+    Damper, Fixed, IdealGear, Inertia, Spring, SpringDamper, TorqueSource,
+};
+use clutchwork_components::signals::Constant;
+use clutchwork_core::{Component, HybridSystem, Model, ModelError};
+use clutchwork_solvers::{simulate, SimOptions, SimResult};
+
+type TestResult = Result<(), Box<dyn Error>>;
+
+/// `element` between a fixed support (its `flange_a`) and an inertia `body` spinning at `w0`.
+fn grounded(element: impl Component, j: f64, w0: f64) -> Result<Model, ModelError> {
+    let mut m = Model::new("grounded");
+    m.add("support", Fixed)?;
+    m.add("element", element)?;
+    m.add("body", Inertia::spinning(j, w0))?;
+    m.connect("support.flange", "element.flange_a")?;
+    m.connect("element.flange_b", "body.flange_a")?;
+    Ok(m)
+}
+
+fn run(m: Model, stop: f64, every: f64) -> Result<SimResult, Box<dyn Error>> {
+    let sys = HybridSystem::new(m)?;
+    Ok(simulate(
+        &sys,
+        &SimOptions::until(stop)
+            .every(every)
+            .tolerances(1e-10, 1e-12),
+    )?)
+}
+
+fn col<'a>(res: &'a SimResult, name: &str) -> Result<&'a [f64], Box<dyn Error>> {
+    res.column(name)
+        .ok_or_else(|| format!("no column {name}").into())
+}
+
+#[test]
+fn spring_and_inertia_oscillate_with_period_two_pi_sqrt_j_over_c() -> TestResult {
+    let (j, c, w0): (f64, f64, f64) = (0.5, 200.0, 3.0);
+    let omega = (c / j).sqrt();
+    let period = 2.0 * PI / omega;
+    let spring = Spring { c, phi_rel0: 0.0 };
+    let res = run(grounded(spring, j, w0)?, 3.0 * period, period / 50.0)?;
+    let (w, phi_rel, tau) = (
+        col(&res, "body.w")?,
+        col(&res, "element.phi_rel")?,
+        col(&res, "element.tau")?,
+    );
+    let energy0 = 0.5 * j * w0 * w0;
+    for (k, &t) in res.time.iter().enumerate() {
+        assert!(
+            (w[k] - w0 * (omega * t).cos()).abs() < 1e-7 * w0,
+            "w({t}) = {}",
+            w[k]
+        );
+        let phi = w0 / omega * (omega * t).sin();
+        assert!((phi_rel[k] - phi).abs() < 1e-7 * w0 / omega);
+        assert!((tau[k] - c * phi_rel[k]).abs() < 1e-9);
+        let energy = 0.5 * j * w[k] * w[k] + 0.5 * c * phi_rel[k] * phi_rel[k];
+        assert!(
+            (energy - energy0).abs() < 1e-6 * energy0,
+            "E({t}) = {energy}"
+        );
+    }
+    // The period from the downward zero crossings of w (linear interpolation).
+    let crossings: Vec<f64> = (1..w.len())
+        .filter(|&k| w[k - 1] > 0.0 && w[k] <= 0.0)
+        .map(|k| res.time[k - 1] + w[k - 1] / (w[k - 1] - w[k]) * (res.time[k] - res.time[k - 1]))
+        .collect();
+    assert_eq!(crossings.len(), 3);
+    let measured = (crossings[2] - crossings[0]) / 2.0;
+    // Interpolating a cosine linearly over 1/50 of its period errs by < 1e-4 of the period.
+    assert!(
+        (measured - period).abs() < 1e-4 * period,
+        "{measured} vs {period}"
+    );
+    Ok(())
+}
+
+#[test]
+fn a_relaxed_spring_offset_is_its_start() -> TestResult {
+    // phi_rel starts at phi_rel0: no torque, the body stays at rest.
+    let spring = Spring {
+        c: 10.0,
+        phi_rel0: 0.3,
+    };
+    let res = run(grounded(spring, 1.0, 0.0)?, 1.0, 0.25)?;
+    for (&phi, &w) in col(&res, "element.phi_rel")?
+        .iter()
+        .zip(col(&res, "body.w")?)
+    {
+        assert_eq!((phi, w), (0.3, 0.0));
+    }
+    Ok(())
+}
+
+#[test]
+fn damper_decays_the_speed_exponentially() -> TestResult {
+    let (j, d, w0) = (2.0, 0.8, 5.0);
+    let res = run(grounded(Damper { d }, j, w0)?, 10.0, 0.5)?;
+    for (k, &t) in res.time.iter().enumerate() {
+        let exact = w0 * (-d * t / j).exp();
+        assert!(
+            (col(&res, "body.w")?[k] - exact).abs() < 1e-8 * w0,
+            "t = {t}"
+        );
+        // w_rel = w_b − w_a = w; the damper's torque at flange_b is d·w, on the body −d·w.
+        assert!((col(&res, "element.tau")?[k] - d * col(&res, "element.w_rel")?[k]).abs() < 1e-12);
+        assert!((col(&res, "body.flange_a.tau")?[k] + d * exact).abs() < 1e-7 * d * w0);
+    }
+    Ok(())
+}
+
+#[test]
+fn spring_damper_rings_down_as_the_damped_oscillator() -> TestResult {
+    let (j, c, d, w0): (f64, f64, f64, f64) = (1.0, 100.0, 2.0, 4.0);
+    let wn = (c / j).sqrt();
+    let zeta = d / (2.0 * (c * j).sqrt());
+    let wd = wn * (1.0 - zeta * zeta).sqrt();
+    let sd = SpringDamper {
+        c,
+        d,
+        phi_rel0: 0.0,
+    };
+    let res = run(grounded(sd, j, w0)?, 3.0, 0.01)?;
+    for (k, &t) in res.time.iter().enumerate() {
+        // phi = w0/wd·e^(−ζ wn t)·sin(wd t); w = dphi/dt.
+        let decay = (-zeta * wn * t).exp();
+        let phi = w0 / wd * decay * (wd * t).sin();
+        let w = w0 * decay * ((wd * t).cos() - zeta * wn / wd * (wd * t).sin());
+        assert!((col(&res, "element.phi_rel")?[k] - phi).abs() < 1e-7 * w0 / wd);
+        assert!((col(&res, "body.w")?[k] - w).abs() < 1e-7 * w0, "w({t})");
+    }
+    Ok(())
+}
+
+/// A torque `tau` on `input` (J1), geared by `ratio` to `output` (J2).
+fn geared(ratio: f64, tau: f64, j1: f64, j2: f64) -> Result<Model, ModelError> {
+    let mut m = Model::new("geared");
+    m.add("torque", Constant { k: tau })?;
+    m.add("drive", TorqueSource)?;
+    m.add("input", Inertia::new(j1))?;
+    m.add("gear", IdealGear { ratio })?;
+    m.add("output", Inertia::new(j2))?;
+    m.connect("torque.y", "drive.tau")?;
+    m.connect("drive.flange", "input.flange_a")?;
+    m.connect("input.flange_b", "gear.flange_a")?;
+    m.connect("gear.flange_b", "output.flange_a")?;
+    Ok(m)
+}
+
+#[test]
+fn gear_scales_speed_by_the_ratio_and_torque_by_its_inverse() -> TestResult {
+    let (tau, j1, j2) = (6.0, 0.2, 1.8);
+    for ratio in [4.0, -3.0, 0.5] {
+        let res = run(geared(ratio, tau, j1, j2)?, 1.0, 0.1)?;
+        // Reflected to the input: (J1 + J2/ratio²)·a1 = tau.
+        let a1 = tau / (j1 + j2 / (ratio * ratio));
+        for (k, &t) in res.time.iter().enumerate() {
+            let (w1, w2) = (col(&res, "input.w")?[k], col(&res, "output.w")?[k]);
+            assert!(
+                (w1 - a1 * t).abs() < 1e-9 * a1,
+                "ratio {ratio}: w1({t}) = {w1}"
+            );
+            assert!(
+                (w1 - ratio * w2).abs() < 1e-12 * a1,
+                "ratio {ratio}: w1 = {w1}, w2 = {w2}"
+            );
+            let (ta, tb) = (
+                col(&res, "gear.flange_a.tau")?[k],
+                col(&res, "gear.flange_b.tau")?[k],
+            );
+            assert!((ratio * ta + tb).abs() < 1e-12 * tau);
+            // The output body is driven by −flange_b.tau = J2·a2.
+            assert!(
+                (-tb - j2 * a1 / ratio).abs() < 1e-9 * tau,
+                "ratio {ratio}: tau_b = {tb}"
+            );
+        }
+    }
+    Ok(())
+}
+
+fn expect_invalid(c: impl Component, parameter: &str) {
+    let mut m = Model::new("bad");
+    match m.add("x", c) {
+        Err(ModelError::InvalidParameter {
+            component,
+            parameter: p,
+            ..
+        }) => assert_eq!((component.as_str(), p.as_str()), ("x", parameter)),
+        other => panic!("expected an invalid '{parameter}', got {other:?}"),
+    }
+}
+
+#[test]
+fn bad_parameters_are_named() {
+    expect_invalid(
+        Spring {
+            c: 0.0,
+            phi_rel0: 0.0,
+        },
+        "c",
+    );
+    expect_invalid(
+        Spring {
+            c: 1.0,
+            phi_rel0: f64::NAN,
+        },
+        "phi_rel0",
+    );
+    expect_invalid(Damper { d: -1.0 }, "d");
+    expect_invalid(
+        SpringDamper {
+            c: 1.0,
+            d: 0.0,
+            phi_rel0: 0.0,
+        },
+        "d",
+    );
+    expect_invalid(IdealGear { ratio: 0.0 }, "ratio");
+    expect_invalid(
+        IdealGear {
+            ratio: f64::INFINITY,
+        },
+        "ratio",
+    );
+}
