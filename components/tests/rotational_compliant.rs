@@ -10,6 +10,9 @@ use clutchwork_components::signals::Constant;
 use clutchwork_core::{Component, HybridSystem, Model, ModelError};
 use clutchwork_solvers::{simulate, SimOptions, SimResult};
 
+mod support;
+use support::LockingClutch;
+
 type TestResult = Result<(), Box<dyn Error>>;
 
 /// `element` between a fixed support (its `flange_a`) and an inertia `body` spinning at `w0`.
@@ -229,4 +232,36 @@ fn bad_parameters_are_named() {
         },
         "ratio",
     );
+}
+
+#[test]
+fn locking_onto_a_gear_conserves_the_reflected_momentum() -> TestResult {
+    // J1 spins at w10; a clutch locks it onto the gear's input at t = 0.05, J2 resting behind
+    // the gear: a plastic collision of J1 with J2 reflected, J2/ratio², through the impulse
+    // balance ratio·P_a + P_b = 0 of the gear equation.
+    let (j1, j2, ratio, w10, t_lock) = (0.5, 2.0, 2.0, 12.0, 0.05);
+    let mut m = Model::new("meshing");
+    m.add("input", Inertia::spinning(j1, w10))?;
+    m.add("clutch", LockingClutch { t_lock })?;
+    m.add("gear", IdealGear { ratio })?;
+    m.add("output", Inertia::new(j2))?;
+    m.connect("input.flange_b", "clutch.flange_a")?;
+    m.connect("clutch.flange_b", "gear.flange_a")?;
+    m.connect("gear.flange_b", "output.flange_a")?;
+    let res = run(m, 0.1, 0.05)?;
+    let w1 = j1 * w10 / (j1 + j2 / (ratio * ratio));
+    assert!((res.value_at("input.w", 0.1).ok_or("no w")? - w1).abs() < 1e-12 * w10);
+    assert!((res.value_at("output.w", 0.1).ok_or("no w")? - w1 / ratio).abs() < 1e-12 * w10);
+    let lock = res
+        .events
+        .iter()
+        .find(|e| e.time == t_lock)
+        .ok_or("no lock event")?;
+    let expected = 0.5 * j1 * w10 * w10 - 0.5 * (j1 + j2 / (ratio * ratio)) * w1 * w1;
+    assert!(
+        (lock.energy_lost - expected).abs() < 1e-9 * expected,
+        "lost {}, expected {expected}",
+        lock.energy_lost
+    );
+    Ok(())
 }

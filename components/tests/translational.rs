@@ -10,6 +10,9 @@ use clutchwork_components::translational::{
 use clutchwork_core::{Component, HybridSystem, Model, ModelError};
 use clutchwork_solvers::{simulate, SimOptions, SimResult};
 
+mod support;
+use support::LockingClutch;
+
 type TestResult = Result<(), Box<dyn Error>>;
 
 fn run(m: Model, stop: f64, every: f64) -> Result<SimResult, Box<dyn Error>> {
@@ -77,6 +80,38 @@ fn a_fixed_flange_holds_a_pushed_mass() -> TestResult {
         // The wall pushes back with the applied force.
         assert!((col(&res, "wall.flange.f")?[k] - 40.0).abs() < 1e-12);
     }
+    Ok(())
+}
+
+#[test]
+fn an_idling_motor_locked_onto_the_wheel_shares_its_momentum() -> TestResult {
+    // The paper's eq. (12): the motor (J_e = 0.5 kg m², idling at 30 r/min) locks onto the
+    // wheel of the 1000 kg vehicle (r = 0.3 m, J_v = M·r²): ω1 = J_e·ω0/(J_e + J_v).
+    let (j_e, w0, r, mass, t_lock) = (0.5, std::f64::consts::PI, 0.3, 1000.0, 0.1);
+    let mut m = Model::new("clutch_start");
+    m.add("motor", Inertia::spinning(j_e, w0))?;
+    m.add("clutch", LockingClutch { t_lock })?;
+    m.add("wheel", IdealWheel { radius: r })?;
+    m.add("vehicle", Mass::new(mass))?;
+    m.connect("motor.flange_b", "clutch.flange_a")?;
+    m.connect("clutch.flange_b", "wheel.flange_a")?;
+    m.connect("wheel.flange_b", "vehicle.flange_a")?;
+    let res = run(m, 0.2, 0.1)?;
+    let j_v = mass * r * r;
+    let w1 = j_e * w0 / (j_e + j_v);
+    assert!((res.value_at("motor.w", 0.2).ok_or("no w")? - w1).abs() < 1e-12 * w0);
+    assert!((res.value_at("vehicle.v", 0.2).ok_or("no v")? - r * w1).abs() < 1e-12 * w0);
+    let lock = res
+        .events
+        .iter()
+        .find(|e| e.time == t_lock)
+        .ok_or("no lock event")?;
+    let expected = 0.5 * j_e * w0 * w0 * j_v / (j_e + j_v);
+    assert!(
+        (lock.energy_lost - expected).abs() < 1e-9 * expected,
+        "lost {}, expected {expected}",
+        lock.energy_lost
+    );
     Ok(())
 }
 
