@@ -1,0 +1,292 @@
+//! The friction elements of the Modelica Standard Library's Rotational package: clutch,
+//! brake, bearing friction and one-way clutch.
+
+use clutchwork_core::{der, Check, Component, Domain, Expr, ModelError, Scope};
+
+use super::law::FrictionLaw;
+use super::machine::{Directions, Engage, Sliding, StickSlip, FRICTION_MODES};
+
+/// The relative motion of an element between `flange_a` and `flange_b`.
+pub(crate) struct Relative {
+    /// `flange_b.w − flange_a.w` in flange speeds (the constraint while stuck).
+    pub slip: Expr,
+    /// The variable `w_rel`.
+    pub w_rel: Expr,
+    /// The variable `tau`.
+    pub tau: Expr,
+}
+
+/// Declares `flange_a`, `flange_b`, `phi_rel` (a state from 0), `w_rel` and `tau` with
+/// `w_rel = flange_b.w − flange_a.w`, `der(phi_rel) = w_rel`, `flange_b.tau = tau`,
+/// `flange_a.tau = −tau`.
+pub(crate) fn relative_flanges(s: &mut Scope) -> Result<Relative, ModelError> {
+    let a = s.flange("flange_a")?;
+    let b = s.flange("flange_b")?;
+    let phi_rel = s.var_start("phi_rel", "rad", 0.0)?;
+    let w_rel = s.var("w_rel", "rad/s")?;
+    let tau = s.var("tau", "N.m")?;
+    let slip = b.w() - a.w();
+    s.eq(&w_rel, &slip)?;
+    s.eq(der(&phi_rel), &w_rel)?;
+    s.eq(b.tau(), &tau)?;
+    s.eq(a.tau(), -&tau)?;
+    Ok(Relative { slip, w_rel, tau })
+}
+
+/// Declares `flange_a` and `flange_b` (one rigid shaft of speed `w`), `support`, `w_rel`
+/// and `tau` with `w_rel = w − support.w`, `flange_a.tau + flange_b.tau = tau`,
+/// `support.tau = −tau`.
+fn supported_shaft(s: &mut Scope) -> Result<Relative, ModelError> {
+    let w = s.var("w", "rad/s")?;
+    let a = s.port_on("flange_a", Domain::Rotational, &w)?;
+    let b = s.port_on("flange_b", Domain::Rotational, &w)?;
+    let support = s.flange("support")?;
+    let w_rel = s.var("w_rel", "rad/s")?;
+    let tau = s.var("tau", "N.m")?;
+    let slip = &w - support.w();
+    s.eq(&w_rel, &slip)?;
+    s.eq(a.tau() + b.tau(), &tau)?;
+    s.eq(support.tau(), -&tau)?;
+    Ok(Relative { slip, w_rel, tau })
+}
+
+/// Declares `fn_max`, `cgeo`, the input `f_normalized` and `fn = fn_max·f_normalized`;
+/// returns `(fn, cgeo)`.
+fn normal_force(s: &mut Scope, fn_max: f64, cgeo: f64) -> Result<(Expr, Expr), ModelError> {
+    let fn_max = s.param("fn_max", fn_max, "N", Check::Positive)?;
+    let cgeo = s.param("cgeo", cgeo, "1", Check::Positive)?;
+    let f_normalized = s.input("f_normalized", Domain::Real)?;
+    let fnv = s.var("fn", "N")?;
+    s.eq(&fnv, fn_max * f_normalized)?;
+    Ok((fnv, cgeo))
+}
+
+/// A friction clutch (the library's `Clutch`) between `flange_a` and `flange_b`, pressed by
+/// the normal force `fn = fn_max·f_normalized` (input `f_normalized`, nominally 0…1).
+///
+/// Equations: `w_rel = flange_b.w − flange_a.w`, `der(phi_rel) = w_rel` (`phi_rel` from 0),
+/// `flange_b.tau = tau`, `flange_a.tau = −tau`; with the law's `μ(|w|)` and `μ_s`:
+/// - free (`fn ≤ 0`): `tau = 0`;
+/// - stuck: `w_rel = 0` (a constraint; `tau` is the holding torque);
+/// - forward: `tau = cgeo·fn·μ(|w_rel|)`; backward: `tau = −cgeo·fn·μ(|w_rel|)`.
+///
+/// Modes (variable `mode`): `free`, `stuck`, `forward`, `backward`. Guards: stuck → forward
+/// when `tau > cgeo·fn·μ_s`, → backward when `tau < −cgeo·fn·μ_s`; forward → stuck when
+/// `w_rel` falls through 0, backward → stuck when it rises through 0; → free when `fn ≤ 0`;
+/// free → forward / backward / stuck by the sign of `w_rel` when `fn > 0`. See the module
+/// documentation for the semantics shared by every friction element.
+///
+/// Parameters: `fn_max > 0` (N), `cgeo > 0`, `peak ≥ 1` (`μ_s = peak·μ(0)` for the Coulomb
+/// and table laws; must be 1 for laws with their own static coefficient), and the law's
+/// coefficients (see [`FrictionLaw`]). Bad values are an
+/// [`InvalidParameter`](ModelError::InvalidParameter) error naming the clutch and parameter.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Clutch {
+    /// The normal force at `f_normalized = 1` (N).
+    pub fn_max: f64,
+    /// The geometry constant (effective radius times number of surfaces, m).
+    pub cgeo: f64,
+    /// The static coefficient over the value at rest, for the Coulomb and table laws.
+    pub peak: f64,
+    /// The friction law.
+    pub law: FrictionLaw,
+}
+
+impl Clutch {
+    /// A clutch with `cgeo = 1` and `peak = 1`.
+    pub fn new(fn_max: f64, law: FrictionLaw) -> Clutch {
+        Clutch {
+            fn_max,
+            cgeo: 1.0,
+            peak: 1.0,
+            law,
+        }
+    }
+}
+
+impl Component for Clutch {
+    fn type_name(&self) -> &'static str {
+        "Clutch"
+    }
+    fn build(&self, s: &mut Scope) -> Result<(), ModelError> {
+        let (fnv, cgeo) = normal_force(s, self.fn_max, self.cgeo)?;
+        let r = relative_flanges(s)?;
+        let mu = self.law.declare(s, &r.w_rel.abs(), self.peak, "1")?;
+        let scale = cgeo * &fnv;
+        StickSlip {
+            slip: r.slip,
+            tau: r.tau,
+            normal: Some(fnv),
+            sliding: Some(Sliding {
+                torque: &scale * mu.sliding,
+                limit: scale * mu.at_rest,
+            }),
+            engage: Engage::BySlip,
+            directions: Directions::Both,
+            names: FRICTION_MODES,
+        }
+        .build(s)?;
+        Ok(())
+    }
+}
+
+/// A brake (the library's `Brake`): `flange_a` and `flange_b` are one rigid shaft, braked
+/// against `support` (connect it to a `Fixed` or a housing) by the normal force
+/// `fn = fn_max·f_normalized`.
+///
+/// Equations: `flange_a.w = flange_b.w = w`, `w_rel = w − support.w`,
+/// `flange_a.tau + flange_b.tau = tau`, `support.tau = −tau`, and the clutch's friction
+/// torque (see [`Clutch`]): free `tau = 0`; stuck `w_rel = 0`; sliding
+/// `tau = ±cgeo·fn·μ(|w_rel|)`. The braked shaft feels `−tau`.
+///
+/// Modes (variable `mode`), guards and parameters (`fn_max > 0`, `cgeo > 0`, `peak ≥ 1`,
+/// the law's) as for [`Clutch`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct Brake {
+    /// The normal force at `f_normalized = 1` (N).
+    pub fn_max: f64,
+    /// The geometry constant (m).
+    pub cgeo: f64,
+    /// The static coefficient over the value at rest, for the Coulomb and table laws.
+    pub peak: f64,
+    /// The friction law.
+    pub law: FrictionLaw,
+}
+
+impl Brake {
+    /// A brake with `cgeo = 1` and `peak = 1`.
+    pub fn new(fn_max: f64, law: FrictionLaw) -> Brake {
+        Brake {
+            fn_max,
+            cgeo: 1.0,
+            peak: 1.0,
+            law,
+        }
+    }
+}
+
+impl Component for Brake {
+    fn type_name(&self) -> &'static str {
+        "Brake"
+    }
+    fn build(&self, s: &mut Scope) -> Result<(), ModelError> {
+        let (fnv, cgeo) = normal_force(s, self.fn_max, self.cgeo)?;
+        let r = supported_shaft(s)?;
+        let mu = self.law.declare(s, &r.w_rel.abs(), self.peak, "1")?;
+        let scale = cgeo * &fnv;
+        StickSlip {
+            slip: r.slip,
+            tau: r.tau,
+            normal: Some(fnv),
+            sliding: Some(Sliding {
+                torque: &scale * mu.sliding,
+                limit: scale * mu.at_rest,
+            }),
+            engage: Engage::BySlip,
+            directions: Directions::Both,
+            names: FRICTION_MODES,
+        }
+        .build(s)?;
+        Ok(())
+    }
+}
+
+/// Bearing friction (the library's `BearingFriction`): `flange_a` and `flange_b` are one
+/// rigid shaft turning in `support`, with a friction torque given by the law directly (its
+/// coefficients are torques in N·m; no normal force, always engaged).
+///
+/// Equations: `flange_a.w = flange_b.w = w`, `w_rel = w − support.w`,
+/// `flange_a.tau + flange_b.tau = tau`, `support.tau = −tau`; stuck `w_rel = 0`; sliding
+/// `tau = ±μ(|w_rel|)`.
+///
+/// Modes (variable `mode`): `free` (only until the event iteration at the start, which puts
+/// it stuck or sliding by the sign of `w_rel`), `stuck`, `forward`, `backward`; guards as for
+/// [`Clutch`] with the static limit `μ_s` (N·m). Parameters: `peak ≥ 1` and the law's.
+#[derive(Clone, Debug, PartialEq)]
+pub struct BearingFriction {
+    /// The static torque over the torque at rest, for the Coulomb and table laws.
+    pub peak: f64,
+    /// The friction torque law (N·m).
+    pub law: FrictionLaw,
+}
+
+impl Component for BearingFriction {
+    fn type_name(&self) -> &'static str {
+        "BearingFriction"
+    }
+    fn build(&self, s: &mut Scope) -> Result<(), ModelError> {
+        let r = supported_shaft(s)?;
+        let torque = self.law.declare(s, &r.w_rel.abs(), self.peak, "N.m")?;
+        StickSlip {
+            slip: r.slip,
+            tau: r.tau,
+            normal: None,
+            sliding: Some(Sliding {
+                torque: torque.sliding,
+                limit: torque.at_rest,
+            }),
+            engage: Engage::BySlip,
+            directions: Directions::Both,
+            names: FRICTION_MODES,
+        }
+        .build(s)?;
+        Ok(())
+    }
+}
+
+/// A one-way clutch (the library's `OneWayClutch`): a freewheel in series with a friction
+/// clutch between `flange_a` and `flange_b`. The freewheel blocks backward relative motion
+/// (`w_rel < 0`) with whatever torque it takes; forward relative motion is resisted by the
+/// clutch, pressed by `fn = fn_max·f_normalized`.
+///
+/// Equations: `w_rel = flange_b.w − flange_a.w`, `der(phi_rel) = w_rel`,
+/// `flange_b.tau = tau`, `flange_a.tau = −tau`;
+/// - stuck: `w_rel = 0` (a constraint; `tau` is the holding torque, unlimited below 0);
+/// - forward: `tau = cgeo·max(fn, 0)·μ(|w_rel|)` (0 while the clutch is released).
+///
+/// Modes (variable `mode`): `free` (only until the event iteration at the start), `stuck`,
+/// `forward`. Guards: stuck → forward when `tau > cgeo·max(fn, 0)·μ_s` (so with the clutch
+/// released it freewheels as soon as the holding torque turns positive); forward → stuck
+/// when `w_rel` falls through 0. Starting with `w_rel < 0` locks the freewheel at once (an
+/// inelastic collision).
+///
+/// Simplification against the library: it keeps a tiny static limit
+/// `1e-4·μ(0)·cgeo·fn_max` while released; here the limit is 0, which holds the element
+/// exactly while the holding torque is `≤ 0`. Parameters as for [`Clutch`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct OneWayClutch {
+    /// The normal force at `f_normalized = 1` (N).
+    pub fn_max: f64,
+    /// The geometry constant (m).
+    pub cgeo: f64,
+    /// The static coefficient over the value at rest, for the Coulomb and table laws.
+    pub peak: f64,
+    /// The friction law.
+    pub law: FrictionLaw,
+}
+
+impl Component for OneWayClutch {
+    fn type_name(&self) -> &'static str {
+        "OneWayClutch"
+    }
+    fn build(&self, s: &mut Scope) -> Result<(), ModelError> {
+        let (fnv, cgeo) = normal_force(s, self.fn_max, self.cgeo)?;
+        let r = relative_flanges(s)?;
+        let mu = self.law.declare(s, &r.w_rel.abs(), self.peak, "1")?;
+        let scale = cgeo * fnv.max(0.0);
+        StickSlip {
+            slip: r.slip,
+            tau: r.tau,
+            normal: None,
+            sliding: Some(Sliding {
+                torque: &scale * mu.sliding,
+                limit: scale * mu.at_rest,
+            }),
+            engage: Engage::BySlip,
+            directions: Directions::ForwardOnly,
+            names: FRICTION_MODES,
+        }
+        .build(s)?;
+        Ok(())
+    }
+}

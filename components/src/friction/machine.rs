@@ -1,0 +1,185 @@
+//! The stick/slip state machine shared by every friction element (and the ideal clutch).
+
+use clutchwork_core::{Condition, Expr, ModeVar, ModelError, Scope};
+
+/// Mode value: not engaged, transmits nothing.
+pub(crate) const FREE: u32 = 0;
+/// Mode value: no relative motion; the torque is whatever holds it (a constraint's reaction).
+pub(crate) const STUCK: u32 = 1;
+/// Mode value: sliding with positive relative speed.
+pub(crate) const FORWARD: u32 = 2;
+/// Mode value: sliding with negative relative speed.
+pub(crate) const BACKWARD: u32 = 3;
+
+/// The mode names of the friction elements, indexed by mode value.
+pub(crate) const FRICTION_MODES: [&str; 4] = ["free", "stuck", "forward", "backward"];
+
+/// What an element does when it becomes engaged.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Engage {
+    /// Slides in the direction of the relative speed, or sticks if it is zero (friction).
+    BySlip,
+    /// Locks at once, an inelastic collision if the sides slip (an ideal clutch).
+    Lock,
+}
+
+/// The directions an element can slide in.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Directions {
+    /// Forward and backward.
+    Both,
+    /// Forward only: the element holds any backward torque (a freewheel).
+    ForwardOnly,
+}
+
+/// Sliding: the torque magnitude while sliding and the static limit while stuck.
+pub(crate) struct Sliding {
+    /// The magnitude of the torque while sliding, an expression of `|slip|`.
+    pub torque: Expr,
+    /// The largest holding torque magnitude while stuck.
+    pub limit: Expr,
+}
+
+/// The stick/slip machine: modes free / stuck / forward / backward (names given per
+/// element) with the Modelica Standard Library's `PartialFriction` semantics, adapted to an
+/// engine with velocity-level constraints and event iteration.
+///
+/// - free: `tau = 0`;
+/// - stuck: the constraint `slip = 0`; `tau` is its reaction (the holding torque);
+/// - forward: `tau = +sliding.torque`; backward: `tau = −sliding.torque`.
+///
+/// Transitions, in priority order (the first that holds fires; the event iteration then
+/// re-checks from the new mode):
+/// 1. stuck / forward / backward → free when `normal ≤ 0` (level);
+/// 2. stuck → forward when `tau > limit`, stuck → backward when `tau < −limit` (levels,
+///    watched only while stuck);
+/// 3. forward → stuck when `slip` falls through 0, backward → stuck when it rises through 0
+///    (edges; if the holding torque then exceeds the limit, the next pass slides on);
+/// 4. free → forward / backward / stuck when `normal > 0`, by the sign of `slip`
+///    ([`Engage::BySlip`]), or free → stuck at once ([`Engage::Lock`]).
+///
+/// The machine starts free; the event iteration at the start puts it where the initial
+/// values say (so an engaged element starts sliding, or stuck, as the Modelica library's
+/// `initial()` terms do).
+pub(crate) struct StickSlip {
+    /// The relative speed as an expression of flange speeds (the constraint while stuck).
+    pub slip: Expr,
+    /// The transmitted torque (or force), positive in the sense of `slip`.
+    pub tau: Expr,
+    /// Engaged while positive (the normal force); `None`: always engaged.
+    pub normal: Option<Expr>,
+    /// How it slides; `None`: it never slips once stuck (modes free and stuck only).
+    pub sliding: Option<Sliding>,
+    /// What engaging does.
+    pub engage: Engage,
+    /// The directions it slides in.
+    pub directions: Directions,
+    /// The mode names, indexed by [`FREE`], [`STUCK`], [`FORWARD`], [`BACKWARD`].
+    pub names: [&'static str; 4],
+}
+
+impl StickSlip {
+    /// States the machine's equations and transitions on `s`; returns its mode variable
+    /// (named `mode`).
+    pub(crate) fn build(self, s: &mut Scope) -> Result<ModeVar, ModelError> {
+        let n_modes = match (&self.sliding, self.directions) {
+            (None, _) => 2,
+            (Some(_), Directions::ForwardOnly) => 3,
+            (Some(_), Directions::Both) => 4,
+        };
+        let names = &self.names[..n_modes];
+        let has = |m: u32| (m as usize) < n_modes;
+        let m = s.modes("mode", names, FREE)?;
+        let label = |from: u32, to: u32, why: &str| {
+            format!(
+                "{} -> {} ({why})",
+                self.names[from as usize], self.names[to as usize]
+            )
+        };
+        let tau = &self.tau;
+        let slip = &self.slip;
+
+        s.eq_in(m.is(&[FREE]), tau, 0.0)?;
+        s.constraint_in(m.is(&[STUCK]), slip.clone())?;
+        if let Some(sl) = &self.sliding {
+            s.eq_in(m.is(&[FORWARD]), tau, &sl.torque)?;
+            if has(BACKWARD) {
+                s.eq_in(m.is(&[BACKWARD]), tau, -&sl.torque)?;
+            }
+        }
+
+        let engaged: Vec<u32> = (STUCK..n_modes as u32).collect();
+        if let Some(normal) = &self.normal {
+            for &from in &engaged {
+                s.transition(
+                    m,
+                    &[from],
+                    FREE,
+                    Condition::le(normal.clone()),
+                    &label(from, FREE, "released"),
+                )?;
+            }
+        }
+        if let Some(sl) = &self.sliding {
+            s.transition(
+                m,
+                &[STUCK],
+                FORWARD,
+                Condition::gt(tau - &sl.limit),
+                &label(STUCK, FORWARD, "breakaway"),
+            )?;
+            if has(BACKWARD) {
+                s.transition(
+                    m,
+                    &[STUCK],
+                    BACKWARD,
+                    Condition::lt(tau + &sl.limit),
+                    &label(STUCK, BACKWARD, "breakaway"),
+                )?;
+            }
+            s.transition(
+                m,
+                &[FORWARD],
+                STUCK,
+                Condition::falls(slip.clone()),
+                &label(FORWARD, STUCK, "sticks"),
+            )?;
+            if has(BACKWARD) {
+                s.transition(
+                    m,
+                    &[BACKWARD],
+                    STUCK,
+                    Condition::rises(slip.clone()),
+                    &label(BACKWARD, STUCK, "sticks"),
+                )?;
+            }
+        }
+
+        // Engaging: the normal force becomes positive (always true without one: the empty
+        // conjunction).
+        let engage = || match &self.normal {
+            Some(n) => Condition::gt(n.clone()),
+            None => Condition::All(Vec::new()),
+        };
+        if self.engage == Engage::BySlip && self.sliding.is_some() {
+            s.transition(
+                m,
+                &[FREE],
+                FORWARD,
+                engage().and(Condition::gt(slip.clone())),
+                &label(FREE, FORWARD, "engaged"),
+            )?;
+            if has(BACKWARD) {
+                s.transition(
+                    m,
+                    &[FREE],
+                    BACKWARD,
+                    engage().and(Condition::lt(slip.clone())),
+                    &label(FREE, BACKWARD, "engaged"),
+                )?;
+            }
+        }
+        s.transition(m, &[FREE], STUCK, engage(), &label(FREE, STUCK, "engaged"))?;
+        Ok(m)
+    }
+}
