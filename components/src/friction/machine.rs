@@ -56,7 +56,8 @@ pub(crate) struct Sliding {
 /// 3. forward → stuck when `slip` falls through 0, backward → stuck when it rises through 0
 ///    (edges; if the holding torque then exceeds the limit, the next pass slides on);
 /// 4. free → forward / backward / stuck when `normal > 0`, by the sign of `slip`
-///    ([`Engage::BySlip`]), or free → stuck at once ([`Engage::Lock`]).
+///    ([`Engage::BySlip`]), or free → stuck at once ([`Engage::Lock`]). Only the normal
+///    force is watched for this: while free the slip's sign raises no events.
 ///
 /// The machine starts free; the event iteration at the start puts it where the initial
 /// values say (so an engaged element starts sliding, or stuck, as the Modelica library's
@@ -156,17 +157,20 @@ impl StickSlip {
         }
 
         // Engaging: the normal force becomes positive (always true without one: the empty
-        // conjunction).
-        let engage = || match &self.normal {
-            Some(n) => Condition::gt(n.clone()),
-            None => Condition::All(Vec::new()),
+        // conjunction). That guard reports the instant; the direction is then read from the
+        // sign of the slip. With a normal force, "engaged and slipping forward" is stated as
+        // the one product `max(normal, 0)·max(slip, 0) > 0`, which stays zero while free, so
+        // that the slip does not raise zero crossings of its own while nothing can engage.
+        let engaged_and = |slip: Expr| match &self.normal {
+            Some(n) => Condition::gt(n.max(0.0) * slip.max(0.0)),
+            None => Condition::gt(slip),
         };
         if self.engage == Engage::BySlip && self.sliding.is_some() {
             s.transition(
                 m,
                 &[FREE],
                 FORWARD,
-                engage().and(Condition::gt(slip.clone())),
+                engaged_and(slip.clone()),
                 &label(FREE, FORWARD, "engaged"),
             )?;
             if has(BACKWARD) {
@@ -174,12 +178,16 @@ impl StickSlip {
                     m,
                     &[FREE],
                     BACKWARD,
-                    engage().and(Condition::lt(slip.clone())),
+                    engaged_and(-slip),
                     &label(FREE, BACKWARD, "engaged"),
                 )?;
             }
         }
-        s.transition(m, &[FREE], STUCK, engage(), &label(FREE, STUCK, "engaged"))?;
+        let engage = match &self.normal {
+            Some(n) => Condition::gt(n.clone()),
+            None => Condition::All(Vec::new()),
+        };
+        s.transition(m, &[FREE], STUCK, engage, &label(FREE, STUCK, "engaged"))?;
         Ok(m)
     }
 }
