@@ -1,0 +1,98 @@
+//! CoupledClutches against the Modelica Standard Library's reference result: every
+//! comparison signal inside csv-compare's tube (2e-3), each clutch's mode sequence, and
+//! every event time within 1e-4 s. `cargo test --test msl_coupled_clutches -- --nocapture`
+//! prints the largest deviation of each signal and the event-time differences.
+
+use clutchwork::core::HybridSystem;
+use clutchwork::models::msl::coupled_clutches::{
+    compare, coupled_clutches, mode_history, msl_mode, reference_files, CLUTCHES,
+};
+use clutchwork::models::reference::Table;
+use clutchwork::solvers::{simulate, SimResult};
+
+/// Consecutive distinct values.
+fn sequence(values: impl IntoIterator<Item = f64>) -> Vec<f64> {
+    let mut out: Vec<f64> = Vec::new();
+    for v in values {
+        if out.last() != Some(&v) {
+            out.push(v);
+        }
+    }
+    out
+}
+
+fn run() -> (HybridSystem, SimResult) {
+    let (model, opts) = coupled_clutches().unwrap();
+    let sys = HybridSystem::new(model).unwrap();
+    let res = simulate(&sys, &opts).unwrap();
+    (sys, res)
+}
+
+#[test]
+fn coupled_clutches_reproduces_the_reference() {
+    let (sys, res) = run();
+    let cmp = compare(sys.model(), &res, 2e-3).unwrap();
+
+    // A mode column is a step signal: any time offset of a mode change makes a pointwise
+    // deviation of the whole step (1 or 2) at the change; the tube allows 3e-3 s.
+    println!("largest deviation from the reference (relative to the signal's range):");
+    for r in &cmp.signals {
+        println!(
+            "  {:<16} {:.3e} at t = {:.4}, outside the tube by {:.1e}",
+            r.signal, r.max_deviation, r.max_deviation_time, r.worst_excess
+        );
+    }
+    // Every signal of the list but the library's startForward/startBackward flags: they
+    // mark the ~1e-10 s between a breakaway event and the event where sliding starts in
+    // its PartialFriction; our machine enters the sliding mode at the breakaway itself, so
+    // there is no such flag. The mode columns and the event times below check the timing
+    // those flags encode.
+    assert_eq!(cmp.signals.len(), 11);
+    assert_eq!(cmp.skipped.len(), 6);
+    assert!(cmp
+        .skipped
+        .iter()
+        .all(|s| s.ends_with(".startForward") || s.ends_with(".startBackward")));
+    for r in &cmp.signals {
+        assert!(r.passed(), "{r:?}");
+    }
+
+    // The event instants: the reference's two events of a breakaway (1.3e-10 and
+    // 2.2e-10 s apart) count as one instant, as they are one event here.
+    println!("event times (ours, the reference, difference):");
+    for (ours, reference) in cmp.events.iter().zip(&cmp.reference_events) {
+        println!("  {ours:.10}  {reference:.10}  {:+.2e} s", ours - reference);
+    }
+    assert_eq!(cmp.reference_events.len(), 9, "{:?}", cmp.reference_events);
+    assert_eq!(cmp.events.len(), 9, "{:#?}", res.events);
+    for (ours, reference) in cmp.events.iter().zip(&cmp.reference_events) {
+        assert!((ours - reference).abs() < 1e-4, "{ours} vs {reference}");
+    }
+    // No event without a mode change: 2 time events (the steps) and the 7 state events.
+    assert_eq!((res.stats.time_events, res.stats.state_events), (2, 7));
+}
+
+#[test]
+fn each_clutch_runs_through_the_reference_mode_sequence() {
+    let (sys, res) = run();
+    let (csv, _) = reference_files();
+    let reference = Table::read(&csv).unwrap();
+    for clutch in CLUTCHES {
+        let name = format!("{clutch}.mode");
+        let expected = sequence(reference.column(&name).unwrap().iter().copied());
+        let ours = sequence(
+            mode_history(sys.model(), &res, clutch)
+                .unwrap()
+                .iter()
+                .map(|m| msl_mode(m).unwrap()),
+        );
+        println!("{name}: {ours:?}");
+        assert_eq!(ours, expected, "{name}");
+    }
+    // As the reference describes it (−1 backward, 0 stuck, 2 free).
+    let c1 = mode_history(sys.model(), &res, "clutch1").unwrap();
+    assert_eq!(
+        sequence(c1.iter().map(|m| msl_mode(m).unwrap())),
+        [-1.0, 0.0, -1.0, 0.0, -1.0, 2.0]
+    );
+}
