@@ -153,6 +153,72 @@ fn stiction_breaks_away_exactly_at_the_static_limit() {
     }
 }
 
+/// A ramp torque against a Stribeck bearing: it breaks away when the torque reaches the
+/// curve's value at rest, and the friction torque then follows the curve, continuous at
+/// the breakaway (no drop, unlike the static-kinetic law).
+#[test]
+fn a_stribeck_bearing_breaks_away_at_its_value_at_rest() {
+    let (j, k) = (0.5, 4.0);
+    let (st, kin, w_s, delta, visc) = (3.0, 1.0, 0.5, 2.0, 0.2);
+    let curve = |w: f64| kin + (st - kin) * (-(w / w_s).powf(delta)).exp() + visc * w;
+    let mut m = Model::new("breakaway");
+    m.add(
+        "torque",
+        Ramp {
+            height: 40.0,
+            duration: 10.0,
+            offset: 0.0,
+            start: 0.0,
+        },
+    )
+    .unwrap();
+    m.add("drive", TorqueSource).unwrap();
+    m.add("body", Inertia::new(j)).unwrap();
+    m.add(
+        "bearing",
+        BearingFriction {
+            peak: 1.0,
+            law: FrictionLaw::Stribeck {
+                static_: st,
+                kinetic: kin,
+                w_s,
+                delta,
+                viscous: visc,
+            },
+        },
+    )
+    .unwrap();
+    m.add("ground", Fixed).unwrap();
+    m.connect("torque.y", "drive.tau").unwrap();
+    m.connect("drive.flange", "body.flange_a").unwrap();
+    m.connect("body.flange_b", "bearing.flange_a").unwrap();
+    m.connect("bearing.support", "ground.flange").unwrap();
+    let res = run(m, 1.5, 0.05);
+    let events = mode_changes(&res, "bearing");
+    assert_eq!(events.len(), 1, "{:#?}", res.events);
+    let t_b = st / k;
+    assert!(
+        ((events[0].time - t_b) / t_b).abs() < 1e-9,
+        "{}",
+        events[0].time
+    );
+    assert_eq!(steps(events[0], "bearing"), [pair("stuck", "forward")]);
+    let (w, tau) = (
+        res.column("body.w").unwrap(),
+        res.column("bearing.tau").unwrap(),
+    );
+    let rows: Vec<usize> = (0..res.time.len())
+        .filter(|&i| res.time[i] == events[0].time)
+        .collect();
+    assert!((tau[rows[1]] - st).abs() < 1e-12, "continuous at breakaway");
+    for (i, &t) in res.time.iter().enumerate() {
+        if t > events[0].time {
+            assert!(w[i] > 0.0, "w({t}) = {}", w[i]);
+            assert!((tau[i] - curve(w[i])).abs() < 1e-12);
+        }
+    }
+}
+
 /// A brake applied at `t_on` to a coasting inertia: free (no torque) before, then a
 /// uniform deceleration by `cgeo·fn·mu` to rest at `t_on + J·w0/(cgeo·fn·mu)`.
 #[test]
@@ -864,6 +930,23 @@ fn bad_wiring_is_a_named_error() {
     let e = m.connect("a.flange_b", "rolling.flange").unwrap_err();
     assert!(
         matches!(&e, ModelError::DomainMismatch { a, b, .. } if a == "a.flange_b" && b == "rolling.flange"),
+        "{e}"
+    );
+    // A brake with nothing to react on: its support's torque is both 0 (unconnected) and
+    // the brake torque.
+    let mut m = Model::new("no_support");
+    m.add("body", Inertia::spinning(1.0, 1.0)).unwrap();
+    m.add("pedal", Constant { k: 1.0 }).unwrap();
+    m.add("brake", Brake::new(1.0, FrictionLaw::Coulomb { mu: 0.5 }))
+        .unwrap();
+    m.connect("body.flange_b", "brake.flange_a").unwrap();
+    m.connect("pedal.y", "brake.f_normalized").unwrap();
+    let sys = HybridSystem::new(m).unwrap();
+    let e = simulate(&sys, &SimOptions::until(1.0))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("over-determined") && e.contains("unconnected brake.support"),
         "{e}"
     );
     // A misspelt connector names what the clutch offers.

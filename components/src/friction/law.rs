@@ -13,7 +13,8 @@ use crate::signals::invalid;
 /// normal force (`cgeo·fn` for a clutch or brake). Every law satisfies `μ_s ≥ μ(0)`, so a
 /// breakaway never starts against a torque that would at once stop it again.
 ///
-/// The scalar coefficients become parameters of the element (named as the fields), so they
+/// The scalar coefficients become parameters of the element (named as the fields, the
+/// Stribeck curve's `static_` as `static`), so they
 /// can be changed with [`Model::set_param`](clutchwork_core::Model::set_param); the relations
 /// between them (`mu_static ≥ mu_kinetic`, …) are checked when the element is built.
 #[derive(Clone, Debug, PartialEq)]
