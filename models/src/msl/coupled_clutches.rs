@@ -43,7 +43,7 @@ fn clutch() -> Clutch {
 /// The reference was computed with tolerance 1e-6. Ours at 1e-6 passes the comparison too,
 /// but our BDF then finds clutch1's first re-sticking 3e-5 s early (J1.w off by 5e-5 of its
 /// range); at 1e-7 every event is within 3e-6 s of the reference and the signals within
-/// 1e-5 of their range, as close as our converged solution (rtol 1e-10) gets: the rest is
+/// 1.1e-5 of their range, as close as our converged solution (rtol 1e-10) gets: the rest is
 /// the reference's own integration error. The cost is 620 steps instead of 460.
 pub fn coupled_clutches() -> Result<(Model, SimOptions), ModelError> {
     let mut m = Model::new("CoupledClutches");
