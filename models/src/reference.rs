@@ -107,6 +107,57 @@ pub fn reference_dir() -> PathBuf {
         .join("reference")
 }
 
+/// A comparison with a reference that cannot be made.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum CompareError {
+    /// A reference file is missing or malformed.
+    #[error(transparent)]
+    Read(#[from] ReadError),
+    /// A compared signal is missing from the reference, the model or the result.
+    #[error("signal '{signal}' is missing from the {source_name}")]
+    Missing {
+        /// The signal.
+        signal: String,
+        /// `reference`, `model` or `result`.
+        source_name: &'static str,
+    },
+    /// A mode name without a code in the other tool's numbering.
+    #[error("mode '{0}' has no code in the reference's numbering")]
+    UnknownMode(String),
+}
+
+/// The compared signals listed in a reference's signal file (one name per line, `time`
+/// left out).
+pub fn signal_list(path: &Path) -> Result<Vec<String>, ReadError> {
+    let text = std::fs::read_to_string(path).map_err(|e| ReadError::Io {
+        path: path.display().to_string(),
+        message: e.to_string(),
+    })?;
+    Ok(text
+        .lines()
+        .map(str::trim)
+        .filter(|l| !l.is_empty() && *l != "time")
+        .map(String::from)
+        .collect())
+}
+
+/// Compares the samples `(t, y)` of signal `name` with the reference's column of that name.
+pub fn compare_column(
+    reference: &Table,
+    name: &str,
+    t: &[f64],
+    y: &[f64],
+    tol: f64,
+) -> Result<TubeReport, CompareError> {
+    let column = reference
+        .column(name)
+        .ok_or_else(|| CompareError::Missing {
+            signal: name.into(),
+            source_name: "reference",
+        })?;
+    Ok(tube(name, reference.time(), column, t, y, tol))
+}
+
 /// How a signal compares with its reference.
 #[derive(Clone, Debug, PartialEq)]
 pub struct TubeReport {

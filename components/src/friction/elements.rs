@@ -111,23 +111,37 @@ impl Component for Clutch {
     fn build(&self, s: &mut Scope) -> Result<(), ModelError> {
         let (fnv, cgeo) = normal_force(s, self.fn_max, self.cgeo)?;
         let r = relative_flanges(s)?;
-        let mu = self.law.declare(s, &r.w_rel.abs(), self.peak, "1")?;
-        let scale = cgeo * &fnv;
-        StickSlip {
-            slip: r.slip,
-            tau: r.tau,
-            normal: Some(fnv),
-            sliding: Some(Sliding {
-                torque: &scale * mu.sliding,
-                limit: scale * mu.at_rest,
-            }),
-            engage: Engage::BySlip,
-            directions: Directions::Both,
-            names: FRICTION_MODES,
-        }
-        .build(s)?;
-        Ok(())
+        pressed_friction(s, r, fnv, cgeo, self.peak, &self.law)
     }
+}
+
+/// The stick/slip machine of a friction pair pressed by the normal force `fnv`: sliding
+/// torque `cgeo·fn·μ(|w_rel|)`, static limit `cgeo·fn·μ_s` (shared by [`Clutch`] and
+/// [`Brake`], which differ only in what slides against what).
+fn pressed_friction(
+    s: &mut Scope,
+    r: Relative,
+    fnv: Expr,
+    cgeo: Expr,
+    peak: f64,
+    law: &FrictionLaw,
+) -> Result<(), ModelError> {
+    let mu = law.declare(s, &r.w_rel.abs(), peak, "1")?;
+    let scale = cgeo * &fnv;
+    StickSlip {
+        slip: r.slip,
+        tau: r.tau,
+        normal: Some(fnv),
+        sliding: Some(Sliding {
+            torque: &scale * mu.sliding,
+            limit: scale * mu.at_rest,
+        }),
+        engage: Engage::BySlip,
+        directions: Directions::Both,
+        names: FRICTION_MODES,
+    }
+    .build(s)?;
+    Ok(())
 }
 
 /// A brake (the library's `Brake`): `flange_a` and `flange_b` are one rigid shaft, braked
@@ -172,22 +186,7 @@ impl Component for Brake {
     fn build(&self, s: &mut Scope) -> Result<(), ModelError> {
         let (fnv, cgeo) = normal_force(s, self.fn_max, self.cgeo)?;
         let r = supported_shaft(s)?;
-        let mu = self.law.declare(s, &r.w_rel.abs(), self.peak, "1")?;
-        let scale = cgeo * &fnv;
-        StickSlip {
-            slip: r.slip,
-            tau: r.tau,
-            normal: Some(fnv),
-            sliding: Some(Sliding {
-                torque: &scale * mu.sliding,
-                limit: scale * mu.at_rest,
-            }),
-            engage: Engage::BySlip,
-            directions: Directions::Both,
-            names: FRICTION_MODES,
-        }
-        .build(s)?;
-        Ok(())
+        pressed_friction(s, r, fnv, cgeo, self.peak, &self.law)
     }
 }
 

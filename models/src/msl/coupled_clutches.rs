@@ -18,7 +18,9 @@ use clutchwork_core::model::DiscreteKind;
 use clutchwork_core::{Model, ModelError};
 use clutchwork_solvers::{EventKind, SimOptions, SimResult};
 
-use crate::reference::{reference_dir, tube, ReadError, Table, TubeReport};
+use crate::reference::{
+    compare_column, reference_dir, signal_list, CompareError, Table, TubeReport,
+};
 
 /// The clutches of the example.
 pub const CLUTCHES: [&str; 3] = ["clutch1", "clutch2", "clutch3"];
@@ -174,20 +176,6 @@ pub struct Comparison {
     pub events: Vec<f64>,
 }
 
-/// Why a comparison could not be made.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-pub enum CompareError {
-    /// A reference file is missing or malformed.
-    #[error(transparent)]
-    Read(#[from] ReadError),
-    /// A signal of the list is in neither the result nor the reference.
-    #[error("signal '{0}' is not in {1}")]
-    Missing(String, &'static str),
-    /// A mode name without a library code.
-    #[error("mode '{0}' has no code in the library's friction modes")]
-    UnknownMode(String),
-}
-
 /// The reference result and its signal list.
 pub fn reference_files() -> (PathBuf, PathBuf) {
     let dir = reference_dir();
@@ -209,42 +197,29 @@ pub fn reference_files() -> (PathBuf, PathBuf) {
 pub fn compare(model: &Model, res: &SimResult, tol: f64) -> Result<Comparison, CompareError> {
     let (csv, list) = reference_files();
     let reference = Table::read(&csv)?;
-    let names = std::fs::read_to_string(&list).map_err(|e| ReadError::Io {
-        path: list.display().to_string(),
-        message: e.to_string(),
-    })?;
+    let missing = |name: &str, source_name| CompareError::Missing {
+        signal: name.into(),
+        source_name,
+    };
     let mut signals = Vec::new();
     let mut skipped = Vec::new();
-    for name in names.lines().map(str::trim).filter(|l| !l.is_empty()) {
-        if name == "time" {
-            continue;
-        }
+    for name in signal_list(&list)? {
         if name.ends_with(".startForward") || name.ends_with(".startBackward") {
-            skipped.push(name.to_string());
+            skipped.push(name);
             continue;
         }
-        let reference_column = reference
-            .column(name)
-            .ok_or_else(|| CompareError::Missing(name.into(), "the reference"))?;
         let ours: Vec<f64> = match name.strip_suffix(".mode") {
             Some(component) => mode_history(model, res, component)
-                .ok_or_else(|| CompareError::Missing(name.into(), "the model"))?
+                .ok_or_else(|| missing(&name, "model"))?
                 .iter()
                 .map(|m| msl_mode(m).ok_or_else(|| CompareError::UnknownMode(m.clone())))
                 .collect::<Result<_, _>>()?,
             None => res
-                .column(name)
-                .ok_or_else(|| CompareError::Missing(name.into(), "the result"))?
+                .column(&name)
+                .ok_or_else(|| missing(&name, "result"))?
                 .to_vec(),
         };
-        signals.push(tube(
-            name,
-            reference.time(),
-            reference_column,
-            &res.time,
-            &ours,
-            tol,
-        ));
+        signals.push(compare_column(&reference, &name, &res.time, &ours, tol)?);
     }
     Ok(Comparison {
         signals,

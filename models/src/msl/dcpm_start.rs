@@ -22,7 +22,7 @@ use clutchwork_components::signals::{Ramp, Step};
 use clutchwork_core::{Model, ModelError};
 use clutchwork_solvers::{SimOptions, SimResult};
 
-use crate::reference::{reference_dir, tube, ReadError, Table, TubeReport};
+use crate::reference::{compare_column, reference_dir, CompareError, Table, TubeReport};
 
 /// Final armature voltage `Va` (V).
 pub const VA: f64 = 100.0;
@@ -104,38 +104,18 @@ pub fn reference_file() -> PathBuf {
     reference_dir().join("DCPM_Start.csv")
 }
 
-/// A comparison that cannot be made.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-pub enum CompareError {
-    /// The reference file cannot be read.
-    #[error(transparent)]
-    Read(#[from] ReadError),
-    /// A compared signal is missing from the reference or from the result.
-    #[error("signal '{signal}' is missing from the {source_name}")]
-    Missing {
-        /// The signal.
-        signal: String,
-        /// `reference` or `result`.
-        source_name: &'static str,
-    },
-}
-
 /// Compares every signal of [`COMPARED`] in `result` with the reference inside the tube of
 /// relative width `tol`.
 pub fn compare(result: &SimResult, tol: f64) -> Result<Vec<TubeReport>, CompareError> {
     let reference = Table::read(&reference_file())?;
-    let missing = |signal: &str, source_name| CompareError::Missing {
-        signal: signal.into(),
-        source_name,
-    };
     COMPARED
         .iter()
         .map(|&name| {
-            let ry = reference
-                .column(name)
-                .ok_or_else(|| missing(name, "reference"))?;
-            let y = result.column(name).ok_or_else(|| missing(name, "result"))?;
-            Ok(tube(name, reference.time(), ry, &result.time, y, tol))
+            let y = result.column(name).ok_or_else(|| CompareError::Missing {
+                signal: name.into(),
+                source_name: "result",
+            })?;
+            compare_column(&reference, name, &result.time, y, tol)
         })
         .collect()
 }
