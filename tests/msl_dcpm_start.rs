@@ -72,3 +72,12 @@ fn dcpm_start_follows_the_machine_equations() -> Result<(), Box<dyn Error>> {
     );
     Ok(())
 }
+
+#[test]
+fn compared_signals_are_the_references_list() {
+    let list = clutchwork::models::reference::signal_list(
+        &clutchwork::models::reference::reference_dir().join("DCPM_Start.signals.txt"),
+    )
+    .unwrap();
+    assert_eq!(list, COMPARED);
+}
