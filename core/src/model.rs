@@ -1026,6 +1026,8 @@ impl<'m> Scope<'m> {
         let path = self.full(name)?;
         let c = self.model.lookup_connector(&self.full_path(inner))?;
         self.model.register_name(&path)?;
+        // Messages name a connector by its outermost name, the one users connect to.
+        self.model.connectors[c.0 as usize].path = path.clone();
         self.model.connector_paths.insert(path, c);
         Ok(())
     }

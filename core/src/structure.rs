@@ -157,6 +157,44 @@ fn augment(
     false
 }
 
+/// The unknowns reachable from `free` by alternating paths (unknown → equation reading it →
+/// that equation's matched unknown): the under-determined part (Dulmage–Mendelsohn).
+fn reachable_unknowns(
+    adj: &[Vec<usize>],
+    eq_of: &[Option<usize>],
+    free: &[usize],
+    n_unknowns: usize,
+) -> Vec<usize> {
+    let mut readers: Vec<Vec<usize>> = vec![Vec::new(); n_unknowns];
+    for (e, us) in adj.iter().enumerate() {
+        for &u in us {
+            readers[u].push(e);
+        }
+    }
+    let mut matched: Vec<Option<usize>> = vec![None; adj.len()];
+    for (u, e) in eq_of.iter().enumerate() {
+        if let Some(e) = e {
+            matched[*e] = Some(u);
+        }
+    }
+    let mut seen = vec![false; n_unknowns];
+    let mut queue: VecDeque<usize> = free.iter().copied().collect();
+    let mut out = Vec::new();
+    while let Some(u) = queue.pop_front() {
+        if std::mem::replace(&mut seen[u], true) {
+            continue;
+        }
+        out.push(u);
+        for &e in &readers[u] {
+            if let Some(next) = matched[e] {
+                queue.push_back(next);
+            }
+        }
+    }
+    out.sort_unstable();
+    out
+}
+
 /// Whether `v` is an electrical potential (the across variable of a pin).
 fn is_potential(model: &Model, v: VarId) -> bool {
     model.vars()[v.index()].kind == crate::model::VarKind::Across
@@ -179,11 +217,14 @@ pub fn analyse(model: &Model, flat: &FlatMode) -> Result<Blt, ModelError> {
         .filter(|&u| eq_of[u].is_none())
         .collect();
     // A circuit without ground has a free potential and a redundant current balance: report
-    // the missing ground, the cause, rather than the redundancy, its consequence.
+    // the missing ground, the cause, rather than the redundancy, its consequence. The free
+    // unknown the matching leaves may be any that the potential feeds (a coil's current, say),
+    // so look at every unknown reachable from it by alternating paths.
+    let under_set = reachable_unknowns(&adj, &eq_of, &free_unknowns, unknowns.len());
     let floating_circuit = !free_unknowns.is_empty()
-        && free_unknowns
+        && under_set
             .iter()
-            .all(|&u| is_potential(model, unknowns[u].var()));
+            .any(|&u| is_potential(model, unknowns[u].var()));
     if !free_eqs.is_empty() && !floating_circuit {
         // Equations reachable from an unmatched one by alternating paths conflict.
         let mut seen = BTreeSet::new();
@@ -215,10 +256,12 @@ pub fn analyse(model: &Model, flat: &FlatMode) -> Result<Blt, ModelError> {
         });
     }
     if !free_unknowns.is_empty() {
-        let mut names: Vec<String> = free_unknowns
-            .iter()
-            .map(|&u| unknowns[u].describe(model))
-            .collect();
+        let shown = if floating_circuit {
+            &under_set
+        } else {
+            &free_unknowns
+        };
+        let mut names: Vec<String> = shown.iter().map(|&u| unknowns[u].describe(model)).collect();
         if floating_circuit {
             names.push("(an electrical circuit needs a Ground)".into());
         }

@@ -196,3 +196,18 @@ fn wiring_errors_name_the_connector() {
         .unwrap_err();
     assert!(e.to_string().contains("finite"), "{e}");
 }
+
+#[test]
+fn floating_circuit_with_a_coil_still_asks_for_a_ground() {
+    let mut m = Model::new("floating_rl");
+    m.add("source", VoltageSource { v: 1.0 }).unwrap();
+    m.add("r", Resistor { r: 2.0 }).unwrap();
+    m.add("l", Inductor { l: 0.1 }).unwrap();
+    m.connect("source.p", "r.p").unwrap();
+    m.connect("r.n", "l.p").unwrap();
+    m.connect("l.n", "source.n").unwrap();
+    let e = expect_err(m);
+    let text = e.to_string();
+    assert!(matches!(e, ModelError::UnderDetermined { .. }), "{text}");
+    assert!(text.contains("needs a Ground"), "{text}");
+}

@@ -127,13 +127,12 @@ impl Recorder {
 enum PhaseEnd {
     /// At the phase's stop time.
     Reached { t: f64, x: Vec<f64> },
-    /// At a zero crossing: the state just after it, and the guard leaves that crossed
-    /// (`immediate`: guards sitting on zero at the phase start, heading across).
+    /// At a zero crossing that fires a transition: the state just after it, and the guard
+    /// leaves that crossed.
     Crossing {
         t: f64,
         x: Vec<f64>,
         crossed: Vec<usize>,
-        immediate: bool,
     },
 }
 
@@ -145,8 +144,6 @@ struct Run<'s> {
     stats: Stats,
     zeno: ZenoGuard,
     n_vars: usize,
-    /// Whether a phase may end at once on guards that sit on zero heading across.
-    allow_immediate: bool,
 }
 
 impl<'s> Run<'s> {
@@ -187,7 +184,6 @@ impl<'s> Run<'s> {
             stats: Stats::default(),
             zeno: ZenoGuard::new(opts.zeno_events, opts.zeno_window),
             n_vars: model.vars().len(),
-            allow_immediate: true,
         })
     }
 
@@ -225,21 +221,8 @@ impl<'s> Run<'s> {
             let end = self.phase(&mode, &d, t, &x0, phase_stop, first_step.take())?;
             let (t_e, x_e, crossed) = match end {
                 PhaseEnd::Reached { t, x } => (t, x, None),
-                PhaseEnd::Crossing {
-                    t,
-                    x,
-                    crossed,
-                    immediate,
-                } => {
-                    // A phase started on the same instant must not report the same guards
-                    // again: they are then taken from where they head.
-                    self.allow_immediate = !immediate;
-                    (t, x, Some(crossed))
-                }
+                PhaseEnd::Crossing { t, x, crossed } => (t, x, Some(crossed)),
             };
-            if crossed.is_none() {
-                self.allow_immediate = true;
-            }
             t = t_e;
             // The values just before the event, in the mode that was integrated.
             let mut probe = Probe::new(&mode, p, &d, self.n_vars);
@@ -248,8 +231,10 @@ impl<'s> Run<'s> {
                 .map_err(|e| self.eval_error(&mode, t, e))?;
             values.copy_from_slice(&probe.values[..self.n_vars]);
             if crossed.is_none() && t >= opts.stop {
-                self.rec.push(t, &values);
-                self.rec.skip_through(t);
+                // The end, unless the grid already sampled it.
+                if self.rec.result.time.last() != Some(&t) {
+                    self.rec.push(t, &values);
+                }
                 break;
             }
             self.rec.push(t, &values);
@@ -471,12 +456,11 @@ impl<'s> Run<'s> {
         copy_out(solver.state().y, &mut x);
         let (mut watcher, immediate) =
             Watcher::start(&mut probe, t0, &x).map_err(|e| (e.into(), t0))?;
-        if !immediate.is_empty() && self.allow_immediate {
+        if self.fires(&probe, d, &immediate) {
             return Ok(PhaseEnd::Crossing {
                 t: t0,
                 x,
                 crossed: immediate,
-                immediate: true,
             });
         }
         solver
@@ -496,18 +480,24 @@ impl<'s> Run<'s> {
                 copy_out(&buf, xs);
                 Ok(())
             };
-            let crossing = watcher
-                .step(&mut probe, t_prev, t, &x, &mut state_at)
-                .map_err(|e| (e.into(), t))?;
-            if let Some(c) = crossing {
-                self.emit(&mut probe, &mut state_at, c.t, true)
-                    .map_err(|e| (e, c.t))?;
-                return Ok(PhaseEnd::Crossing {
-                    t: c.t,
-                    x: c.x,
-                    crossed: c.crossed,
-                    immediate: false,
-                });
+            // Crossings that fire no transition (one leaf of a condition that does not hold
+            // as a whole) are passed over; the rest of the step is checked again.
+            let mut from = t_prev;
+            while let Some(c) = watcher
+                .step(&mut probe, from, t, &x, &mut state_at)
+                .map_err(|e| (e.into(), t))?
+            {
+                if self.fires(&probe, d, &c.crossed) {
+                    self.emit(&mut probe, &mut state_at, c.t, true)
+                        .map_err(|e| (e, c.t))?;
+                    return Ok(PhaseEnd::Crossing {
+                        t: c.t,
+                        x: c.x,
+                        crossed: c.crossed,
+                    });
+                }
+                watcher.pass(&probe);
+                from = c.t;
             }
             let at_stop = matches!(reason, OdeSolverStopReason::TstopReached) && t >= stop;
             self.emit(&mut probe, &mut state_at, t, at_stop && t < self.opts.stop)
@@ -563,12 +553,11 @@ impl<'s> Run<'s> {
         let fail = |e: StepFailure, t: f64| self.step_failure(mode, e, t, None);
         let (mut watcher, immediate) =
             Watcher::start(&mut probe, t0, &[]).map_err(|e| fail(e.into(), t0))?;
-        if !immediate.is_empty() && self.allow_immediate {
+        if self.fires(&probe, d, &immediate) {
             return Ok(PhaseEnd::Crossing {
                 t: t0,
                 x: Vec::new(),
                 crossed: immediate,
-                immediate: true,
             });
         }
         let h = self
@@ -580,18 +569,22 @@ impl<'s> Run<'s> {
         let mut t_prev = t0;
         while t_prev < stop {
             let t = (t_prev + h).min(stop);
-            let crossing = watcher
-                .step(&mut probe, t_prev, t, &[], &mut state_at)
-                .map_err(|e| self.step_failure(mode, e.into(), t, None))?;
-            if let Some(c) = crossing {
-                self.emit(&mut probe, &mut state_at, c.t, true)
-                    .map_err(|e| self.step_failure(mode, e, c.t, None))?;
-                return Ok(PhaseEnd::Crossing {
-                    t: c.t,
-                    x: Vec::new(),
-                    crossed: c.crossed,
-                    immediate: false,
-                });
+            let mut from = t_prev;
+            while let Some(c) = watcher
+                .step(&mut probe, from, t, &[], &mut state_at)
+                .map_err(|e| self.step_failure(mode, e.into(), t, None))?
+            {
+                if self.fires(&probe, d, &c.crossed) {
+                    self.emit(&mut probe, &mut state_at, c.t, true)
+                        .map_err(|e| self.step_failure(mode, e, c.t, None))?;
+                    return Ok(PhaseEnd::Crossing {
+                        t: c.t,
+                        x: Vec::new(),
+                        crossed: c.crossed,
+                    });
+                }
+                watcher.pass(&probe);
+                from = c.t;
             }
             self.emit(
                 &mut probe,
@@ -606,6 +599,22 @@ impl<'s> Run<'s> {
             t: stop,
             x: Vec::new(),
         })
+    }
+
+    /// Whether crossing the leaves `crossed` (with the probe's leaves evaluated there) fires
+    /// any transition.
+    fn fires(&self, probe: &Probe, d: &[u32], crossed: &[usize]) -> bool {
+        !crossed.is_empty()
+            && !self
+                .sys
+                .firings(
+                    probe.mode,
+                    d,
+                    &probe.leaves,
+                    &|k| crossed.contains(&k),
+                    true,
+                )
+                .is_empty()
     }
 
     /// The error of a failed phase at `t`.

@@ -62,10 +62,10 @@ pub(crate) fn event_iteration(
     let mut mode = sys.mode(d).map_err(|e| model_error(t, e))?;
     // At the start the values are raw start values: make them consistent with the mode first.
     if record.kind == EventKind::Initial {
-        let report = sys
-            .impulse(t, p, d, values)
+        // Start values that violate a constraint are projected onto it; that is making them
+        // consistent, not a collision, so no impulse or energy is reported for it.
+        sys.impulse(t, p, d, values)
             .map_err(|e| model_error(t, e))?;
-        add_impulse(sys, &mut record, &report);
         consistent(sys, &mode, t, p, d, values, n_vars)?;
     }
     let mut pass = 0;

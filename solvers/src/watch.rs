@@ -158,6 +158,17 @@ impl Watcher {
         }))
     }
 
+    /// Takes the signs of the leaves in `probe` (just after a crossing that fired nothing)
+    /// as the new references, so the crossing is not reported again.
+    pub fn pass(&mut self, probe: &Probe) {
+        for (k, g) in probe.mode.guards.iter().enumerate() {
+            let v = probe.leaves[g.leaf];
+            if v != 0.0 {
+                self.reference[k] = sign(v);
+            }
+        }
+    }
+
     fn eval(
         &mut self,
         probe: &mut Probe,

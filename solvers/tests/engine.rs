@@ -445,3 +445,36 @@ fn results_serialise_and_write_csv() {
     let back: clutchwork_solvers::SimResult = serde_json::from_str(&json).unwrap();
     assert_eq!(back, res);
 }
+
+/// A counter whose transition needs two conditions; only one of them ever holds.
+struct HalfCondition;
+
+impl Component for HalfCondition {
+    fn type_name(&self) -> &'static str {
+        "HalfCondition"
+    }
+    fn build(&self, s: &mut Scope) -> Result<(), ModelError> {
+        let a = s.var("a", "1")?;
+        let m = s.modes("m", &["waiting", "done"], 0)?;
+        s.eq(der(&a), 1.0)?;
+        s.transition(
+            m,
+            &[0],
+            1,
+            Condition::rises(&a - 0.5).and(Condition::gt(&a - 100.0)),
+            "never",
+        )?;
+        Ok(())
+    }
+}
+
+#[test]
+fn a_crossing_that_fires_nothing_is_not_an_event() {
+    let mut m = Model::new("half");
+    m.add("half", HalfCondition).unwrap();
+    let sys = HybridSystem::new(m).unwrap();
+    let res = simulate(&sys, &SimOptions::until(1.0).every(0.25)).unwrap();
+    assert_eq!(res.stats.state_events, 0, "{:#?}", res.events);
+    assert_eq!(res.stats.restarts, 1);
+    assert_eq!(res.time, [0.0, 0.25, 0.5, 0.75, 1.0]);
+}
