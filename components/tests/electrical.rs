@@ -405,7 +405,7 @@ fn bad_parameters_are_named() {
 
 #[test]
 fn bad_wiring_is_named() -> TestResult {
-    // A pin connected to a flange (named by the inner pin the machine exposes as `p`).
+    // A pin connected to a flange, named as the user wrote it (the machine exposes it as `p`).
     let mut m = Model::new("wiring");
     m.add(
         "motor",
@@ -414,7 +414,7 @@ fn bad_wiring_is_named() -> TestResult {
     m.add("body", Inertia::new(1.0))?;
     match m.connect("motor.p", "body.flange_a") {
         Err(ModelError::DomainMismatch { a, b, .. }) => {
-            assert_eq!((a.as_str(), b.as_str()), ("motor.ra.p", "body.flange_a"))
+            assert_eq!((a.as_str(), b.as_str()), ("motor.p", "body.flange_a"))
         }
         other => panic!("{other:?}"),
     }
