@@ -959,3 +959,46 @@ fn bad_wiring_is_a_named_error() {
         .to_string();
     assert!(e.contains("engaged") && e.contains("clutch"), "{e}");
 }
+
+/// An idling motor inertia engaged onto a wheel inertia by a clutch of capacity C: the sides
+/// slip under ±C and synchronise after t_c = J_e·J_v·ω₀ / ((J_e + J_v)·C) (the paper's eq. 10
+/// with no motor or load torque), at the momentum-weighted speed of eq. (12), having
+/// dissipated the same energy as the impulsive lock.
+#[test]
+fn a_capacity_limited_clutch_synchronises_in_finite_time() {
+    let (je, jv, w0, c, t_engage) = (0.5, 90.0, 3.0, 20.0, 0.5);
+    let mut m = Model::new("sync");
+    m.add("motor", Inertia::spinning(je, w0)).unwrap();
+    m.add("wheel", Inertia::new(jv)).unwrap();
+    m.add("clutch", IdealClutch { capacity: Some(c) }).unwrap();
+    m.add("command", BooleanSchedule::on_at(t_engage)).unwrap();
+    m.connect("motor.flange_b", "clutch.flange_a").unwrap();
+    m.connect("clutch.flange_b", "wheel.flange_a").unwrap();
+    m.connect("command.y", "clutch.engaged").unwrap();
+    let res = run(m, 1.0, 0.01);
+    let changes = mode_changes(&res, "clutch");
+    assert_eq!(
+        steps(changes[0], "clutch"),
+        [pair("open", "slipping_backward")]
+    );
+    assert!((changes[0].time - t_engage).abs() < 1e-12);
+    assert_eq!(
+        changes[0].energy_lost, 0.0,
+        "engaging a slipping clutch is no collision"
+    );
+    let t_c = je * jv * w0 / ((je + jv) * c);
+    assert_eq!(
+        steps(changes[1], "clutch"),
+        [pair("slipping_backward", "locked")]
+    );
+    assert!(
+        ((changes[1].time - t_engage) - t_c).abs() < 1e-9,
+        "{} vs {t_c}",
+        changes[1].time
+    );
+    let w1 = je * w0 / (je + jv);
+    for body in ["motor.w", "wheel.w"] {
+        let w = res.value_at(body, 1.0).unwrap();
+        assert!(((w - w1) / w1).abs() < 1e-9, "{body}: {w} vs {w1}");
+    }
+}

@@ -18,10 +18,13 @@ use super::machine::{Directions, Engage, Sliding, StickSlip};
 /// - with a `capacity` C: slipping forward / backward, `tau = ±C`.
 ///
 /// Modes (variable `mode`): `open`, `locked`, and with a capacity `slipping_forward`,
-/// `slipping_backward`. Guards: → open when `engaged` turns false (priority); open → locked
-/// when it turns true (at once, whatever the slip: the capacity does not soften the lock);
-/// locked → slipping_forward when `tau > C`, → slipping_backward when `tau < −C`;
-/// slipping → locked when `w_rel` crosses zero (while engaged).
+/// `slipping_backward`. Guards: → open when `engaged` turns false (priority); when it turns
+/// true, open → locked at once without a capacity (the impulsive lock), or with a capacity
+/// → slipping in the direction of `w_rel` (locked if there is no slip), so that the sides
+/// synchronise under `±C` in a finite time — the paper's eqs. (6)–(11), with
+/// `t_c = J_e·J_v·ω₀ / (J_v·(C − T_e) + J_e·(C − T_L))`; locked → slipping_forward when
+/// `tau > C`, → slipping_backward when `tau < −C`; slipping → locked when `w_rel` crosses
+/// zero (while engaged).
 ///
 /// Parameters: `capacity > 0` (N·m) if given, else an
 /// [`InvalidParameter`](ModelError::InvalidParameter) error naming the clutch.
@@ -56,7 +59,11 @@ impl Component for IdealClutch {
             tau: r.tau,
             normal: Some(engaged - 0.5),
             sliding,
-            engage: Engage::Lock,
+            engage: if self.capacity.is_some() {
+                Engage::BySlip
+            } else {
+                Engage::Lock
+            },
             directions: Directions::Both,
             names: IDEAL_MODES,
         }
