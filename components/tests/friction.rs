@@ -1002,3 +1002,55 @@ fn a_capacity_limited_clutch_synchronises_in_finite_time() {
         assert!(((w - w1) / w1).abs() < 1e-9, "{body}: {w} vs {w1}");
     }
 }
+
+/// The paper's clutch start in its simplest form: an idling motor inertia locks impulsively
+/// onto a wheel that static rolling resistance holds at rest. Static friction is a bounded
+/// force and carries no impulse, so the wheel takes the momentum-weighted speed of eq. (12)
+/// and the rolling resistance breaks away under the impact (it does not stop the motor).
+#[test]
+fn an_impulsive_lock_breaks_static_rolling_resistance_away() {
+    use clutchwork_components::friction::RollingResistance;
+    use clutchwork_components::translational::{IdealWheel, Mass};
+    let (je, w0, mass, r) = (0.5, 3.0, 1000.0, 0.3);
+    let mut m = Model::new("start");
+    m.add("motor", Inertia::spinning(je, w0)).unwrap();
+    m.add("clutch", IdealClutch::default()).unwrap();
+    m.add("command", BooleanSchedule::on_at(0.5)).unwrap();
+    m.add("wheel", IdealWheel { radius: r }).unwrap();
+    m.add("body", Mass::new(mass)).unwrap();
+    m.add("road", RollingResistance::new(mass, 0.03, 0.01))
+        .unwrap();
+    for (a, b) in [
+        ("motor.flange_b", "clutch.flange_a"),
+        ("clutch.flange_b", "wheel.flange_a"),
+        ("wheel.flange_b", "body.flange_a"),
+        ("body.flange_b", "road.flange"),
+        ("command.y", "clutch.engaged"),
+    ] {
+        m.connect(a, b).unwrap();
+    }
+    let sys = HybridSystem::new(m).unwrap();
+    let res = simulate(
+        &sys,
+        &SimOptions::until(0.6).every(0.05).tolerances(1e-10, 1e-12),
+    )
+    .unwrap();
+    let lock = res.events.iter().find(|e| e.time == 0.5).unwrap();
+    assert_eq!(steps(lock, "clutch"), [pair("open", "locked")]);
+    assert_eq!(steps(lock, "road"), [pair("stuck", "forward")], "{lock:#?}");
+    let jv = mass * r * r;
+    let w1 = je * w0 / (je + jv);
+    let k = res.time.iter().rposition(|&t| t == 0.5).unwrap();
+    let v_after = res.column("body.v").unwrap()[k];
+    assert!(
+        ((v_after - r * w1) / (r * w1)).abs() < 1e-12,
+        "{v_after} vs {}",
+        r * w1
+    );
+    let lost = 0.5 * je * jv / (je + jv) * w0 * w0;
+    assert!(
+        ((lock.energy_lost - lost) / lost).abs() < 1e-12,
+        "{}",
+        lock.energy_lost
+    );
+}

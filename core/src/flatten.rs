@@ -16,7 +16,7 @@ use crate::diff::time_derivative;
 use crate::error::{ModelError, QuotedEquation};
 use crate::expr::{Expr, Node};
 use crate::ids::{DiscreteId, VarId};
-use crate::model::{ConnectorId, EquationKind, InstanceId, Model};
+use crate::model::{ConnectorId, InstanceId, Model, Release};
 
 /// Where an equation comes from.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -58,9 +58,9 @@ impl Origin {
 #[derive(Clone, Debug)]
 pub(crate) struct SourceEquation {
     pub residual: Expr,
-    pub kind: EquationKind,
     pub when: Option<crate::model::ModeSet>,
     pub origin: Origin,
+    pub release: Option<Release>,
 }
 
 /// The connection equations of a model: across equalities and through sums of every
@@ -78,9 +78,9 @@ pub(crate) fn connection_equations(model: &Model) -> Result<Vec<SourceEquation>,
     let mut out = Vec::new();
     let eq = |residual: Expr, origin: Origin| SourceEquation {
         residual,
-        kind: EquationKind::Regular,
         when: None,
         origin,
+        release: None,
     };
     for members in sets.0.values() {
         let first = &connectors[members[0]];
@@ -183,6 +183,8 @@ pub struct FlatEquation {
     pub stated: Option<Expr>,
     /// The component or connection stating it, and those whose aliases it was rewritten with.
     pub origins: Vec<Origin>,
+    /// For a holding constraint, how it gives way under an impulse.
+    pub release: Option<Release>,
 }
 
 /// One mode of a model as a flat DAE over its unknowns.
@@ -397,12 +399,12 @@ pub(crate) fn flatten(
             Some(set) => set.values.contains(&d[set.discrete.index()]),
         })
         .collect();
-    let mut eqs: Vec<(Expr, EquationKind, BTreeSet<Origin>, bool)> = active
+    let mut eqs: Vec<(Expr, Option<Release>, BTreeSet<Origin>, bool)> = active
         .iter()
         .map(|e| {
             (
                 resolve_modes(&e.residual, model, d),
-                e.kind,
+                e.release.clone(),
                 BTreeSet::from([e.origin]),
                 e.when.is_none(),
             )
@@ -431,7 +433,7 @@ pub(crate) fn flatten(
             break;
         }
     }
-    let keep: Vec<(Expr, EquationKind, BTreeSet<Origin>)> =
+    let keep: Vec<(Expr, Option<Release>, BTreeSet<Origin>)> =
         eqs.into_iter().map(|(r, k, o, _)| (r, k, o)).collect();
 
     // 3. Substitute the aliases.
@@ -461,7 +463,7 @@ pub(crate) fn flatten(
         .collect();
     let mut equations: Vec<FlatEquation> = keep
         .into_iter()
-        .map(|(residual, _kind, mut origins)| {
+        .map(|(residual, release, mut origins)| {
             let mut touched = BTreeSet::new();
             let residual = residual.map_leaves(&mut |n| match n {
                 Node::Var(v) => substitutions.get(v).map(|(val, _)| {
@@ -481,6 +483,7 @@ pub(crate) fn flatten(
                 residual,
                 stated: None,
                 origins: origins.into_iter().collect(),
+                release,
             }
         })
         .collect();

@@ -11,7 +11,7 @@ use crate::diff::{diff, Wrt};
 use crate::error::ModelError;
 use crate::expr::Expr;
 use crate::flatten::{flatten, AliasLevel, FlatMode, SourceEquation};
-use crate::ids::VarId;
+use crate::ids::{DiscreteId, VarId};
 use crate::linalg::DenseLu;
 use crate::model::{Model, VarKind};
 use crate::tape::{InputLayout, Instant, Tape, TapeWorkspace};
@@ -37,6 +37,14 @@ enum Row {
     },
 }
 
+/// A holding constraint left out of the impulse problem, checked afterwards.
+#[derive(Clone, Debug)]
+struct ReleaseCheck {
+    discrete: DiscreteId,
+    positive: u32,
+    negative: u32,
+}
+
 /// The compiled impulse problem of entering one mode.
 #[derive(Debug)]
 pub struct ImpulseSystem {
@@ -45,6 +53,9 @@ pub struct ImpulseSystem {
     rows: Vec<Row>,
     coefficients: Tape,
     constraints: Tape,
+    /// The holding constraints' `g`, evaluated after the jump.
+    releases: Tape,
+    release_checks: Vec<ReleaseCheck>,
     /// Values of the variables eliminated as aliases, from their representatives.
     aliases: Tape,
     alias_vars: Vec<VarId>,
@@ -62,6 +73,9 @@ pub struct ImpulseReport {
     pub energy_after: f64,
     /// The largest violation of a new constraint before the jump.
     pub violation: f64,
+    /// Holding constraints (static friction) the impulse left violated: each component's
+    /// mode variable and the mode it must enter (it breaks away under the impact).
+    pub releases: Vec<(DiscreteId, u32)>,
 }
 
 impl ImpulseReport {
@@ -77,6 +91,7 @@ pub struct ImpulseWorkspace {
     coefficients: TapeWorkspace,
     constraints: TapeWorkspace,
     aliases: TapeWorkspace,
+    releases: TapeWorkspace,
     lu: DenseLu,
 }
 
@@ -94,8 +109,35 @@ impl ImpulseSystem {
         let column = |u: Unknown| unknowns.iter().position(|&w| w == u);
         let mut coefficient_exprs = Vec::new();
         let mut constraint_exprs = Vec::new();
+        let mut release_exprs = Vec::new();
+        let mut release_checks = Vec::new();
         let mut rows = Vec::new();
+        let alias_of: std::collections::HashMap<VarId, &Expr> =
+            flat.aliases.iter().map(|a| (a.var, &a.value)).collect();
         for e in &flat.equations {
+            if let Some(release) = &e.release {
+                // A bounded force carries no impulse: instead of the constraint, the force's
+                // impulse is zero (through its alias if it was eliminated).
+                let force = match alias_of.get(&release.force) {
+                    Some(value) => (*value).clone(),
+                    None => Expr::var(release.force),
+                };
+                let mut entries = Vec::new();
+                for v in force.vars() {
+                    if let Some(c) = column(Unknown::Impulse(v)) {
+                        entries.push((c, coefficient_exprs.len()));
+                        coefficient_exprs.push(diff(&force, Wrt::Var(v)));
+                    }
+                }
+                rows.push(Row::Impulse(entries));
+                release_exprs.push(e.stated.clone().unwrap_or_else(|| e.residual.clone()));
+                release_checks.push(ReleaseCheck {
+                    discrete: release.discrete,
+                    positive: release.positive,
+                    negative: release.negative,
+                });
+                continue;
+            }
             match &e.stated {
                 Some(g) => {
                     let value = constraint_exprs.len();
@@ -149,12 +191,15 @@ impl ImpulseSystem {
         let alias_vars: Vec<VarId> = flat.aliases.iter().map(|a| a.var).collect();
         let alias_exprs: Vec<Expr> = flat.aliases.iter().map(|a| a.value.clone()).collect();
         let aliases = compile(&alias_exprs, "aliases")?;
+        let releases = compile(&release_exprs, "holding constraints")?;
         Ok(ImpulseSystem {
             mode,
             unknowns,
             rows,
             coefficients,
             constraints,
+            releases,
+            release_checks,
             aliases,
             alias_vars,
         })
@@ -166,6 +211,7 @@ impl ImpulseSystem {
             coefficients: self.coefficients.workspace(),
             constraints: self.constraints.workspace(),
             aliases: self.aliases.workspace(),
+            releases: self.releases.workspace(),
             lu: DenseLu::new(self.unknowns.len()),
         }
     }
@@ -293,11 +339,32 @@ impl ImpulseSystem {
         energy
             .eval(&at.args(values), &mut energy_ws)
             .map_err(|_| self.singular(model))?;
+        // Holding constraints the jump left violated give way.
+        self.releases
+            .eval(&at.args(values), &mut ws.releases)
+            .map_err(|_| self.singular(model))?;
+        let scale = u.iter().fold(1.0f64, |m, v| m.max(v.abs()));
+        let releases = self
+            .release_checks
+            .iter()
+            .enumerate()
+            .filter_map(|(k, check)| {
+                let g = self.releases.output(&ws.releases, k);
+                if g.abs() <= 1e-10 * scale {
+                    None
+                } else if g > 0.0 {
+                    Some((check.discrete, check.positive))
+                } else {
+                    Some((check.discrete, check.negative))
+                }
+            })
+            .collect();
         Ok(ImpulseReport {
             impulses,
             energy_before,
             energy_after: energy.output(&energy_ws, 0),
             violation,
+            releases,
         })
     }
 

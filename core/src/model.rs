@@ -169,6 +169,22 @@ pub struct ModeSet {
     pub values: Vec<u32>,
 }
 
+/// How a holding constraint (static friction: a bounded force keeps `g = 0`) gives way when
+/// an impulse would have to pass through it: a bounded force carries no impulse, so the
+/// impulse equations leave the constraint out, and if `g ≠ 0` afterwards the component's
+/// mode switches by the sign of `g`.
+#[derive(Clone, Debug)]
+pub struct Release {
+    /// The mode variable to switch.
+    pub discrete: DiscreteId,
+    /// The mode to enter if the impulse leaves `g > 0`.
+    pub positive: u32,
+    /// The mode to enter if it leaves `g < 0`.
+    pub negative: u32,
+    /// The force (or torque) that holds the constraint.
+    pub force: VarId,
+}
+
 /// An equation `residual = 0` stated by a component.
 #[derive(Clone, Debug)]
 pub struct Equation {
@@ -180,6 +196,8 @@ pub struct Equation {
     pub when: Option<ModeSet>,
     /// The instance that states it (`None`: a connection equation).
     pub owner: Option<InstanceId>,
+    /// For a holding constraint, how it gives way under an impulse.
+    pub release: Option<Release>,
 }
 
 /// A component instance in the model graph.
@@ -793,6 +811,7 @@ impl<'m> Scope<'m> {
             kind,
             when,
             owner: Some(self.instance),
+            release: None,
         });
         Ok(())
     }
@@ -841,6 +860,37 @@ impl<'m> Scope<'m> {
     /// States the kinematic constraint `g = 0` on velocities in the modes `when`.
     pub fn constraint_in(&mut self, when: ModeSet, g: impl Into<Expr>) -> Result<(), ModelError> {
         self.push_equation(g.into(), EquationKind::Constraint, Some(when))
+    }
+
+    /// States a holding constraint `g = 0` in the modes `when`: a kinematic constraint kept
+    /// by the bounded force `force` (static friction). Impulses do not pass through it; if
+    /// one leaves `g > 0` the mode variable `mode` switches to `positive`, if `g < 0` to
+    /// `negative` (the element breaks away under the impact).
+    pub fn holding_constraint_in(
+        &mut self,
+        when: ModeSet,
+        g: impl Into<Expr>,
+        force: &Expr,
+        mode: ModeVar,
+        positive: u32,
+        negative: u32,
+    ) -> Result<(), ModelError> {
+        let force = force.as_var().ok_or_else(|| ModelError::InvalidEquation {
+            component: self.path(),
+            equation: format!("{force:?}"),
+            reason: "the holding force of a constraint must be a variable".into(),
+        })?;
+        self.check_mode_set(&mode.is(&[positive, negative]))?;
+        self.push_equation(g.into(), EquationKind::Constraint, Some(when))?;
+        if let Some(last) = self.model.equations.last_mut() {
+            last.release = Some(Release {
+                discrete: mode.0,
+                positive,
+                negative,
+                force,
+            });
+        }
+        Ok(())
     }
 
     /// Declares the component's mode variable with named modes.

@@ -74,11 +74,11 @@ impl HybridSystem {
             .iter()
             .map(|e| SourceEquation {
                 residual: e.residual.clone(),
-                kind: e.kind,
                 when: e.when.clone(),
                 origin: crate::flatten::Origin::Component(
                     e.owner.unwrap_or(crate::model::InstanceId(0)),
                 ),
+                release: e.release.clone(),
             })
             .collect();
         sources.extend(connection_equations(&model)?);

@@ -2,6 +2,7 @@
 //! re-initialisation, impulses and consistent algebraic values; and Zeno detection.
 
 use std::collections::VecDeque;
+use std::sync::Arc;
 
 use clutchwork_core::impulse::ImpulseReport;
 use clutchwork_core::mode::CompiledMode;
@@ -61,12 +62,12 @@ pub(crate) fn event_iteration(
     };
     let mut mode = sys.mode(d).map_err(|e| model_error(t, e))?;
     // At the start the values are raw start values: make them consistent with the mode first.
+    // Start values that violate a constraint are projected onto it; that is making them
+    // consistent, not a collision, so no impulse or energy is reported for it.
     if record.kind == EventKind::Initial {
-        // Start values that violate a constraint are projected onto it; that is making them
-        // consistent, not a collision, so no impulse or energy is reported for it.
-        sys.impulse(t, p, d, values)
-            .map_err(|e| model_error(t, e))?;
-        consistent(sys, &mode, t, p, d, values, n_vars)?;
+        let mut projection = record.clone();
+        mode = enter(sys, t, p, d, values, &mut projection)?;
+        record.transitions = projection.transitions;
     }
     let mut pass = 0;
     loop {
@@ -107,14 +108,46 @@ pub(crate) fn event_iteration(
             sys.reinit(f.transition, t, p, d, values)
                 .map_err(|e| model_error(t, e))?;
         }
-        mode = sys.mode(d).map_err(|e| model_error(t, e))?;
+        mode = enter(sys, t, p, d, values, &mut record)?;
+    }
+    Ok(record)
+}
+
+/// Enters the mode `d`: applies its impulse, lets holding constraints the impulse left
+/// violated give way (their elements break away under the impact, recorded as transitions),
+/// and makes every variable consistent. Returns the mode entered.
+fn enter(
+    sys: &HybridSystem,
+    t: f64,
+    p: &[f64],
+    d: &mut [u32],
+    values: &mut [f64],
+    record: &mut EventRecord,
+) -> Result<Arc<CompiledMode>, SimError> {
+    // Each release leaves a holding mode for good, so there are at most as many rounds as
+    // discrete variables.
+    for _ in 0..=d.len() {
         let report = sys
             .impulse(t, p, d, values)
             .map_err(|e| model_error(t, e))?;
-        add_impulse(sys, &mut record, &report);
-        consistent(sys, &mode, t, p, d, values, n_vars)?;
+        add_impulse(sys, record, &report);
+        if report.releases.is_empty() {
+            break;
+        }
+        for (discrete, to) in report.releases {
+            let info = &sys.model().discretes()[discrete.index()];
+            record.transitions.push(TransitionRecord {
+                component: sys.model().instance_path(info.owner),
+                transition: "breaks away under the impact".into(),
+                from: info.value_name(d[discrete.index()]),
+                to: info.value_name(to),
+            });
+            d[discrete.index()] = to;
+        }
     }
-    Ok(record)
+    let mode = sys.mode(d).map_err(|e| model_error(t, e))?;
+    consistent(sys, &mode, t, p, d, values, sys.model().vars().len())?;
+    Ok(mode)
 }
 
 /// Picks the mode's states out of every variable's value.

@@ -45,7 +45,9 @@ pub(crate) struct Sliding {
 /// engine with velocity-level constraints and event iteration.
 ///
 /// - free: `tau = 0`;
-/// - stuck: the constraint `slip = 0`; `tau` is its reaction (the holding torque);
+/// - stuck: the constraint `slip = 0`; `tau` is its reaction (the holding torque). With a
+///   finite static limit it is a holding constraint: impulses do not pass through it, and an
+///   impact that leaves it slipping breaks it away (forward or backward by the slip's sign);
 /// - forward: `tau = +sliding.torque`; backward: `tau = −sliding.torque`.
 ///
 /// Transitions, in priority order (the first that holds fires; the event iteration then
@@ -101,7 +103,14 @@ impl StickSlip {
         let slip = &self.slip;
 
         s.eq_in(m.is(&[FREE]), tau, 0.0)?;
-        s.constraint_in(m.is(&[STUCK]), slip.clone())?;
+        if self.sliding.is_some() && has(BACKWARD) {
+            // Static friction holds the stick with a bounded torque, which carries no
+            // impulse: an impact (a clutch locking onto a stuck wheel) breaks it away in the
+            // direction the impact leaves it slipping.
+            s.holding_constraint_in(m.is(&[STUCK]), slip.clone(), tau, m, FORWARD, BACKWARD)?;
+        } else {
+            s.constraint_in(m.is(&[STUCK]), slip.clone())?;
+        }
         if let Some(sl) = &self.sliding {
             s.eq_in(m.is(&[FORWARD]), tau, &sl.torque)?;
             if has(BACKWARD) {
