@@ -3,5 +3,6 @@
 
 pub mod metrics;
 pub mod msl;
+pub mod paper;
 pub mod plot;
 pub mod reference;

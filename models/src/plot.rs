@@ -206,9 +206,10 @@ fn draw_panel<DB: DrawingBackend>(
     for (k, s) in panel.series.iter().enumerate() {
         let color = PALETTE[k % PALETTE.len()];
         chart
+            // One-pixel lines: thicker ones get miter spikes at the sharp corners of events.
             .draw_series(LineSeries::new(
                 s.points.iter().copied(),
-                color.stroke_width(2),
+                color.stroke_width(1),
             ))?
             .label(s.label.as_str())
             .legend(move |(x, y)| {

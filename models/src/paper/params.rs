@@ -64,9 +64,10 @@ pub struct Vehicle {
     pub direct_margin: f64,
     /// Open: the idle speed of the clutch start (r/min). Fig. 5(a): "approximately 30 r/min".
     pub idle_rpm: f64,
-    /// Open: how the clutch engages. The paper's ideal clutch is an instantaneous lock-up
-    /// (eq. 12), but its Figs. 6 and 7 distinguish engagement from lock-up, so its
-    /// simulation engaged in a finite time; see [`Vehicle::engagement_torque`].
+    /// How the clutch engages: the paper's ideal clutch, an instantaneous lock-up (eq. 12).
+    /// Its Figs. 6 and 7 distinguish engagement from lock-up, so its simulation seems to have
+    /// engaged in a finite time; the study runs that variant too, with
+    /// [`Vehicle::engagement_torque`].
     pub engagement: Engagement,
     /// Open: when the start begins (s). Fig. 5: "at time instant 1 s".
     pub start: f64,
@@ -77,7 +78,7 @@ pub struct Vehicle {
 impl Vehicle {
     /// Table 1 with the open values chosen as documented on each field.
     pub fn table1() -> Vehicle {
-        let mut v = Vehicle {
+        Vehicle {
             rated_voltage: 60.0,
             rated_current: 56.0,
             rated_speed_rpm: 540.0,
@@ -95,11 +96,7 @@ impl Vehicle {
             engagement: Engagement::Impulsive,
             start: 1.0,
             stop: 20.0,
-        };
-        v.engagement = Engagement::Slipping {
-            torque: v.engagement_torque(),
-        };
-        v
+        }
     }
 
     /// The EMF and torque constant K_e = K_T = (U_N − I_N·R_a)/ω_N (V·s/rad).
@@ -138,9 +135,9 @@ impl Vehicle {
         self.k() * rpm(idle_rpm)
     }
 
-    /// Open: the clutch torque while synchronising (N·m): twice the motor's rated torque,
-    /// an ordinary sizing of a clutch for the torque it must carry. At 30 r/min it
-    /// synchronises in about 10 ms (eq. 11), one sample at the paper's 100 Hz.
+    /// Open: the clutch torque while synchronising, for the finite-engagement variant (N·m):
+    /// twice the motor's rated torque, an ordinary sizing of a clutch for the torque it must
+    /// carry. At 30 r/min it synchronises in about 14 ms (eq. 10).
     pub fn engagement_torque(&self) -> f64 {
         2.0 * self.rated_torque()
     }
@@ -187,7 +184,9 @@ pub struct Rig {
     /// Open: the Stribeck speed of the brake's friction curve (rad/s): how fast the torque
     /// falls from its static to its steady value (§5.1 gives the shape, not the numbers).
     pub brake_stribeck_speed: f64,
-    /// Open: how the clutch engages (the rig's pressure plate is released quickly; §5.1).
+    /// How the clutch engages: the paper's ideal clutch (the rig's pressure plate is released
+    /// quickly, §5.1); the study also runs a finite engagement with
+    /// [`Rig::engagement_torque`].
     pub engagement: Engagement,
     /// Open: when the start begins (s).
     pub start: f64,
@@ -198,7 +197,7 @@ pub struct Rig {
 impl Rig {
     /// Table 2 with the open values chosen as documented on each field.
     pub fn table2() -> Rig {
-        let mut r = Rig {
+        Rig {
             rated_voltage: 110.0,
             rated_current: 35.0,
             rated_speed_rpm: 750.0,
@@ -218,11 +217,7 @@ impl Rig {
             engagement: Engagement::Impulsive,
             start: 1.0,
             stop: 10.0,
-        };
-        r.engagement = Engagement::Slipping {
-            torque: r.engagement_torque(),
-        };
-        r
+        }
     }
 
     /// The driving motor's EMF constant at rated field (V·s/rad).

@@ -1,0 +1,121 @@
+//! The laboratory test rig (the paper's §5, Table 2), assembled from the component library:
+//! a separately excited driving motor with a flywheel, a clutch, and the loading motor (an
+//! inertia here: it is not loaded electrically) held by a disc brake whose static friction
+//! exceeds its sliding friction.
+
+use clutchwork_components::electrical::{DcField, DcSeMachine, Ground, VoltageSource};
+use clutchwork_components::friction::{BearingFriction, FrictionLaw, IdealClutch};
+use clutchwork_components::rotational::{Fixed, Inertia};
+use clutchwork_components::signals::{BooleanSchedule, Constant, TimeTable};
+use clutchwork_core::{Model, ModelError};
+
+use super::params::{rpm, Engagement, Rig};
+use super::run::{Paths, Start};
+
+/// The variables a run of the rig records.
+pub fn paths() -> Paths {
+    Paths {
+        current: "motor.la.i".into(),
+        motor_speed: "motor.rotor.w".into(),
+        load_speed: "load.w".into(),
+    }
+}
+
+/// Builds the rig for a start.
+///
+/// The field is excited from `U_f` before the start (the machine starts at `I_f`). Direct
+/// start: the armature voltage steps to [`Rig::direct_voltage`] at `start`, the driving end
+/// rigidly coupled to the loading motor. Clutch start: the driving end idles on `K·ω₀` and the
+/// clutch engages at `start`. The brake's torque follows a Stribeck curve from its static
+/// value (`static_ratio × steady_load`) down to the steady load.
+pub fn build(p: &Rig, start: Start) -> Result<Model, ModelError> {
+    let mut m = Model::new(match start {
+        Start::Direct => "rig_direct_start",
+        Start::Clutch { .. } => "rig_clutch_start",
+    });
+    let (idle, voltage) = match start {
+        Start::Direct => (0.0, None),
+        Start::Clutch { idle_rpm } => (rpm(idle_rpm), Some(p.idle_voltage(idle_rpm))),
+    };
+    match voltage {
+        None => m.add(
+            "supply",
+            TimeTable {
+                times: vec![p.start, p.start],
+                values: vec![0.0, p.direct_voltage()],
+            },
+        )?,
+        Some(u) => m.add("supply", Constant { k: u })?,
+    };
+    m.add("source", VoltageSource)?;
+    m.add("field_supply", Constant { k: p.field_voltage })?;
+    m.add("field_source", VoltageSource)?;
+    m.add("ground", Ground)?;
+    let mut motor = DcSeMachine::from_rating(
+        p.rated_voltage,
+        p.rated_current,
+        p.rated_speed_rpm,
+        p.r_a,
+        p.l_a,
+        p.j_e,
+        DcField {
+            u_f: p.field_voltage,
+            i_f: p.field_current,
+            l_f: p.l_f,
+        },
+    );
+    motor.w0 = idle;
+    m.add("motor", motor)?;
+    let mut flywheel = Inertia::new(p.flywheel);
+    flywheel.w0 = idle;
+    m.add("flywheel", flywheel)?;
+    m.add("load", Inertia::new(p.j_m))?;
+    m.add(
+        "brake",
+        BearingFriction {
+            peak: 1.0,
+            law: FrictionLaw::Stribeck {
+                static_: p.static_load(),
+                kinetic: p.steady_load,
+                w_s: p.brake_stribeck_speed,
+                delta: 1.0,
+                viscous: 0.0,
+            },
+        },
+    )?;
+    m.add("housing", Fixed)?;
+    for (a, b) in [
+        ("supply.y", "source.v"),
+        ("source.p", "motor.p"),
+        ("source.n", "motor.n"),
+        ("field_supply.y", "field_source.v"),
+        ("field_source.p", "motor.fp"),
+        ("field_source.n", "motor.fn"),
+        ("source.n", "ground.p"),
+        ("field_source.n", "ground.p"),
+        ("motor.flange", "flywheel.flange_a"),
+        ("load.flange_b", "brake.flange_a"),
+        ("brake.support", "housing.flange"),
+    ] {
+        m.connect(a, b)?;
+    }
+    match start {
+        Start::Direct => m.connect("flywheel.flange_b", "load.flange_a")?,
+        Start::Clutch { .. } => {
+            m.add(
+                "clutch",
+                IdealClutch {
+                    capacity: match p.engagement {
+                        Engagement::Impulsive => None,
+                        Engagement::Slipping { torque } => Some(torque),
+                    },
+                },
+            )?;
+            m.add("command", BooleanSchedule::on_at(p.start))?;
+            m.connect("flywheel.flange_b", "clutch.flange_a")?;
+            m.connect("clutch.flange_b", "load.flange_a")?;
+            m.connect("command.y", "clutch.engaged")?;
+        }
+    }
+    Ok(m)
+}

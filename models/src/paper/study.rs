@@ -1,0 +1,218 @@
+//! Everything the paper's figures and claims need, computed once from our models.
+
+use super::params::{Engagement, Rig, Vehicle};
+use super::rig;
+use super::run::{run, Bases, RunError, Start, StartRun};
+use super::strategy::{search, sweep, Search, VariableIdle};
+use super::vehicle::{self, Form};
+
+/// The idle speeds of the vehicle's sweep (Fig. 7), r/min.
+pub fn vehicle_idle_grid() -> Vec<f64> {
+    (0..=24).map(|k| 10.0 + 2.5 * k as f64).collect()
+}
+
+/// The idle speeds of the rig's sweep (Fig. 11), r/min.
+pub fn rig_idle_grid() -> Vec<f64> {
+    (0..=30).map(|k| 10.0 + 2.0 * k as f64).collect()
+}
+
+/// The offline search's threshold on the jerk increase per step: a tenth of the recommended
+/// jerk limit (m/s³) for the vehicle.
+pub const VEHICLE_JERK_THRESHOLD: f64 = 1.0;
+
+/// The offline search's threshold for the rig (rad/s³ of the loading motor's speed): the
+/// same tenth of the limit, over the rig's radius of 1.
+pub const RIG_JERK_THRESHOLD: f64 = 1.0;
+
+/// The payloads over which the variable-idle strategy is calibrated (gross mass, kg).
+pub const STRATEGY_MASSES: [f64; 4] = [700.0, 850.0, 1000.0, 1150.0];
+
+/// The vehicle's results.
+#[derive(Clone, Debug)]
+pub struct VehicleStudy {
+    /// The parameters.
+    pub params: Vehicle,
+    /// The direct start.
+    pub direct: StartRun,
+    /// The direct start with the mass lumped into `J_v` (eq. 4): the same trajectory.
+    pub direct_lumped: StartRun,
+    /// The clutch start at the paper's idle speed.
+    pub clutch: StartRun,
+    /// The same with the finite engagement.
+    pub clutch_slipping: StartRun,
+    /// The idle-speed sweep and search (the paper's ideal clutch).
+    pub sweep: Search,
+    /// The sweep with the finite engagement.
+    pub sweep_slipping: Search,
+    /// The variable-idle strategy calibrated over payloads.
+    pub strategy: VariableIdle,
+    /// The strategy's choice for the paper's load, and the clutch start it makes.
+    pub strategy_start: Option<(f64, StartRun)>,
+}
+
+/// The rig's results.
+#[derive(Clone, Debug)]
+pub struct RigStudy {
+    /// The parameters.
+    pub params: Rig,
+    /// The direct start.
+    pub direct: StartRun,
+    /// The clutch start idling at 22 r/min (Fig. 12).
+    pub idle_22: StartRun,
+    /// The clutch start idling at 32 r/min (Figs. 13, 14).
+    pub idle_32: StartRun,
+    /// The idle-speed sweep and search (ideal clutch).
+    pub sweep: Search,
+    /// The sweep with the finite engagement.
+    pub sweep_slipping: Search,
+}
+
+/// The whole study.
+#[derive(Clone, Debug)]
+pub struct Study {
+    /// The simulated vehicle.
+    pub vehicle: VehicleStudy,
+    /// The test rig.
+    pub rig: RigStudy,
+}
+
+fn vehicle_bases(p: &Vehicle) -> Bases {
+    Bases {
+        rated_current: p.rated_current,
+        radius: p.wheel_radius,
+        start: p.start,
+        stop: p.stop,
+    }
+}
+
+fn rig_bases(p: &Rig) -> Bases {
+    Bases {
+        rated_current: p.rated_current,
+        radius: 1.0,
+        start: p.start,
+        stop: p.stop,
+    }
+}
+
+/// A start of the vehicle (composed form).
+pub fn vehicle_start(p: &Vehicle, start: Start) -> Result<StartRun, RunError> {
+    vehicle_start_as(p, start, Form::Composed)
+}
+
+fn vehicle_start_as(p: &Vehicle, start: Start, form: Form) -> Result<StartRun, RunError> {
+    run(
+        vehicle::build(p, start, form)?,
+        &vehicle::paths(form),
+        &vehicle_bases(p),
+        start,
+    )
+}
+
+/// A start of the rig.
+pub fn rig_start(p: &Rig, start: Start) -> Result<StartRun, RunError> {
+    run(rig::build(p, start)?, &rig::paths(), &rig_bases(p), start)
+}
+
+/// The vehicle's offline search over `grid`.
+pub fn vehicle_search(p: &Vehicle, grid: &[f64]) -> Result<Search, RunError> {
+    let points = sweep(grid, |idle_rpm| {
+        Ok(vehicle_start(p, Start::Clutch { idle_rpm })?.metrics)
+    })?;
+    Ok(search(points, VEHICLE_JERK_THRESHOLD))
+}
+
+/// The rig's offline search over `grid`.
+pub fn rig_search(p: &Rig, grid: &[f64]) -> Result<Search, RunError> {
+    let points = sweep(grid, |idle_rpm| {
+        Ok(rig_start(p, Start::Clutch { idle_rpm })?.metrics)
+    })?;
+    Ok(search(points, RIG_JERK_THRESHOLD))
+}
+
+/// `p` with the finite engagement of its [`Vehicle::engagement_torque`].
+fn slipping_vehicle(p: &Vehicle) -> Vehicle {
+    Vehicle {
+        engagement: Engagement::Slipping {
+            torque: p.engagement_torque(),
+        },
+        ..p.clone()
+    }
+}
+
+fn slipping_rig(p: &Rig) -> Rig {
+    Rig {
+        engagement: Engagement::Slipping {
+            torque: p.engagement_torque(),
+        },
+        ..p.clone()
+    }
+}
+
+impl VehicleStudy {
+    /// Runs the vehicle's starts, sweeps and strategy for `p`.
+    pub fn run(p: &Vehicle) -> Result<VehicleStudy, RunError> {
+        let clutch = Start::Clutch {
+            idle_rpm: p.idle_rpm,
+        };
+        let slipping = slipping_vehicle(p);
+        let grid = vehicle_idle_grid();
+        // The strategy: the creep threshold for each payload, on a coarser grid.
+        let coarse: Vec<f64> = (1..=16).map(|k| 5.0 * k as f64).collect();
+        let strategy = VariableIdle::calibrate(
+            &STRATEGY_MASSES
+                .iter()
+                .map(|&m| {
+                    Vehicle {
+                        mass: m,
+                        ..p.clone()
+                    }
+                    .static_torque()
+                })
+                .collect::<Vec<_>>(),
+            |resistance| {
+                let mass = resistance / (p.f_static * p.g * p.wheel_radius / p.gear_ratio);
+                vehicle_search(&Vehicle { mass, ..p.clone() }, &coarse)
+            },
+        )?;
+        let strategy_start = match strategy.idle_for(p.static_torque()) {
+            Some(idle_rpm) => Some((idle_rpm, vehicle_start(p, Start::Clutch { idle_rpm })?)),
+            None => None,
+        };
+        Ok(VehicleStudy {
+            direct: vehicle_start(p, Start::Direct)?,
+            direct_lumped: vehicle_start_as(p, Start::Direct, Form::Lumped)?,
+            clutch: vehicle_start(p, clutch)?,
+            clutch_slipping: vehicle_start(&slipping, clutch)?,
+            sweep: vehicle_search(p, &grid)?,
+            sweep_slipping: vehicle_search(&slipping, &grid)?,
+            strategy,
+            strategy_start,
+            params: p.clone(),
+        })
+    }
+}
+
+impl RigStudy {
+    /// Runs the rig's starts and sweeps for `p`.
+    pub fn run(p: &Rig) -> Result<RigStudy, RunError> {
+        let grid = rig_idle_grid();
+        Ok(RigStudy {
+            direct: rig_start(p, Start::Direct)?,
+            idle_22: rig_start(p, Start::Clutch { idle_rpm: 22.0 })?,
+            idle_32: rig_start(p, Start::Clutch { idle_rpm: 32.0 })?,
+            sweep: rig_search(p, &grid)?,
+            sweep_slipping: rig_search(&slipping_rig(p), &grid)?,
+            params: p.clone(),
+        })
+    }
+}
+
+impl Study {
+    /// The study with the paper's parameters ([`Vehicle::table1`], [`Rig::table2`]).
+    pub fn run() -> Result<Study, RunError> {
+        Ok(Study {
+            vehicle: VehicleStudy::run(&Vehicle::table1())?,
+            rig: RigStudy::run(&Rig::table2())?,
+        })
+    }
+}
