@@ -140,6 +140,37 @@ impl Figure {
         s
     }
 
+    /// A compact text of the figure for regression snapshots: every series down-sampled to
+    /// at most `points` samples (evenly by index, the last included), values rounded to four
+    /// significant digits so that the text is stable across machines.
+    pub fn summary(&self, points: usize) -> String {
+        let mut s = format!("{} ({})\n", self.title, self.name);
+        for p in &self.panels {
+            let _ = writeln!(s, "{}  [{} vs {}]", p.title, p.y_label, p.x_label);
+            for series in &p.series {
+                let n = series.points.len();
+                let step = n.div_ceil(points.max(1)).max(1);
+                let _ = write!(s, "  {} ({n} points):", series.label);
+                for (k, (x, y)) in series.points.iter().enumerate() {
+                    if k % step == 0 || k + 1 == n {
+                        let _ = write!(s, " ({}, {})", round4(*x), round4(*y));
+                    }
+                }
+                s.push('\n');
+            }
+            for m in &p.markers {
+                let _ = writeln!(
+                    s,
+                    "  marker {}: ({}, {})",
+                    m.note,
+                    round4(m.at.0),
+                    round4(m.at.1)
+                );
+            }
+        }
+        s
+    }
+
     fn grid(&self) -> (usize, usize) {
         let cols = self.columns.max(1).min(self.panels.len().max(1));
         (self.panels.len().div_ceil(cols), cols)
@@ -161,6 +192,20 @@ impl Figure {
         }
         root.present().map_err(err)
     }
+}
+
+/// `x` to four significant digits, printed shortest (and `0` for tiny round-off).
+pub fn round4(x: f64) -> String {
+    if !x.is_finite() {
+        return format!("{x}");
+    }
+    if x.abs() < 1e-12 {
+        return "0".into();
+    }
+    let digits = 3 - x.abs().log10().floor() as i32;
+    let scale = 10f64.powi(digits);
+    let r = (x * scale).round() / scale;
+    format!("{r}")
 }
 
 /// The data's extent, padded, never degenerate.
@@ -236,6 +281,14 @@ fn draw_panel<DB: DrawingBackend>(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn rounds_to_four_significant_digits() {
+        assert_eq!(round4(1.234567), "1.235");
+        assert_eq!(round4(-0.000123456), "-0.0001235");
+        assert_eq!(round4(98765.4), "98770");
+        assert_eq!(round4(1e-15), "0");
+    }
 
     #[test]
     fn writes_csv_svg_and_png() {
