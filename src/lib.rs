@@ -1,4 +1,5 @@
-//! clutchwork: hybrid (event-driven) drivetrain dynamics.
+#![doc = include_str!("../README.md")]
+
 pub use clutchwork_components as components;
 pub use clutchwork_core as core;
 pub use clutchwork_models as models;

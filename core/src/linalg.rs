@@ -7,6 +7,7 @@ pub struct DenseLu {
     n: usize,
     a: Vec<f64>,
     perm: Vec<usize>,
+    scratch: Vec<f64>,
 }
 
 impl DenseLu {
@@ -16,6 +17,7 @@ impl DenseLu {
             n,
             a: vec![0.0; n * n],
             perm: (0..n).collect(),
+            scratch: vec![0.0; n],
         }
     }
 
@@ -84,20 +86,12 @@ impl DenseLu {
         true
     }
 
-    /// Solves `A x = b` in place (after a successful [`DenseLu::factor`]).
-    pub fn solve_in_place(&self, b: &mut [f64]) {
+    /// Solves `A x = b` in place (after a successful [`DenseLu::factor`]); allocates nothing.
+    pub fn solve_in_place(&mut self, b: &mut [f64]) {
         let n = self.n;
         let a = &self.a;
-        // Apply the permutation: row k of the factors is original row perm[k]. A small
-        // stack buffer avoids allocating for the common tiny systems.
-        let mut stack = [0.0f64; 16];
-        let mut heap;
-        let y: &mut [f64] = if n <= 16 {
-            &mut stack[..n]
-        } else {
-            heap = vec![0.0; n];
-            &mut heap
-        };
+        // Row k of the factors is original row perm[k].
+        let y = &mut self.scratch;
         for k in 0..n {
             y[k] = b[self.perm[k]];
         }
