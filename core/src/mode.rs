@@ -1,6 +1,9 @@
 //! A compiled mode: the explicit ODE of one mode, its exact Jacobian, the values of every
 //! variable, and the transition conditions it monitors, as tapes.
 
+use std::collections::HashMap;
+use std::sync::{Arc, Mutex};
+
 use crate::causal::{in_states, solve, Solution};
 use crate::diff::{diff_all, time_derivative, Wrt};
 use crate::error::ModelError;
@@ -51,6 +54,10 @@ pub struct CompiledMode {
     pub jacobian: Tape,
     /// Every model variable's value, then the derivative of each state.
     pub values: Tape,
+    /// The expressions behind `values`, for recording tapes of a few variables.
+    value_exprs: Vec<Expr>,
+    /// Recording tapes by the variables they evaluate (compiled on first use).
+    recorders: Mutex<HashMap<Vec<VarId>, Arc<Tape>>>,
     /// The values of the condition leaves of every transition that can fire from here.
     pub leaves: Tape,
     /// The time derivatives of the leaves, which tell where a leaf that sits on zero after
@@ -168,6 +175,8 @@ impl CompiledMode {
             jacobian_pattern,
             jacobian,
             values,
+            value_exprs,
+            recorders: Mutex::new(HashMap::new()),
             leaves,
             leaf_rates,
             active,
@@ -178,6 +187,23 @@ impl CompiledMode {
     /// The number of states.
     pub fn n_states(&self) -> usize {
         self.states.len()
+    }
+
+    /// A tape evaluating only the variables `vars` (in that order), cached: recording a few
+    /// variables at every output time costs their share of the mode, not all of it.
+    pub fn recorder(&self, vars: &[VarId]) -> Result<Arc<Tape>, crate::tape::UnboundInput> {
+        let mut cache = self.recorders.lock().unwrap_or_else(|p| p.into_inner());
+        if let Some(t) = cache.get(vars) {
+            return Ok(t.clone());
+        }
+        let exprs: Vec<Expr> = vars
+            .iter()
+            .map(|v| self.value_exprs[v.index()].clone())
+            .collect();
+        let layout = InputLayout::from_vars(&self.states);
+        let tape = Arc::new(Tape::compile(&exprs, &layout, "recorder")?);
+        cache.insert(vars.to_vec(), tape.clone());
+        Ok(tape)
     }
 
     /// Picks this mode's state vector out of a vector of every variable's value.

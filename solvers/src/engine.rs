@@ -5,7 +5,7 @@ use std::cell::RefCell;
 
 use clutchwork_core::mode::CompiledMode;
 use clutchwork_core::tape::EvalError;
-use clutchwork_core::HybridSystem;
+use clutchwork_core::{HybridSystem, VarId};
 use diffsol::error::DiffsolError;
 use diffsol::matrix::MatrixRef;
 use diffsol::ode_solver::state::StateCommon;
@@ -97,15 +97,24 @@ fn check_options(sys: &HybridSystem, p: &[f64], opts: &SimOptions) -> Result<(),
 struct Recorder {
     grid: Vec<f64>,
     next: usize,
-    selected: Vec<usize>,
+    selected: Vec<VarId>,
     result: SimResult,
 }
 
 impl Recorder {
+    /// A row from every variable's value.
     fn push(&mut self, t: f64, values: &[f64]) {
         self.result.time.push(t);
-        for (col, &v) in self.result.columns.iter_mut().zip(&self.selected) {
-            col.push(values[v]);
+        for (col, v) in self.result.columns.iter_mut().zip(&self.selected) {
+            col.push(values[v.index()]);
+        }
+    }
+
+    /// A row from the recorded variables' values.
+    fn push_recorded(&mut self, t: f64, recorded: &[f64]) {
+        self.result.time.push(t);
+        for (col, &v) in self.result.columns.iter_mut().zip(recorded) {
+            col.push(v);
         }
     }
 
@@ -149,22 +158,21 @@ struct Run<'s> {
 impl<'s> Run<'s> {
     fn new(sys: &'s HybridSystem, p: &'s [f64], opts: &'s SimOptions) -> Result<Run<'s>, SimError> {
         let model = sys.model();
-        let selected: Vec<usize> = if opts.record.is_empty() {
-            (0..model.vars().len()).collect()
+        let selected: Vec<VarId> = if opts.record.is_empty() {
+            (0..model.vars().len() as u32).map(VarId).collect()
         } else {
             opts.record
                 .iter()
                 .map(|name| {
                     model
                         .var_id(name)
-                        .map(|v| v.index())
                         .map_err(|e| SimError::Options(e.to_string()))
                 })
                 .collect::<Result<_, _>>()?
         };
         let variables = selected
             .iter()
-            .map(|&i| model.vars()[i].path.clone())
+            .map(|v| model.vars()[v.index()].path.clone())
             .collect();
         let columns = vec![Vec::new(); selected.len()];
         Ok(Run {
@@ -225,7 +233,8 @@ impl<'s> Run<'s> {
             };
             t = t_e;
             // The values just before the event, in the mode that was integrated.
-            let mut probe = Probe::new(&mode, p, &d, self.n_vars);
+            let mut probe = Probe::new(&mode, p, &d, self.n_vars, &[])
+                .map_err(|e| self.eval_error(&mode, t, e))?;
             probe
                 .values(t, &x_e)
                 .map_err(|e| self.eval_error(&mode, t, e))?;
@@ -279,7 +288,8 @@ impl<'s> Run<'s> {
                 .mode(&d)
                 .map_err(|e| SimError::Model { time: t, source: e })?;
             let x = gather(&mode, &values);
-            let mut probe = Probe::new(&mode, p, &d, self.n_vars);
+            let mut probe = Probe::new(&mode, p, &d, self.n_vars, &[])
+                .map_err(|e| self.eval_error(&mode, t, e))?;
             probe
                 .values(t, &x)
                 .map_err(|e| self.eval_error(&mode, t, e))?;
@@ -450,7 +460,8 @@ impl<'s> Run<'s> {
         S: OdeSolverMethod<'a, Eqn>,
     {
         let n = mode.n_states();
-        let mut probe = Probe::new(mode, self.p, d, self.n_vars);
+        let mut probe = Probe::new(mode, self.p, d, self.n_vars, &self.rec.selected)
+            .map_err(|e| (StepFailure::Eval(e), t0))?;
         let mut buf = Eqn::V::zeros(n, solver.state().y.context().clone());
         let mut x = vec![0.0; n];
         copy_out(solver.state().y, &mut x);
@@ -533,8 +544,8 @@ impl<'s> Run<'s> {
         let mut x = vec![0.0; probe.mode.n_states()];
         while let Some(g) = self.rec.due(t, strict) {
             state_at(g, &mut x).map_err(StepFailure::Trajectory)?;
-            probe.values(g, &x).map_err(StepFailure::Eval)?;
-            self.rec.push(g, &probe.values);
+            probe.record(g, &x).map_err(StepFailure::Eval)?;
+            self.rec.push_recorded(g, &probe.recorded);
             self.rec.next += 1;
         }
         Ok(())
@@ -549,7 +560,8 @@ impl<'s> Run<'s> {
         t0: f64,
         stop: f64,
     ) -> Result<PhaseEnd, SimError> {
-        let mut probe = Probe::new(mode, self.p, d, self.n_vars);
+        let mut probe = Probe::new(mode, self.p, d, self.n_vars, &self.rec.selected)
+            .map_err(|e| self.eval_error(mode, t0, e))?;
         let fail = |e: StepFailure, t: f64| self.step_failure(mode, e, t, None);
         let (mut watcher, immediate) =
             Watcher::start(&mut probe, t0, &[]).map_err(|e| fail(e.into(), t0))?;

@@ -72,7 +72,8 @@ pub(crate) fn event_iteration(
     let mut pass = 0;
     loop {
         let x = gather(&mode, values);
-        let mut probe = Probe::new(&mode, p, d, n_vars);
+        let mut probe =
+            Probe::new(&mode, p, d, n_vars, &[]).map_err(|e| singular(t, &mode, sys, e))?;
         probe
             .leaves(t, &x)
             .map_err(|e| singular(t, &mode, sys, e))?;
@@ -168,7 +169,7 @@ fn consistent(
     n_vars: usize,
 ) -> Result<(), SimError> {
     let x = gather(mode, values);
-    let mut probe = Probe::new(mode, p, d, n_vars);
+    let mut probe = Probe::new(mode, p, d, n_vars, &[]).map_err(|e| singular(t, mode, sys, e))?;
     probe.values(t, &x).map_err(|e| singular(t, mode, sys, e))?;
     values.copy_from_slice(&probe.values[..n_vars]);
     Ok(())

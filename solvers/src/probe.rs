@@ -1,8 +1,11 @@
 //! Evaluation of one mode at given states, with reusable buffers (nothing is allocated per
 //! step): every variable's value, and the condition leaves with their time derivatives.
 
+use std::sync::Arc;
+
 use clutchwork_core::mode::CompiledMode;
-use clutchwork_core::tape::{EvalError, Instant, TapeWorkspace};
+use clutchwork_core::tape::{EvalError, Instant, Tape, TapeWorkspace};
+use clutchwork_core::VarId;
 
 /// Evaluates a mode at `(t, x)` for fixed parameters and discrete values.
 pub(crate) struct Probe<'m> {
@@ -19,12 +22,25 @@ pub(crate) struct Probe<'m> {
     pub leaves: Vec<f64>,
     /// Their time derivatives (after [`Probe::rates`]).
     pub rates: Vec<f64>,
+    recorder: Arc<Tape>,
+    recorder_ws: TapeWorkspace,
+    /// The recorded variables (after [`Probe::record`]).
+    pub recorded: Vec<f64>,
 }
 
 impl<'m> Probe<'m> {
-    /// Buffers for `mode` with `n_vars` model variables.
-    pub fn new(mode: &'m CompiledMode, p: &'m [f64], d: &'m [u32], n_vars: usize) -> Probe<'m> {
-        Probe {
+    /// Buffers for `mode` with `n_vars` model variables, recording `record`.
+    pub fn new(
+        mode: &'m CompiledMode,
+        p: &'m [f64],
+        d: &'m [u32],
+        n_vars: usize,
+        record: &[VarId],
+    ) -> Result<Probe<'m>, EvalError> {
+        let recorder = mode.recorder(record).map_err(|e| EvalError::Singular {
+            label: e.to_string(),
+        })?;
+        Ok(Probe {
             mode,
             p,
             d,
@@ -34,7 +50,17 @@ impl<'m> Probe<'m> {
             values: vec![0.0; n_vars + mode.n_states()],
             leaves: vec![0.0; mode.leaves.n_outputs()],
             rates: vec![0.0; mode.leaves.n_outputs()],
-        }
+            recorder_ws: recorder.workspace(),
+            recorded: vec![0.0; recorder.n_outputs()],
+            recorder,
+        })
+    }
+
+    /// The recorded variables at `(t, x)`, into `self.recorded`.
+    pub fn record(&mut self, t: f64, x: &[f64]) -> Result<(), EvalError> {
+        let args = self.at(t).args(x);
+        self.recorder
+            .eval_into(&args, &mut self.recorder_ws, &mut self.recorded)
     }
 
     fn at(&self, t: f64) -> Instant<'m> {
