@@ -1,9 +1,12 @@
 //! Everything the paper's figures and claims need, computed once from our models.
 
-use super::params::{Engagement, Rig, Vehicle};
+use clutchwork_core::{HybridSystem, Model};
+use clutchwork_solvers::simulate_with;
+
+use super::params::{rpm, Engagement, Rig, Vehicle};
 use super::rig;
-use super::run::{run, Bases, RunError, Start, StartRun};
-use super::strategy::{search, sweep, Search, VariableIdle};
+use super::run::{measure, options, run, Bases, Paths, RunError, Start, StartRun};
+use super::strategy::{search, sweep, Search, SweepPoint, VariableIdle};
 use super::vehicle::{self, Form};
 
 /// The idle speeds of the vehicle's sweep (Fig. 7), r/min.
@@ -113,19 +116,66 @@ pub fn rig_start(p: &Rig, start: Start) -> Result<StartRun, RunError> {
     run(rig::build(p, start)?, &rig::paths(), &rig_bases(p), start)
 }
 
+/// Clutch starts over the idle speeds `grid` of one compiled model (built at the first idle
+/// speed): each point only changes the parameters that set the idle speed — the idle voltage
+/// `supply.k = K·ω₀` and the driving end's initial speeds `spinning` — so modes are compiled
+/// once for the whole sweep.
+fn idle_sweep(
+    model: Model,
+    paths: &Paths,
+    bases: &Bases,
+    grid: &[f64],
+    k: f64,
+    spinning: &[&str],
+) -> Result<Vec<SweepPoint>, RunError> {
+    let sys = HybridSystem::new(model)?;
+    let voltage = sys.model().param_id("supply.k")?;
+    let speeds = spinning
+        .iter()
+        .map(|path| sys.model().param_id(path))
+        .collect::<Result<Vec<_>, _>>()?;
+    let opts = options(paths, bases);
+    let mut params = sys.model().param_values();
+    sweep(grid, |idle_rpm| {
+        params[voltage.index()] = k * rpm(idle_rpm);
+        for id in &speeds {
+            params[id.index()] = rpm(idle_rpm);
+        }
+        let result = simulate_with(&sys, &params, &opts)?;
+        Ok(measure(&result, paths, bases))
+    })
+}
+
 /// The vehicle's offline search over `grid`.
 pub fn vehicle_search(p: &Vehicle, grid: &[f64]) -> Result<Search, RunError> {
-    let points = sweep(grid, |idle_rpm| {
-        Ok(vehicle_start(p, Start::Clutch { idle_rpm })?.metrics)
-    })?;
+    let first = Start::Clutch {
+        idle_rpm: grid.first().copied().unwrap_or(p.idle_rpm),
+    };
+    let form = Form::Composed;
+    let points = idle_sweep(
+        vehicle::build(p, first, form)?,
+        &vehicle::paths(form),
+        &vehicle_bases(p),
+        grid,
+        p.k(),
+        &["motor.rotor.w0"],
+    )?;
     Ok(search(points, VEHICLE_JERK_THRESHOLD))
 }
 
 /// The rig's offline search over `grid`.
 pub fn rig_search(p: &Rig, grid: &[f64]) -> Result<Search, RunError> {
-    let points = sweep(grid, |idle_rpm| {
-        Ok(rig_start(p, Start::Clutch { idle_rpm })?.metrics)
-    })?;
+    let first = Start::Clutch {
+        idle_rpm: grid.first().copied().unwrap_or(22.0),
+    };
+    let points = idle_sweep(
+        rig::build(p, first)?,
+        &rig::paths(),
+        &rig_bases(p),
+        grid,
+        p.k(),
+        &["motor.rotor.w0", "flywheel.w0"],
+    )?;
     Ok(search(points, RIG_JERK_THRESHOLD))
 }
 
