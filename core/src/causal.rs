@@ -6,7 +6,7 @@
 //! nodes, factorised numerically when evaluated. The result is an explicit ODE
 //! `x' = g(t, x)` whose Jacobian is exact by symbolic differentiation (through the solves).
 
-use std::collections::HashMap;
+use rustc_hash::FxHashMap as HashMap;
 use std::sync::Arc;
 
 use crate::diff::{diff, Wrt};
@@ -40,7 +40,7 @@ fn is_leaf(n: &Node, u: Unknown) -> bool {
 
 /// Solves the blocks in order.
 pub fn solve(model: &Model, flat: &FlatMode, blt: &Blt) -> Result<Solution, ModelError> {
-    let mut known: HashMap<Unknown, Expr> = HashMap::new();
+    let mut known: HashMap<Unknown, Expr> = HashMap::default();
     let substitute = |e: &Expr, known: &HashMap<Unknown, Expr>| {
         e.map_leaves(&mut |n| match n {
             Node::Der(v) => known.get(&Unknown::Der(*v)).cloned(),

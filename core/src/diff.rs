@@ -1,6 +1,6 @@
 //! Symbolic differentiation of expressions, with respect to a variable, a derivative or time.
 
-use std::collections::HashMap;
+use rustc_hash::FxHashMap as HashMap;
 use std::sync::Arc;
 
 use crate::expr::{BinaryOp, Expr, LinearSystem, Node, UnaryOp};
@@ -67,8 +67,8 @@ impl<'a> Differentiator<'a> {
     fn new(leaf: &'a dyn Fn(&Node) -> Option<Expr>) -> Self {
         Differentiator {
             leaf,
-            memo: HashMap::new(),
-            systems: HashMap::new(),
+            memo: HashMap::default(),
+            systems: HashMap::default(),
         }
     }
 

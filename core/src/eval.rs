@@ -1,7 +1,7 @@
 //! Reference evaluation of an expression by walking the DAG (memoised). Slower than a
 //! [`crate::tape::Tape`]; used to check tapes and for one-off evaluations.
 
-use std::collections::HashMap;
+use rustc_hash::FxHashMap as HashMap;
 
 use crate::expr::{Expr, Node};
 use crate::linalg::DenseLu;
@@ -9,8 +9,8 @@ use crate::tape::{EvalError, InputLayout, TapeArgs};
 
 /// Evaluates `e` with the inputs of `args` read through `layout`.
 pub fn eval(e: &Expr, layout: &InputLayout, args: &TapeArgs) -> Result<f64, EvalError> {
-    let mut memo = HashMap::new();
-    let mut solved: HashMap<usize, Vec<f64>> = HashMap::new();
+    let mut memo = HashMap::default();
+    let mut solved: HashMap<usize, Vec<f64>> = HashMap::default();
     eval_rec(e, layout, args, &mut memo, &mut solved)
 }
 

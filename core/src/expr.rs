@@ -4,7 +4,7 @@
 //! sub-expression used twice is stored once; the smart constructors fold constants and drop
 //! neutral and absorbing elements as the graph is built, so `0 * x` never reaches a tape.
 
-use std::collections::HashMap;
+use rustc_hash::FxHashMap as HashMap;
 use std::fmt;
 use std::ops;
 use std::sync::Arc;
@@ -535,7 +535,7 @@ impl Expr {
 
     /// Calls `f` on every node once, children before parents.
     pub fn visit(&self, f: &mut dyn FnMut(&Expr)) {
-        let mut seen = std::collections::HashSet::new();
+        let mut seen = rustc_hash::FxHashSet::default();
         visit_rec(self, &mut seen, f);
     }
 
@@ -590,12 +590,12 @@ impl Expr {
     /// Rebuilds the expression bottom-up, replacing each leaf for which `f` returns a value.
     /// Shared sub-expressions stay shared.
     pub fn map_leaves(&self, f: &mut dyn FnMut(&Node) -> Option<Expr>) -> Expr {
-        let mut memo: HashMap<usize, Expr> = HashMap::new();
+        let mut memo: HashMap<usize, Expr> = HashMap::default();
         map_rec(self, f, &mut memo)
     }
 }
 
-fn visit_rec(e: &Expr, seen: &mut std::collections::HashSet<usize>, f: &mut dyn FnMut(&Expr)) {
+fn visit_rec(e: &Expr, seen: &mut rustc_hash::FxHashSet<usize>, f: &mut dyn FnMut(&Expr)) {
     if !seen.insert(e.id()) {
         return;
     }

@@ -7,7 +7,9 @@
 //! mode stays index 1: `w_a − w_b = 0` is used as `der(w_a) − der(w_b) = 0`, its original
 //! kept as an invariant for impulses and consistent initialisation).
 
-use std::collections::{BTreeSet, HashMap};
+use std::collections::BTreeSet;
+
+use rustc_hash::FxHashMap as HashMap;
 
 use petgraph::unionfind::UnionFind;
 
@@ -234,7 +236,7 @@ pub(crate) fn resolve_modes(e: &Expr, model: &Model, d: &[u32]) -> Expr {
 }
 
 fn rewrite_selects(e: &Expr, value: &dyn Fn(DiscreteId) -> Option<u32>) -> Expr {
-    let mut memo: HashMap<usize, Expr> = HashMap::new();
+    let mut memo: HashMap<usize, Expr> = HashMap::default();
     rewrite_rec(e, value, &mut memo)
 }
 
@@ -419,7 +421,7 @@ pub(crate) fn flatten(
 
     // 2. Alias elimination.
     let mut aliases = AliasSet {
-        parent: HashMap::new(),
+        parent: HashMap::default(),
     };
     // Repeat until no equation is consumed: an equation of three variables becomes an alias
     // once two of them are known to be one.

@@ -12,7 +12,9 @@ use crate::error::ModelError;
 use crate::expr::Expr;
 use crate::flatten::{flatten, AliasLevel, FlatMode, SourceEquation};
 use crate::ids::{DiscreteId, VarId};
-use crate::linalg::DenseLu;
+use rustc_hash::FxHashMap as HashMap;
+
+use crate::blocks::BlockSolver;
 use crate::model::{Model, VarKind};
 use crate::tape::{InputLayout, Instant, Tape, TapeWorkspace};
 
@@ -55,6 +57,8 @@ pub struct ImpulseSystem {
     constraints: Tape,
     /// The holding constraints' `g`, evaluated after the jump.
     releases: Tape,
+    /// The Newton matrix's solver, for its pattern (rows × unknowns).
+    solver: BlockSolver,
     release_checks: Vec<ReleaseCheck>,
     /// Values of the variables eliminated as aliases, from their representatives.
     aliases: Tape,
@@ -92,7 +96,7 @@ pub struct ImpulseWorkspace {
     constraints: TapeWorkspace,
     aliases: TapeWorkspace,
     releases: TapeWorkspace,
-    lu: DenseLu,
+    solver: BlockSolver,
 }
 
 impl ImpulseSystem {
@@ -112,7 +116,7 @@ impl ImpulseSystem {
         let mut release_exprs = Vec::new();
         let mut release_checks = Vec::new();
         let mut rows = Vec::new();
-        let alias_of: std::collections::HashMap<VarId, &Expr> =
+        let alias_of: HashMap<VarId, &Expr> =
             flat.aliases.iter().map(|a| (a.var, &a.value)).collect();
         for e in &flat.equations {
             if let Some(release) = &e.release {
@@ -192,7 +196,24 @@ impl ImpulseSystem {
         let alias_exprs: Vec<Expr> = flat.aliases.iter().map(|a| a.value.clone()).collect();
         let aliases = compile(&alias_exprs, "aliases")?;
         let releases = compile(&release_exprs, "holding constraints")?;
+        let pattern: Vec<Vec<usize>> = rows
+            .iter()
+            .map(|row| {
+                let mut cols: Vec<usize> = match row {
+                    Row::Impulse(entries) => entries.iter().map(|&(c, _)| c).collect(),
+                    Row::Constraint { gradient, .. } => gradient.iter().map(|&(c, _)| c).collect(),
+                };
+                cols.sort_unstable();
+                cols.dedup();
+                cols
+            })
+            .collect();
+        let solver = BlockSolver::new(&pattern).ok_or_else(|| ModelError::SingularImpulse {
+            mode: mode.clone(),
+            unknowns: describe(model, &unknowns),
+        })?;
         Ok(ImpulseSystem {
+            solver,
             mode,
             unknowns,
             rows,
@@ -212,7 +233,7 @@ impl ImpulseSystem {
             constraints: self.constraints.workspace(),
             aliases: self.aliases.workspace(),
             releases: self.releases.workspace(),
-            lu: DenseLu::new(self.unknowns.len()),
+            solver: self.solver.clone(),
         }
     }
 
@@ -256,7 +277,7 @@ impl ImpulseSystem {
             self.constraints
                 .eval(&at.args(values), &mut ws.constraints)
                 .map_err(|_| self.singular(model))?;
-            ws.lu.clear();
+            ws.solver.clear();
             let mut worst = 0.0f64;
             for (r, row) in self.rows.iter().enumerate() {
                 let mut res = 0.0;
@@ -264,7 +285,7 @@ impl ImpulseSystem {
                     Row::Impulse(entries) => {
                         for &(c, k) in entries {
                             let a = self.coefficients.output(&ws.coefficients, k);
-                            ws.lu.set(r, c, a);
+                            ws.solver.set(r, c, a);
                             res += a * match self.unknowns[c] {
                                 Unknown::Post(v) => u[c] - pre[v.index()],
                                 Unknown::Impulse(_) => u[c],
@@ -277,7 +298,8 @@ impl ImpulseSystem {
                             violation = violation.max(res.abs());
                         }
                         for &(c, k) in gradient {
-                            ws.lu.set(r, c, self.constraints.output(&ws.constraints, k));
+                            ws.solver
+                                .set(r, c, self.constraints.output(&ws.constraints, k));
                         }
                     }
                 }
@@ -289,10 +311,10 @@ impl ImpulseSystem {
                 converged = true;
                 break;
             }
-            if !worst.is_finite() || !ws.lu.factor() {
+            if !worst.is_finite() || !ws.solver.factor() {
                 return Err(self.singular(model));
             }
-            ws.lu.solve_in_place(&mut residual);
+            ws.solver.solve_in_place(&mut residual);
             for (uk, dk) in u.iter_mut().zip(&residual) {
                 *uk += dk;
             }

@@ -8,6 +8,7 @@
 //! [`system::HybridSystem`] bundles all of this for an integrator; no time integration
 //! happens here.
 
+pub mod blocks;
 pub mod causal;
 pub mod connector;
 pub mod dae;

@@ -1,7 +1,7 @@
 //! A compiled mode: the explicit ODE of one mode, its exact Jacobian, the values of every
 //! variable, and the transition conditions it monitors, as tapes.
 
-use std::collections::HashMap;
+use rustc_hash::FxHashMap as HashMap;
 use std::sync::{Arc, Mutex};
 
 use crate::causal::{in_states, solve, Solution};
@@ -94,7 +94,7 @@ impl CompiledMode {
 
         // The exact Jacobian, column by column: each state's column differentiates only the
         // derivatives that read it, so a large sparse model costs what its pattern costs.
-        let state_column: std::collections::HashMap<VarId, usize> = flat
+        let state_column: HashMap<VarId, usize> = flat
             .states
             .iter()
             .enumerate()
@@ -176,7 +176,7 @@ impl CompiledMode {
             jacobian,
             values,
             value_exprs,
-            recorders: Mutex::new(HashMap::new()),
+            recorders: Mutex::new(HashMap::default()),
             leaves,
             leaf_rates,
             active,

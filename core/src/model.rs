@@ -6,7 +6,7 @@
 //! path. Instances and connections also form a `petgraph` graph, used to find connection sets
 //! and to report which components an error involves.
 
-use std::collections::HashMap;
+use rustc_hash::FxHashMap as HashMap;
 use std::sync::Arc;
 
 use petgraph::graph::{NodeIndex, UnGraph};
@@ -288,8 +288,8 @@ impl Model {
             connectors: Vec::new(),
             connections: Vec::new(),
             graph,
-            connector_paths: HashMap::new(),
-            names: HashMap::new(),
+            connector_paths: HashMap::default(),
+            names: HashMap::default(),
         }
     }
 

@@ -7,6 +7,7 @@ use std::collections::{BTreeSet, VecDeque};
 
 use petgraph::algo::tarjan_scc;
 use petgraph::graph::DiGraph;
+use rustc_hash::FxHashMap as HashMap;
 
 use crate::connector::Domain;
 use crate::error::ModelError;
@@ -195,6 +196,45 @@ fn reachable_unknowns(
     out
 }
 
+/// A perfect matching of rows to columns, `matching[row] = column`, if the pattern has one.
+/// `adj[row]` lists the columns of a row.
+pub(crate) fn perfect_matching(
+    adj: &[Vec<usize>],
+    n_cols: usize,
+) -> Option<(Vec<usize>, Vec<Option<usize>>)> {
+    if adj.len() != n_cols {
+        return None;
+    }
+    let (un_of, eq_of) = hopcroft_karp(adj, n_cols);
+    let matching: Option<Vec<usize>> = un_of.into_iter().collect();
+    matching.map(|m| (m, eq_of))
+}
+
+/// The block lower-triangular order of a matched pattern: row `e` depends on the row solving
+/// each column it reads; Tarjan's strongly connected components come out dependencies first.
+/// Each block lists its rows, ascending.
+pub(crate) fn block_order(adj: &[Vec<usize>], row_of: &[Option<usize>]) -> Vec<Vec<usize>> {
+    let mut g = DiGraph::<usize, ()>::with_capacity(adj.len(), adj.iter().map(Vec::len).sum());
+    let nodes: Vec<_> = (0..adj.len()).map(|e| g.add_node(e)).collect();
+    for (e, us) in adj.iter().enumerate() {
+        for &u in us {
+            if let Some(e2) = row_of[u] {
+                if e2 != e {
+                    g.add_edge(nodes[e], nodes[e2], ());
+                }
+            }
+        }
+    }
+    tarjan_scc(&g)
+        .into_iter()
+        .map(|scc| {
+            let mut b: Vec<usize> = scc.into_iter().map(|n| g[n]).collect();
+            b.sort_unstable();
+            b
+        })
+        .collect()
+}
+
 /// Whether `v` is an electrical potential (the across variable of a pin).
 fn is_potential(model: &Model, v: VarId) -> bool {
     model.vars()[v.index()].kind == crate::model::VarKind::Across
@@ -206,7 +246,7 @@ fn is_potential(model: &Model, v: VarId) -> bool {
 pub fn analyse(model: &Model, flat: &FlatMode) -> Result<Blt, ModelError> {
     let mut unknowns: Vec<Unknown> = flat.states.iter().map(|&v| Unknown::Der(v)).collect();
     unknowns.extend(flat.algebraics.iter().map(|&v| Unknown::Var(v)));
-    let index: std::collections::HashMap<Unknown, usize> =
+    let index: HashMap<Unknown, usize> =
         unknowns.iter().enumerate().map(|(i, u)| (*u, i)).collect();
     let adj = incidence(flat, &|u| index.get(&u).copied());
     let (un_of, eq_of) = hopcroft_karp(&adj, unknowns.len());
@@ -276,28 +316,8 @@ pub fn analyse(model: &Model, flat: &FlatMode) -> Result<Blt, ModelError> {
         });
     }
 
-    // Block lower-triangular order: equation e depends on the equation solving each unknown
-    // it reads; Tarjan's SCCs come out dependencies first.
     let matching: Vec<usize> = un_of.iter().map(|u| u.unwrap_or(0)).collect();
-    let mut g = DiGraph::<usize, ()>::with_capacity(adj.len(), adj.iter().map(Vec::len).sum());
-    let nodes: Vec<_> = (0..adj.len()).map(|e| g.add_node(e)).collect();
-    for (e, us) in adj.iter().enumerate() {
-        for &u in us {
-            if let Some(e2) = eq_of[u] {
-                if e2 != e {
-                    g.add_edge(nodes[e], nodes[e2], ());
-                }
-            }
-        }
-    }
-    let blocks = tarjan_scc(&g)
-        .into_iter()
-        .map(|scc| {
-            let mut b: Vec<usize> = scc.into_iter().map(|n| g[n]).collect();
-            b.sort_unstable();
-            b
-        })
-        .collect();
+    let blocks = block_order(&adj, &eq_of);
     Ok(Blt {
         unknowns,
         matching,

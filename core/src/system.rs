@@ -5,7 +5,7 @@
 //! watches its guards, and at an event asks this type which transitions fire and what the
 //! state becomes.
 
-use std::collections::HashMap;
+use rustc_hash::FxHashMap as HashMap;
 use std::sync::{Arc, Mutex};
 
 use crate::error::ModelError;
@@ -125,8 +125,8 @@ impl HybridSystem {
         Ok(HybridSystem {
             model,
             sources,
-            modes: Mutex::new(HashMap::new()),
-            impulses: Mutex::new(HashMap::new()),
+            modes: Mutex::new(HashMap::default()),
+            impulses: Mutex::new(HashMap::default()),
             energy,
             starts,
             reinits,

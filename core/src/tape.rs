@@ -7,7 +7,7 @@
 //! ([`Node::Solve`]) are factorised once per evaluation and shared by every right-hand side
 //! that uses the same matrix.
 
-use std::collections::HashMap;
+use rustc_hash::FxHashMap as HashMap;
 use std::sync::Arc;
 
 use crate::expr::{pow, sign, BinaryOp, Expr, LinearSystem, Node, UnaryOp};
@@ -33,7 +33,7 @@ impl InputLayout {
                 .enumerate()
                 .map(|(i, v)| (*v, i as u32))
                 .collect(),
-            ders: HashMap::new(),
+            ders: HashMap::default(),
         }
     }
 }
@@ -227,12 +227,12 @@ impl Tape {
                 outputs: Vec::new(),
                 label: label.into(),
             },
-            regs: HashMap::new(),
-            keys: HashMap::new(),
-            tables: HashMap::new(),
-            matrices: HashMap::new(),
-            solves: HashMap::new(),
-            solve_ptrs: HashMap::new(),
+            regs: HashMap::default(),
+            keys: HashMap::default(),
+            tables: HashMap::default(),
+            matrices: HashMap::default(),
+            solves: HashMap::default(),
+            solve_ptrs: HashMap::default(),
         };
         for e in outputs {
             let r = c.compile(e)?;

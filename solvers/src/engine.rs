@@ -226,7 +226,16 @@ impl<'s> Run<'s> {
             let next_time_event = sys.next_time_event(t).filter(|&te| te < opts.stop);
             let phase_stop = next_time_event.unwrap_or(opts.stop);
             let x0 = gather(&mode, &values);
-            let end = self.phase(&mode, &d, t, &x0, phase_stop, first_step.take())?;
+            // A stop a few ulps ahead (an event that fell just before a time event) is reached
+            // without integrating: no step can be that short.
+            let end = if phase_stop - t <= 64.0 * f64::EPSILON * t.abs().max(1.0) {
+                PhaseEnd::Reached {
+                    t: phase_stop,
+                    x: x0,
+                }
+            } else {
+                self.phase(&mode, &d, t, &x0, phase_stop, first_step.take())?
+            };
             let (t_e, x_e, crossed) = match end {
                 PhaseEnd::Reached { t, x } => (t, x, None),
                 PhaseEnd::Crossing { t, x, crossed } => (t, x, Some(crossed)),

@@ -1,0 +1,114 @@
+//! Benchmark figures, one JSON object per case (median time, steps, evaluations, events), so
+//! that results can be compared between commits: `cargo run --release --example bench`.
+//! `--quick` runs fewer repetitions and skips the largest chain.
+
+use std::time::Instant;
+
+use clutchwork::core::HybridSystem;
+use clutchwork::models::benchmarks::{
+    chain_case, coupled_clutches_case, idle_sweep, vehicle_case, Case,
+};
+use clutchwork::models::paper::run::Start;
+use clutchwork::solvers::Stats;
+
+/// The median of `reps` timings of `f` (seconds).
+fn median(reps: usize, mut f: impl FnMut()) -> f64 {
+    let mut t: Vec<f64> = (0..reps)
+        .map(|_| {
+            let s = Instant::now();
+            f();
+            s.elapsed().as_secs_f64()
+        })
+        .collect();
+    t.sort_by(f64::total_cmp);
+    t[t.len() / 2]
+}
+
+fn report(name: &str, seconds: f64, stats: Option<&Stats>, extra: &str) {
+    let s = stats.map_or(String::new(), |s| {
+        format!(
+            ",\"steps\":{},\"rejected\":{},\"rhs\":{},\"jacobians\":{},\"factorisations\":{},\"events\":{}",
+            s.steps,
+            s.rejected_steps,
+            s.rhs_evaluations,
+            s.jacobian_evaluations,
+            s.factorisations,
+            s.time_events + s.state_events
+        )
+    });
+    println!(
+        "{{\"case\":\"{name}\",\"median_ms\":{:.4}{s}{extra}}}",
+        seconds * 1e3
+    );
+}
+
+fn case(name: &str, c: &Case, reps: usize) -> Result<(), Box<dyn std::error::Error>> {
+    let stats = c.run()?.stats;
+    let t = median(reps, || {
+        let _ = c.run();
+    });
+    report(name, t, Some(&stats), "");
+    Ok(())
+}
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let quick = std::env::args().any(|a| a == "--quick");
+    let reps = if quick { 11 } else { 101 };
+    case(
+        "vehicle_clutch_start",
+        &vehicle_case(Start::Clutch { idle_rpm: 30.0 })?,
+        reps,
+    )?;
+    case("vehicle_direct_start", &vehicle_case(Start::Direct)?, reps)?;
+    case("coupled_clutches", &coupled_clutches_case()?, reps)?;
+    for (name, parallel) in [
+        ("idle_sweep_121_serial", false),
+        ("idle_sweep_121_parallel", true),
+    ] {
+        let t = median(reps.min(21), || {
+            let _ = idle_sweep(parallel);
+        });
+        report(
+            name,
+            t,
+            None,
+            &format!(
+                ",\"threads\":{}",
+                if parallel {
+                    rayon::current_num_threads()
+                } else {
+                    1
+                }
+            ),
+        );
+    }
+    let t = median(reps.min(21), || {
+        let c = vehicle_case(Start::Clutch { idle_rpm: 30.0 }).expect("builds");
+        let d = c.system.initial_discretes(0.0);
+        let _ = c.system.mode(&d);
+    });
+    report("build_vehicle", t, None, "");
+    let sizes: &[usize] = if quick { &[10, 100] } else { &[10, 100, 1000] };
+    for &n in sizes {
+        let build = Instant::now();
+        let c = chain_case(n)?;
+        let _ = c.system.mode(&c.system.initial_discretes(0.0))?;
+        let built = build.elapsed().as_secs_f64();
+        let start = Instant::now();
+        let r = c.run()?;
+        let run = start.elapsed().as_secs_f64();
+        report(
+            &format!("chain_{n}"),
+            run,
+            Some(&r.stats),
+            &format!(
+                ",\"build_ms\":{:.3},\"per_simulated_second_ms\":{:.3},\"modes\":{}",
+                built * 1e3,
+                run * 1e3,
+                c.system.compiled_modes()
+            ),
+        );
+    }
+    let _: Option<&HybridSystem> = None;
+    Ok(())
+}

@@ -1,0 +1,125 @@
+//! The benchmark cases, shared by the criterion benches (`cargo bench`) and the bench example
+//! (`cargo run --release --example bench`), so both measure the same thing.
+
+use clutchwork_components::friction::{Clutch, FrictionLaw};
+use clutchwork_components::rotational::Inertia;
+use clutchwork_components::signals::Step;
+use clutchwork_core::{HybridSystem, Model, ModelError};
+use clutchwork_solvers::{simulate_with, SimOptions, SimResult};
+use rayon::prelude::*;
+
+use crate::msl::coupled_clutches::coupled_clutches;
+use crate::paper::params::{rpm, Vehicle};
+use crate::paper::run::{options, Bases, RunError, Start};
+use crate::paper::vehicle::{self, Form};
+
+/// A compiled model with the options and parameters of one run.
+pub struct Case {
+    /// The model, compiled.
+    pub system: HybridSystem,
+    /// The run's options.
+    pub options: SimOptions,
+    /// The run's parameter values.
+    pub params: Vec<f64>,
+}
+
+impl Case {
+    fn new(model: Model, options: SimOptions) -> Result<Case, ModelError> {
+        let system = HybridSystem::new(model)?;
+        let params = system.model().param_values();
+        Ok(Case {
+            system,
+            options,
+            params,
+        })
+    }
+
+    /// One run.
+    pub fn run(&self) -> Result<SimResult, RunError> {
+        Ok(simulate_with(&self.system, &self.params, &self.options)?)
+    }
+}
+
+/// The paper's vehicle (Table 1), 20 s at rtol 1e-6 with 100 Hz output of the armature
+/// current, the motor speed and the wheel speed.
+pub fn vehicle_case(start: Start) -> Result<Case, ModelError> {
+    let p = Vehicle::table1();
+    let form = Form::Composed;
+    let bases = Bases {
+        rated_current: p.rated_current,
+        radius: p.wheel_radius,
+        start: p.start,
+        stop: p.stop,
+    };
+    Case::new(
+        vehicle::build(&p, start, form)?,
+        options(&vehicle::paths(form), &bases),
+    )
+}
+
+/// The Fig. 7 sweep: clutch starts of the vehicle idling at 0–60 r/min every 0.5 r/min
+/// (121 runs) on one compiled model, on one thread or on all cores. Returns each run's final
+/// wheel speed.
+pub fn idle_sweep(parallel: bool) -> Result<Vec<f64>, RunError> {
+    let case = vehicle_case(Start::Clutch { idle_rpm: 30.0 })?;
+    let model = case.system.model();
+    let voltage = model.param_id("supply.k")?;
+    let speed = model.param_id("motor.rotor.w0")?;
+    let k = Vehicle::table1().k();
+    let one = |idle_rpm: f64| -> Result<f64, RunError> {
+        let mut p = case.params.clone();
+        p[voltage.index()] = k * rpm(idle_rpm);
+        p[speed.index()] = rpm(idle_rpm);
+        let r = simulate_with(&case.system, &p, &case.options)?;
+        Ok(r.column("wheel.flange_a.w")
+            .and_then(|w| w.last().copied())
+            .unwrap_or(0.0))
+    };
+    let grid: Vec<f64> = (0..=120).map(|k| 0.5 * k as f64).collect();
+    if parallel {
+        grid.par_iter().map(|&i| one(i)).collect()
+    } else {
+        grid.iter().map(|&i| one(i)).collect()
+    }
+}
+
+/// The Modelica Standard Library's CoupledClutches (1.5 s).
+pub fn coupled_clutches_case() -> Result<Case, ModelError> {
+    let (model, options) = coupled_clutches()?;
+    Case::new(model, options)
+}
+
+/// A chain of `n` unit inertias joined by `n − 1` friction clutches (Coulomb, sliding at
+/// 10 N·m, static limit 15 N·m) that
+/// engage one after another over the first 0.9 s: the first inertia spins at 10 rad/s, each
+/// clutch slips, then sticks, and the chain ends turning as one. One simulated second,
+/// output at the events only.
+pub fn chain_case(n: usize) -> Result<Case, ModelError> {
+    let mut m = Model::new(format!("chain_{n}"));
+    for k in 0..n {
+        let w0 = if k == 0 { 10.0 } else { 0.0 };
+        m.add(&format!("j{k}"), Inertia::spinning(1.0, w0))?;
+    }
+    for k in 1..n {
+        // A static limit 1.5 times the sliding torque: a stuck clutch carries at most the
+        // sliding torque of the one slipping next to it, so it stays stuck.
+        let mut clutch = Clutch::new(20.0, FrictionLaw::Coulomb { mu: 0.5 });
+        clutch.peak = 1.5;
+        m.add(&format!("c{k}"), clutch)?;
+        m.add(
+            &format!("f{k}"),
+            Step {
+                height: 1.0,
+                offset: 0.0,
+                start: 0.9 * k as f64 / n as f64,
+            },
+        )?;
+        m.connect(&format!("j{}.flange_b", k - 1), &format!("c{k}.flange_a"))?;
+        m.connect(&format!("c{k}.flange_b"), &format!("j{k}.flange_a"))?;
+        m.connect(&format!("f{k}.y"), &format!("c{k}.f_normalized"))?;
+    }
+    let mut options = SimOptions::until(1.0).tolerances(1e-6, 1e-8);
+    options.output = clutchwork_solvers::OutputGrid::EventsOnly;
+    options.record = vec![format!("j{}.w", n - 1)];
+    Case::new(m, options)
+}
