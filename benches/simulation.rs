@@ -1,0 +1,61 @@
+//! Criterion benchmarks: `cargo bench`. Each case prints its solver statistics once, then is
+//! timed. The same cases print JSON figures with `cargo run --release --example bench`.
+
+use criterion::{criterion_group, criterion_main, Criterion};
+
+use clutchwork::models::benchmarks::{
+    chain_case, coupled_clutches_case, idle_sweep, vehicle_case, Case,
+};
+use clutchwork::models::paper::run::Start;
+
+fn timed(c: &mut Criterion, name: &str, case: &Case) {
+    match case.run() {
+        Ok(r) => eprintln!("{name}: {:?}", r.stats),
+        Err(e) => eprintln!("{name} failed: {e}"),
+    }
+    c.bench_function(name, |b| b.iter(|| case.run()));
+}
+
+fn single_runs(c: &mut Criterion) {
+    // A hub DC motor locking onto a vehicle held by static rolling resistance, and a direct
+    // start breaking that resistance away: 20 s at rtol 1e-6 with 100 Hz output.
+    let clutch = vehicle_case(Start::Clutch { idle_rpm: 30.0 }).expect("the vehicle builds");
+    timed(c, "vehicle_clutch_start", &clutch);
+    let direct = vehicle_case(Start::Direct).expect("the vehicle builds");
+    timed(c, "vehicle_direct_start", &direct);
+    let msl = coupled_clutches_case().expect("CoupledClutches builds");
+    timed(c, "coupled_clutches", &msl);
+}
+
+fn sweeps(c: &mut Criterion) {
+    let mut g = c.benchmark_group("idle_sweep_121");
+    g.sample_size(10);
+    g.bench_function("serial", |b| b.iter(|| idle_sweep(false)));
+    g.bench_function("parallel", |b| b.iter(|| idle_sweep(true)));
+    g.finish();
+}
+
+fn build(c: &mut Criterion) {
+    c.bench_function("build_vehicle", |b| {
+        b.iter(|| {
+            let case = vehicle_case(Start::Clutch { idle_rpm: 30.0 }).expect("builds");
+            let d = case.system.initial_discretes(0.0);
+            case.system.mode(&d).map(|m| m.n_states())
+        })
+    });
+}
+
+fn scale(c: &mut Criterion) {
+    let mut g = c.benchmark_group("chain");
+    g.sample_size(10);
+    for n in [10usize, 100] {
+        g.bench_function(format!("n{n}"), |b| {
+            // Every run builds its modes afresh: the cost per simulated second includes them.
+            b.iter(|| chain_case(n).map(|case| case.run().map(|r| r.stats.steps)))
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, single_runs, sweeps, build, scale);
+criterion_main!(benches);
