@@ -550,10 +550,9 @@ impl<'s> Run<'s> {
         t: f64,
         strict: bool,
     ) -> Result<(), StepFailure> {
-        let mut x = vec![0.0; probe.mode.n_states()];
         while let Some(g) = self.rec.due(t, strict) {
-            state_at(g, &mut x).map_err(StepFailure::Trajectory)?;
-            probe.record(g, &x).map_err(StepFailure::Eval)?;
+            state_at(g, &mut probe.state).map_err(StepFailure::Trajectory)?;
+            probe.record_state(g).map_err(StepFailure::Eval)?;
             self.rec.push_recorded(g, &probe.recorded);
             self.rec.next += 1;
         }

@@ -24,8 +24,10 @@ pub(crate) struct Probe<'m> {
     pub rates: Vec<f64>,
     recorder: Arc<Tape>,
     recorder_ws: TapeWorkspace,
-    /// The recorded variables (after [`Probe::record`]).
+    /// The recorded variables (after [`Probe::record_state`]).
     pub recorded: Vec<f64>,
+    /// A state buffer for [`Probe::record_state`].
+    pub state: Vec<f64>,
 }
 
 impl<'m> Probe<'m> {
@@ -52,13 +54,14 @@ impl<'m> Probe<'m> {
             rates: vec![0.0; mode.leaves.n_outputs()],
             recorder_ws: recorder.workspace(),
             recorded: vec![0.0; recorder.n_outputs()],
+            state: vec![0.0; mode.n_states()],
             recorder,
         })
     }
 
-    /// The recorded variables at `(t, x)`, into `self.recorded`.
-    pub fn record(&mut self, t: f64, x: &[f64]) -> Result<(), EvalError> {
-        let args = self.at(t).args(x);
+    /// The recorded variables at `t` and the state in `self.state`, into `self.recorded`.
+    pub fn record_state(&mut self, t: f64) -> Result<(), EvalError> {
+        let args = self.at(t).args(&self.state);
         self.recorder
             .eval_into(&args, &mut self.recorder_ws, &mut self.recorded)
     }
