@@ -4,12 +4,11 @@
 
 use std::time::Instant;
 
-use clutchwork::core::HybridSystem;
 use clutchwork::models::benchmarks::{
     chain_case, coupled_clutches_case, idle_sweep, vehicle_case, Case,
 };
 use clutchwork::models::paper::run::Start;
-use clutchwork::solvers::Stats;
+use clutchwork::solvers::{Method, Stats};
 
 /// The median of `reps` timings of `f` (seconds).
 fn median(reps: usize, mut f: impl FnMut()) -> f64 {
@@ -61,6 +60,23 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     )?;
     case("vehicle_direct_start", &vehicle_case(Start::Direct)?, reps)?;
     case("coupled_clutches", &coupled_clutches_case()?, reps)?;
+    // The one-step methods restart without an order ramp; compare them where events are many.
+    for method in [Method::Esdirk34, Method::TrBdf2] {
+        let mut c = coupled_clutches_case()?;
+        c.options.method = method;
+        case(
+            &format!("coupled_clutches_{method:?}").to_lowercase(),
+            &c,
+            reps,
+        )?;
+        let mut v = vehicle_case(Start::Clutch { idle_rpm: 30.0 })?;
+        v.options.method = method;
+        case(
+            &format!("vehicle_clutch_start_{method:?}").to_lowercase(),
+            &v,
+            reps,
+        )?;
+    }
     for (name, parallel) in [
         ("idle_sweep_121_serial", false),
         ("idle_sweep_121_parallel", true),
@@ -109,6 +125,5 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             ),
         );
     }
-    let _: Option<&HybridSystem> = None;
     Ok(())
 }
