@@ -104,12 +104,18 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let _ = c.system.mode(&d);
     });
     report("build_vehicle", t, None, "");
+    // The chain: build (flatten and compile the initial mode) for every size; simulate only
+    // the sizes whose N new modes compile in reasonable time (each costs O(N): README).
     let sizes: &[usize] = if quick { &[10, 100] } else { &[10, 100, 1000] };
     for &n in sizes {
         let build = Instant::now();
         let c = chain_case(n)?;
         let _ = c.system.mode(&c.system.initial_discretes(0.0))?;
         let built = build.elapsed().as_secs_f64();
+        if n > 100 {
+            report(&format!("chain_{n}_build"), built, None, "");
+            continue;
+        }
         let start = Instant::now();
         let r = c.run()?;
         let run = start.elapsed().as_secs_f64();
