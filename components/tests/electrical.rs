@@ -460,3 +460,42 @@ fn bad_wiring_is_named() -> TestResult {
     }
     Ok(())
 }
+
+#[test]
+fn a_voltage_step_across_a_capacitor_charges_it_at_once() -> TestResult {
+    // An ideal source stepping across an ideal capacitor moves the charge C·Δu in an instant;
+    // the parallel resistor then draws u/R.
+    let mut m = Model::new("charge");
+    m.add(
+        "u",
+        clutchwork_components::signals::Step {
+            height: 4.0,
+            offset: 1.0,
+            start: 0.2,
+        },
+    )?;
+    m.add("src", VoltageSource)?;
+    m.add("ground", Ground)?;
+    m.connect("u.y", "src.v")?;
+    m.connect("src.n", "ground.p")?;
+    m.add("cap", Capacitor { c: 0.5, v0: 1.0 })?;
+    m.add("load", Resistor { r: 2.0 })?;
+    series(&mut m, &["cap"])?;
+    m.connect("src.p", "load.p")?;
+    m.connect("load.n", "src.n")?;
+    let res = run(m, 0.5, 0.1)?;
+    assert!((res.value_at("cap.v", 0.1).ok_or("no cap.v")? - 1.0).abs() < 1e-12);
+    assert!((res.value_at("cap.v", 0.5).ok_or("no cap.v")? - 5.0).abs() < 1e-12);
+    let step = res
+        .events
+        .iter()
+        .find(|e| (e.time - 0.2).abs() < 1e-12)
+        .ok_or("no event at the step")?;
+    let charge = step
+        .impulses
+        .iter()
+        .map(|(_, q)| q.abs())
+        .fold(0.0, f64::max);
+    assert!((charge - 0.5 * 4.0).abs() < 1e-9, "impulses {:?}", step.impulses);
+    Ok(())
+}

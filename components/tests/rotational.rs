@@ -78,3 +78,37 @@ fn a_torque_step_is_a_time_event() {
     let a = res.column("body.a").unwrap();
     assert_eq!((a[rows[0]], a[rows[1]]), (0.0, 1.0));
 }
+
+#[test]
+fn a_speed_step_jerks_the_inertia_to_the_new_speed() {
+    // The step is a time event that changes a constraint, not a transition: the body must
+    // still jump to the prescribed speed, with the angular impulse J·Δw from the source.
+    let mut m = Model::new("speed_step");
+    m.add(
+        "speed",
+        Step {
+            height: 2.0,
+            offset: 0.5,
+            start: 0.4,
+        },
+    )
+    .unwrap();
+    m.add("drive", SpeedSource).unwrap();
+    m.add("body", Inertia::new(3.0)).unwrap();
+    m.connect("speed.y", "drive.w_ref").unwrap();
+    m.connect("drive.flange", "body.flange_a").unwrap();
+    let sys = HybridSystem::new(m).unwrap();
+    let res = simulate(&sys, &SimOptions::until(1.0).every(0.1)).unwrap();
+    assert!((res.value_at("body.w", 0.3).unwrap() - 0.5).abs() < 1e-12);
+    assert!((res.value_at("body.w", 1.0).unwrap() - 2.5).abs() < 1e-12);
+    // The angle integrates the speed that was actually followed.
+    let phi = res.value_at("body.phi", 1.0).unwrap();
+    assert!((phi - (0.5 * 0.4 + 2.5 * 0.6)).abs() < 1e-9, "phi = {phi}");
+    let step = res
+        .events
+        .iter()
+        .find(|e| (e.time - 0.4).abs() < 1e-12)
+        .expect("the step is an event");
+    let impulse: f64 = step.impulses.iter().map(|(_, h)| h.abs()).fold(0.0, f64::max);
+    assert!((impulse - 3.0 * 2.0).abs() < 1e-9, "impulses {:?}", step.impulses);
+}

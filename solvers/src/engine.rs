@@ -211,6 +211,7 @@ impl<'s> Run<'s> {
             &mut d,
             &mut values,
             &|_| false,
+            false,
             EventKind::Initial,
             Vec::new(),
             &limits,
@@ -273,7 +274,7 @@ impl<'s> Run<'s> {
                     (EventKind::Time, Vec::new(), Vec::new())
                 }
             };
-            sys.advance_segments(t, &mut d);
+            let segments_changed = !sys.advance_segments(t, &mut d).is_empty();
             let record = event_iteration(
                 sys,
                 t,
@@ -281,6 +282,7 @@ impl<'s> Run<'s> {
                 &mut d,
                 &mut values,
                 &|k| crossed.contains(&k),
+                segments_changed,
                 kind,
                 causes,
                 &limits,

@@ -38,7 +38,9 @@ fn singular(
 /// Runs the event iteration at `t`: fires transitions until none fires, applying
 /// re-initialisations and impulses after each pass. `values` (every variable) and `d` are
 /// updated in place; `crossed(k)` tells whether leaf `k` of the mode in force before the
-/// event crossed its guard. Returns the event's record.
+/// event crossed its guard; `segments_changed` whether `d` was moved to new time-table
+/// segments before the call, so that the mode is entered (its constraints may have jumped)
+/// even if no transition fires. Returns the event's record.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn event_iteration(
     sys: &HybridSystem,
@@ -47,6 +49,7 @@ pub(crate) fn event_iteration(
     d: &mut [u32],
     values: &mut [f64],
     crossed: &dyn Fn(usize) -> bool,
+    segments_changed: bool,
     kind: EventKind,
     causes: Vec<String>,
     limits: &EventLimits,
@@ -68,6 +71,10 @@ pub(crate) fn event_iteration(
         let mut projection = record.clone();
         mode = enter(sys, t, p, d, values, &mut projection)?;
         record.transitions = projection.transitions;
+    } else if segments_changed {
+        // A prescribed signal jumped: a constraint it feeds may now be violated, which the
+        // impulse of entering the mode resolves.
+        mode = enter(sys, t, p, d, values, &mut record)?;
     }
     let mut pass = 0;
     loop {
