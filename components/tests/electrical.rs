@@ -496,6 +496,10 @@ fn a_voltage_step_across_a_capacitor_charges_it_at_once() -> TestResult {
         .iter()
         .map(|(_, q)| q.abs())
         .fold(0.0, f64::max);
-    assert!((charge - 0.5 * 4.0).abs() < 1e-9, "impulses {:?}", step.impulses);
+    assert!(
+        (charge - 0.5 * 4.0).abs() < 1e-9,
+        "impulses {:?}",
+        step.impulses
+    );
     Ok(())
 }

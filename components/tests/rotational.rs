@@ -109,6 +109,14 @@ fn a_speed_step_jerks_the_inertia_to_the_new_speed() {
         .iter()
         .find(|e| (e.time - 0.4).abs() < 1e-12)
         .expect("the step is an event");
-    let impulse: f64 = step.impulses.iter().map(|(_, h)| h.abs()).fold(0.0, f64::max);
-    assert!((impulse - 3.0 * 2.0).abs() < 1e-9, "impulses {:?}", step.impulses);
+    let impulse: f64 = step
+        .impulses
+        .iter()
+        .map(|(_, h)| h.abs())
+        .fold(0.0, f64::max);
+    assert!(
+        (impulse - 3.0 * 2.0).abs() < 1e-9,
+        "impulses {:?}",
+        step.impulses
+    );
 }

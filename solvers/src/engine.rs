@@ -22,7 +22,7 @@ use crate::events::{event_iteration, gather, EventLimits, ZenoGuard};
 use crate::options::{LinearSolver, Method, SimOptions};
 use crate::probe::Probe;
 use crate::results::{EventKind, SimResult, Stats};
-use crate::watch::{StateAt, WatchError, Watcher};
+use crate::watch::{Crossing, StateAt, WatchError, Watcher};
 
 /// Simulates `sys` with its parameters' default values.
 pub fn simulate(sys: &HybridSystem, opts: &SimOptions) -> Result<SimResult, SimError> {
@@ -485,8 +485,9 @@ impl<'s> Run<'s> {
                 crossed: immediate,
             });
         }
+        let chunk = self.opts.max_step.unwrap_or(f64::INFINITY);
         solver
-            .set_stop_time(self.chunk_end(t0, stop))
+            .set_stop_time(self.chunk_end(t0, chunk, stop))
             .map_err(|e| (StepFailure::Solver(e), t0))?;
         let mut t_prev = t0;
         loop {
@@ -502,24 +503,15 @@ impl<'s> Run<'s> {
                 copy_out(&buf, xs);
                 Ok(())
             };
-            // Crossings that fire no transition (one leaf of a condition that does not hold
-            // as a whole) are passed over; the rest of the step is checked again.
-            let mut from = t_prev;
-            while let Some(c) = watcher
-                .step(&mut probe, from, t, &x, &mut state_at)
-                .map_err(|e| (e.into(), t))?
+            if let Some(c) = self
+                .first_firing(&mut watcher, &mut probe, d, t_prev, t, &x, &mut state_at)
+                .map_err(|e| (e, t))?
             {
-                if self.fires(&probe, d, &c.crossed) {
-                    self.emit(&mut probe, &mut state_at, c.t, true)
-                        .map_err(|e| (e, c.t))?;
-                    return Ok(PhaseEnd::Crossing {
-                        t: c.t,
-                        x: c.x,
-                        crossed: c.crossed,
-                    });
-                }
-                watcher.pass(&probe);
-                from = c.t;
+                return Ok(PhaseEnd::Crossing {
+                    t: c.t,
+                    x: c.x,
+                    crossed: c.crossed,
+                });
             }
             let at_stop = matches!(reason, OdeSolverStopReason::TstopReached) && t >= stop;
             self.emit(&mut probe, &mut state_at, t, at_stop && t < self.opts.stop)
@@ -530,18 +522,47 @@ impl<'s> Run<'s> {
                     return Ok(PhaseEnd::Reached { t: stop, x });
                 }
                 solver
-                    .set_stop_time(self.chunk_end(t, stop))
+                    .set_stop_time(self.chunk_end(t, chunk, stop))
                     .map_err(|e| (StepFailure::Solver(e), t))?;
             }
         }
     }
 
-    /// The next stop time: `stop`, or one `max_step` ahead if that is sooner.
-    fn chunk_end(&self, t: f64, stop: f64) -> f64 {
-        match self.opts.max_step {
-            Some(h) if t + h < stop => t + h,
-            _ => stop,
+    /// The end of the next chunk of at most `h` from `t` towards `stop`. A remainder of less
+    /// than a millionth of a chunk is taken with the last one, so that round-off in `t` never
+    /// leaves a sliver of a step before `stop`.
+    fn chunk_end(&self, t: f64, h: f64, stop: f64) -> f64 {
+        if stop - (t + h) <= 1e-6 * h {
+            stop
+        } else {
+            t + h
         }
+    }
+
+    /// Watches the guards over the step `(from, t]` that ended at `x`: returns the first
+    /// crossing that fires a transition, after writing the grid samples before it. Crossings
+    /// that fire nothing (one leaf of a condition that does not hold as a whole) are passed
+    /// over and the rest of the step is checked again; each lies strictly after the last.
+    #[allow(clippy::too_many_arguments)]
+    fn first_firing(
+        &mut self,
+        watcher: &mut Watcher,
+        probe: &mut Probe,
+        d: &[u32],
+        mut from: f64,
+        t: f64,
+        x: &[f64],
+        state_at: &mut StateAt<'_>,
+    ) -> Result<Option<Crossing>, StepFailure> {
+        while let Some(c) = watcher.step(probe, from, t, x, state_at)? {
+            if self.fires(probe, d, &c.crossed) {
+                self.emit(probe, state_at, c.t, true)?;
+                return Ok(Some(c));
+            }
+            watcher.pass(probe);
+            from = c.t;
+        }
+        Ok(None)
     }
 
     /// Writes the grid samples up to `t` (before `t` if `strict`) from the trajectory.
@@ -582,31 +603,20 @@ impl<'s> Run<'s> {
                 crossed: immediate,
             });
         }
-        let h = self
-            .opts
-            .max_step
-            .unwrap_or((stop - t0) / 100.0)
-            .min(stop - t0);
+        let h = self.opts.max_step.unwrap_or((stop - t0) / 100.0);
         let mut state_at = |_: f64, _: &mut [f64]| -> Result<(), String> { Ok(()) };
         let mut t_prev = t0;
         while t_prev < stop {
-            let t = (t_prev + h).min(stop);
-            let mut from = t_prev;
-            while let Some(c) = watcher
-                .step(&mut probe, from, t, &[], &mut state_at)
-                .map_err(|e| self.step_failure(mode, e.into(), t, None))?
+            let t = self.chunk_end(t_prev, h, stop);
+            if let Some(c) = self
+                .first_firing(&mut watcher, &mut probe, d, t_prev, t, &[], &mut state_at)
+                .map_err(|e| self.step_failure(mode, e, t, None))?
             {
-                if self.fires(&probe, d, &c.crossed) {
-                    self.emit(&mut probe, &mut state_at, c.t, true)
-                        .map_err(|e| self.step_failure(mode, e, c.t, None))?;
-                    return Ok(PhaseEnd::Crossing {
-                        t: c.t,
-                        x: Vec::new(),
-                        crossed: c.crossed,
-                    });
-                }
-                watcher.pass(&probe);
-                from = c.t;
+                return Ok(PhaseEnd::Crossing {
+                    t: c.t,
+                    x: Vec::new(),
+                    crossed: c.crossed,
+                });
             }
             self.emit(
                 &mut probe,

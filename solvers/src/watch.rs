@@ -2,7 +2,7 @@
 //! they had last time they were non-zero; a crossing is located on the dense output by the
 //! Illinois method, and every guard that crossed by then belongs to the same event.
 
-use clutchwork_core::mode::CompiledMode;
+use clutchwork_core::mode::{CompiledMode, Guard};
 use clutchwork_core::tape::EvalError;
 use clutchwork_core::Direction;
 
@@ -38,7 +38,11 @@ pub(crate) type StateAt<'a> = dyn FnMut(f64, &mut [f64]) -> Result<(), String> +
 
 /// Watches one mode's guards along a continuous phase.
 pub(crate) struct Watcher {
+    /// Per guard, the sign it had when last seen off zero.
     reference: Vec<f64>,
+    /// Per guard, whether its reference is the sign of its rate on zero at the start rather
+    /// than a value seen: then it may have left zero to the firing side and come back.
+    from_rate: Vec<bool>,
     x: Vec<f64>,
 }
 
@@ -59,6 +63,14 @@ fn crosses(direction: Direction, reference: f64, value: f64) -> bool {
     }
 }
 
+/// The sign of a guard before it crosses.
+fn before(direction: Direction) -> f64 {
+    match direction {
+        Direction::Rising => -1.0,
+        Direction::Falling => 1.0,
+    }
+}
+
 fn after(direction: Direction, v: f64) -> bool {
     match direction {
         Direction::Rising => v > 0.0,
@@ -70,7 +82,8 @@ impl Watcher {
     /// Starts watching at `(t0, x0)`. A guard sitting on zero (within what its rate covers in
     /// 1e-12 of the time) takes the sign it is heading to, so it fires when it comes back but
     /// not at once; the second value lists the guards on zero heading across, which cross at
-    /// once.
+    /// once. A guard on zero that is not moving counts as before its crossing, so it fires as
+    /// soon as it leaves zero the firing way.
     pub fn start(
         probe: &mut Probe,
         t0: f64,
@@ -79,6 +92,7 @@ impl Watcher {
         probe.leaves(t0, x0)?;
         probe.rates(t0, x0)?;
         let mut immediate = Vec::new();
+        let mut from_rate = Vec::with_capacity(probe.mode.guards.len());
         let reference = probe
             .mode
             .guards
@@ -86,18 +100,24 @@ impl Watcher {
             .map(|g| {
                 let (v, r) = (probe.leaves[g.leaf], probe.rates[g.leaf]);
                 let on_zero = v == 0.0 || v.abs() <= r.abs() * 1e-12 * t0.abs().max(1.0);
+                from_rate.push(on_zero && r != 0.0);
                 if !on_zero {
                     return sign(v);
                 }
                 if after(g.direction, r) {
                     immediate.push(g.leaf);
                 }
-                sign(r)
+                if r == 0.0 {
+                    before(g.direction)
+                } else {
+                    sign(r)
+                }
             })
             .collect();
         Ok((
             Watcher {
                 reference,
+                from_rate,
                 x: x0.to_vec(),
             },
             immediate,
@@ -117,7 +137,9 @@ impl Watcher {
     }
 
     /// Checks the step `(t_prev, t]` that ended at state `x`; returns the first crossing in it,
-    /// located on `state_at`, or updates the references and returns `None`.
+    /// located on `state_at`, or updates the references and returns `None`. Guards that
+    /// cross within a few ulps of the first are reported with it, as one event at the
+    /// latest of their times.
     pub fn step(
         &mut self,
         probe: &mut Probe,
@@ -129,42 +151,57 @@ impl Watcher {
         probe.leaves(t, x)?;
         let crossing = self.crossed(probe.mode, &probe.leaves);
         if crossing.is_empty() {
-            for (k, g) in probe.mode.guards.iter().enumerate() {
-                let v = probe.leaves[g.leaf];
-                if v != 0.0 {
-                    self.reference[k] = sign(v);
-                }
-            }
+            self.pass(probe);
             return Ok(None);
         }
-        let mut earliest = t;
+        let mode = probe.mode;
+        let mut located = Vec::with_capacity(crossing.len());
         for &k in &crossing {
-            let guard = &probe.mode.guards[k];
-            match self.locate(probe, state_at, guard.leaf, guard.direction, t_prev, t)? {
-                Some(tr) => earliest = earliest.min(tr),
+            let guard = &mode.guards[k];
+            let from_rate = self.from_rate[k];
+            match self.locate(probe, state_at, guard, from_rate, t_prev, t)? {
+                Some(tr) => located.push((k, tr)),
                 None => return Err(WatchError::Unresolved(guard.transition)),
             }
         }
-        self.eval(probe, state_at, earliest)?;
-        let crossed = self
+        let earliest = located.iter().map(|&(_, tr)| tr).fold(t, f64::min);
+        let together = 64.0 * f64::EPSILON * earliest.abs().max(1.0);
+        let event = located
+            .iter()
+            .map(|&(_, tr)| tr)
+            .filter(|&tr| tr - earliest <= together)
+            .fold(earliest, f64::max);
+        self.eval(probe, state_at, event)?;
+        let mut crossed: Vec<usize> = self
             .crossed(probe.mode, &probe.leaves)
             .into_iter()
             .map(|k| probe.mode.guards[k].leaf)
             .collect();
+        if crossed.is_empty() {
+            // Round-off put every guard back on zero at the located time: the guards that
+            // were located there crossed.
+            crossed = located
+                .iter()
+                .filter(|&&(_, tr)| tr <= event)
+                .map(|&(k, _)| probe.mode.guards[k].leaf)
+                .collect();
+        }
         Ok(Some(Crossing {
-            t: earliest,
+            t: event,
             x: self.x.clone(),
             crossed,
         }))
     }
 
-    /// Takes the signs of the leaves in `probe` (just after a crossing that fired nothing)
-    /// as the new references, so the crossing is not reported again.
+    /// Takes the signs of the leaves in `probe` as the new references: after every step
+    /// without a crossing, and just after a crossing that fired nothing, so that it is not
+    /// reported again.
     pub fn pass(&mut self, probe: &Probe) {
         for (k, g) in probe.mode.guards.iter().enumerate() {
             let v = probe.leaves[g.leaf];
             if v != 0.0 {
                 self.reference[k] = sign(v);
+                self.from_rate[k] = false;
             }
         }
     }
@@ -180,25 +217,31 @@ impl Watcher {
         Ok(())
     }
 
-    /// Locates leaf `leaf`'s crossing in `(a, b)` by the Illinois method; returns a time just
+    /// Locates `guard`'s crossing in `(a, b)` by the Illinois method; returns a time just
     /// after it, within a few ulps, or `None` if the guard left zero and came back within
     /// the step too briefly to be resolved.
     fn locate(
         &mut self,
         probe: &mut Probe,
         state_at: &mut StateAt<'_>,
-        leaf: usize,
-        direction: Direction,
+        guard: &Guard,
+        from_rate: bool,
         mut a: f64,
         mut b: f64,
     ) -> Result<Option<f64>, WatchError> {
+        let (leaf, direction) = (guard.leaf, guard.direction);
         self.eval(probe, state_at, b)?;
         let mut fb = probe.leaves[leaf];
         self.eval(probe, state_at, a)?;
         let mut fa = probe.leaves[leaf];
-        if after(direction, fa) || fa == 0.0 {
-            // The guard left zero heading back (its reference came from its rate): find where
-            // it was on the other side within the step.
+        // A guard last seen before its crossing that is on zero at the start of the step left
+        // zero in it: the bracket holds; if the dense output puts it across already, it
+        // crossed on arriving there. One whose reference came from its rate on zero may have
+        // left zero the firing way and come back: find where it was on the other side.
+        if !from_rate && after(direction, fa) {
+            return Ok(Some(a));
+        }
+        if from_rate && (after(direction, fa) || fa == 0.0) {
             let mut found = None;
             for k in 1..32 {
                 let c = a + (b - a) * k as f64 / 32.0;

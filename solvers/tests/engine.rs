@@ -478,3 +478,94 @@ fn a_crossing_that_fires_nothing_is_not_an_event() {
     assert_eq!(res.stats.restarts, 1);
     assert_eq!(res.time, [0.0, 0.25, 0.5, 0.75, 1.0]);
 }
+
+/// Counters whose guards meet the edge cases of zero-crossing detection: `a = t` against
+/// thresholds 0.1·3 and 0.3 (one ulp apart), and `c = t²/2`, on zero with zero rate at the
+/// start.
+struct EdgeClocks;
+
+impl Component for EdgeClocks {
+    fn type_name(&self) -> &'static str {
+        "EdgeClocks"
+    }
+    fn build(&self, s: &mut Scope) -> Result<(), ModelError> {
+        let a = s.var("a", "1")?;
+        let c = s.var("c", "1")?;
+        let m1 = s.modes("m1", &["below", "above"], 0)?;
+        let m2 = s.modes("m2", &["below", "above"], 0)?;
+        let m3 = s.modes("m3", &["rest", "moving"], 0)?;
+        s.eq(der(&a), 1.0)?;
+        s.eq(der(&c), Expr::time())?;
+        s.transition(m1, &[0], 1, Condition::rises(&a - 0.1 * 3.0), "0.1·3")?;
+        s.transition(m2, &[0], 1, Condition::rises(&a - 0.3), "0.3")?;
+        s.transition(m3, &[0], 1, Condition::rises(c.clone()), "c leaves zero")?;
+        Ok(())
+    }
+}
+
+fn state_events(res: &clutchwork_solvers::SimResult) -> Vec<&clutchwork_solvers::EventRecord> {
+    res.events
+        .iter()
+        .filter(|e| e.kind == EventKind::State)
+        .collect()
+}
+
+#[test]
+fn guards_crossing_ulps_apart_are_one_event_and_a_resting_guard_fires_when_it_moves() {
+    let mut m = Model::new("edges");
+    m.add("clocks", EdgeClocks).unwrap();
+    let sys = HybridSystem::new(m).unwrap();
+    let res = simulate(&sys, &SimOptions::until(1.0)).unwrap();
+    let events = state_events(&res);
+    assert_eq!(events.len(), 2, "{events:#?}");
+    // c = t²/2 starts on zero without moving and is positive for every t > 0.
+    assert!(events[0].time < 1e-6, "{}", events[0].time);
+    assert_eq!(events[0].transitions[0].transition, "c leaves zero");
+    assert!((events[1].time - 0.3).abs() < 1e-12);
+    let names: Vec<&str> = events[1]
+        .transitions
+        .iter()
+        .map(|t| t.transition.as_str())
+        .collect();
+    assert_eq!(names, ["0.1·3", "0.3"]);
+}
+
+#[test]
+fn a_guard_exactly_on_zero_at_a_step_end_fires_just_after() {
+    // With steps of 0.25, a = t lands exactly on the threshold 0.5 at a step's end, and only
+    // the next step shows it across.
+    let mut m = Model::new("half");
+    m.add("half", HalfCondition).unwrap();
+    let sys = HybridSystem::new(m).unwrap();
+    let mut opts = SimOptions::until(1.0);
+    opts.max_step = Some(0.25);
+    let res = simulate(&sys, &opts).unwrap();
+    assert_eq!(res.stats.state_events, 0, "{:#?}", res.events);
+    let mut m = Model::new("clocks");
+    m.add("clocks", Clocks).unwrap();
+    let sys = HybridSystem::new(m).unwrap();
+    let mut opts = SimOptions::until(1.0);
+    opts.max_step = Some(0.25);
+    let res = simulate(&sys, &opts).unwrap();
+    let events = state_events(&res);
+    assert_eq!(events.len(), 1, "{events:#?}");
+    assert!((events[0].time - 0.75).abs() < 1e-12, "{}", events[0].time);
+}
+
+#[test]
+fn max_step_chunks_end_on_the_stop_without_a_sliver() {
+    // A linear counter is integrated exactly in one step per chunk; round-off in the chunk
+    // ends must not add a sliver of a step before the stop.
+    let mut m = Model::new("half");
+    m.add("half", HalfCondition).unwrap();
+    let sys = HybridSystem::new(m).unwrap();
+    for (h, chunks) in [(0.1, 10), (1.0 / 6.0, 6), (0.3, 4), (0.7, 2)] {
+        let mut opts = SimOptions::until(1.0);
+        opts.output = OutputGrid::EventsOnly;
+        opts.max_step = Some(h);
+        opts.first_step = Some(h);
+        let res = simulate(&sys, &opts).unwrap();
+        assert_eq!(res.time, [0.0, 1.0]);
+        assert!(res.stats.steps <= chunks, "h = {h}: {:?}", res.stats);
+    }
+}
