@@ -267,6 +267,7 @@ impl ImpulseSystem {
             .collect();
         let mut residual = vec![0.0; n];
         let mut violation = 0.0f64;
+        let mut worst = f64::INFINITY;
         let mut converged = false;
         for iteration in 0..20 {
             for (k, unk) in self.unknowns.iter().enumerate() {
@@ -278,18 +279,25 @@ impl ImpulseSystem {
                 .eval(&at.args(values), &mut ws.constraints)
                 .map_err(|_| self.singular(model))?;
             ws.solver.clear();
-            let mut worst = 0.0f64;
+            // Each row's residual is judged against the size of the terms it sums, so rows
+            // of inertias decades apart converge alike.
+            let mut within = true;
+            worst = 0.0;
             for (r, row) in self.rows.iter().enumerate() {
-                let mut res = 0.0;
+                let (mut res, mut size) = (0.0, 0.0);
                 match row {
                     Row::Impulse(entries) => {
                         for &(c, k) in entries {
                             let a = self.coefficients.output(&ws.coefficients, k);
                             ws.solver.set(r, c, a);
-                            res += a * match self.unknowns[c] {
-                                Unknown::Post(v) => u[c] - pre[v.index()],
-                                Unknown::Impulse(_) => u[c],
+                            let (term, magnitude) = match self.unknowns[c] {
+                                Unknown::Post(v) => {
+                                    (u[c] - pre[v.index()], u[c].abs() + pre[v.index()].abs())
+                                }
+                                Unknown::Impulse(_) => (u[c], u[c].abs()),
                             };
+                            res += a * term;
+                            size += a.abs() * magnitude;
                         }
                     }
                     Row::Constraint { value, gradient } => {
@@ -298,16 +306,17 @@ impl ImpulseSystem {
                             violation = violation.max(res.abs());
                         }
                         for &(c, k) in gradient {
-                            ws.solver
-                                .set(r, c, self.constraints.output(&ws.constraints, k));
+                            let g = self.constraints.output(&ws.constraints, k);
+                            ws.solver.set(r, c, g);
+                            size += g.abs() * u[c].abs();
                         }
                     }
                 }
                 residual[r] = -res;
                 worst = worst.max(res.abs());
+                within &= res.abs() <= 1e-12 * size;
             }
-            let scale = u.iter().fold(1.0f64, |m, v| m.max(v.abs()));
-            if worst <= 1e-13 * scale && iteration > 0 {
+            if within && iteration > 0 {
                 converged = true;
                 break;
             }
@@ -322,7 +331,7 @@ impl ImpulseSystem {
         if !converged {
             return Err(ModelError::ImpulseDiverged {
                 mode: self.mode.clone(),
-                residual: residual.iter().fold(0.0f64, |m, v| m.max(v.abs())),
+                residual: worst,
             });
         }
         // Aliases follow their representatives; impulses of aliased through variables are

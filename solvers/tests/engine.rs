@@ -342,6 +342,30 @@ fn lock_up_conserves_momentum_and_logs_the_energy_lost() {
 }
 
 #[test]
+fn lock_up_of_badly_scaled_inertias_conserves_momentum() {
+    // Nine decades between the inertias and a fast light one: the impulse problem's rows
+    // differ by as much, and its convergence must be judged row by row.
+    for (je, jv, w0) in [(1e-3, 1e6, 1e4), (1e6, 1e-3, 1e4), (1e-3, 1e6, 1e-6)] {
+        let mut m = Model::new("lockup");
+        m.add("motor", Inertia(je, w0)).unwrap();
+        m.add("clutch", LockingClutch(1.0)).unwrap();
+        m.add("wheel", Inertia(jv, 0.0)).unwrap();
+        m.connect("motor.flange_b", "clutch.flange_a").unwrap();
+        m.connect("clutch.flange_b", "wheel.flange_a").unwrap();
+        let sys = HybridSystem::new(m).unwrap();
+        let res = simulate(&sys, &SimOptions::until(1.5).every(0.5)).unwrap();
+        let w1 = je * w0 / (je + jv);
+        for name in ["motor.w", "wheel.w"] {
+            let w = res.value_at(name, 1.5).unwrap();
+            assert!(
+                ((w - w1) / w1).abs() < 1e-12,
+                "{je} {jv} {w0}: {name} = {w} vs {w1}"
+            );
+        }
+    }
+}
+
+#[test]
 fn options_are_checked() {
     let sys = ball(0.8, 0.0);
     let mut o = SimOptions::until(1.0);
