@@ -120,3 +120,26 @@ fn a_speed_step_jerks_the_inertia_to_the_new_speed() {
         step.impulses
     );
 }
+
+#[test]
+fn rigidly_joined_bodies_with_different_start_speeds_are_rejected() {
+    let mut m = Model::new("joined");
+    m.add("hub", Inertia::spinning(1.0, 10.0)).unwrap();
+    m.add("rim", Inertia::spinning(2.0, 4.0)).unwrap();
+    m.connect("hub.flange_b", "rim.flange_a").unwrap();
+    let sys = HybridSystem::new(m).unwrap();
+    let err = simulate(&sys, &SimOptions::until(1.0)).unwrap_err();
+    let text = err.to_string();
+    assert!(
+        text.contains("hub.w") && text.contains("rim.w") && text.contains("starts at"),
+        "{text}"
+    );
+    // Agreeing start values are accepted and kept.
+    let mut m = Model::new("joined");
+    m.add("hub", Inertia::spinning(1.0, 4.0)).unwrap();
+    m.add("rim", Inertia::spinning(2.0, 4.0)).unwrap();
+    m.connect("hub.flange_b", "rim.flange_a").unwrap();
+    let sys = HybridSystem::new(m).unwrap();
+    let res = simulate(&sys, &SimOptions::until(1.0)).unwrap();
+    assert_eq!(res.value_at("hub.w", 1.0), Some(4.0));
+}

@@ -178,6 +178,20 @@ pub enum ModelError {
         /// The impulse problem's unknowns.
         unknowns: Vec<String>,
     },
+    /// Two variables that are rigidly tied were given start values that disagree.
+    #[error(
+        "'{var}' starts at {start}, but it is tied to '{with}', whose start makes it {implied}: give them agreeing start values"
+    )]
+    ConflictingStart {
+        /// The variable whose start value would be dropped.
+        var: String,
+        /// Its start value.
+        start: f64,
+        /// The variable it is tied to (or "a constant").
+        with: String,
+        /// The value the tie implies for it.
+        implied: f64,
+    },
     /// The Newton iteration of nonlinear impulse constraints did not converge.
     #[error(
         "mode [{mode}]: the impulse equations did not converge (largest residual {residual:e})"

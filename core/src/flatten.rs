@@ -570,10 +570,12 @@ fn eliminate(
         }
     }
     reps.retain(|(_, k)| !k.is_const(0.0));
-    let prefer = |v: VarId| {
+    // The root stays; the other is divided by its coefficient, best a non-zero constant.
+    let prefer = |v: VarId, k_other: &Expr| {
         (
             !differentiated.contains(&v),
             model.vars()[v.index()].start.is_none(),
+            k_other.as_const().is_none_or(|k| k == 0.0),
             v,
         )
     };
@@ -593,7 +595,7 @@ fn eliminate(
         }
         // k1·r1 + k2·r2 + c = 0: keep the preferred one as the root.
         [(r1, k1), (r2, k2)] => {
-            let (root, kr, gone, kg) = if prefer(*r1) <= prefer(*r2) {
+            let (root, kr, gone, kg) = if prefer(*r1, k2) <= prefer(*r2, k1) {
                 (*r1, k1, *r2, k2)
             } else {
                 (*r2, k2, *r1, k1)

@@ -63,6 +63,8 @@ pub struct ImpulseSystem {
     /// Values of the variables eliminated as aliases, from their representatives.
     aliases: Tape,
     alias_vars: Vec<VarId>,
+    /// The representative each alias is expressed in (`None` for a parametric constant).
+    alias_reps: Vec<Option<VarId>>,
 }
 
 /// What an impulse did.
@@ -193,6 +195,11 @@ impl ImpulseSystem {
         let coefficients = compile(&coefficient_exprs, "coefficients")?;
         let constraints = compile(&constraint_exprs, "constraints")?;
         let alias_vars: Vec<VarId> = flat.aliases.iter().map(|a| a.var).collect();
+        let alias_reps: Vec<Option<VarId>> = flat
+            .aliases
+            .iter()
+            .map(|a| a.value.vars().into_iter().next())
+            .collect();
         let alias_exprs: Vec<Expr> = flat.aliases.iter().map(|a| a.value.clone()).collect();
         let aliases = compile(&alias_exprs, "aliases")?;
         let releases = compile(&release_exprs, "holding constraints")?;
@@ -223,6 +230,7 @@ impl ImpulseSystem {
             release_checks,
             aliases,
             alias_vars,
+            alias_reps,
         })
     }
 
@@ -397,6 +405,39 @@ impl ImpulseSystem {
             violation,
             releases,
         })
+    }
+
+    /// Checks that variables merged as aliases were not given different start values: an
+    /// eliminated variable's start must be what its representative's start (in `values`)
+    /// implies, or one of them would be silently dropped.
+    pub fn check_starts(
+        &self,
+        model: &Model,
+        ws: &mut ImpulseWorkspace,
+        at: Instant,
+        values: &[f64],
+    ) -> Result<(), ModelError> {
+        self.aliases
+            .eval(&at.args(values), &mut ws.aliases)
+            .map_err(|_| self.singular(model))?;
+        for (k, v) in self.alias_vars.iter().enumerate() {
+            if model.vars()[v.index()].start.is_none() {
+                continue;
+            }
+            let (given, implied) = (values[v.index()], self.aliases.output(&ws.aliases, k));
+            if (given - implied).abs() > 1e-12 * given.abs().max(implied.abs()) {
+                return Err(ModelError::ConflictingStart {
+                    var: model.vars()[v.index()].path.clone(),
+                    start: given,
+                    with: match self.alias_reps[k] {
+                        Some(r) => model.vars()[r.index()].path.clone(),
+                        None => "a constant".into(),
+                    },
+                    implied,
+                });
+            }
+        }
+        Ok(())
     }
 
     fn singular(&self, model: &Model) -> ModelError {

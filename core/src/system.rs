@@ -178,8 +178,9 @@ impl HybridSystem {
             .collect()
     }
 
-    /// Every variable's start value for parameters `p`.
-    pub fn start_values(&self, p: &[f64]) -> Vec<f64> {
+    /// Every variable's start value for parameters `p`; an error if variables the model ties
+    /// together in every mode were given start values that disagree.
+    pub fn start_values(&self, p: &[f64]) -> Result<Vec<f64>, ModelError> {
         let mut ws = self.starts.workspace();
         let mut out = vec![0.0; self.model.vars().len()];
         // Start values read parameters only, so evaluation cannot fail.
@@ -194,7 +195,17 @@ impl HybridSystem {
             &mut ws,
             &mut out,
         );
-        out
+        let d = self.initial_discretes(0.0);
+        // The mode's analysis names the parts at fault of a structural error first.
+        self.mode(&d)?;
+        let system = self.impulse_system(&d)?;
+        system.check_starts(
+            &self.model,
+            &mut system.workspace(),
+            Instant { t: 0.0, p, d: &d },
+            &out,
+        )?;
+        Ok(out)
     }
 
     /// The tables of time, with their discrete variables.

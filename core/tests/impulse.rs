@@ -40,7 +40,7 @@ fn two_inertias_lock_at_the_momentum_weighted_speed() {
     m.connect("clutch.flange_b", "wheel.flange_a").unwrap();
     let sys = HybridSystem::new(m).unwrap();
     let p = sys.model().param_values();
-    let mut values = sys.start_values(&p);
+    let mut values = sys.start_values(&p).unwrap();
     let mut d = sys.initial_discretes(0.0);
     d[discrete(&sys, "clutch.mode")] = 1;
     let report = sys.impulse(1.0, &p, &d, &mut values).unwrap();
@@ -107,7 +107,7 @@ fn three_inertias_locking_at_once_share_one_speed() {
     }
     let sys = HybridSystem::new(m).unwrap();
     let p = sys.model().param_values();
-    let mut values = sys.start_values(&p);
+    let mut values = sys.start_values(&p).unwrap();
     let mut d = sys.initial_discretes(0.0);
     d[discrete(&sys, "c1.mode")] = 1;
     d[discrete(&sys, "c2.mode")] = 1;
@@ -143,7 +143,7 @@ fn clutch_locking_onto_a_stuck_brake_stops_both_sides() {
     m.connect("b.flange_b", "brake.flange").unwrap();
     let sys = HybridSystem::new(m).unwrap();
     let p = sys.model().param_values();
-    let mut values = sys.start_values(&p);
+    let mut values = sys.start_values(&p).unwrap();
     let mut d = sys.initial_discretes(0.0);
     d[discrete(&sys, "clutch.mode")] = 1;
     let report = sys.impulse(1.0, &p, &d, &mut values).unwrap();

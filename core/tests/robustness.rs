@@ -88,8 +88,9 @@ fn random_models_never_panic() {
             }
             Ok(_) => {
                 let p = sys.model().param_values();
-                let mut values = sys.start_values(&p);
-                let _ = sys.impulse(0.0, &p, &d, &mut values);
+                if let Ok(mut values) = sys.start_values(&p) {
+                    let _ = sys.impulse(0.0, &p, &d, &mut values);
+                }
                 outcomes[2] += 1;
             }
         }

@@ -203,7 +203,9 @@ impl<'s> Run<'s> {
         };
         let mut t = opts.start;
         let mut d = sys.initial_discretes(t);
-        let mut values = sys.start_values(p);
+        let mut values = sys
+            .start_values(p)
+            .map_err(|e| SimError::Model { time: t, source: e })?;
         let initial = event_iteration(
             sys,
             t,
