@@ -36,7 +36,12 @@ fn lumped_and_composed_vehicles_agree_to_solver_tolerance() {
             "current at t = {t}: {i} vs {j}"
         );
     }
-    assert_eq!(composed.len() > 2000, lumped.len() > 2000);
+    // The same breakaway instant, from the road's friction and from its lumped torque.
+    let (ta, tb) = (
+        v.direct.metrics.load_moves_at.unwrap(),
+        v.direct_lumped.metrics.load_moves_at.unwrap(),
+    );
+    assert!((ta - tb).abs() < 1e-9, "breakaway at {ta} vs {tb}");
 }
 
 #[test]

@@ -7,6 +7,7 @@ pub mod figures;
 pub mod params;
 pub mod rig;
 pub mod run;
+mod starting;
 pub mod strategy;
 pub mod study;
 pub mod vehicle;

@@ -4,13 +4,14 @@
 //! exceeds its sliding friction.
 
 use clutchwork_components::electrical::{DcField, DcSeMachine, Ground, VoltageSource};
-use clutchwork_components::friction::{BearingFriction, FrictionLaw, IdealClutch};
+use clutchwork_components::friction::{BearingFriction, FrictionLaw};
 use clutchwork_components::rotational::{Fixed, Inertia};
-use clutchwork_components::signals::{BooleanSchedule, Constant, TimeTable};
+use clutchwork_components::signals::Constant;
 use clutchwork_core::{Model, ModelError};
 
-use super::params::{rpm, Engagement, Rig};
+use super::params::{rpm, Rig};
 use super::run::{Paths, Start};
+use super::starting::{add_supply, couple};
 
 /// The variables a run of the rig records.
 pub fn paths() -> Paths {
@@ -18,6 +19,8 @@ pub fn paths() -> Paths {
         current: "motor.la.i".into(),
         motor_speed: "motor.rotor.w".into(),
         load_speed: "load.w".into(),
+        load_friction: "brake".into(),
+        clutch: "clutch".into(),
     }
 }
 
@@ -33,20 +36,13 @@ pub fn build(p: &Rig, start: Start) -> Result<Model, ModelError> {
         Start::Direct => "rig_direct_start",
         Start::Clutch { .. } => "rig_clutch_start",
     });
-    let (idle, voltage) = match start {
-        Start::Direct => (0.0, None),
-        Start::Clutch { idle_rpm } => (rpm(idle_rpm), Some(p.idle_voltage(idle_rpm))),
+    let idle = match start {
+        Start::Direct => 0.0,
+        Start::Clutch { idle_rpm } => rpm(idle_rpm),
     };
-    match voltage {
-        None => m.add(
-            "supply",
-            TimeTable {
-                times: vec![p.start, p.start],
-                values: vec![0.0, p.direct_voltage()],
-            },
-        )?,
-        Some(u) => m.add("supply", Constant { k: u })?,
-    };
+    add_supply(&mut m, start, p.start, p.direct_voltage(), |n| {
+        p.idle_voltage(n)
+    })?;
     m.add("source", VoltageSource)?;
     m.add("field_supply", Constant { k: p.field_voltage })?;
     m.add("field_source", VoltageSource)?;
@@ -99,23 +95,13 @@ pub fn build(p: &Rig, start: Start) -> Result<Model, ModelError> {
     ] {
         m.connect(a, b)?;
     }
-    match start {
-        Start::Direct => m.connect("flywheel.flange_b", "load.flange_a")?,
-        Start::Clutch { .. } => {
-            m.add(
-                "clutch",
-                IdealClutch {
-                    capacity: match p.engagement {
-                        Engagement::Impulsive => None,
-                        Engagement::Slipping { torque } => Some(torque),
-                    },
-                },
-            )?;
-            m.add("command", BooleanSchedule::on_at(p.start))?;
-            m.connect("flywheel.flange_b", "clutch.flange_a")?;
-            m.connect("clutch.flange_b", "load.flange_a")?;
-            m.connect("command.y", "clutch.engaged")?;
-        }
-    }
+    couple(
+        &mut m,
+        start,
+        p.engagement,
+        p.start,
+        "flywheel.flange_b",
+        "load.flange_a",
+    )?;
     Ok(m)
 }

@@ -26,6 +26,11 @@ pub struct Paths {
     pub motor_speed: String,
     /// The load's speed (rad/s): the wheel, or the rig's loading motor.
     pub load_speed: String,
+    /// The friction element holding the load at rest (the road, the rig's brake): the load
+    /// moves when it leaves `stuck`.
+    pub load_friction: String,
+    /// The clutch (absent from a direct start).
+    pub clutch: String,
 }
 
 /// What turns a run into the paper's per-unit metrics.
@@ -158,20 +163,31 @@ pub fn measure(result: &SimResult, paths: &Paths, bases: &Bases) -> StartMetrics
     let j = jerk(&vs, SAMPLE_INTERVAL);
     let (max_jerk, max_jerk_time) = peak(&js, &j);
     let moving = |k: usize| load[k].abs() > 1e-9;
-    let load_moves_at = (0..t.len())
-        .find(|&k| t[k] >= bases.start && moving(k))
-        .map(|k| t[k]);
+    // The event of breakaway, exact; without one (a load that is not held), the first
+    // sample that moves.
+    let load_moves_at = transition_time(
+        result,
+        &paths.load_friction,
+        &["stuck"],
+        &["forward", "backward"],
+        bases.start,
+    )
+    .or_else(|| {
+        (0..t.len())
+            .find(|&k| t[k] >= bases.start && moving(k))
+            .map(|k| t[k])
+    });
     let fell_back = load_moves_at
         .is_some_and(|t0| (0..t.len()).any(|k| t[k] > t0 && !moving(k)) && !moving(t.len() - 1));
     let engaged_at = transition_time(
         result,
-        "clutch",
+        &paths.clutch,
         &["open"],
         &["locked", "slipping_forward", "slipping_backward"],
         bases.start,
     );
     let locked_at =
-        engaged_at.and_then(|te| transition_time(result, "clutch", &[], &["locked"], te));
+        engaged_at.and_then(|te| transition_time(result, &paths.clutch, &[], &["locked"], te));
     let lockup_current_pu = locked_at
         .and_then(|tl| result.value_at(&paths.current, tl))
         .map(|i| i / bases.rated_current);

@@ -3,16 +3,14 @@
 //! a clutch after idling ("clutch start").
 
 use clutchwork_components::electrical::{DcPmMachine, Ground, VoltageSource};
-use clutchwork_components::friction::{
-    BearingFriction, FrictionLaw, IdealClutch, RollingResistance,
-};
+use clutchwork_components::friction::{BearingFriction, FrictionLaw, RollingResistance};
 use clutchwork_components::rotational::{Fixed, IdealGear, Inertia};
-use clutchwork_components::signals::{BooleanSchedule, Constant, TimeTable};
 use clutchwork_components::translational::{IdealWheel, Mass};
 use clutchwork_core::{Model, ModelError};
 
-use super::params::{rpm, Engagement, Vehicle};
+use super::params::{rpm, Vehicle};
 use super::run::{Paths, Start};
+use super::starting::{add_supply, couple};
 
 /// How the vehicle's mass is represented.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -33,6 +31,8 @@ pub fn paths(form: Form) -> Paths {
             Form::Composed => "wheel.flange_a.w".into(),
             Form::Lumped => "vehicle.w".into(),
         },
+        load_friction: "road".into(),
+        clutch: "clutch".into(),
     }
 }
 
@@ -48,20 +48,13 @@ pub fn build(p: &Vehicle, start: Start, form: Form) -> Result<Model, ModelError>
         Start::Direct => "vehicle_direct_start",
         Start::Clutch { .. } => "vehicle_clutch_start",
     });
-    let (idle, voltage) = match start {
-        Start::Direct => (0.0, None),
-        Start::Clutch { idle_rpm } => (rpm(idle_rpm), Some(p.idle_voltage(idle_rpm))),
+    let idle = match start {
+        Start::Direct => 0.0,
+        Start::Clutch { idle_rpm } => rpm(idle_rpm),
     };
-    match voltage {
-        None => m.add(
-            "supply",
-            TimeTable {
-                times: vec![p.start, p.start],
-                values: vec![0.0, p.direct_voltage()],
-            },
-        )?,
-        Some(u) => m.add("supply", Constant { k: u })?,
-    };
+    add_supply(&mut m, start, p.start, p.direct_voltage(), |n| {
+        p.idle_voltage(n)
+    })?;
     m.add("source", VoltageSource)?;
     m.add("ground", Ground)?;
     let mut motor = DcPmMachine::from_rating(
@@ -88,24 +81,14 @@ pub fn build(p: &Vehicle, start: Start, form: Form) -> Result<Model, ModelError>
     ] {
         m.connect(a, b)?;
     }
-    match start {
-        Start::Direct => m.connect("motor.flange", "gear.flange_a")?,
-        Start::Clutch { .. } => {
-            m.add(
-                "clutch",
-                IdealClutch {
-                    capacity: match p.engagement {
-                        Engagement::Impulsive => None,
-                        Engagement::Slipping { torque } => Some(torque),
-                    },
-                },
-            )?;
-            m.add("command", BooleanSchedule::on_at(p.start))?;
-            m.connect("motor.flange", "clutch.flange_a")?;
-            m.connect("clutch.flange_b", "gear.flange_a")?;
-            m.connect("command.y", "clutch.engaged")?;
-        }
-    }
+    couple(
+        &mut m,
+        start,
+        p.engagement,
+        p.start,
+        "motor.flange",
+        "gear.flange_a",
+    )?;
     match form {
         Form::Composed => {
             m.add(
