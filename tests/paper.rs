@@ -19,7 +19,6 @@ fn lumped_and_composed_vehicles_agree_to_solver_tolerance() {
     let v = &study().vehicle;
     let (a, b) = (&v.direct.result, &v.direct_lumped.result);
     let composed = a.column("wheel.flange_a.w").unwrap();
-    let lumped = b.column("vehicle.w").unwrap();
     let top = composed.iter().fold(0.0f64, |m, w| m.max(w.abs()));
     for t in (0..=200).map(|k| k as f64 * 0.1) {
         let (x, y) = (
