@@ -280,26 +280,33 @@ impl HybridSystem {
         out
     }
 
-    /// Applies a transition's re-initialisations to `values` (every variable's value).
+    /// Applies a transition's re-initialisations: evaluates them on `pre` (every variable's
+    /// value before the event's re-initialisations) and writes them into `values`.
     pub fn reinit(
         &self,
         transition: usize,
         t: f64,
         p: &[f64],
         d: &[u32],
+        pre: &[f64],
         values: &mut [f64],
     ) -> Result<(), ModelError> {
+        let transitions = self.model.transitions();
+        let Some((owner, tr)) = transitions.get(transition) else {
+            return Err(ModelError::InvalidMode {
+                component: format!("transition #{transition}"),
+                reason: format!("the model has {} transitions", transitions.len()),
+            });
+        };
         let Some(tape) = &self.reinits[transition] else {
             return Ok(());
         };
-        let (_, tr) = &self.model.transitions()[transition];
         let mut ws = tape.workspace();
         let mut out = vec![0.0; tr.reinit.len()];
-        let pre = values.to_vec();
         tape.eval_into(
             &TapeArgs {
                 t,
-                x: &pre,
+                x: pre,
                 dx: &[],
                 p,
                 d,
@@ -308,9 +315,7 @@ impl HybridSystem {
             &mut out,
         )
         .map_err(|e| ModelError::InvalidMode {
-            component: self
-                .model
-                .instance_path(self.model.transitions()[transition].0),
+            component: self.model.instance_path(*owner),
             reason: e.to_string(),
         })?;
         for ((v, _), value) in tr.reinit.iter().zip(out) {

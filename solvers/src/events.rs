@@ -71,7 +71,9 @@ pub(crate) fn event_iteration(
         let mut projection = record.clone();
         mode = enter(sys, t, p, d, values, &mut projection)?;
         record.transitions = projection.transitions;
-    } else if segments_changed {
+    }
+    let energy_before = sys.stored_energy(t, p, d, values);
+    if segments_changed {
         // A prescribed signal jumped: a constraint it feeds may now be violated, which the
         // impulse of entering the mode resolves.
         mode = enter(sys, t, p, d, values, &mut record)?;
@@ -112,11 +114,18 @@ pub(crate) fn event_iteration(
             });
             d[f.discrete.index()] = f.to;
         }
+        // Simultaneous re-initialisations all read the values from before any of them.
+        let pre = values.to_vec();
         for f in &firings {
-            sys.reinit(f.transition, t, p, d, values)
+            sys.reinit(f.transition, t, p, d, &pre, values)
                 .map_err(|e| model_error(t, e))?;
         }
         mode = enter(sys, t, p, d, values, &mut record)?;
+    }
+    let lost = energy_before - sys.stored_energy(t, p, d, values);
+    // Round-off of an event that changed no energy is not a loss worth reporting.
+    if lost.abs() > 1e-12 * energy_before.abs() {
+        record.energy_lost = lost;
     }
     Ok(record)
 }
@@ -182,6 +191,7 @@ fn consistent(
     Ok(())
 }
 
+/// Adds the impulses of `report` to the event's, by variable.
 fn add_impulse(sys: &HybridSystem, record: &mut EventRecord, report: &ImpulseReport) {
     for (v, value) in &report.impulses {
         let name = &sys.model().vars()[v.index()].path;
@@ -189,11 +199,6 @@ fn add_impulse(sys: &HybridSystem, record: &mut EventRecord, report: &ImpulseRep
             Some((_, acc)) => *acc += value,
             None => record.impulses.push((name.clone(), *value)),
         }
-    }
-    let lost = report.energy_lost();
-    // Round-off of an impulse that changed nothing is not a loss worth reporting.
-    if lost.abs() > 1e-12 * report.energy_before.abs().max(1e-300) {
-        record.energy_lost += lost;
     }
 }
 

@@ -42,7 +42,9 @@ pub struct EventRecord {
     pub transitions: Vec<TransitionRecord>,
     /// Impulses carried by through variables: (variable, impulse).
     pub impulses: Vec<(String, f64)>,
-    /// Stored energy dissipated by the impulses (J).
+    /// Stored energy just before the event minus just after (J): what its impulses and
+    /// re-initialisations dissipated, less what sources delivered in the instant. Making
+    /// the start values consistent at the initial event is not counted.
     pub energy_lost: f64,
 }
 

@@ -104,6 +104,8 @@ impl Component for Ball {
         let mode = s.modes("mode", &["flying", "resting"], 0)?;
         s.eq(der(&h), &v)?;
         s.eq(der(&v), &f - g)?;
+        // Per unit mass.
+        s.energy(0.5 * &v * &v + g * &h);
         s.eq_in(mode.is(&[0]), &f, 0.0)?;
         s.constraint_in(mode.is(&[1]), v.clone())?;
         // Declared first, so it wins when both could fire.
@@ -167,6 +169,9 @@ fn bouncing_ball_impacts_match_the_closed_form() {
             );
             let v_after = res.column("ball.v").unwrap()[k + 1];
             assert!(((v_after + e * v_before) / v_before).abs() < 1e-14);
+            // The re-initialisation dissipates (1 − e²) of the kinetic energy.
+            let lost = 0.5 * (1.0 - e * e) * v_before * v_before;
+            assert!(((ev.energy_lost - lost) / lost).abs() < 1e-12, "{ev:?}");
         }
     }
 }
@@ -592,4 +597,56 @@ fn max_step_chunks_end_on_the_stop_without_a_sliver() {
         assert_eq!(res.time, [0.0, 1.0]);
         assert!(res.stats.steps <= chunks, "h = {h}: {:?}", res.stats);
     }
+}
+
+/// Two counters that trade values when `a` reaches 1: simultaneous re-initialisations.
+struct Swap;
+
+impl Component for Swap {
+    fn type_name(&self) -> &'static str {
+        "Swap"
+    }
+    fn build(&self, s: &mut Scope) -> Result<(), ModelError> {
+        let a = s.var("a", "1")?;
+        let b = s.var_start("b", "1", 5.0)?;
+        let ma = s.modes("ma", &["before", "after"], 0)?;
+        let mb = s.modes("mb", &["before", "after"], 0)?;
+        s.eq(der(&a), 1.0)?;
+        s.eq(der(&b), 0.0)?;
+        let at_one = || Condition::rises(&a - 1.0);
+        s.transition_with_reinit(
+            ma,
+            &[0],
+            1,
+            at_one(),
+            vec![(a.clone(), b.clone())],
+            "a <- b",
+        )?;
+        s.transition_with_reinit(
+            mb,
+            &[0],
+            1,
+            at_one(),
+            vec![(b.clone(), a.clone())],
+            "b <- a",
+        )?;
+        Ok(())
+    }
+}
+
+#[test]
+fn simultaneous_reinitialisations_read_the_values_before_the_event() {
+    let mut m = Model::new("swap");
+    m.add("swap", Swap).unwrap();
+    let sys = HybridSystem::new(m).unwrap();
+    let res = simulate(&sys, &SimOptions::until(1.5).tolerances(1e-12, 1e-12)).unwrap();
+    assert_eq!(state_events(&res)[0].transitions.len(), 2);
+    let (a, b) = (
+        res.value_at("swap.a", 1.5).unwrap(),
+        res.value_at("swap.b", 1.5).unwrap(),
+    );
+    assert!(
+        (a - 5.5).abs() < 1e-9 && (b - 1.0).abs() < 1e-9,
+        "a = {a}, b = {b}"
+    );
 }
