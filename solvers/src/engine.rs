@@ -19,7 +19,7 @@ use diffsol::{
 use crate::equations::{Counters, EngineMatrix, ModeEquations};
 use crate::error::SimError;
 use crate::events::{event_iteration, gather, EventLimits, ZenoGuard};
-use crate::options::{LinearSolver, Method, SimOptions};
+use crate::options::{LinearSolver, Method, OutputGrid, SimOptions};
 use crate::probe::Probe;
 use crate::results::{EventKind, SimResult, Stats};
 use crate::watch::{Crossing, StateAt, WatchError, Watcher};
@@ -64,12 +64,21 @@ fn check_options(sys: &HybridSystem, p: &[f64], opts: &SimOptions) -> Result<(),
             return bad(format!("first_step must be positive, not {h}"));
         }
     }
-    if let crate::options::OutputGrid::Interval(dt) = opts.output {
+    if let OutputGrid::Times(times) = &opts.output {
+        if let Some(t) = times.iter().find(|t| !t.is_finite()) {
+            return bad(format!("output times must be finite, not {t}"));
+        }
+        if let Some(w) = times.windows(2).find(|w| w[1] <= w[0]) {
+            return bad(format!(
+                "output times must be ascending and distinct: {} is followed by {}",
+                w[0], w[1]
+            ));
+        }
+    }
+    if let OutputGrid::Interval(dt) = opts.output {
         if dt.is_nan() || dt <= 0.0 {
             return bad(format!("the output interval must be positive, not {dt}"));
         }
-    }
-    if let crate::options::OutputGrid::Interval(dt) = opts.output {
         let points = (opts.stop - opts.start) / dt;
         if points > 1e8 {
             return bad(format!(

@@ -97,6 +97,7 @@ pub(crate) fn event_iteration(
                 .iter()
                 .map(|f| sys.transition_owner(f.transition))
                 .collect();
+            components.sort();
             components.dedup();
             return Err(SimError::EventIteration {
                 time: t,
@@ -143,13 +144,32 @@ fn enter(
 ) -> Result<Arc<CompiledMode>, SimError> {
     // Each release leaves a holding mode for good, so there are at most as many rounds as
     // discrete variables.
-    for _ in 0..=d.len() {
+    let mut rounds = 0;
+    loop {
         let report = sys
             .impulse(t, p, d, values)
             .map_err(|e| model_error(t, e))?;
         add_impulse(sys, record, &report);
         if report.releases.is_empty() {
             break;
+        }
+        rounds += 1;
+        if rounds > d.len() {
+            let mut components: Vec<String> = report
+                .releases
+                .iter()
+                .map(|(discrete, _)| {
+                    let owner = sys.model().discretes()[discrete.index()].owner;
+                    sys.model().instance_path(owner)
+                })
+                .collect();
+            components.sort();
+            components.dedup();
+            return Err(SimError::EventIteration {
+                time: t,
+                passes: rounds,
+                components,
+            });
         }
         for (discrete, to) in report.releases {
             let info = &sys.model().discretes()[discrete.index()];

@@ -382,6 +382,21 @@ fn options_are_checked() {
     let o = SimOptions::until(1.0).record(&["ball.hh"]);
     let e = simulate(&sys, &o).unwrap_err().to_string();
     assert!(e.contains("did you mean 'ball.h'"), "{e}");
+    for times in [
+        vec![0.5, 0.2],
+        vec![0.2, 0.2],
+        vec![0.1, f64::NAN],
+        vec![f64::NAN],
+    ] {
+        let mut o = SimOptions::until(1.0);
+        o.output = OutputGrid::Times(times.clone());
+        let e = simulate(&sys, &o).unwrap_err().to_string();
+        assert!(e.contains("output times"), "{times:?}: {e}");
+    }
+    let mut o = SimOptions::until(1.0);
+    o.output = OutputGrid::Times(vec![0.25, 0.5]);
+    let time = simulate(&sys, &o).unwrap().time;
+    assert!(time.contains(&0.25) && time.contains(&0.5), "{time:?}");
 }
 
 #[test]
