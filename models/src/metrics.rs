@@ -9,6 +9,8 @@
 //!   recommended limit 10 m/s³ (the paper's base value).
 //! - The time the wheel starts to move, and the current at the clutch's lock-up.
 
+use clutchwork_solvers::interpolate;
+
 /// The recommended jerk limit (m/s³), the paper's base value for jerk.
 pub const JERK_BASE: f64 = 10.0;
 
@@ -42,13 +44,13 @@ pub fn heating(t: &[f64], i: &[f64], base: f64) -> Vec<f64> {
 }
 
 /// Samples a signal on the uniform grid `t0, t0 + h, …` up to `t1` (linear between samples;
-/// at an event instant, the value after it).
+/// at an event instant, the value after it; NaN for an empty signal).
 pub fn resample(t: &[f64], y: &[f64], t0: f64, t1: f64, h: f64) -> (Vec<f64>, Vec<f64>) {
     let n = ((t1 - t0) / h + 1e-9).floor() as usize;
     let ts: Vec<f64> = (0..=n).map(|k| t0 + k as f64 * h).collect();
     let ys = ts
         .iter()
-        .map(|&s| crate::reference::interpolate(t, y, s))
+        .map(|&s| interpolate(t, y, s).unwrap_or(f64::NAN))
         .collect();
     (ts, ys)
 }

@@ -5,6 +5,8 @@
 
 use std::path::{Path, PathBuf};
 
+use clutchwork_solvers::interpolate;
+
 /// A result file: named columns over time (event instants appear as two rows).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Table {
@@ -155,7 +157,7 @@ pub fn compare_column(
             signal: name.into(),
             source_name: "reference",
         })?;
-    Ok(tube(name, reference.time(), column, t, y, tol))
+    tube(name, reference.time(), column, t, y, tol)
 }
 
 /// How a signal compares with its reference.
@@ -182,9 +184,25 @@ impl TubeReport {
 
 /// Compares `(t, y)` samples with the reference curve `(rt, ry)` inside a tube of relative
 /// width `tol` (csv-compare's rectangle tube): a sample passes if it lies within `tol·Δy` of
-/// the reference's values over `[t − tol·Δt, t + tol·Δt]`.
-pub fn tube(signal: &str, rt: &[f64], ry: &[f64], t: &[f64], y: &[f64], tol: f64) -> TubeReport {
+/// the reference's values over `[t − tol·Δt, t + tol·Δt]`. An error if the reference curve
+/// is empty.
+pub fn tube(
+    signal: &str,
+    rt: &[f64],
+    ry: &[f64],
+    t: &[f64],
+    y: &[f64],
+    tol: f64,
+) -> Result<TubeReport, CompareError> {
+    if rt.is_empty() || rt.len() != ry.len() {
+        return Err(CompareError::Missing {
+            signal: signal.into(),
+            source_name: "reference",
+        });
+    }
     let (t0, t1) = (rt[0], rt[rt.len() - 1]);
+    // Defined everywhere now that the curve is not empty.
+    let at = |s: f64| interpolate(rt, ry, s).unwrap_or(f64::NAN);
     let (lo, hi) = ry
         .iter()
         .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
@@ -206,9 +224,9 @@ pub fn tube(signal: &str, rt: &[f64], ry: &[f64], t: &[f64], y: &[f64], tol: f64
         }
         let (a, b) = (ti - dt, ti + dt);
         // The reference's extent over [a, b]: its samples inside, and its values at the ends.
-        let mut wlo = interpolate(rt, ry, a.max(t0));
+        let mut wlo = at(a.max(t0));
         let mut whi = wlo;
-        let end = interpolate(rt, ry, b.min(t1));
+        let end = at(b.min(t1));
         wlo = wlo.min(end);
         whi = whi.max(end);
         let first = rt.partition_point(|&s| s < a);
@@ -224,30 +242,13 @@ pub fn tube(signal: &str, rt: &[f64], ry: &[f64], t: &[f64], y: &[f64], tol: f64
             report.worst_excess = excess;
             report.worst_time = ti;
         }
-        let dev = (yi - interpolate(rt, ry, ti)).abs() / range;
+        let dev = (yi - at(ti)).abs() / range;
         if dev > report.max_deviation {
             report.max_deviation = dev;
             report.max_deviation_time = ti;
         }
     }
-    report
-}
-
-/// Linear interpolation of a curve at `t` (the later value at a repeated time).
-pub fn interpolate(ts: &[f64], ys: &[f64], t: f64) -> f64 {
-    let k = ts.partition_point(|&s| s <= t);
-    if k == 0 {
-        return ys[0];
-    }
-    if k >= ts.len() {
-        return ys[ys.len() - 1];
-    }
-    let (t0, t1) = (ts[k - 1], ts[k]);
-    if t1 == t0 {
-        ys[k]
-    } else {
-        ys[k - 1] + (ys[k] - ys[k - 1]) * (t - t0) / (t1 - t0)
-    }
+    Ok(report)
 }
 
 #[cfg(test)]
@@ -271,10 +272,13 @@ mod tests {
         let ry: Vec<f64> = rt.iter().map(|t| (6.0 * t).sin()).collect();
         // A delay of half the tube's time width passes (away from the clipped ends).
         let shifted: Vec<f64> = rt.iter().map(|t| (6.0 * (t - 0.001)).sin()).collect();
-        assert!(tube("s", &rt, &ry, &rt[10..90], &shifted[10..90], 2e-3).passed());
+        assert!(tube("s", &rt, &ry, &rt[10..90], &shifted[10..90], 2e-3)
+            .unwrap()
+            .passed());
         let off: Vec<f64> = ry.iter().map(|y| y + 0.02).collect();
-        let r = tube("s", &rt, &ry, &rt, &off, 2e-3);
+        let r = tube("s", &rt, &ry, &rt, &off, 2e-3).unwrap();
         assert!(!r.passed());
         assert!((r.max_deviation - 0.01).abs() < 1e-3, "{r:?}");
+        assert!(tube("s", &[], &[], &rt, &off, 2e-3).is_err());
     }
 }

@@ -18,4 +18,4 @@ mod watch;
 pub use engine::{simulate, simulate_with};
 pub use error::SimError;
 pub use options::{LinearSolver, Method, OutputGrid, SimOptions};
-pub use results::{EventKind, EventRecord, SimResult, Stats, TransitionRecord};
+pub use results::{interpolate, EventKind, EventRecord, SimResult, Stats, TransitionRecord};

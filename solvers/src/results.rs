@@ -98,21 +98,7 @@ impl SimResult {
     /// The value of a variable at `t`, linearly interpolated between samples (the value after
     /// the event at an event instant).
     pub fn value_at(&self, name: &str, t: f64) -> Option<f64> {
-        let col = self.column(name)?;
-        let k = self.time.partition_point(|&s| s <= t);
-        if k == 0 {
-            return col.first().copied();
-        }
-        if k >= self.time.len() {
-            return col.last().copied();
-        }
-        let (t0, t1) = (self.time[k - 1], self.time[k]);
-        let (y0, y1) = (col[k - 1], col[k]);
-        Some(if t1 == t0 {
-            y1
-        } else {
-            y0 + (y1 - y0) * (t - t0) / (t1 - t0)
-        })
+        interpolate(&self.time, self.column(name)?, t)
     }
 
     /// The events whose transitions include `component`.
@@ -138,4 +124,23 @@ impl SimResult {
         }
         Ok(())
     }
+}
+
+/// Linear interpolation of the curve `(ts, ys)` (ascending times) at `t`, held constant
+/// beyond its ends; at a repeated time (an event) the later value. `None` for an empty curve
+/// or one whose columns differ in length.
+pub fn interpolate(ts: &[f64], ys: &[f64], t: f64) -> Option<f64> {
+    if ts.is_empty() || ts.len() != ys.len() {
+        return None;
+    }
+    // The first sample after `t`: ts[k − 1] ≤ t < ts[k], so the interval is never empty.
+    let k = ts.partition_point(|&s| s <= t);
+    if k == 0 {
+        return Some(ys[0]);
+    }
+    if k == ts.len() {
+        return Some(ys[k - 1]);
+    }
+    let (t0, t1) = (ts[k - 1], ts[k]);
+    Some(ys[k - 1] + (ys[k] - ys[k - 1]) * (t - t0) / (t1 - t0))
 }

@@ -55,6 +55,9 @@ pub enum RunError {
     /// The simulation failed.
     #[error(transparent)]
     Simulation(#[from] SimError),
+    /// A variable the metrics read is not in the result.
+    #[error("the result has no column '{0}' to measure the start on")]
+    NotRecorded(String),
 }
 
 /// The paper's indices of one start.
@@ -108,7 +111,7 @@ pub fn options(paths: &Paths, bases: &Bases) -> SimOptions {
 pub fn run(model: Model, paths: &Paths, bases: &Bases, start: Start) -> Result<StartRun, RunError> {
     let sys = HybridSystem::new(model)?;
     let result = simulate(&sys, &options(paths, bases))?;
-    let metrics = measure(&result, paths, bases);
+    let metrics = measure(&result, paths, bases)?;
     Ok(StartRun {
         start,
         result,
@@ -140,11 +143,15 @@ fn transition_time(
 }
 
 /// The paper's indices from a run's recorded variables.
-pub fn measure(result: &SimResult, paths: &Paths, bases: &Bases) -> StartMetrics {
+pub fn measure(result: &SimResult, paths: &Paths, bases: &Bases) -> Result<StartMetrics, RunError> {
     let t = &result.time;
-    let col = |name: &str| result.column(name).unwrap_or(&[]);
-    let current = col(&paths.current);
-    let load = col(&paths.load_speed);
+    let col = |name: &str| {
+        result
+            .column(name)
+            .ok_or_else(|| RunError::NotRecorded(name.to_string()))
+    };
+    let current = col(&paths.current)?;
+    let load = col(&paths.load_speed)?;
     let after: Vec<usize> = (0..t.len()).filter(|&k| t[k] >= bases.start).collect();
     let ts: Vec<f64> = after.iter().map(|&k| t[k]).collect();
     let is: Vec<f64> = after.iter().map(|&k| current[k]).collect();
@@ -178,7 +185,7 @@ pub fn measure(result: &SimResult, paths: &Paths, bases: &Bases) -> StartMetrics
             .map(|k| t[k])
     });
     let fell_back = load_moves_at
-        .is_some_and(|t0| (0..t.len()).any(|k| t[k] > t0 && !moving(k)) && !moving(t.len() - 1));
+        .is_some_and(|t0| t.last().is_some_and(|&end| end > t0) && !moving(t.len() - 1));
     let engaged_at = transition_time(
         result,
         &paths.clutch,
@@ -191,7 +198,7 @@ pub fn measure(result: &SimResult, paths: &Paths, bases: &Bases) -> StartMetrics
     let lockup_current_pu = locked_at
         .and_then(|tl| result.value_at(&paths.current, tl))
         .map(|i| i / bases.rated_current);
-    StartMetrics {
+    Ok(StartMetrics {
         peak_current_pu: peak_i / bases.rated_current,
         peak_current_time: peak_t,
         heating_pu: q.last().copied().unwrap_or(0.0),
@@ -203,5 +210,5 @@ pub fn measure(result: &SimResult, paths: &Paths, bases: &Bases) -> StartMetrics
         lockup_current_pu,
         final_load_speed: load.last().copied().unwrap_or(0.0),
         fell_back,
-    }
+    })
 }

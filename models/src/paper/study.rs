@@ -142,7 +142,7 @@ fn idle_sweep(
             params[id.index()] = rpm(idle_rpm);
         }
         let result = simulate_with(&sys, &params, &opts)?;
-        Ok(measure(&result, paths, bases))
+        measure(&result, paths, bases)
     })
 }
 
