@@ -27,26 +27,50 @@ fn eval_rec(
     let rec = |x: &Expr, memo: &mut HashMap<usize, f64>, solved: &mut HashMap<usize, Vec<f64>>| {
         eval_rec(x, layout, a, memo, solved)
     };
+    let read = |values: &[f64], k: usize, what: &'static str| {
+        values.get(k).copied().ok_or(EvalError::ShortInput {
+            label: "an expression".into(),
+            what,
+            needed: k + 1,
+            given: values.len(),
+        })
+    };
+    let discrete = |k: usize| {
+        a.d.get(k)
+            .map(|&v| v as usize)
+            .ok_or(EvalError::ShortInput {
+                label: "an expression".into(),
+                what: "discrete values",
+                needed: k + 1,
+                given: a.d.len(),
+            })
+    };
     let v = match e.node() {
         Node::Const(c) => *c,
         Node::Invalid(_) => f64::NAN,
         Node::Time => a.t,
-        Node::Param(p) => a.p[p.index()],
-        Node::Var(v) => layout.vars.get(v).map_or(f64::NAN, |&k| a.x[k as usize]),
-        Node::Der(v) => layout.ders.get(v).map_or(f64::NAN, |&k| a.dx[k as usize]),
+        Node::Param(p) => read(a.p, p.index(), "parameters")?,
+        Node::Var(v) => match layout.vars.get(v) {
+            Some(&k) => read(a.x, k as usize, "inputs")?,
+            None => f64::NAN,
+        },
+        Node::Der(v) => match layout.ders.get(v) {
+            Some(&k) => read(a.dx, k as usize, "derivative inputs")?,
+            None => f64::NAN,
+        },
         Node::Unary(op, x) => op.apply(rec(x, memo, solved)?),
         Node::Binary(op, x, y) => {
             let xv = rec(x, memo, solved)?;
             op.apply(xv, rec(y, memo, solved)?)
         }
         Node::Select(d, cases) => {
-            let k = (a.d[d.index()] as usize).min(cases.len() - 1);
+            let k = discrete(d.index())?.min(cases.len().saturating_sub(1));
             rec(&cases[k], memo, solved)?
         }
         Node::Interp(i) => {
             let x = rec(&i.arg, memo, solved)?;
             let s = match i.segment {
-                Some(d) => a.d[d.index()] as usize,
+                Some(d) => discrete(d.index())?,
                 None => i.table.segment_of(x),
             };
             if i.slope {

@@ -407,7 +407,12 @@ impl Model {
 
     /// Checks `value` against the parameter's range.
     pub fn check_param(&self, id: ParamId, value: f64) -> Result<(), ModelError> {
-        let p = &self.params[id.index()];
+        let Some(p) = self.params.get(id.index()) else {
+            return Err(ModelError::UnknownParameter {
+                path: format!("#{}", id.index()),
+                nearest: None,
+            });
+        };
         match p.check.violation(value) {
             None => Ok(()),
             Some(reason) => {
@@ -674,7 +679,20 @@ impl<'m> Scope<'m> {
             equation: format!("{var:?}"),
             reason: "only a variable can have a start value".into(),
         })?;
-        self.check_start(&self.model.vars[id.index()].path.clone(), &start)?;
+        let declared = self
+            .model
+            .vars
+            .get(id.index())
+            .filter(|v| v.owner == self.instance);
+        let Some(info) = declared else {
+            return Err(ModelError::InvalidEquation {
+                component: self.path(),
+                equation: format!("start({var:?})"),
+                reason: "only a variable this component declared can be given a start value here"
+                    .into(),
+            });
+        };
+        self.check_start(&info.path.clone(), &start)?;
         self.model.vars[id.index()].start = Some(start);
         Ok(())
     }

@@ -150,6 +150,7 @@ impl HybridSystem {
 
     /// The compiled mode for the discrete values `d` (compiled on first use).
     pub fn mode(&self, d: &[u32]) -> Result<Arc<CompiledMode>, ModelError> {
+        self.check_discretes(d)?;
         cached(&self.modes, self.key(d), |key| {
             CompiledMode::compile(&self.model, &self.sources, key)
         })
@@ -160,7 +161,34 @@ impl HybridSystem {
         self.modes.lock().unwrap_or_else(|p| p.into_inner()).len()
     }
 
+    /// An error unless `d` holds one valid value per discrete variable.
+    fn check_discretes(&self, d: &[u32]) -> Result<(), ModelError> {
+        let discretes = self.model.discretes();
+        if d.len() != discretes.len() {
+            return Err(ModelError::InvalidMode {
+                component: self.model.name().to_string(),
+                reason: format!(
+                    "{} discrete values given for {} discrete variables",
+                    d.len(),
+                    discretes.len()
+                ),
+            });
+        }
+        for (info, &v) in discretes.iter().zip(d) {
+            if let DiscreteKind::Mode { names, .. } = &info.kind {
+                if v as usize >= names.len() {
+                    return Err(ModelError::InvalidMode {
+                        component: self.model.instance_path(info.owner),
+                        reason: format!("'{}' has no mode {v}", info.path),
+                    });
+                }
+            }
+        }
+        Ok(())
+    }
+
     fn impulse_system(&self, d: &[u32]) -> Result<Arc<ImpulseSystem>, ModelError> {
+        self.check_discretes(d)?;
         cached(&self.impulses, self.key(d), |key| {
             ImpulseSystem::build(&self.model, &self.sources, key)
         })

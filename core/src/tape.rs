@@ -86,6 +86,24 @@ pub enum EvalError {
         /// The label given to the system when the tape was compiled.
         label: String,
     },
+    /// Fewer values were given than the program reads.
+    #[error("{label} reads {needed} {what}, but {given} were given")]
+    ShortInput {
+        /// The program's label.
+        label: String,
+        /// Which of its inputs.
+        what: &'static str,
+        /// How many it reads.
+        needed: usize,
+        /// How many were given.
+        given: usize,
+    },
+    /// The workspace was made for another program.
+    #[error("{label} was given a workspace made for another program")]
+    ForeignWorkspace {
+        /// The program's label.
+        label: String,
+    },
 }
 
 #[derive(Debug, Clone, Copy)]
@@ -160,6 +178,8 @@ pub struct Tape {
     solves: Vec<SolvePlan>,
     outputs: Vec<u32>,
     label: String,
+    /// How many parameters, inputs, derivative inputs and discrete values it reads.
+    needs: [usize; 4],
 }
 
 /// Reusable buffers for evaluating one tape.
@@ -226,6 +246,7 @@ impl Tape {
                 solves: Vec::new(),
                 outputs: Vec::new(),
                 label: label.into(),
+                needs: [0; 4],
             },
             regs: HashMap::default(),
             keys: HashMap::default(),
@@ -238,6 +259,19 @@ impl Tape {
             let r = c.compile(e)?;
             c.tape.outputs.push(r);
         }
+        let mut needs = [0usize; 4];
+        let mut need = |slot: usize, index: u32| needs[slot] = needs[slot].max(index as usize + 1);
+        for op in &c.tape.ops {
+            match *op {
+                Op::Param(k) => need(0, k),
+                Op::Input(k) => need(1, k),
+                Op::DerInput(k) => need(2, k),
+                Op::Select { disc, .. } => need(3, disc),
+                Op::Interp { seg, .. } if seg != NONE => need(3, seg),
+                _ => {}
+            }
+        }
+        c.tape.needs = needs;
         Ok(c.tape)
     }
 
@@ -267,6 +301,31 @@ impl Tape {
 
     /// Evaluates every instruction.
     pub fn eval(&self, a: &TapeArgs, ws: &mut TapeWorkspace) -> Result<(), EvalError> {
+        let given = [a.p.len(), a.x.len(), a.dx.len(), a.d.len()];
+        const WHAT: [&str; 4] = [
+            "parameters",
+            "inputs",
+            "derivative inputs",
+            "discrete values",
+        ];
+        for k in 0..4 {
+            if given[k] < self.needs[k] {
+                return Err(EvalError::ShortInput {
+                    label: self.label.clone(),
+                    what: WHAT[k],
+                    needed: self.needs[k],
+                    given: given[k],
+                });
+            }
+        }
+        if ws.regs.len() != self.ops.len()
+            || ws.lus.len() != self.matrices.len()
+            || ws.solutions.len() != self.solves.len()
+        {
+            return Err(EvalError::ForeignWorkspace {
+                label: self.label.clone(),
+            });
+        }
         let r = &mut ws.regs;
         for (i, op) in self.ops.iter().enumerate() {
             let v = match *op {

@@ -99,3 +99,74 @@ fn random_models_never_panic() {
     // exercised (connection-set errors need signal components, which this palette lacks).
     assert!(outcomes[1] > 0 && outcomes[2] > 0, "{outcomes:?}");
 }
+
+/// Sets the start value of a variable it did not declare.
+struct Meddler;
+
+impl clutchwork_core::Component for Meddler {
+    fn type_name(&self) -> &'static str {
+        "Meddler"
+    }
+    fn build(&self, s: &mut clutchwork_core::Scope) -> Result<(), ModelError> {
+        s.set_start(&clutchwork_core::Expr::var(clutchwork_core::VarId(0)), 1.0)
+    }
+}
+
+#[test]
+fn calls_with_out_of_range_arguments_are_errors() {
+    use clutchwork_core::eval::eval;
+    use clutchwork_core::tape::{EvalError, InputLayout, Tape, TapeArgs};
+    use clutchwork_core::{Expr, ParamId, VarId};
+
+    let sys = HybridSystem::new(drive(false)).unwrap();
+    let p = sys.model().param_values();
+    // Discrete vectors of the wrong length or with a mode that does not exist.
+    assert!(matches!(sys.mode(&[]), Err(ModelError::InvalidMode { .. })));
+    let e = sys.mode(&[7, 0]).unwrap_err().to_string();
+    assert!(e.contains("clutch") && e.contains("no mode 7"), "{e}");
+    let mut values = sys.start_values(&p).unwrap();
+    let pre = values.clone();
+    assert!(sys.impulse(0.0, &p, &[0, 0, 0], &mut values).is_err());
+    assert!(sys.reinit(99, 0.0, &p, &[0], &pre, &mut values).is_err());
+    assert!(matches!(
+        sys.model().check_param(ParamId(999), 1.0),
+        Err(ModelError::UnknownParameter { .. })
+    ));
+    // Programs given too few values.
+    let x = Expr::var(VarId(3)) + Expr::param(ParamId(2));
+    let layout = InputLayout::from_vars(&[VarId(0), VarId(1), VarId(2), VarId(3)]);
+    let tape = Tape::compile(&[x.clone()], &layout, "test").unwrap();
+    let short = TapeArgs {
+        t: 0.0,
+        x: &[1.0, 2.0],
+        dx: &[],
+        p: &[1.0, 2.0, 3.0],
+        d: &[],
+    };
+    let err = tape.eval(&short, &mut tape.workspace()).unwrap_err();
+    assert!(
+        matches!(
+            err,
+            EvalError::ShortInput {
+                needed: 4,
+                given: 2,
+                ..
+            }
+        ),
+        "{err}"
+    );
+    assert!(eval(&x, &layout, &short).is_err());
+    let other = Tape::compile(&[x.clone() * 2.0], &layout, "other").unwrap();
+    let full = TapeArgs {
+        x: &[1.0, 2.0, 3.0, 4.0],
+        ..short
+    };
+    assert!(matches!(
+        tape.eval(&full, &mut other.workspace()),
+        Err(EvalError::ForeignWorkspace { .. })
+    ));
+    // A component reaching for another's variable.
+    let mut m = drive(false);
+    let e = m.add("meddler", Meddler).unwrap_err().to_string();
+    assert!(e.contains("meddler") && e.contains("start"), "{e}");
+}
