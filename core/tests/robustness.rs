@@ -135,7 +135,7 @@ fn calls_with_out_of_range_arguments_are_errors() {
     // Programs given too few values.
     let x = Expr::var(VarId(3)) + Expr::param(ParamId(2));
     let layout = InputLayout::from_vars(&[VarId(0), VarId(1), VarId(2), VarId(3)]);
-    let tape = Tape::compile(&[x.clone()], &layout, "test").unwrap();
+    let tape = Tape::compile(std::slice::from_ref(&x), &layout, "test").unwrap();
     let short = TapeArgs {
         t: 0.0,
         x: &[1.0, 2.0],
