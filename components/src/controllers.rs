@@ -2,8 +2,9 @@
 
 use clutchwork_core::model::Check;
 use clutchwork_core::{der, Component, Domain, Expr, ModelError, Scope};
+use serde::{Deserialize, Serialize};
 
-use crate::signals::invalid;
+use crate::signals::{invalid, SIGNAL};
 
 /// A PI controller with output limits and back-calculation anti-windup.
 ///
@@ -20,7 +21,8 @@ use crate::signals::invalid;
 /// sign. The limit is a continuous clamp: no events.
 ///
 /// `kp` and `ti` must be positive, `y_min < y_max`, and `y0` within `[y_min, y_max]`.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct PI {
     /// Proportional gain.
     pub kp: f64,
@@ -32,6 +34,19 @@ pub struct PI {
     pub y_max: f64,
     /// Initial integral part (the output at the start when the error is zero).
     pub y0: f64,
+}
+
+impl Default for PI {
+    /// `kp = 1`, `ti = 1 s`, output within `[−1, 1]`, starting at 0.
+    fn default() -> Self {
+        PI {
+            kp: 1.0,
+            ti: 1.0,
+            y_min: -1.0,
+            y_max: 1.0,
+            y0: 0.0,
+        }
+    }
 }
 
 /// The parameters of the limited PI law, as expressions.
@@ -62,14 +77,14 @@ impl Component for PI {
         "PI"
     }
     fn build(&self, s: &mut Scope) -> Result<(), ModelError> {
-        let kp = s.param("kp", self.kp, "1", Check::Positive)?;
+        let kp = s.param("kp", self.kp, SIGNAL, Check::Positive)?;
         let ti = s.param("ti", self.ti, "s", Check::Positive)?;
-        let lo = s.param("y_min", self.y_min, "1", Check::Finite)?;
-        let hi = s.param("y_max", self.y_max, "1", Check::Finite)?;
+        let lo = s.param("y_min", self.y_min, SIGNAL, Check::Finite)?;
+        let hi = s.param("y_max", self.y_max, SIGNAL, Check::Finite)?;
         if self.y_min >= self.y_max {
             return Err(invalid(s, "y_min", self.y_min, "it must be below y_max"));
         }
-        let y0 = s.param("y0", self.y0, "1", Check::Within(self.y_min, self.y_max))?;
+        let y0 = s.param("y0", self.y0, SIGNAL, Check::Within(self.y_min, self.y_max))?;
         let u_s = s.input("u_s", Domain::Real)?;
         let u_m = s.input("u_m", Domain::Real)?;
         let y = s.output("y", Domain::Real)?;
@@ -90,7 +105,8 @@ impl Component for PI {
 ///
 /// [`VoltageSource`]: crate::electrical::VoltageSource
 /// [`SpeedSensor`]: crate::rotational::SpeedSensor
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct IdleSpeedController {
     /// Speed set-point ω0 (rad/s).
     pub w_set: f64,
@@ -100,6 +116,18 @@ pub struct IdleSpeedController {
     pub ti: f64,
     /// Largest voltage command (V).
     pub u_max: f64,
+}
+
+impl Default for IdleSpeedController {
+    /// Idling at 30 r/min (π rad/s) with `kp = 1 V·s/rad`, `ti = 0.1 s`, `u_max = 60 V`.
+    fn default() -> Self {
+        IdleSpeedController {
+            w_set: std::f64::consts::PI,
+            kp: 1.0,
+            ti: 0.1,
+            u_max: 60.0,
+        }
+    }
 }
 
 impl Component for IdleSpeedController {

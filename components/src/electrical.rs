@@ -12,6 +12,7 @@
 
 use clutchwork_core::model::Check;
 use clutchwork_core::{der, Component, Domain, Expr, ModelError, Scope};
+use serde::{Deserialize, Serialize};
 
 use crate::checked;
 use crate::rotational::Inertia;
@@ -52,7 +53,7 @@ fn air_gap(s: &mut Scope, flux: &Expr, armature: &OnePort) -> Result<(), ModelEr
 }
 
 /// The reference potential: `p.v = 0` (its pin takes whatever current the circuit returns).
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug, Default, Serialize, Deserialize)]
 pub struct Ground;
 
 impl Component for Ground {
@@ -67,10 +68,19 @@ impl Component for Ground {
 
 /// An ideal linear resistor: `v = R·i`. `r` must be positive (a short circuit is a plain
 /// connection).
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct Resistor {
     /// Resistance (Ω).
+    #[serde(rename = "R")]
     pub r: f64,
+}
+
+impl Default for Resistor {
+    /// `R = 1 Ω` (the Modelica library's default).
+    fn default() -> Self {
+        Resistor { r: 1.0 }
+    }
 }
 
 impl Component for Resistor {
@@ -86,12 +96,21 @@ impl Component for Resistor {
 
 /// An ideal linear inductor: `v = L·der(i)`, `i(0) = i0`. Stores `½·L·i²`. `l` must be
 /// positive.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct Inductor {
     /// Inductance (H).
+    #[serde(rename = "L")]
     pub l: f64,
     /// Initial current (A).
     pub i0: f64,
+}
+
+impl Default for Inductor {
+    /// `L = 1 H` (the Modelica library's default), starting without current.
+    fn default() -> Self {
+        Inductor { l: 1.0, i0: 0.0 }
+    }
 }
 
 impl Component for Inductor {
@@ -110,12 +129,21 @@ impl Component for Inductor {
 
 /// An ideal linear capacitor: `i = C·der(v)`, `v(0) = v0`. Stores `½·C·v²`. `c` must be
 /// positive.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct Capacitor {
     /// Capacitance (F).
+    #[serde(rename = "C")]
     pub c: f64,
     /// Initial voltage (V).
     pub v0: f64,
+}
+
+impl Default for Capacitor {
+    /// `C = 1 F` (the Modelica library's default), starting uncharged.
+    fn default() -> Self {
+        Capacitor { c: 1.0, v0: 0.0 }
+    }
 }
 
 impl Component for Capacitor {
@@ -134,7 +162,7 @@ impl Component for Capacitor {
 
 /// Imposes the real input `v` as its voltage: `p.v − n.v = v`; `i` is the current through it
 /// from `p` to `n` (negative while it delivers power).
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug, Default, Serialize, Deserialize)]
 pub struct VoltageSource;
 
 impl Component for VoltageSource {
@@ -150,7 +178,7 @@ impl Component for VoltageSource {
 
 /// Imposes the real input `i` as the current through it from `p` to `n`: `p.i = i`; `v` is
 /// its voltage `p.v − n.v`.
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug, Default, Serialize, Deserialize)]
 pub struct CurrentSource;
 
 impl Component for CurrentSource {
@@ -169,11 +197,14 @@ impl Component for CurrentSource {
 /// `closed·(v − R_on·i) + (1 − closed)·(i − G_off·v) = 0`, so a switching is a change of
 /// values, not of modes. `r_on` and `g_off` must be positive (they keep an open switch in
 /// series with an inductor, or a closed one across a capacitor, solvable).
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct IdealSwitch {
     /// Resistance when closed (Ω).
+    #[serde(rename = "R_on")]
     pub r_on: f64,
     /// Conductance when open (S).
+    #[serde(rename = "G_off")]
     pub g_off: f64,
 }
 
@@ -206,10 +237,18 @@ impl Component for IdealSwitch {
 /// `flange.tau = −tau`, with K_e = K_T = `k`. Pins `p`, `n`; rotational flange `flange`; the
 /// stator is fixed. Positive current from `p` to `n` drives the flange forwards. `k` must be
 /// positive.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct Emf {
     /// EMF (= torque) constant (V·s/rad = N·m/A).
     pub k: f64,
+}
+
+impl Default for Emf {
+    /// `k = 1 V·s/rad` (the Modelica library's default).
+    fn default() -> Self {
+        Emf { k: 1.0 }
+    }
 }
 
 impl Component for Emf {
@@ -228,10 +267,18 @@ impl Component for Emf {
 /// inductance are outside) sets the flux `psi = k_f·i_f`, and the armature pins `p`, `n` and
 /// the flange `flange` couple as an [`Emf`] with `k = psi`: `v = psi·w`, `tau = psi·i`,
 /// `flange.tau = −tau`. `k_f` must be positive.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct AirGapDc {
     /// Mutual inductance between field and armature (H): `K = k_f·i_f`.
     pub k_f: f64,
+}
+
+impl Default for AirGapDc {
+    /// `k_f = 1 H`.
+    fn default() -> Self {
+        AirGapDc { k_f: 1.0 }
+    }
 }
 
 impl Component for AirGapDc {
@@ -288,7 +335,8 @@ fn armature_and_rotor(
 /// ([`Emf`], electrical torque `emf.tau`), `rotor` ([`Inertia`], `rotor.w`, `rotor.phi`).
 /// `r_a`, `l_a`, `k`, `j_r` must be positive and `w0` finite; errors name the machine and
 /// these fields.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct DcPmMachine {
     /// Armature resistance R_a (Ω).
     pub r_a: f64,
@@ -300,6 +348,14 @@ pub struct DcPmMachine {
     pub j_r: f64,
     /// Initial rotor speed (rad/s).
     pub w0: f64,
+}
+
+impl Default for DcPmMachine {
+    /// The Modelica library's `DC_PermanentMagnet` defaults, at rest: 100 V, 100 A,
+    /// 1425 r/min, `R_a = 0.05 Ω`, `L_a = 1.5 mH`, `J_r = 0.15 kg·m²` (so `k ≈ 0.637 V·s/rad`).
+    fn default() -> Self {
+        DcPmMachine::from_rating(100.0, 100.0, 1425.0, 0.05, 1.5e-3, 0.15)
+    }
 }
 
 impl DcPmMachine {
@@ -353,7 +409,8 @@ pub struct DcField {
 /// current `la.i`, starting at 0), `rf`, `lf` (field current `lf.i`, starting at `i_f0`),
 /// `airgap` ([`AirGapDc`]: flux `airgap.psi`, torque `airgap.tau`), `rotor` ([`Inertia`]).
 /// `r_a`, `l_a`, `r_f`, `l_f`, `k_f`, `j_r` must be positive, `w0` and `i_f0` finite.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct DcSeMachine {
     /// Armature resistance R_a (Ω).
     pub r_a: f64,
@@ -371,6 +428,20 @@ pub struct DcSeMachine {
     pub w0: f64,
     /// Initial field current (A).
     pub i_f0: f64,
+}
+
+impl Default for DcSeMachine {
+    /// The Modelica library's `DC_ElectricalExcited` defaults, at rest and excited: 100 V,
+    /// 100 A, 1425 r/min, `R_a = 0.05 Ω`, `L_a = 1.5 mH`, `J_r = 0.15 kg·m²`, field 100 V,
+    /// 1 A, `L_f = 1 H`.
+    fn default() -> Self {
+        let field = DcField {
+            u_f: 100.0,
+            i_f: 1.0,
+            l_f: 1.0,
+        };
+        DcSeMachine::from_rating(100.0, 100.0, 1425.0, 0.05, 1.5e-3, 0.15, field)
+    }
 }
 
 impl DcSeMachine {

@@ -6,17 +6,27 @@
 
 use clutchwork_core::model::Check;
 use clutchwork_core::{der, Component, Domain, Expr, ModelError, Scope};
+use serde::{Deserialize, Serialize};
 
 /// A rigid rotating body: `J·der(w) = flange_a.tau + flange_b.tau`, `der(phi) = w`,
 /// `a = der(w)`. Stores `½·J·w²`.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct Inertia {
     /// Moment of inertia (kg·m²).
+    #[serde(rename = "J")]
     pub j: f64,
     /// Initial speed (rad/s).
     pub w0: f64,
     /// Initial angle (rad).
     pub phi0: f64,
+}
+
+impl Default for Inertia {
+    /// `J = 1 kg·m²` (the Modelica library's default), at rest at angle 0.
+    fn default() -> Self {
+        Inertia::new(1.0)
+    }
 }
 
 impl Inertia {
@@ -57,7 +67,7 @@ impl Component for Inertia {
 }
 
 /// A flange held still: `w = 0` (a kinematic constraint; an impulse stops what hits it).
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug, Default, Serialize, Deserialize)]
 pub struct Fixed;
 
 impl Component for Fixed {
@@ -72,7 +82,7 @@ impl Component for Fixed {
 
 /// Drives its flange with the input torque `tau` (reacting on a fixed support):
 /// `flange.tau = −tau`.
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug, Default, Serialize, Deserialize)]
 pub struct TorqueSource;
 
 impl Component for TorqueSource {
@@ -88,7 +98,7 @@ impl Component for TorqueSource {
 
 /// Prescribes its flange's speed from the input `w_ref`: `flange.w = w_ref` (a kinematic
 /// constraint: on an inertia the integrator uses `der(w) = der(w_ref)`).
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug, Default, Serialize, Deserialize)]
 pub struct SpeedSource;
 
 impl Component for SpeedSource {
@@ -103,7 +113,7 @@ impl Component for SpeedSource {
 }
 
 /// Measures its flange's speed: output `w`; carries no torque.
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug, Default, Serialize, Deserialize)]
 pub struct SpeedSensor;
 
 impl Component for SpeedSensor {
@@ -119,7 +129,8 @@ impl Component for SpeedSensor {
 }
 
 /// Measures its flange's angle (integrating its speed from `phi0`): output `phi`.
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug, Default, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct AngleSensor {
     /// The angle at the start (rad).
     pub phi0: f64,
@@ -141,7 +152,7 @@ impl Component for AngleSensor {
 
 /// Measures the torque transmitted from `flange_a` to `flange_b` (a rigid connection):
 /// output `tau = flange_a.tau`.
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug, Default, Serialize, Deserialize)]
 pub struct TorqueSensor;
 
 impl Component for TorqueSensor {
@@ -159,7 +170,7 @@ impl Component for TorqueSensor {
 }
 
 /// Measures the power transmitted from `flange_a` to `flange_b`: output `power = tau·w`.
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug, Default, Serialize, Deserialize)]
 pub struct PowerSensor;
 
 impl Component for PowerSensor {
@@ -218,12 +229,23 @@ fn spring_torque(
 /// `der(phi_rel) = w_rel = flange_b.w − flange_a.w`, `flange_b.tau = tau = −flange_a.tau`.
 /// The relative angle `phi_rel` starts at `phi_rel0` (relaxed). Stores `½·c·(phi_rel − phi_rel0)²`.
 /// `c` must be positive.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct Spring {
     /// Stiffness (N·m/rad).
     pub c: f64,
     /// Relative angle of the relaxed spring (rad).
     pub phi_rel0: f64,
+}
+
+impl Default for Spring {
+    /// `c = 1e5 N·m/rad`, relaxed at `phi_rel0 = 0`.
+    fn default() -> Self {
+        Spring {
+            c: 1e5,
+            phi_rel0: 0.0,
+        }
+    }
 }
 
 impl Component for Spring {
@@ -239,10 +261,18 @@ impl Component for Spring {
 
 /// A linear torsional damper: `tau = d·w_rel`, `w_rel = flange_b.w − flange_a.w`,
 /// `flange_b.tau = tau = −flange_a.tau`. `d` must be positive.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct Damper {
     /// Damping (N·m·s/rad).
     pub d: f64,
+}
+
+impl Default for Damper {
+    /// `d = 1 N·m·s/rad`.
+    fn default() -> Self {
+        Damper { d: 1.0 }
+    }
 }
 
 impl Component for Damper {
@@ -260,7 +290,8 @@ impl Component for Damper {
 /// `der(phi_rel) = w_rel = flange_b.w − flange_a.w`, `flange_b.tau = tau = −flange_a.tau`.
 /// The relative angle starts at `phi_rel0` (relaxed). Stores `½·c·(phi_rel − phi_rel0)²`.
 /// `c` and `d` must be positive.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct SpringDamper {
     /// Stiffness (N·m/rad).
     pub c: f64,
@@ -268,6 +299,17 @@ pub struct SpringDamper {
     pub d: f64,
     /// Relative angle of the relaxed spring (rad).
     pub phi_rel0: f64,
+}
+
+impl Default for SpringDamper {
+    /// `c = 1e5 N·m/rad`, `d = 1 N·m·s/rad`, relaxed at `phi_rel0 = 0`.
+    fn default() -> Self {
+        SpringDamper {
+            c: 1e5,
+            d: 1.0,
+            phi_rel0: 0.0,
+        }
+    }
 }
 
 impl Component for SpringDamper {
@@ -286,10 +328,18 @@ impl Component for SpringDamper {
 /// constraint, so it works between inertias), `0 = ratio·flange_a.tau + flange_b.tau` (power
 /// balance). `ratio` is `flange_a.phi/flange_b.phi`: above 1 it reduces speed towards
 /// `flange_b`; negative reverses the direction; it must not be zero.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct IdealGear {
     /// Transmission ratio `w_a/w_b`.
     pub ratio: f64,
+}
+
+impl Default for IdealGear {
+    /// `ratio = 1` (a rigid connection).
+    fn default() -> Self {
+        IdealGear { ratio: 1.0 }
+    }
 }
 
 impl Component for IdealGear {

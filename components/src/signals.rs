@@ -4,13 +4,26 @@
 //! are time events, hit exactly by the integrator. Booleans are carried as 0 and 1.
 
 use clutchwork_core::model::Check;
+use serde::{Deserialize, Serialize};
+
+/// The unit of a value that a signal block passes on: whatever its signal carries (a voltage,
+/// a speed, …), so it is not fixed (`""`), and model files do not check its dimension.
+pub const SIGNAL: &str = "";
 use clutchwork_core::{Component, Domain, Expr, ModelError, Scope};
 
 /// A constant: `y = k`.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct Constant {
     /// The value.
     pub k: f64,
+}
+
+impl Default for Constant {
+    /// `k = 1` (the Modelica library's default).
+    fn default() -> Self {
+        Constant { k: 1.0 }
+    }
 }
 
 impl Component for Constant {
@@ -18,14 +31,15 @@ impl Component for Constant {
         "Constant"
     }
     fn build(&self, s: &mut Scope) -> Result<(), ModelError> {
-        let k = s.param("k", self.k, "1", Check::Finite)?;
+        let k = s.param("k", self.k, SIGNAL, Check::Finite)?;
         let y = s.output("y", Domain::Real)?;
         s.eq(y, k)
     }
 }
 
 /// A step: `y = offset` before `start`, `offset + height` from `start` on.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct Step {
     /// The jump.
     pub height: f64,
@@ -35,13 +49,24 @@ pub struct Step {
     pub start: f64,
 }
 
+impl Default for Step {
+    /// A unit step at `t = 0` (the Modelica library's default).
+    fn default() -> Self {
+        Step {
+            height: 1.0,
+            offset: 0.0,
+            start: 0.0,
+        }
+    }
+}
+
 impl Component for Step {
     fn type_name(&self) -> &'static str {
         "Step"
     }
     fn build(&self, s: &mut Scope) -> Result<(), ModelError> {
-        let height = s.param("height", self.height, "1", Check::Finite)?;
-        let offset = s.param("offset", self.offset, "1", Check::Finite)?;
+        let height = s.param("height", self.height, SIGNAL, Check::Finite)?;
+        let offset = s.param("offset", self.offset, SIGNAL, Check::Finite)?;
         check_time(s, "start", self.start)?;
         let unit = s.time_table("jump", vec![self.start, self.start], vec![0.0, 1.0])?;
         let y = s.output("y", Domain::Real)?;
@@ -50,7 +75,8 @@ impl Component for Step {
 }
 
 /// A ramp: `offset` before `start`, rising linearly by `height` over `duration`, then held.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct Ramp {
     /// The rise.
     pub height: f64,
@@ -62,13 +88,25 @@ pub struct Ramp {
     pub start: f64,
 }
 
+impl Default for Ramp {
+    /// A rise by 1 over 2 s from `t = 0` (the Modelica library's default).
+    fn default() -> Self {
+        Ramp {
+            height: 1.0,
+            duration: 2.0,
+            offset: 0.0,
+            start: 0.0,
+        }
+    }
+}
+
 impl Component for Ramp {
     fn type_name(&self) -> &'static str {
         "Ramp"
     }
     fn build(&self, s: &mut Scope) -> Result<(), ModelError> {
-        let height = s.param("height", self.height, "1", Check::Finite)?;
-        let offset = s.param("offset", self.offset, "1", Check::Finite)?;
+        let height = s.param("height", self.height, SIGNAL, Check::Finite)?;
+        let offset = s.param("offset", self.offset, SIGNAL, Check::Finite)?;
         check_time(s, "start", self.start)?;
         check_time(s, "duration", self.duration)?;
         if self.duration < 0.0 {
@@ -91,7 +129,8 @@ impl Component for Ramp {
 
 /// A sine: `offset + amplitude·sin(2π·frequency·(t − start) + phase)` from `start` on,
 /// `offset` before.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct Sine {
     /// The amplitude.
     pub amplitude: f64,
@@ -103,6 +142,13 @@ pub struct Sine {
     pub offset: f64,
     /// When it starts (s).
     pub start: f64,
+}
+
+impl Default for Sine {
+    /// A unit sine of 1 Hz from `t = 0` (the Modelica library's default).
+    fn default() -> Self {
+        Sine::new(1.0, 1.0, 0.0)
+    }
 }
 
 impl Sine {
@@ -123,10 +169,10 @@ impl Component for Sine {
         "Sine"
     }
     fn build(&self, s: &mut Scope) -> Result<(), ModelError> {
-        let a = s.param("amplitude", self.amplitude, "1", Check::Finite)?;
+        let a = s.param("amplitude", self.amplitude, SIGNAL, Check::Finite)?;
         let f = s.param("frequency", self.frequency, "Hz", Check::NonNegative)?;
         let phase = s.param("phase", self.phase, "rad", Check::Finite)?;
-        let offset = s.param("offset", self.offset, "1", Check::Finite)?;
+        let offset = s.param("offset", self.offset, SIGNAL, Check::Finite)?;
         check_time(s, "start", self.start)?;
         let y = s.output("y", Domain::Real)?;
         let wave = a * (2.0 * std::f64::consts::PI * f * (Expr::time() - self.start) + phase).sin();
@@ -141,12 +187,23 @@ impl Component for Sine {
 }
 
 /// A piecewise-linear table of time (repeated times make jumps), held outside its range.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct TimeTable {
     /// Breakpoint times (s), non-decreasing.
     pub times: Vec<f64>,
     /// Values at the breakpoints.
     pub values: Vec<f64>,
+}
+
+impl Default for TimeTable {
+    /// A unit ramp: 0 at `t = 0`, 1 from `t = 1 s` on.
+    fn default() -> Self {
+        TimeTable {
+            times: vec![0.0, 1.0],
+            values: vec![0.0, 1.0],
+        }
+    }
 }
 
 impl Component for TimeTable {
@@ -161,12 +218,23 @@ impl Component for TimeTable {
 }
 
 /// A boolean that switches at given times, starting from `initial`.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct BooleanSchedule {
     /// The value at the start.
     pub initial: bool,
     /// The switching times (s), ascending.
     pub times: Vec<f64>,
+}
+
+impl Default for BooleanSchedule {
+    /// False, never switching.
+    fn default() -> Self {
+        BooleanSchedule {
+            initial: false,
+            times: Vec::new(),
+        }
+    }
 }
 
 impl BooleanSchedule {
@@ -204,10 +272,18 @@ impl Component for BooleanSchedule {
 }
 
 /// `y = k·u`.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct Gain {
     /// The gain.
     pub k: f64,
+}
+
+impl Default for Gain {
+    /// `k = 1`.
+    fn default() -> Self {
+        Gain { k: 1.0 }
+    }
 }
 
 impl Component for Gain {
@@ -215,7 +291,7 @@ impl Component for Gain {
         "Gain"
     }
     fn build(&self, s: &mut Scope) -> Result<(), ModelError> {
-        let k = s.param("k", self.k, "1", Check::Finite)?;
+        let k = s.param("k", self.k, SIGNAL, Check::Finite)?;
         let u = s.input("u", Domain::Real)?;
         let y = s.output("y", Domain::Real)?;
         s.eq(y, k * u)
@@ -223,7 +299,8 @@ impl Component for Gain {
 }
 
 /// `y = k1·u1 + k2·u2`.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct Add {
     /// Gain of `u1`.
     pub k1: f64,
@@ -231,13 +308,20 @@ pub struct Add {
     pub k2: f64,
 }
 
+impl Default for Add {
+    /// `k1 = k2 = 1`.
+    fn default() -> Self {
+        Add { k1: 1.0, k2: 1.0 }
+    }
+}
+
 impl Component for Add {
     fn type_name(&self) -> &'static str {
         "Add"
     }
     fn build(&self, s: &mut Scope) -> Result<(), ModelError> {
-        let k1 = s.param("k1", self.k1, "1", Check::Finite)?;
-        let k2 = s.param("k2", self.k2, "1", Check::Finite)?;
+        let k1 = s.param("k1", self.k1, SIGNAL, Check::Finite)?;
+        let k2 = s.param("k2", self.k2, SIGNAL, Check::Finite)?;
         let u1 = s.input("u1", Domain::Real)?;
         let u2 = s.input("u2", Domain::Real)?;
         let y = s.output("y", Domain::Real)?;
@@ -246,12 +330,23 @@ impl Component for Add {
 }
 
 /// `y = u` limited to `[min, max]`.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct Limiter {
     /// The lower limit.
     pub min: f64,
     /// The upper limit.
     pub max: f64,
+}
+
+impl Default for Limiter {
+    /// `[−1, 1]` (the Modelica library's default).
+    fn default() -> Self {
+        Limiter {
+            min: -1.0,
+            max: 1.0,
+        }
+    }
 }
 
 impl Component for Limiter {
@@ -262,8 +357,8 @@ impl Component for Limiter {
         if self.min > self.max {
             return Err(invalid(s, "min", self.min, "it must not exceed max"));
         }
-        let lo = s.param("min", self.min, "1", Check::Finite)?;
-        let hi = s.param("max", self.max, "1", Check::Finite)?;
+        let lo = s.param("min", self.min, SIGNAL, Check::Finite)?;
+        let hi = s.param("max", self.max, SIGNAL, Check::Finite)?;
         let u = s.input("u", Domain::Real)?;
         let y = s.output("y", Domain::Real)?;
         s.eq(y, u.clamp(lo, hi))

@@ -9,10 +9,12 @@
 
 use clutchwork_core::model::Check;
 use clutchwork_core::{der, Component, Domain, ModelError, Scope};
+use serde::{Deserialize, Serialize};
 
 /// A rigid sliding body: `m·der(v) = flange_a.f + flange_b.f`, `der(s) = v`, `a = der(v)`.
 /// Stores `½·m·v²`. `m` must be positive, `v0` and `s0` finite.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct Mass {
     /// Mass (kg).
     pub m: f64,
@@ -20,6 +22,13 @@ pub struct Mass {
     pub v0: f64,
     /// Initial position (m).
     pub s0: f64,
+}
+
+impl Default for Mass {
+    /// `m = 1 kg` (the Modelica library's default), at rest at the origin.
+    fn default() -> Self {
+        Mass::new(1.0)
+    }
 }
 
 impl Mass {
@@ -60,7 +69,7 @@ impl Component for Mass {
 }
 
 /// A translational flange held still: `v = 0` (a kinematic constraint).
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug, Default, Serialize, Deserialize)]
 pub struct FixedTranslational;
 
 impl Component for FixedTranslational {
@@ -75,7 +84,7 @@ impl Component for FixedTranslational {
 
 /// Pushes its flange along +x with the input force `f` (reacting on a fixed support):
 /// `flange.f = −f`.
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug, Default, Serialize, Deserialize)]
 pub struct ForceSource;
 
 impl Component for ForceSource {
@@ -94,10 +103,18 @@ impl Component for ForceSource {
 /// `flange_b.v = radius·flange_a.w` (a kinematic constraint), `0 = radius·flange_b.f +
 /// flange_a.tau` (power balance `tau·w + f·v = 0`). A driving torque τ on the axle pushes
 /// the body with `τ/radius`. `radius` must be positive.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct IdealWheel {
     /// Rolling radius (m).
     pub radius: f64,
+}
+
+impl Default for IdealWheel {
+    /// `radius = 0.3 m` (a passenger-car tyre).
+    fn default() -> Self {
+        IdealWheel { radius: 0.3 }
+    }
 }
 
 impl Component for IdealWheel {
@@ -116,7 +133,8 @@ impl Component for IdealWheel {
 /// The downhill pull of gravity on a vehicle on a grade of angle θ: a force `m·g·sin θ`
 /// against +x, `flange.f = m·g·sin θ` (θ > 0 uphill in the direction of motion). `mass` and
 /// `g` must be positive, `grade` within [−π/2, π/2].
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct GradeForce {
     /// Vehicle mass (kg).
     pub mass: f64,
@@ -124,6 +142,13 @@ pub struct GradeForce {
     pub grade: f64,
     /// Gravitational acceleration (m/s²).
     pub g: f64,
+}
+
+impl Default for GradeForce {
+    /// 1000 kg on level ground under standard gravity.
+    fn default() -> Self {
+        GradeForce::percent(1000.0, 0.0)
+    }
 }
 
 impl GradeForce {
@@ -156,7 +181,8 @@ impl Component for GradeForce {
 
 /// Aerodynamic drag against the motion: a force `½·ρ·c_d·A·v·|v|` opposing the velocity,
 /// `flange.f = ½·ρ·c_d·A·v·|v|` (still air). `rho`, `cd`, `area` must be positive.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct AerodynamicDrag {
     /// Air density ρ (kg/m³).
     pub rho: f64,
@@ -164,6 +190,17 @@ pub struct AerodynamicDrag {
     pub cd: f64,
     /// Frontal area A (m²).
     pub area: f64,
+}
+
+impl Default for AerodynamicDrag {
+    /// Air at 20 °C (`rho = 1.2 kg/m³`), `cd = 0.3`, `area = 2 m²`.
+    fn default() -> Self {
+        AerodynamicDrag {
+            rho: 1.2,
+            cd: 0.3,
+            area: 2.0,
+        }
+    }
 }
 
 impl Component for AerodynamicDrag {

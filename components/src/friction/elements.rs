@@ -2,6 +2,7 @@
 //! brake, bearing friction and one-way clutch.
 
 use clutchwork_core::{der, Check, Component, Domain, Expr, ModelError, Scope};
+use serde::{Deserialize, Serialize};
 
 use super::law::FrictionLaw;
 use super::machine::{Directions, Engage, Sliding, StickSlip, FRICTION_MODES};
@@ -80,7 +81,8 @@ fn normal_force(s: &mut Scope, fn_max: f64, cgeo: f64) -> Result<(Expr, Expr), M
 /// and table laws; must be 1 for laws with their own static coefficient), and the law's
 /// coefficients (see [`FrictionLaw`]). Bad values are an
 /// [`InvalidParameter`](ModelError::InvalidParameter) error naming the clutch and parameter.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct Clutch {
     /// The normal force at `f_normalized = 1` (N).
     pub fn_max: f64,
@@ -90,6 +92,13 @@ pub struct Clutch {
     pub peak: f64,
     /// The friction law.
     pub law: FrictionLaw,
+}
+
+impl Default for Clutch {
+    /// The Modelica library's defaults: `fn_max = 1 N`, `cgeo = 1`, Coulomb `mu = 0.5`.
+    fn default() -> Self {
+        Clutch::new(1.0, FrictionLaw::default())
+    }
 }
 
 impl Clutch {
@@ -155,7 +164,8 @@ fn pressed_friction(
 ///
 /// Modes (variable `mode`), guards and parameters (`fn_max > 0`, `cgeo > 0`, `peak ≥ 1`,
 /// the law's) as for [`Clutch`].
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct Brake {
     /// The normal force at `f_normalized = 1` (N).
     pub fn_max: f64,
@@ -165,6 +175,13 @@ pub struct Brake {
     pub peak: f64,
     /// The friction law.
     pub law: FrictionLaw,
+}
+
+impl Default for Brake {
+    /// The Modelica library's defaults: `fn_max = 1 N`, `cgeo = 1`, Coulomb `mu = 0.5`.
+    fn default() -> Self {
+        Brake::new(1.0, FrictionLaw::default())
+    }
 }
 
 impl Brake {
@@ -201,12 +218,23 @@ impl Component for Brake {
 /// Modes (variable `mode`): `free` (only until the event iteration at the start, which puts
 /// it stuck or sliding by the sign of `w_rel`), `stuck`, `forward`, `backward`; guards as for
 /// [`Clutch`] with the static limit `μ_s` (N·m). Parameters: `peak ≥ 1` and the law's.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct BearingFriction {
     /// The static torque over the torque at rest, for the Coulomb and table laws.
     pub peak: f64,
     /// The friction torque law (N·m).
     pub law: FrictionLaw,
+}
+
+impl Default for BearingFriction {
+    /// The Modelica library's default: a Coulomb torque of 1 N·m.
+    fn default() -> Self {
+        BearingFriction {
+            peak: 1.0,
+            law: FrictionLaw::Coulomb { mu: 1.0 },
+        }
+    }
 }
 
 impl Component for BearingFriction {
@@ -252,7 +280,8 @@ impl Component for BearingFriction {
 /// Simplification against the library: it keeps a tiny static limit
 /// `1e-4·μ(0)·cgeo·fn_max` while released; here the limit is 0, which holds the element
 /// exactly while the holding torque is `≤ 0`. Parameters as for [`Clutch`].
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct OneWayClutch {
     /// The normal force at `f_normalized = 1` (N).
     pub fn_max: f64,
@@ -262,6 +291,18 @@ pub struct OneWayClutch {
     pub peak: f64,
     /// The friction law.
     pub law: FrictionLaw,
+}
+
+impl Default for OneWayClutch {
+    /// The Modelica library's defaults: `fn_max = 1 N`, `cgeo = 1`, Coulomb `mu = 0.5`.
+    fn default() -> Self {
+        OneWayClutch {
+            fn_max: 1.0,
+            cgeo: 1.0,
+            peak: 1.0,
+            law: FrictionLaw::default(),
+        }
+    }
 }
 
 impl Component for OneWayClutch {

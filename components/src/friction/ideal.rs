@@ -1,6 +1,7 @@
 //! The ideal clutch: open or locked, with an optional torque capacity.
 
 use clutchwork_core::{Check, Component, Domain, ModelError, Scope};
+use serde::{Deserialize, Serialize};
 
 use super::elements::relative_flanges;
 use super::machine::{Directions, Engage, Sliding, StickSlip};
@@ -28,7 +29,8 @@ use super::machine::{Directions, Engage, Sliding, StickSlip};
 ///
 /// Parameters: `capacity > 0` (N·m) if given, else an
 /// [`InvalidParameter`](ModelError::InvalidParameter) error naming the clutch.
-#[derive(Clone, Debug, Default, PartialEq)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct IdealClutch {
     /// The largest torque a locked clutch holds (N·m); `None`: unlimited.
     pub capacity: Option<f64>,

@@ -2,6 +2,7 @@
 //! static coefficient that limits sticking.
 
 use clutchwork_core::{Check, Expr, ModelError, Scope};
+use serde::{Deserialize, Serialize};
 
 use crate::signals::invalid;
 
@@ -17,7 +18,8 @@ use crate::signals::invalid;
 /// Stribeck curve's `static_` as `static`), so they
 /// can be changed with [`Model::set_param`](clutchwork_core::Model::set_param); the relations
 /// between them (`mu_static ≥ mu_kinetic`, …) are checked when the element is built.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
 pub enum FrictionLaw {
     /// Coulomb friction: `μ(w) = mu` at every speed; `μ_s = peak·mu`.
     Coulomb {
@@ -38,14 +40,17 @@ pub enum FrictionLaw {
     /// it falls with speed).
     Stribeck {
         /// The coefficient at rest (≥ `kinetic`).
+        #[serde(rename = "static")]
         static_: f64,
         /// The coefficient the curve falls to (> 0).
         kinetic: f64,
         /// The Stribeck speed (rad/s or m/s, > 0).
         w_s: f64,
-        /// The exponent (≥ 1; below 1 the curve's slope at rest is infinite).
+        /// The exponent (≥ 1; below 1 the curve's slope at rest is infinite); 1 if not given.
+        #[serde(default = "one")]
         delta: f64,
-        /// The viscous coefficient per unit speed (≥ 0).
+        /// The viscous coefficient per unit speed (≥ 0); 0 if not given.
+        #[serde(default)]
         viscous: f64,
     },
     /// A table of `|w|` (like the Modelica library's `mu_pos`): linear between breakpoints,
@@ -57,6 +62,18 @@ pub enum FrictionLaw {
         /// The coefficient at each speed (> 0).
         values: Vec<f64>,
     },
+}
+
+impl Default for FrictionLaw {
+    /// Coulomb friction with `mu = 0.5` (the Modelica library's default table).
+    fn default() -> Self {
+        FrictionLaw::Coulomb { mu: 0.5 }
+    }
+}
+
+/// The default Stribeck exponent.
+fn one() -> f64 {
+    1.0
 }
 
 /// A law's coefficients as expressions.

@@ -1,6 +1,7 @@
 //! Rolling resistance with static and dynamic coefficients.
 
 use clutchwork_core::{Check, Component, Domain, ModelError, Scope};
+use serde::{Deserialize, Serialize};
 
 use super::machine::{Directions, Engage, Sliding, StickSlip, FRICTION_MODES};
 use crate::signals::invalid;
@@ -20,7 +21,8 @@ use crate::signals::invalid;
 /// Parameters: `mass > 0` (kg), `g > 0` (m/s², default 9.81), `f_dynamic > 0`,
 /// `f_static ≥ f_dynamic`, `|grade| < π/2` (rad, default 0); else an
 /// [`InvalidParameter`](ModelError::InvalidParameter) error naming the component.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct RollingResistance {
     /// The vehicle's mass (kg).
     pub mass: f64,
@@ -32,6 +34,13 @@ pub struct RollingResistance {
     pub f_dynamic: f64,
     /// The road's inclination (rad).
     pub grade: f64,
+}
+
+impl Default for RollingResistance {
+    /// The paper's vehicle (Table 1): 1000 kg, `f_static = 0.03`, `f_dynamic = 0.01`.
+    fn default() -> Self {
+        RollingResistance::new(1000.0, 0.03, 0.01)
+    }
 }
 
 impl RollingResistance {
