@@ -1,5 +1,7 @@
 #![doc = include_str!("../README.md")]
 
+pub mod file;
+
 pub use clutchwork_components as components;
 pub use clutchwork_core as core;
 pub use clutchwork_models as models;

@@ -1,0 +1,300 @@
+//! Building a [`Document`] into a model and a [`HybridSystem`], with every error of the core
+//! traced back to the place in the file that caused it.
+//!
+//! An included file becomes a subsystem component ([`Subsystem`]) built from its document,
+//! so its parts have hierarchical names (`front.motor.la.i`).
+
+use std::cell::RefCell;
+use std::collections::HashMap;
+use std::rc::Rc;
+
+use clutchwork_core::expr::Node as ExprNode;
+use clutchwork_core::{Component, HybridSystem, Model, ModelError, Scope};
+use clutchwork_solvers::{Method, OutputGrid, SimOptions};
+
+use super::de::{from_node, Reading};
+use super::error::Diagnostic;
+use super::node::Span;
+use super::read::{check_unit, Document, ItemKind, Loaded, Named, Solver};
+
+/// A model built from a file: the system, the run options of its `[simulation]` table, and
+/// the places of its parts.
+pub struct Built {
+    /// The system.
+    pub system: HybridSystem,
+    /// The options of the file's `[simulation]` table (defaults if it has none).
+    pub options: SimOptions,
+    /// Where each instance (by hierarchical path) is defined.
+    pub places: Places,
+}
+
+/// Where each instance is defined: its name's place and its keys' places.
+#[derive(Default)]
+pub struct Places {
+    items: HashMap<String, (Span, Vec<Named>)>,
+}
+
+impl Places {
+    /// The place of the innermost instance that `path` (an instance, connector or
+    /// variable path) lies in.
+    pub fn of(&self, path: &str) -> Option<&Span> {
+        self.owner(path).map(|(s, _)| s)
+    }
+
+    fn owner(&self, path: &str) -> Option<&(Span, Vec<Named>)> {
+        let mut p = path;
+        loop {
+            if let Some(place) = self.items.get(p) {
+                return Some(place);
+            }
+            p = &p[..p.rfind('.')?];
+        }
+    }
+
+    /// The place of key `key` of instance `component`, else of the instance.
+    fn key(&self, component: &str, key: &str) -> Option<&Span> {
+        let (span, keys) = self.owner(component)?;
+        Some(
+            keys.iter()
+                .find(|k| k.name == key || k.name.ends_with(&format!(".{key}")))
+                .map_or(span, |k| &k.span),
+        )
+    }
+
+    /// The place an error of the core points at, if it names a part of the model.
+    pub fn locate(&self, e: &ModelError) -> Option<&Span> {
+        match e {
+            ModelError::InvalidParameter {
+                component,
+                parameter,
+                ..
+            } => self.key(component, parameter),
+            ModelError::DuplicateName { path } => self.of(path),
+            ModelError::UnconnectedInput { connector } => self.of(connector),
+            ModelError::OutputsConnected { a, .. } => self.of(a),
+            ModelError::UnderDetermined { components, .. }
+            | ModelError::OverDetermined { components, .. } => {
+                components.iter().find_map(|c| self.of(c))
+            }
+            ModelError::InvalidEquation { component, .. }
+            | ModelError::InvalidMode { component, .. } => self.of(component),
+            ModelError::InvalidTable { table, .. } => self.of(table),
+            ModelError::NonlinearLoop { unknowns, .. }
+            | ModelError::SingularImpulse { unknowns, .. } => {
+                unknowns.iter().find_map(|u| self.of(u))
+            }
+            _ => None,
+        }
+    }
+}
+
+/// What the build records while the core builds: the item being built (so that an error
+/// of `add` or `connect` points at it) and the place of every instance.
+#[derive(Default)]
+struct Trace {
+    site: RefCell<Option<Span>>,
+    places: RefCell<Places>,
+}
+
+impl Trace {
+    fn at(&self, span: &Span) {
+        *self.site.borrow_mut() = Some(span.clone());
+    }
+}
+
+/// An included model file as a component: its parts, connections and exposed connectors.
+pub struct Subsystem {
+    document: Rc<Document>,
+    prefix: String,
+    trace: Rc<Trace>,
+}
+
+impl Component for Subsystem {
+    fn type_name(&self) -> &'static str {
+        "ModelFile"
+    }
+    fn build(&self, s: &mut Scope) -> Result<(), ModelError> {
+        add_document(s, &self.document, &self.prefix, &self.trace)
+    }
+}
+
+fn add_document(
+    s: &mut Scope,
+    doc: &Document,
+    prefix: &str,
+    trace: &Rc<Trace>,
+) -> Result<(), ModelError> {
+    for item in &doc.items {
+        let path = format!("{prefix}{}", item.name.name);
+        trace
+            .places
+            .borrow_mut()
+            .items
+            .insert(path.clone(), (item.name.span.clone(), item.keys.clone()));
+        trace.at(&item.name.span);
+        match &item.kind {
+            ItemKind::Component { value, .. } => {
+                value.add_to(s, &item.name.name)?;
+            }
+            ItemKind::Include(inner) => {
+                s.add(
+                    &item.name.name,
+                    Subsystem {
+                        document: inner.clone(),
+                        prefix: format!("{path}."),
+                        trace: trace.clone(),
+                    },
+                )?;
+            }
+        }
+    }
+    for c in &doc.connections {
+        trace.at(&c.b.span);
+        s.connect(&c.a.name, &c.b.name)?;
+    }
+    for (name, inner) in &doc.exposes {
+        trace.at(&inner.span);
+        s.expose(&name.name, &inner.name)?;
+    }
+    Ok(())
+}
+
+/// Builds a loaded file into a system ready to simulate.
+pub fn build(loaded: &Loaded) -> Result<Built, Diagnostic> {
+    let doc = &loaded.document;
+    let trace = Rc::new(Trace::default());
+    let mut model = Model::new(doc.name.clone());
+    let built = add_document(&mut model.root(), doc, "", &trace);
+    let places = std::mem::take(&mut *trace.places.borrow_mut());
+    if let Err(e) = built {
+        let site = trace.site.borrow().clone();
+        let span = places.locate(&e).cloned().or(site);
+        return Err(Diagnostic::at_or_file(
+            span.as_ref(),
+            &doc.path,
+            e.to_string(),
+        ));
+    }
+    apply_initial(&mut model, doc, "")?;
+    for o in &loaded.parameter_overrides {
+        let path = o.path.join(".");
+        let readings = RefCell::new(Vec::new());
+        let value: f64 =
+            from_node(&o.value, &readings).map_err(|e| Diagnostic::at(&o.span, e.message))?;
+        set_param(
+            &mut model,
+            &path,
+            value,
+            readings.into_inner().pop(),
+            &o.span,
+        )?;
+    }
+    let options = options(&model, doc)?;
+    let system = HybridSystem::new(model)
+        .map_err(|e| Diagnostic::at_or_file(places.locate(&e), &doc.path, e.to_string()))?;
+    Ok(Built {
+        system,
+        options,
+        places,
+    })
+}
+
+/// Sets a parameter of the built model, checking the unit it was written in.
+fn set_param(
+    model: &mut Model,
+    path: &str,
+    value: f64,
+    reading: Option<Reading>,
+    span: &Span,
+) -> Result<(), Diagnostic> {
+    let id = model
+        .param_id(path)
+        .map_err(|e| Diagnostic::at(span, e.to_string()))?;
+    if let Some(r) = reading {
+        let unit = model.params()[id.index()].unit;
+        check_unit(&r, Some(unit), &format!("parameter '{path}'"))?;
+    }
+    model
+        .set_param(path, value)
+        .map_err(|e| Diagnostic::at(span, e.to_string()))
+}
+
+/// Applies `[initial]` values: each names a variable whose start value is a parameter.
+fn apply_initial(model: &mut Model, doc: &Document, prefix: &str) -> Result<(), Diagnostic> {
+    for init in &doc.initial {
+        let path = format!("{prefix}{}", init.var.name);
+        let var = model
+            .var_id(&path)
+            .map_err(|e| Diagnostic::at(&init.var.span, e.to_string()))?;
+        let start = model.vars()[var.index()].start.clone();
+        let param = match start.as_ref().map(|s| s.node()) {
+            Some(ExprNode::Param(p)) => model.params()[p.index()].path.clone(),
+            _ => {
+                return Err(Diagnostic::at(
+                    &init.var.span,
+                    format!(
+                        "the start value of '{path}' is not a parameter of its component, so it cannot be set"
+                    ),
+                ))
+            }
+        };
+        set_param(
+            model,
+            &param,
+            init.value,
+            init.reading.clone(),
+            &init.var.span,
+        )?;
+    }
+    for item in &doc.items {
+        if let ItemKind::Include(inner) = &item.kind {
+            apply_initial(model, inner, &format!("{prefix}{}.", item.name.name))?;
+        }
+    }
+    Ok(())
+}
+
+/// The run options of a file's `[simulation]` table.
+fn options(model: &Model, doc: &Document) -> Result<SimOptions, Diagnostic> {
+    let Some((sim, node)) = &doc.simulation else {
+        return Ok(SimOptions::default());
+    };
+    for (k, name) in sim.record.iter().enumerate() {
+        if let Err(e) = model.var_id(name) {
+            let span = node
+                .get("record")
+                .and_then(|r| match &r.value {
+                    super::node::Value::Array(items) => items.get(k),
+                    _ => None,
+                })
+                .map_or(&node.span, |n| &n.span);
+            return Err(Diagnostic::at(span, e.to_string()));
+        }
+    }
+    let output = match (&sim.times, sim.interval, sim.events_only) {
+        (Some(t), None, false) => OutputGrid::Times(t.clone()),
+        (None, i, false) => OutputGrid::Interval(i.unwrap_or(0.01)),
+        (None, None, true) => OutputGrid::EventsOnly,
+        _ => {
+            return Err(Diagnostic::at(
+                &node.span,
+                "give at most one of 'interval', 'times' and 'events_only'",
+            ))
+        }
+    };
+    Ok(SimOptions {
+        start: sim.start,
+        stop: sim.stop,
+        rtol: sim.rtol,
+        atol: sim.atol,
+        max_step: sim.max_step,
+        output,
+        method: match sim.solver {
+            Solver::Bdf => Method::Bdf,
+            Solver::Esdirk34 => Method::Esdirk34,
+            Solver::TrBdf2 => Method::TrBdf2,
+        },
+        record: sim.record.clone(),
+        ..SimOptions::default()
+    })
+}

@@ -1,0 +1,87 @@
+//! The error of reading or building a model file: a message and the place at fault.
+
+use std::fmt;
+use std::path::Path;
+
+use super::node::{Origin, Span};
+
+/// What is wrong with a model file, and where (`file:line:column`).
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+pub struct Diagnostic {
+    /// The file or command-line argument at fault, if known.
+    pub origin: Option<Origin>,
+    /// The 1-based line and column, if known.
+    pub position: Option<(usize, usize)>,
+    /// What is wrong.
+    pub message: String,
+    /// The source line with a caret under the place, if known.
+    pub excerpt: Option<String>,
+}
+
+impl Diagnostic {
+    /// An error at a place in a source.
+    pub fn at(span: &Span, message: impl Into<String>) -> Diagnostic {
+        let (position, excerpt) = match span.source.origin {
+            Origin::File(_) => (Some(span.line_column()), Some(span.excerpt())),
+            Origin::Argument(_) => (None, None),
+        };
+        Diagnostic {
+            origin: Some(span.source.origin.clone()),
+            position,
+            message: message.into(),
+            excerpt,
+        }
+    }
+
+    /// An error about a whole file.
+    pub fn file(path: &Path, message: impl Into<String>) -> Diagnostic {
+        Diagnostic {
+            origin: Some(Origin::File(path.to_path_buf())),
+            position: None,
+            message: message.into(),
+            excerpt: None,
+        }
+    }
+
+    /// An error at `span` if known, else about `path`.
+    pub fn at_or_file(span: Option<&Span>, path: &Path, message: impl Into<String>) -> Diagnostic {
+        match span {
+            Some(s) => Diagnostic::at(s, message),
+            None => Diagnostic::file(path, message),
+        }
+    }
+
+    /// An error not tied to a file (a command-line usage error).
+    pub fn plain(message: impl Into<String>) -> Diagnostic {
+        Diagnostic {
+            origin: None,
+            position: None,
+            message: message.into(),
+            excerpt: None,
+        }
+    }
+
+    /// The message with its place and the source excerpt, as the command line prints it.
+    pub fn report(&self) -> String {
+        match &self.excerpt {
+            Some(x) => {
+                let indented: Vec<String> = x.lines().map(|l| format!("    {l}")).collect();
+                format!("{self}\n{}", indented.join("\n"))
+            }
+            None => self.to_string(),
+        }
+    }
+}
+
+impl fmt::Display for Diagnostic {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match (&self.origin, self.position) {
+            (Some(Origin::File(p)), Some((l, c))) => {
+                write!(f, "{}:{l}:{c}: {}", p.display(), self.message)
+            }
+            (Some(Origin::File(p)), None) => write!(f, "{}: {}", p.display(), self.message),
+            (Some(Origin::Argument(a)), _) => write!(f, "{a}: {}", self.message),
+            (None, _) => f.write_str(&self.message),
+        }
+    }
+}

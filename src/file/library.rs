@@ -1,0 +1,182 @@
+//! The component types a model file can name: every type of the library, registered once.
+//!
+//! What a file may write for a type comes from the type itself: its keys are the fields its
+//! derived `Deserialize` reads, their defaults are its `Default` value, and their units are
+//! those of the parameters its `build` declares under the same names. Only keys that set no
+//! parameter of their own name (a machine's ratings, a schedule's times) state a unit here;
+//! the tests check that these and the built parameters agree.
+
+use std::cell::RefCell;
+use std::sync::OnceLock;
+
+use clutchwork_components::{
+    controllers, electrical, friction, rotational, signals, translational,
+};
+use clutchwork_core::model::InstanceId;
+use clutchwork_core::{Component, Model, ModelError, Scope};
+use serde::de::DeserializeOwned;
+use serde::Serialize;
+
+use super::de::{field_names, from_node, DeError, Reading};
+use super::node::Node;
+
+/// A component read from a file, ready to be added to a model.
+pub trait LibraryComponent {
+    /// Adds (a copy of) it to `scope` under `name`.
+    fn add_to(&self, scope: &mut Scope, name: &str) -> Result<InstanceId, ModelError>;
+    /// Its settings as JSON (for `list` and run summaries).
+    fn settings(&self) -> serde_json::Value;
+}
+
+impl<T: Component + Clone + Serialize> LibraryComponent for T {
+    fn add_to(&self, scope: &mut Scope, name: &str) -> Result<InstanceId, ModelError> {
+        scope.add(name, self.clone())
+    }
+    fn settings(&self) -> serde_json::Value {
+        serde_json::to_value(self).unwrap_or(serde_json::Value::Null)
+    }
+}
+
+/// A reader of one component type from its table in a file.
+type ReadFn = fn(&Node, &RefCell<Vec<Reading>>) -> Result<Box<dyn LibraryComponent>, DeError>;
+
+/// A library component type as model files see it.
+pub struct ComponentType {
+    /// Its name ([`Component::type_name`]), the file's `type = "…"`.
+    pub name: &'static str,
+    /// The library module that defines it.
+    pub module: &'static str,
+    /// The keys its table may have (its fields, as deserialized).
+    pub keys: &'static [&'static str],
+    /// The units of keys that set no parameter of the same name.
+    pub key_units: &'static [(&'static str, &'static str)],
+    read: ReadFn,
+    default: fn() -> Box<dyn LibraryComponent>,
+}
+
+impl ComponentType {
+    /// Reads a component of this type from its table (without the `type` key).
+    pub fn read(
+        &self,
+        table: &Node,
+        readings: &RefCell<Vec<Reading>>,
+    ) -> Result<Box<dyn LibraryComponent>, DeError> {
+        (self.read)(table, readings)
+    }
+
+    /// An instance with every key at its default.
+    pub fn default_instance(&self) -> Box<dyn LibraryComponent> {
+        (self.default)()
+    }
+
+    /// The unit of `key` for an instance added to `scratch` as `name`: that of the built
+    /// parameter of the same name, else the one registered here.
+    pub fn unit_of(&self, scratch: &Model, name: &str, key: &str) -> Option<&'static str> {
+        let path = format!("{name}.{key}");
+        scratch
+            .params()
+            .iter()
+            .find(|p| p.path == path)
+            .map(|p| p.unit)
+            .or_else(|| {
+                self.key_units
+                    .iter()
+                    .find(|(k, _)| *k == key)
+                    .map(|(_, u)| *u)
+            })
+    }
+}
+
+fn read<T>(
+    table: &Node,
+    readings: &RefCell<Vec<Reading>>,
+) -> Result<Box<dyn LibraryComponent>, DeError>
+where
+    T: Component + Clone + Serialize + DeserializeOwned + 'static,
+{
+    Ok(Box::new(from_node::<T>(table, readings)?))
+}
+
+fn default_of<T: Component + Clone + Serialize + Default + 'static>() -> Box<dyn LibraryComponent> {
+    Box::new(T::default())
+}
+
+/// Registers each type once: `module::Type { "key": "unit", … }` (units only for keys that
+/// set no parameter of their own name).
+macro_rules! library {
+    ($($module:ident :: $ty:ident $({ $($key:literal : $unit:literal),* $(,)? })?),* $(,)?) => {
+        vec![$(ComponentType {
+            name: <$module::$ty as Default>::default().type_name(),
+            module: stringify!($module),
+            keys: field_names::<$module::$ty>(),
+            key_units: &[$($(($key, $unit)),*)?],
+            read: read::<$module::$ty>,
+            default: default_of::<$module::$ty>,
+        }),*]
+    };
+}
+
+/// Every component type, in library order.
+pub fn library() -> &'static [ComponentType] {
+    static LIBRARY: OnceLock<Vec<ComponentType>> = OnceLock::new();
+    LIBRARY.get_or_init(|| {
+        library![
+            electrical::Ground,
+            electrical::Resistor,
+            electrical::Inductor,
+            electrical::Capacitor,
+            electrical::VoltageSource,
+            electrical::CurrentSource,
+            electrical::IdealSwitch,
+            electrical::Emf,
+            electrical::AirGapDc,
+            electrical::DcPmMachine {
+                "r_a": "Ohm", "l_a": "H", "k": "V.s/rad", "j_r": "kg.m2", "w0": "rad/s",
+            },
+            electrical::DcSeMachine {
+                "r_a": "Ohm", "l_a": "H", "r_f": "Ohm", "l_f": "H", "k_f": "H",
+                "j_r": "kg.m2", "w0": "rad/s", "i_f0": "A",
+            },
+            rotational::Inertia,
+            rotational::Fixed,
+            rotational::TorqueSource,
+            rotational::SpeedSource,
+            rotational::SpeedSensor,
+            rotational::AngleSensor,
+            rotational::TorqueSensor,
+            rotational::PowerSensor,
+            rotational::Spring,
+            rotational::Damper,
+            rotational::SpringDamper,
+            rotational::IdealGear,
+            friction::IdealClutch { "capacity": "N.m" },
+            friction::Clutch { "speeds": "rad/s", "values": "1" },
+            friction::Brake { "speeds": "rad/s", "values": "1" },
+            friction::BearingFriction { "speeds": "rad/s", "values": "N.m" },
+            friction::OneWayClutch { "speeds": "rad/s", "values": "1" },
+            friction::RollingResistance,
+            translational::Mass,
+            translational::FixedTranslational,
+            translational::ForceSource,
+            translational::IdealWheel,
+            translational::GradeForce,
+            translational::AerodynamicDrag,
+            signals::Constant,
+            signals::Step { "start": "s" },
+            signals::Ramp { "start": "s", "duration": "s" },
+            signals::Sine { "start": "s" },
+            signals::TimeTable { "times": "s", "values": "" },
+            signals::BooleanSchedule { "times": "s" },
+            signals::Gain,
+            signals::Add,
+            signals::Limiter,
+            controllers::PI,
+            controllers::IdleSpeedController,
+        ]
+    })
+}
+
+/// The type called `name`.
+pub fn find(name: &str) -> Option<&'static ComponentType> {
+    library().iter().find(|t| t.name == name)
+}

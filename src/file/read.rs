@@ -1,0 +1,752 @@
+//! Reading a model file (and the files it includes) into a [`Document`]: every component
+//! deserialized and its units checked, every connection and include resolved to names and
+//! places. Building the model from it is [`super::build`]'s job.
+
+use std::cell::RefCell;
+use std::path::{Path, PathBuf};
+use std::rc::Rc;
+use std::sync::Arc;
+
+use clutchwork_core::error::nearest;
+use clutchwork_core::Model;
+use serde::{Deserialize, Serialize};
+
+use super::de::{from_node, DeError, Reading};
+use super::error::Diagnostic;
+use super::library::{find, library, ComponentType, LibraryComponent};
+use super::node::{parse, Format, Key, Node, Origin, Source, Span, Value};
+use super::units::parse_unit;
+
+/// The keys a model file may have at its top level.
+pub const TOP_KEYS: [&str; 7] = [
+    "name",
+    "components",
+    "connections",
+    "include",
+    "expose",
+    "initial",
+    "simulation",
+];
+
+/// The integration methods, as a file names them.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Solver {
+    /// Variable-order BDF (the default).
+    #[default]
+    Bdf,
+    /// ESDIRK3(4).
+    Esdirk34,
+    /// TR-BDF2.
+    TrBdf2,
+}
+
+/// The `[simulation]` table: when, how accurately, and what to record.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Simulation {
+    /// Start time (s); 0 if not given.
+    pub start: f64,
+    /// Stop time (s); 1 if not given.
+    pub stop: f64,
+    /// Relative tolerance; 1e-6 if not given.
+    pub rtol: f64,
+    /// Absolute tolerance; 1e-8 if not given.
+    pub atol: f64,
+    /// The integration method.
+    pub solver: Solver,
+    /// The output interval (s); 0.01 (100 Hz) unless `times` or `events_only` is given.
+    pub interval: Option<f64>,
+    /// Output at these times (s) instead.
+    pub times: Option<Vec<f64>>,
+    /// Output only at the start, the events and the end.
+    pub events_only: bool,
+    /// The largest step (s), if limited.
+    pub max_step: Option<f64>,
+    /// The variables to record; every variable if empty.
+    pub record: Vec<String>,
+}
+
+impl Default for Simulation {
+    fn default() -> Self {
+        Simulation {
+            start: 0.0,
+            stop: 1.0,
+            rtol: 1e-6,
+            atol: 1e-8,
+            solver: Solver::Bdf,
+            interval: None,
+            times: None,
+            events_only: false,
+            max_step: None,
+            record: Vec::new(),
+        }
+    }
+}
+
+/// The units of the `[simulation]` keys (`""`: any).
+const SIMULATION_UNITS: [(&str, &str); 7] = [
+    ("start", "s"),
+    ("stop", "s"),
+    ("interval", "s"),
+    ("times", "s"),
+    ("max_step", "s"),
+    ("rtol", "1"),
+    ("atol", ""),
+];
+
+/// A change to a component's key (`motor.J = 2`), from an include's `set` table or from
+/// the command line.
+#[derive(Clone, Debug)]
+pub struct Override {
+    /// The path: a component (through include prefixes), then the key within its table.
+    pub path: Vec<String>,
+    /// The value.
+    pub value: Node,
+    /// Where the path is written.
+    pub span: Span,
+    /// From the command line: a path that names no component key may name a parameter of
+    /// the built model instead.
+    pub may_be_parameter: bool,
+}
+
+/// One side of a connection or exposure: a connector path and its place.
+#[derive(Clone, Debug)]
+pub struct Named {
+    /// The name.
+    pub name: String,
+    /// Where it is written.
+    pub span: Span,
+}
+
+/// A connection between two connectors.
+#[derive(Clone, Debug)]
+pub struct Connection {
+    /// One connector.
+    pub a: Named,
+    /// The other.
+    pub b: Named,
+}
+
+/// An initial value of a variable whose start value is a parameter.
+#[derive(Clone, Debug)]
+pub struct Initial {
+    /// The variable.
+    pub var: Named,
+    /// The value (SI).
+    pub value: f64,
+    /// Its unit, if written with one.
+    pub reading: Option<Reading>,
+}
+
+/// What an item of a file is.
+pub enum ItemKind {
+    /// A library component.
+    Component {
+        /// Its type.
+        ty: &'static ComponentType,
+        /// The component.
+        value: Box<dyn LibraryComponent>,
+    },
+    /// Another model file, as a subsystem.
+    Include(Rc<Document>),
+}
+
+/// A component or include of a file.
+pub struct Item {
+    /// Its name (the instance name in the model).
+    pub name: Named,
+    /// Its keys and their places (nested keys as `law.coulomb.mu`), for locating errors.
+    pub keys: Vec<Named>,
+    /// What it is.
+    pub kind: ItemKind,
+}
+
+/// A model file, read.
+pub struct Document {
+    /// The model's name.
+    pub name: String,
+    /// The file.
+    pub path: PathBuf,
+    /// The root table's place.
+    pub span: Span,
+    /// Components and includes, in the order written.
+    pub items: Vec<Item>,
+    /// The connections.
+    pub connections: Vec<Connection>,
+    /// Connectors offered to an including file: (outer name, inner connector).
+    pub exposes: Vec<(Named, Named)>,
+    /// Initial values.
+    pub initial: Vec<Initial>,
+    /// The `[simulation]` table and its place, if given.
+    pub simulation: Option<(Simulation, Node)>,
+}
+
+/// A file read with its includes, and the command-line overrides that name parameters of
+/// the built model rather than keys of the file.
+pub struct Loaded {
+    /// The document.
+    pub document: Document,
+    /// Overrides to apply to the built model's parameters (full paths).
+    pub parameter_overrides: Vec<Override>,
+}
+
+/// Reads `path` and everything it includes, applying `overrides`.
+pub fn load(path: &Path, overrides: Vec<Override>) -> Result<Loaded, Diagnostic> {
+    let mut reader = Reader {
+        stack: Vec::new(),
+        parameter_overrides: Vec::new(),
+    };
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| Diagnostic::file(path, format!("cannot read the model file: {e}")))?;
+    let document = reader.document(path, text, overrides, "")?;
+    Ok(Loaded {
+        document,
+        parameter_overrides: reader.parameter_overrides,
+    })
+}
+
+/// Reads a model from text (as if from `path`, which names it in messages and anchors its
+/// includes), applying `overrides`.
+pub fn load_str(path: &Path, text: String, overrides: Vec<Override>) -> Result<Loaded, Diagnostic> {
+    let mut reader = Reader {
+        stack: Vec::new(),
+        parameter_overrides: Vec::new(),
+    };
+    let document = reader.document(path, text, overrides, "")?;
+    Ok(Loaded {
+        document,
+        parameter_overrides: reader.parameter_overrides,
+    })
+}
+
+struct Reader {
+    /// The files being read, outermost first (for cyclic includes).
+    stack: Vec<PathBuf>,
+    parameter_overrides: Vec<Override>,
+}
+
+fn de_error(e: DeError, fallback: &Span) -> Diagnostic {
+    Diagnostic::at(e.span.as_ref().unwrap_or(fallback), e.message)
+}
+
+fn valid_name(name: &str) -> bool {
+    let mut chars = name.chars();
+    matches!(chars.next(), Some(c) if c.is_ascii_alphabetic() || c == '_')
+        && chars.all(|c| c.is_ascii_alphanumeric() || c == '_')
+}
+
+fn table<'n>(node: &'n Node, what: &str) -> Result<&'n [(Key, Node)], Diagnostic> {
+    node.entries().ok_or_else(|| {
+        Diagnostic::at(
+            &node.span,
+            format!("{what} must be a table, not {}", node.value.kind()),
+        )
+    })
+}
+
+fn string(node: &Node, what: &str) -> Result<Named, Diagnostic> {
+    match &node.value {
+        Value::String(s) => Ok(Named {
+            name: s.clone(),
+            span: node.span.clone(),
+        }),
+        v => Err(Diagnostic::at(
+            &node.span,
+            format!("{what} must be a string, not {}", v.kind()),
+        )),
+    }
+}
+
+/// Checks a number written with a unit against the unit `expected` (`""`: any).
+pub(crate) fn check_unit(
+    reading: &Reading,
+    expected: Option<&str>,
+    what: &str,
+) -> Result<(), Diagnostic> {
+    let (text, given) = &reading.unit;
+    let expected = match expected {
+        Some("") => return Ok(()),
+        Some(u) => u,
+        None => {
+            return Err(Diagnostic::at(
+                &reading.span,
+                format!(
+                    "'{}' of {what} takes a plain number: it has no unit to convert '{text}' to",
+                    reading.key
+                ),
+            ))
+        }
+    };
+    let want = parse_unit(expected).map_err(|e| Diagnostic::at(&reading.span, e.to_string()))?;
+    if want.dimension != given.dimension {
+        return Err(Diagnostic::at(
+            &reading.span,
+            format!(
+                "'{}' of {what} is in {expected} ({}), but '{text}' is {}",
+                reading.key,
+                want.dimension.describe(),
+                given.dimension.describe()
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// Every key of a table and its place, nested keys joined with dots.
+fn key_places(prefix: &str, entries: &[(Key, Node)], out: &mut Vec<Named>) {
+    for (k, v) in entries {
+        let name = if prefix.is_empty() {
+            k.name.clone()
+        } else {
+            format!("{prefix}.{}", k.name)
+        };
+        out.push(Named {
+            name: name.clone(),
+            span: k.span.clone(),
+        });
+        if let Some(inner) = v.entries() {
+            key_places(&name, inner, out);
+        }
+    }
+}
+
+/// Sets `path` (nested keys) in the table `node` to `value`.
+fn set_key(node: &mut Node, path: &[String], value: &Node, span: &Span) -> Result<(), Diagnostic> {
+    let Value::Table(entries) = &mut node.value else {
+        return Err(Diagnostic::at(
+            span,
+            format!(
+                "cannot set '{}' inside {}",
+                path.join("."),
+                node.value.kind()
+            ),
+        ));
+    };
+    let Some((first, rest)) = path.split_first() else {
+        return Err(Diagnostic::at(span, "an override needs a key"));
+    };
+    let at = entries.iter().position(|(k, _)| &k.name == first);
+    if rest.is_empty() {
+        let key = Key {
+            name: first.clone(),
+            span: span.clone(),
+        };
+        match at {
+            Some(i) => entries[i] = (key, value.clone()),
+            None => entries.push((key, value.clone())),
+        }
+        return Ok(());
+    }
+    let i = match at {
+        Some(i) => i,
+        None => {
+            entries.push((
+                Key {
+                    name: first.clone(),
+                    span: span.clone(),
+                },
+                Node {
+                    value: Value::Table(Vec::new()),
+                    span: span.clone(),
+                },
+            ));
+            entries.len() - 1
+        }
+    };
+    set_key(&mut entries[i].1, rest, value, span)
+}
+
+impl Reader {
+    fn document(
+        &mut self,
+        path: &Path,
+        text: String,
+        overrides: Vec<Override>,
+        prefix: &str,
+    ) -> Result<Document, Diagnostic> {
+        let source = Arc::new(Source {
+            origin: Origin::File(path.to_path_buf()),
+            text,
+        });
+        let root = parse(&source, Format::of(path)).map_err(|e| {
+            Diagnostic::at(
+                &e.span,
+                format!("{} syntax: {}", Format::of(path), e.message),
+            )
+        })?;
+        let entries = table(&root, "a model file")?;
+        let mut doc = Document {
+            name: path
+                .file_stem()
+                .and_then(|s| s.to_str())
+                .unwrap_or("model")
+                .to_string(),
+            path: path.to_path_buf(),
+            span: root.span.clone(),
+            items: Vec::new(),
+            connections: Vec::new(),
+            exposes: Vec::new(),
+            initial: Vec::new(),
+            simulation: None,
+        };
+        for (key, _) in entries {
+            if !TOP_KEYS.contains(&key.name.as_str()) {
+                let hint = nearest(&key.name, TOP_KEYS)
+                    .map(|n| format!(" (did you mean '{n}'?)"))
+                    .unwrap_or_else(|| format!("; a model file has: {}", TOP_KEYS.join(", ")));
+                return Err(Diagnostic::at(
+                    &key.span,
+                    format!("unknown key '{}'{hint}", key.name),
+                ));
+            }
+        }
+        if let Some(n) = root.get("name") {
+            doc.name = string(n, "'name'")?.name;
+        }
+        let mut overrides = overrides;
+        if let Some(inc) = root.get("include") {
+            for (key, spec) in table(inc, "'include'")? {
+                let mine: Vec<Override> = take_overrides(&mut overrides, &key.name);
+                let item = self.include(path, key, spec, mine, prefix)?;
+                doc.items.push(item);
+            }
+        }
+        if let Some(comps) = root.get("components") {
+            for (key, spec) in table(comps, "'components'")? {
+                if doc.items.iter().any(|i| i.name.name == key.name) {
+                    return Err(Diagnostic::at(
+                        &key.span,
+                        format!(
+                            "the name '{}' is used twice (by an include and a component)",
+                            key.name
+                        ),
+                    ));
+                }
+                let mine = take_overrides(&mut overrides, &key.name);
+                doc.items.push(self.component(key, spec, mine, prefix)?);
+            }
+        }
+        for o in overrides {
+            let first = &o.path[0];
+            if o.may_be_parameter {
+                self.parameter_overrides.push(Override {
+                    path: prefixed_path(prefix, &o.path),
+                    ..o
+                });
+                continue;
+            }
+            let names = doc.items.iter().map(|i| i.name.name.as_str());
+            let hint = nearest(first, names)
+                .map(|n| format!(" (did you mean '{n}'?)"))
+                .unwrap_or_default();
+            return Err(Diagnostic::at(
+                &o.span,
+                format!(
+                    "'{}' names no component or include of {}{hint}",
+                    first,
+                    path.display()
+                ),
+            ));
+        }
+        if let Some(c) = root.get("connections") {
+            doc.connections = connections(c)?;
+        }
+        if let Some(e) = root.get("expose") {
+            for (key, inner) in table(e, "'expose'")? {
+                let name = Named {
+                    name: key.name.clone(),
+                    span: key.span.clone(),
+                };
+                doc.exposes
+                    .push((name, string(inner, "an exposed connector")?));
+            }
+        }
+        if let Some(init) = root.get("initial") {
+            for (key, v) in table(init, "'initial'")? {
+                let readings = RefCell::new(Vec::new());
+                let value: f64 = from_node(v, &readings).map_err(|e| de_error(e, &v.span))?;
+                doc.initial.push(Initial {
+                    var: Named {
+                        name: key.name.clone(),
+                        span: key.span.clone(),
+                    },
+                    value,
+                    reading: readings.into_inner().pop(),
+                });
+            }
+        }
+        if let Some(sim) = root.get("simulation") {
+            let readings = RefCell::new(Vec::new());
+            let s: Simulation = from_node(sim, &readings).map_err(|e| de_error(e, &sim.span))?;
+            for r in readings.into_inner() {
+                let unit = SIMULATION_UNITS
+                    .iter()
+                    .find(|(k, _)| *k == r.key)
+                    .map(|(_, u)| *u);
+                check_unit(&r, unit, "[simulation]")?;
+            }
+            doc.simulation = Some((s, sim.clone()));
+        }
+        Ok(doc)
+    }
+
+    fn include(
+        &mut self,
+        including: &Path,
+        key: &Key,
+        spec: &Node,
+        mut overrides: Vec<Override>,
+        prefix: &str,
+    ) -> Result<Item, Diagnostic> {
+        if !valid_name(&key.name) {
+            return Err(invalid_name(key));
+        }
+        let entries = table(spec, &format!("include '{}'", key.name))?;
+        const KEYS: [&str; 2] = ["file", "set"];
+        for (k, _) in entries {
+            if !KEYS.contains(&k.name.as_str()) {
+                let hint = nearest(&k.name, KEYS)
+                    .map(|n| format!(" (did you mean '{n}'?)"))
+                    .unwrap_or_else(|| " (an include has 'file' and 'set')".into());
+                return Err(Diagnostic::at(
+                    &k.span,
+                    format!("unknown key '{}'{hint}", k.name),
+                ));
+            }
+        }
+        let file_node = spec.get("file").ok_or_else(|| {
+            Diagnostic::at(&key.span, format!("include '{}' has no 'file'", key.name))
+        })?;
+        let file = string(file_node, "'file'")?;
+        let dir = including.parent().unwrap_or(Path::new(""));
+        let target = dir.join(&file.name);
+        if let Some(set) = spec.get("set") {
+            for (k, v) in table(set, "'set'")? {
+                let path: Vec<String> = k.name.split('.').map(String::from).collect();
+                if path.len() < 2 || path.iter().any(|p| p.is_empty()) {
+                    return Err(Diagnostic::at(
+                        &k.span,
+                        format!("'{}' must name a component and a key, as 'motor.J'", k.name),
+                    ));
+                }
+                overrides.push(Override {
+                    path,
+                    value: v.clone(),
+                    span: k.span.clone(),
+                    may_be_parameter: false,
+                });
+            }
+        }
+        let canonical = std::fs::canonicalize(&target).map_err(|e| {
+            Diagnostic::at(
+                &file.span,
+                format!("cannot read the included file '{}': {e}", target.display()),
+            )
+        })?;
+        let outer = std::fs::canonicalize(including).unwrap_or_else(|_| including.to_path_buf());
+        if self.stack.is_empty() {
+            self.stack.push(outer);
+        }
+        if let Some(i) = self.stack.iter().position(|p| *p == canonical) {
+            let chain: Vec<String> = self.stack[i..]
+                .iter()
+                .chain([&canonical])
+                .map(|p| {
+                    p.file_name()
+                        .map_or_else(String::new, |n| n.to_string_lossy().into())
+                })
+                .collect();
+            return Err(Diagnostic::at(
+                &file.span,
+                format!("cyclic include: {}", chain.join(" includes ")),
+            ));
+        }
+        let text = std::fs::read_to_string(&target).map_err(|e| {
+            Diagnostic::at(
+                &file.span,
+                format!("cannot read the included file '{}': {e}", target.display()),
+            )
+        })?;
+        self.stack.push(canonical);
+        let inner_prefix = prefixed_path(prefix, std::slice::from_ref(&key.name)).join(".");
+        let doc = self.document(&target, text, overrides, &inner_prefix);
+        self.stack.pop();
+        let mut keys = Vec::new();
+        key_places("", entries, &mut keys);
+        Ok(Item {
+            name: Named {
+                name: key.name.clone(),
+                span: key.span.clone(),
+            },
+            keys,
+            kind: ItemKind::Include(Rc::new(doc?)),
+        })
+    }
+
+    fn component(
+        &mut self,
+        key: &Key,
+        spec: &Node,
+        overrides: Vec<Override>,
+        prefix: &str,
+    ) -> Result<Item, Diagnostic> {
+        if !valid_name(&key.name) {
+            return Err(invalid_name(key));
+        }
+        let what = format!("component '{}'", key.name);
+        let entries = table(spec, &what)?;
+        let type_node = spec.get("type").ok_or_else(|| {
+            Diagnostic::at(
+                &key.span,
+                format!("{what} has no 'type' (`clutchwork list` prints the types)"),
+            )
+        })?;
+        let type_name = string(type_node, "'type'")?;
+        let ty = find(&type_name.name).ok_or_else(|| {
+            let hint = nearest(&type_name.name, library().iter().map(|t| t.name))
+                .map(|n| format!(" (did you mean '{n}'?)"))
+                .unwrap_or_else(|| " (`clutchwork list` prints the types)".into());
+            Diagnostic::at(
+                &type_name.span,
+                format!("unknown component type '{}'{hint}", type_name.name),
+            )
+        })?;
+        let mut rest = Node {
+            value: Value::Table(
+                entries
+                    .iter()
+                    .filter(|(k, _)| k.name != "type")
+                    .cloned()
+                    .collect(),
+            ),
+            span: spec.span.clone(),
+        };
+        for o in overrides {
+            let inner = &o.path[1..];
+            if inner.is_empty() || (o.may_be_parameter && !ty.keys.contains(&inner[0].as_str())) {
+                self.parameter_overrides.push(Override {
+                    path: prefixed_path(prefix, &o.path),
+                    ..o
+                });
+                continue;
+            }
+            set_key(&mut rest, inner, &o.value, &o.span)?;
+        }
+        let readings = RefCell::new(Vec::new());
+        let value = ty
+            .read(&rest, &readings)
+            .map_err(|e| de_error(e, &spec.span))?;
+        // The units of what it sets: those of the parameters an instance declares.
+        let mut scratch = Model::new("scratch");
+        let built = value.add_to(&mut scratch.root(), &key.name).is_ok();
+        let what = format!("{} '{}'", ty.name, key.name);
+        for r in readings.into_inner() {
+            let unit = if built {
+                ty.unit_of(&scratch, &key.name, &r.key)
+            } else {
+                ty.key_units
+                    .iter()
+                    .find(|(k, _)| *k == r.key)
+                    .map(|(_, u)| *u)
+            };
+            if built || unit.is_some() {
+                check_unit(&r, unit, &what)?;
+            }
+        }
+        let mut keys = Vec::new();
+        if let Some(e) = rest.entries() {
+            key_places("", e, &mut keys);
+        }
+        Ok(Item {
+            name: Named {
+                name: key.name.clone(),
+                span: key.span.clone(),
+            },
+            keys,
+            kind: ItemKind::Component { ty, value },
+        })
+    }
+}
+
+fn invalid_name(key: &Key) -> Diagnostic {
+    Diagnostic::at(
+        &key.span,
+        format!(
+            "'{}' is not a valid name (use letters, digits and '_', starting with a letter or '_')",
+            key.name
+        ),
+    )
+}
+
+fn prefixed_path(prefix: &str, path: &[String]) -> Vec<String> {
+    prefix
+        .split('.')
+        .filter(|p| !p.is_empty())
+        .map(String::from)
+        .chain(path.iter().cloned())
+        .collect()
+}
+
+/// Removes the overrides addressed to `name`, returning them.
+fn take_overrides(overrides: &mut Vec<Override>, name: &str) -> Vec<Override> {
+    let (mine, others): (Vec<Override>, Vec<Override>) =
+        overrides.drain(..).partition(|o| o.path[0] == name);
+    *overrides = others;
+    mine
+}
+
+/// `connections` as a table (`"a.x" = "b.y"` or `"a.x" = ["b.y", "c.z"]`) or as an array of
+/// pairs (`[["a.x", "b.y"], …]`).
+fn connections(node: &Node) -> Result<Vec<Connection>, Diagnostic> {
+    let mut out = Vec::new();
+    match &node.value {
+        Value::Table(entries) => {
+            for (k, v) in entries {
+                let a = Named {
+                    name: k.name.clone(),
+                    span: k.span.clone(),
+                };
+                let others: Vec<&Node> = match &v.value {
+                    Value::Array(items) => items.iter().collect(),
+                    _ => vec![v],
+                };
+                if others.is_empty() {
+                    return Err(Diagnostic::at(&v.span, "an empty list connects nothing"));
+                }
+                for b in others {
+                    out.push(Connection {
+                        a: a.clone(),
+                        b: string(b, "a connector")?,
+                    });
+                }
+            }
+        }
+        Value::Array(pairs) => {
+            for p in pairs {
+                match &p.value {
+                    Value::Array(ends) if ends.len() == 2 => out.push(Connection {
+                        a: string(&ends[0], "a connector")?,
+                        b: string(&ends[1], "a connector")?,
+                    }),
+                    _ => {
+                        return Err(Diagnostic::at(
+                            &p.span,
+                            "a connection must be a pair of connectors, as [\"motor.flange\", \"clutch.flange_a\"]",
+                        ))
+                    }
+                }
+            }
+        }
+        v => {
+            return Err(Diagnostic::at(
+                &node.span,
+                format!(
+                    "'connections' must be a table or a list of pairs, not {}",
+                    v.kind()
+                ),
+            ))
+        }
+    }
+    Ok(out)
+}

@@ -1,0 +1,353 @@
+//! Quantities with units in model files: `"30 rpm"`, `"5 mH"`, `"0.5 kg.m2"`.
+//!
+//! A unit is a product of atoms with optional exponents, `.`, `·`, `*` or a space between
+//! them and at most one `/` (`N.m.s/rad`, `kg·m²`, `m/s^2`). Atoms are SI units with the
+//! usual prefixes where they make sense (`mH`, `kN`, `ms`, `mΩ`, `km`), and a few others:
+//! `rpm` and `r/min` (revolutions per minute, an angular speed), `deg`, `rev`, `%`, `km/h`,
+//! `min`, `h`. Angles are dimensionless, as in SI (so `N.m/rad` is `N.m`), but `Hz` counts
+//! cycles: a frequency in `Hz` is not an angular speed in `rad/s`.
+
+use std::f64::consts::PI;
+use std::fmt;
+
+/// The exponents of a quantity's dimension over (m, kg, s, A, cycle).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub struct Dimension(pub [i8; 5]);
+
+impl Dimension {
+    /// A pure number.
+    pub const NONE: Dimension = Dimension([0; 5]);
+
+    fn times(self, other: Dimension, power: i8) -> Dimension {
+        let mut d = self.0;
+        for (a, b) in d.iter_mut().zip(other.0) {
+            *a += b * power;
+        }
+        Dimension(d)
+    }
+
+    /// A name for messages: "an angular speed", or the SI base units when it has no name.
+    pub fn describe(self) -> String {
+        const NAMES: &[([i8; 5], &str)] = &[
+            ([0, 0, 0, 0, 0], "a pure number"),
+            ([1, 0, 0, 0, 0], "a length"),
+            ([0, 1, 0, 0, 0], "a mass"),
+            ([0, 0, 1, 0, 0], "a time"),
+            ([0, 0, 0, 1, 0], "a current"),
+            ([0, 0, -1, 0, 0], "an angular speed"),
+            ([0, 0, -1, 0, 1], "a frequency in cycles"),
+            ([0, 0, -2, 0, 0], "an angular acceleration"),
+            ([1, 0, -1, 0, 0], "a speed"),
+            ([1, 0, -2, 0, 0], "an acceleration"),
+            ([1, 1, -2, 0, 0], "a force"),
+            ([2, 1, -2, 0, 0], "a torque or energy"),
+            ([2, 1, -1, 0, 0], "a rotational damping"),
+            ([2, 1, 0, 0, 0], "a moment of inertia"),
+            ([2, 1, -3, 0, 0], "a power"),
+            ([2, 1, -3, -1, 0], "a voltage"),
+            ([2, 1, -3, -2, 0], "a resistance"),
+            ([-2, -1, 3, 2, 0], "a conductance"),
+            ([2, 1, -2, -2, 0], "an inductance"),
+            ([-2, -1, 4, 2, 0], "a capacitance"),
+            ([2, 1, -2, -1, 0], "a flux linkage (V.s/rad)"),
+            ([2, 0, 0, 0, 0], "an area"),
+            ([-3, 1, 0, 0, 0], "a density"),
+        ];
+        if let Some((_, name)) = NAMES.iter().find(|(d, _)| *d == self.0) {
+            return (*name).to_string();
+        }
+        let base = ["m", "kg", "s", "A", "cycle"];
+        let parts: Vec<String> = base
+            .iter()
+            .zip(self.0)
+            .filter(|(_, e)| *e != 0)
+            .map(|(b, e)| {
+                if e == 1 {
+                    b.to_string()
+                } else {
+                    format!("{b}^{e}")
+                }
+            })
+            .collect();
+        format!("a quantity in {}", parts.join("."))
+    }
+}
+
+/// A unit: its dimension and its size in SI units.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Unit {
+    /// The dimension.
+    pub dimension: Dimension,
+    /// One of this unit in coherent SI units (`rpm`: π/30).
+    pub factor: f64,
+}
+
+/// A quantity that could not be read.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum UnitError {
+    /// The text does not start with a number.
+    #[error("'{0}' is not a number with a unit (write e.g. 30, \"30 rpm\" or \"5 mH\")")]
+    NotAQuantity(String),
+    /// An atom of the unit is not known.
+    #[error("unknown unit '{atom}' in '{text}'")]
+    UnknownUnit {
+        /// The unit text.
+        text: String,
+        /// The atom not understood.
+        atom: String,
+    },
+}
+
+const BASE: [Dimension; 5] = [
+    Dimension([1, 0, 0, 0, 0]),
+    Dimension([0, 1, 0, 0, 0]),
+    Dimension([0, 0, 1, 0, 0]),
+    Dimension([0, 0, 0, 1, 0]),
+    Dimension([0, 0, 0, 0, 1]),
+];
+
+fn dim(m: i8, kg: i8, s: i8, a: i8) -> Dimension {
+    Dimension([m, kg, s, a, 0])
+}
+
+/// An atom without prefix: (name, dimension, factor, takes SI prefixes).
+fn atom(name: &str) -> Option<(Dimension, f64, bool)> {
+    Some(match name {
+        "1" => (Dimension::NONE, 1.0, false),
+        "%" => (Dimension::NONE, 0.01, false),
+        "rad" => (Dimension::NONE, 1.0, true),
+        "deg" | "°" => (Dimension::NONE, PI / 180.0, false),
+        "rev" => (Dimension::NONE, 2.0 * PI, false),
+        "rpm" => (dim(0, 0, -1, 0), PI / 30.0, false),
+        "m" => (BASE[0], 1.0, true),
+        "g" => (BASE[1], 1e-3, true),
+        "t" => (BASE[1], 1e3, false),
+        "s" => (BASE[2], 1.0, true),
+        "min" => (BASE[2], 60.0, false),
+        "h" => (BASE[2], 3600.0, false),
+        "A" => (BASE[3], 1.0, true),
+        "Hz" => (Dimension([0, 0, -1, 0, 1]), 1.0, true),
+        "N" => (dim(1, 1, -2, 0), 1.0, true),
+        "J" => (dim(2, 1, -2, 0), 1.0, true),
+        "W" => (dim(2, 1, -3, 0), 1.0, true),
+        "V" => (dim(2, 1, -3, -1), 1.0, true),
+        "Ohm" | "Ω" | "ohm" => (dim(2, 1, -3, -2), 1.0, true),
+        "S" => (dim(-2, -1, 3, 2), 1.0, true),
+        "H" => (dim(2, 1, -2, -2), 1.0, true),
+        "F" => (dim(-2, -1, 4, 2), 1.0, true),
+        _ => return None,
+    })
+}
+
+fn prefix(c: char) -> Option<f64> {
+    Some(match c {
+        'p' => 1e-12,
+        'n' => 1e-9,
+        'u' | 'µ' | 'μ' => 1e-6,
+        'm' => 1e-3,
+        'c' => 1e-2,
+        'k' => 1e3,
+        'M' => 1e6,
+        _ => return None,
+    })
+}
+
+/// An atom with an optional prefix (`mH`, `kN`; `kg` is the prefixed gram).
+fn prefixed(name: &str) -> Option<(Dimension, f64)> {
+    if let Some((d, f, _)) = atom(name) {
+        return Some((d, f));
+    }
+    let mut chars = name.chars();
+    let p = prefix(chars.next()?)?;
+    match atom(chars.as_str()) {
+        Some((d, f, true)) => Some((d, p * f)),
+        _ => None,
+    }
+}
+
+/// Splits `m2`, `m^2`, `m-3`, `m²` into the atom and its exponent (`None`: a bad exponent).
+fn split_power(factor: &str) -> Option<(&str, i8)> {
+    const SUPERSCRIPTS: [(char, i8); 3] = [('²', 2), ('³', 3), ('¹', 1)];
+    for (c, e) in SUPERSCRIPTS {
+        if let Some(base) = factor.strip_suffix(c) {
+            return Some(match base.strip_suffix('⁻') {
+                Some(b) => (b, -e),
+                None => (base, e),
+            });
+        }
+    }
+    if let Some((base, e)) = factor.split_once('^') {
+        return Some((base, e.parse().ok()?));
+    }
+    let body = factor.trim_end_matches(|c: char| c.is_ascii_digit());
+    let digits = &factor[body.len()..];
+    if body.is_empty() || digits.is_empty() {
+        return Some((factor, 1));
+    }
+    let e: i8 = digits.parse().ok()?;
+    Some(match body.strip_suffix('-') {
+        Some(b) => (b, -e),
+        None => (body, e),
+    })
+}
+
+/// Parses a unit expression (`"N.m.s/rad"`, `"km/h"`, `"r/min"`).
+pub fn parse_unit(text: &str) -> Result<Unit, UnitError> {
+    let trimmed = text.trim();
+    if trimmed.is_empty() {
+        return Ok(Unit {
+            dimension: Dimension::NONE,
+            factor: 1.0,
+        });
+    }
+    if trimmed == "r/min" || trimmed == "rev/min" {
+        return parse_unit("rpm");
+    }
+    let unknown = |atom: &str| UnitError::UnknownUnit {
+        text: text.into(),
+        atom: atom.into(),
+    };
+    let mut unit = Unit {
+        dimension: Dimension::NONE,
+        factor: 1.0,
+    };
+    let mut parts = trimmed.splitn(2, '/');
+    for (part, sign) in parts.by_ref().zip([1i8, -1]) {
+        let mut any = false;
+        for f in part
+            .split(['.', '·', '⋅', '*', ' '])
+            .filter(|f| !f.is_empty())
+        {
+            any = true;
+            let (name, power) = split_power(f).ok_or_else(|| unknown(f))?;
+            let (d, k) = prefixed(name).ok_or_else(|| unknown(name))?;
+            let p = power * sign;
+            unit.dimension = unit.dimension.times(d, p);
+            unit.factor *= k.powi(i32::from(p));
+        }
+        if !any {
+            return Err(unknown(part));
+        }
+    }
+    Ok(unit)
+}
+
+/// A number with a unit, read from a string.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Quantity {
+    /// The value in coherent SI units.
+    pub si: f64,
+    /// The unit written, if any.
+    pub unit: Option<(String, Unit)>,
+}
+
+/// Reads `"30 rpm"`, `"5mH"`, `"-1.5e-3 H"` or a bare `"30"`.
+pub fn parse_quantity(text: &str) -> Result<Quantity, UnitError> {
+    let t = text.trim();
+    let end = number_end(t);
+    let value: f64 = t[..end]
+        .parse()
+        .map_err(|_| UnitError::NotAQuantity(text.into()))?;
+    let rest = t[end..].trim();
+    if rest.is_empty() {
+        return Ok(Quantity {
+            si: value,
+            unit: None,
+        });
+    }
+    let unit = parse_unit(rest)?;
+    Ok(Quantity {
+        si: value * unit.factor,
+        unit: Some((rest.to_string(), unit)),
+    })
+}
+
+/// The length of the leading decimal number of `t`.
+fn number_end(t: &str) -> usize {
+    let b = t.as_bytes();
+    let mut i = 0;
+    if i < b.len() && (b[i] == b'+' || b[i] == b'-') {
+        i += 1;
+    }
+    while i < b.len() && (b[i].is_ascii_digit() || b[i] == b'.') {
+        i += 1;
+    }
+    // An exponent only if digits follow (so "5 m" keeps its unit, "1e-3 H" its exponent).
+    if i < b.len() && (b[i] == b'e' || b[i] == b'E') {
+        let mut j = i + 1;
+        if j < b.len() && (b[j] == b'+' || b[j] == b'-') {
+            j += 1;
+        }
+        if j < b.len() && b[j].is_ascii_digit() {
+            while j < b.len() && b[j].is_ascii_digit() {
+                j += 1;
+            }
+            i = j;
+        }
+    }
+    i
+}
+
+impl fmt::Display for Unit {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{} × SI ({})", self.factor, self.dimension.describe())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn si(text: &str) -> f64 {
+        parse_quantity(text).unwrap().si
+    }
+
+    #[test]
+    fn conversions() {
+        assert!((si("30 rpm") - PI).abs() < 1e-12);
+        assert!((si("30 r/min") - PI).abs() < 1e-12);
+        assert!((si("180 deg") - PI).abs() < 1e-12);
+        assert!((si("36 km/h") - 10.0).abs() < 1e-12);
+        assert!((si("5 mH") - 5e-3).abs() < 1e-15);
+        assert!((si("50 mΩ") - 0.05).abs() < 1e-15);
+        assert!((si("50 mOhm") - 0.05).abs() < 1e-15);
+        assert!((si("15 %") - 0.15).abs() < 1e-15);
+        assert!((si("10 ms") - 0.01).abs() < 1e-15);
+        assert!((si("1.5e-3 H") - 1.5e-3).abs() < 1e-15);
+        assert!((si("2kN") - 2000.0).abs() < 1e-12);
+        assert_eq!(si("7"), 7.0);
+    }
+
+    #[test]
+    fn dimensions() {
+        let d = |u: &str| parse_unit(u).unwrap().dimension;
+        assert_eq!(d("kg.m2"), d("kg·m²"));
+        assert_eq!(d("kg.m2"), d("kg*m^2"));
+        assert_eq!(d("N.m"), d("J"));
+        assert_eq!(d("N.m/rad"), d("N.m"));
+        assert_eq!(d("rpm"), d("rad/s"));
+        assert_eq!(d("V.s/rad"), d("N.m/A"));
+        assert_eq!(d("m/s2"), d("m/s^2"));
+        assert_ne!(d("Hz"), d("rad/s"));
+        assert_eq!(d("1/s"), d("rad/s"));
+        assert_eq!(d("Ohm"), d("V/A"));
+        assert_eq!(d("S"), d("A/V"));
+        assert_eq!(d("kg/m3"), parse_unit("kg.m-3").unwrap().dimension);
+    }
+
+    #[test]
+    fn errors() {
+        assert!(matches!(
+            parse_quantity("fast"),
+            Err(UnitError::NotAQuantity(_))
+        ));
+        assert!(matches!(
+            parse_quantity("3 parsecs"),
+            Err(UnitError::UnknownUnit { .. })
+        ));
+        assert!(matches!(
+            parse_quantity("3 kmin"),
+            Err(UnitError::UnknownUnit { .. })
+        ));
+    }
+}
