@@ -1,0 +1,595 @@
+//! Metrics of a run: small expressions over the recorded variables that reduce to a number,
+//! such as `max(abs(motor.la.i))`, `final(wheel.flange_a.w)` or `time_above(load.w, 1)`.
+//!
+//! An expression combines numbers, variables (their samples over time, event instants as
+//! two samples) and functions with `+ - * / ^` and parentheses. Functions of a series:
+//!
+//! | function | value |
+//! | --- | --- |
+//! | `abs(s)` | the series of absolute values (also of a number) |
+//! | `der(s)` | the backward difference quotient, a series (event instants dropped) |
+//! | `max(s)`, `min(s)` | the largest / smallest sample |
+//! | `argmax(s)`, `argmin(s)` | the time of the largest / smallest sample |
+//! | `initial(s)`, `final(s)` | the first / last sample |
+//! | `mean(s)` | the time average (trapezoidal) |
+//! | `integral(s)` | the time integral (trapezoidal) |
+//! | `at(s, t)` | the value at time `t` (the value after an event at an event instant) |
+//! | `time_above(s, x)` | the total time during which `s > x` |
+//! | `first_above(s, x)` | the first time `s > x` (NaN if never) |
+//!
+//! A metric must reduce to a number: `max(abs(der(wheel.flange_a.w)))` is one, `abs(x)` is not.
+
+use std::fmt;
+use std::sync::Arc;
+
+use clutchwork_solvers::SimResult;
+
+/// A metric that could not be parsed or evaluated.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[error("metric '{metric}': {message}")]
+pub struct MetricError {
+    /// The metric's text.
+    pub metric: String,
+    /// What is wrong.
+    pub message: String,
+}
+
+/// A parsed metric.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Metric {
+    /// The text as given.
+    pub text: String,
+    expr: Expr,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+enum Expr {
+    Number(f64),
+    Var(String),
+    Neg(Box<Expr>),
+    Binary(char, Box<Expr>, Box<Expr>),
+    Call(Function, Vec<Expr>),
+}
+
+/// The functions, with their arity.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Function {
+    Abs,
+    Der,
+    Max,
+    Min,
+    ArgMax,
+    ArgMin,
+    Initial,
+    Final,
+    Mean,
+    Integral,
+    At,
+    TimeAbove,
+    FirstAbove,
+}
+
+const FUNCTIONS: [(&str, Function, usize); 13] = [
+    ("abs", Function::Abs, 1),
+    ("der", Function::Der, 1),
+    ("max", Function::Max, 1),
+    ("min", Function::Min, 1),
+    ("argmax", Function::ArgMax, 1),
+    ("argmin", Function::ArgMin, 1),
+    ("initial", Function::Initial, 1),
+    ("final", Function::Final, 1),
+    ("mean", Function::Mean, 1),
+    ("integral", Function::Integral, 1),
+    ("at", Function::At, 2),
+    ("time_above", Function::TimeAbove, 2),
+    ("first_above", Function::FirstAbove, 2),
+];
+
+/// Samples over time.
+#[derive(Clone, Debug)]
+struct Series {
+    t: Arc<Vec<f64>>,
+    y: Vec<f64>,
+}
+
+#[derive(Clone, Debug)]
+enum Val {
+    Num(f64),
+    Series(Series),
+}
+
+impl fmt::Display for Metric {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(&self.text)
+    }
+}
+
+impl Metric {
+    /// Parses a metric.
+    pub fn parse(text: &str) -> Result<Metric, MetricError> {
+        let mut p = Parser {
+            chars: text.char_indices().collect(),
+            pos: 0,
+            text,
+            depth: 0,
+        };
+        let expr = p.expr()?;
+        p.skip_ws();
+        if p.pos < p.chars.len() {
+            return Err(p.error("unexpected text"));
+        }
+        Ok(Metric {
+            text: text.to_string(),
+            expr,
+        })
+    }
+
+    /// The variables it reads.
+    pub fn variables(&self) -> Vec<String> {
+        fn walk(e: &Expr, out: &mut Vec<String>) {
+            match e {
+                Expr::Number(_) => {}
+                Expr::Var(v) => {
+                    if !out.contains(v) {
+                        out.push(v.clone());
+                    }
+                }
+                Expr::Neg(a) => walk(a, out),
+                Expr::Binary(_, a, b) => {
+                    walk(a, out);
+                    walk(b, out);
+                }
+                Expr::Call(_, args) => args.iter().for_each(|a| walk(a, out)),
+            }
+        }
+        let mut out = Vec::new();
+        walk(&self.expr, &mut out);
+        out
+    }
+
+    /// Its value for a run (which must have recorded its variables).
+    pub fn evaluate(&self, result: &SimResult) -> Result<f64, MetricError> {
+        let time = Arc::new(result.time.clone());
+        match self.eval(&self.expr, result, &time)? {
+            Val::Num(x) => Ok(x),
+            Val::Series(_) => Err(self.error(
+                "it is a series, not a number: reduce it with max, min, final, mean, integral, …",
+            )),
+        }
+    }
+
+    fn error(&self, message: impl Into<String>) -> MetricError {
+        MetricError {
+            metric: self.text.clone(),
+            message: message.into(),
+        }
+    }
+
+    fn eval(&self, e: &Expr, r: &SimResult, time: &Arc<Vec<f64>>) -> Result<Val, MetricError> {
+        Ok(match e {
+            Expr::Number(x) => Val::Num(*x),
+            Expr::Var(v) => {
+                let y = r
+                    .column(v)
+                    .ok_or_else(|| self.error(format!("the run did not record '{v}'")))?;
+                Val::Series(Series {
+                    t: time.clone(),
+                    y: y.to_vec(),
+                })
+            }
+            Expr::Neg(a) => self.map(self.eval(a, r, time)?, |x| -x),
+            Expr::Binary(op, a, b) => {
+                let (a, b) = (self.eval(a, r, time)?, self.eval(b, r, time)?);
+                self.binary(*op, a, b)?
+            }
+            Expr::Call(f, args) => {
+                let vals = args
+                    .iter()
+                    .map(|a| self.eval(a, r, time))
+                    .collect::<Result<Vec<_>, _>>()?;
+                self.call(*f, vals)?
+            }
+        })
+    }
+
+    fn map(&self, v: Val, f: impl Fn(f64) -> f64) -> Val {
+        match v {
+            Val::Num(x) => Val::Num(f(x)),
+            Val::Series(s) => Val::Series(Series {
+                y: s.y.iter().map(|&x| f(x)).collect(),
+                t: s.t,
+            }),
+        }
+    }
+
+    fn binary(&self, op: char, a: Val, b: Val) -> Result<Val, MetricError> {
+        let f = |x: f64, y: f64| match op {
+            '+' => x + y,
+            '-' => x - y,
+            '*' => x * y,
+            '/' => x / y,
+            _ => x.powf(y),
+        };
+        Ok(match (a, b) {
+            (Val::Num(x), Val::Num(y)) => Val::Num(f(x, y)),
+            (Val::Series(s), Val::Num(y)) => self.map(Val::Series(s), |x| f(x, y)),
+            (Val::Num(x), Val::Series(s)) => self.map(Val::Series(s), |y| f(x, y)),
+            (Val::Series(s), Val::Series(u)) => {
+                if s.t.len() != u.t.len() || s.t.iter().zip(u.t.iter()).any(|(a, b)| a != b) {
+                    return Err(self.error(
+                        "the two series are sampled at different times (one went through der)",
+                    ));
+                }
+                Val::Series(Series {
+                    y: s.y.iter().zip(&u.y).map(|(&x, &y)| f(x, y)).collect(),
+                    t: s.t,
+                })
+            }
+        })
+    }
+
+    fn call(&self, f: Function, mut args: Vec<Val>) -> Result<Val, MetricError> {
+        let name = FUNCTIONS
+            .iter()
+            .find(|(_, g, _)| *g == f)
+            .map_or("?", |(n, _, _)| *n);
+        let second = match args.len() {
+            2 => match args.pop() {
+                Some(Val::Num(x)) => Some(x),
+                _ => {
+                    return Err(
+                        self.error(format!("the second argument of {name} must be a number"))
+                    )
+                }
+            },
+            _ => None,
+        };
+        let arg = args.pop().ok_or_else(|| self.error("missing argument"))?;
+        let s = match arg {
+            Val::Series(s) => s,
+            Val::Num(x) if f == Function::Abs => return Ok(Val::Num(x.abs())),
+            Val::Num(_) => {
+                return Err(self.error(format!("{name} needs a variable's series, not a number")))
+            }
+        };
+        if s.y.is_empty() {
+            return Err(self.error("the run recorded no samples"));
+        }
+        let x = second.unwrap_or(0.0);
+        let fold = |better: fn(f64, f64) -> bool| {
+            let mut k = 0;
+            for (i, &y) in s.y.iter().enumerate() {
+                if better(y, s.y[k]) {
+                    k = i;
+                }
+            }
+            k
+        };
+        Ok(match f {
+            Function::Der => {
+                let (mut t, mut y) = (Vec::new(), Vec::new());
+                for k in 1..s.t.len() {
+                    let dt = s.t[k] - s.t[k - 1];
+                    if dt > 0.0 {
+                        t.push(s.t[k]);
+                        y.push((s.y[k] - s.y[k - 1]) / dt);
+                    }
+                }
+                Val::Series(Series { t: Arc::new(t), y })
+            }
+            Function::Max => Val::Num(s.y[fold(|a, b| a > b)]),
+            Function::Min => Val::Num(s.y[fold(|a, b| a < b)]),
+            Function::ArgMax => Val::Num(s.t[fold(|a, b| a > b)]),
+            Function::ArgMin => Val::Num(s.t[fold(|a, b| a < b)]),
+            Function::Initial => Val::Num(s.y[0]),
+            Function::Final => Val::Num(s.y[s.y.len() - 1]),
+            Function::Integral => Val::Num(integral(&s)),
+            Function::Mean => {
+                let span = s.t[s.t.len() - 1] - s.t[0];
+                Val::Num(if span > 0.0 {
+                    integral(&s) / span
+                } else {
+                    s.y[0]
+                })
+            }
+            Function::At => Val::Num(at(&s, x)),
+            Function::TimeAbove => Val::Num(time_above(&s, x)),
+            Function::FirstAbove => Val::Num(first_above(&s, x)),
+            Function::Abs => self.map(Val::Series(s), f64::abs),
+        })
+    }
+}
+
+fn integral(s: &Series) -> f64 {
+    (1..s.t.len())
+        .map(|k| 0.5 * (s.y[k] + s.y[k - 1]) * (s.t[k] - s.t[k - 1]))
+        .sum()
+}
+
+fn at(s: &Series, t: f64) -> f64 {
+    let k = s.t.partition_point(|&x| x <= t);
+    if k == 0 {
+        return s.y[0];
+    }
+    if k >= s.t.len() {
+        return s.y[s.y.len() - 1];
+    }
+    let (t0, t1) = (s.t[k - 1], s.t[k]);
+    if t1 == t0 {
+        s.y[k]
+    } else {
+        s.y[k - 1] + (s.y[k] - s.y[k - 1]) * (t - t0) / (t1 - t0)
+    }
+}
+
+/// The part of each sample interval where the linear interpolant is above `x`.
+fn time_above(s: &Series, x: f64) -> f64 {
+    let mut total = 0.0;
+    for k in 1..s.t.len() {
+        let (a, b, dt) = (s.y[k - 1] - x, s.y[k] - x, s.t[k] - s.t[k - 1]);
+        total += match (a > 0.0, b > 0.0) {
+            (true, true) => dt,
+            (false, false) => 0.0,
+            (true, false) => dt * a / (a - b),
+            (false, true) => dt * b / (b - a),
+        };
+    }
+    total
+}
+
+fn first_above(s: &Series, x: f64) -> f64 {
+    if s.y[0] > x {
+        return s.t[0];
+    }
+    for k in 1..s.t.len() {
+        let (a, b) = (s.y[k - 1] - x, s.y[k] - x);
+        if b > 0.0 {
+            let dt = s.t[k] - s.t[k - 1];
+            return s.t[k - 1] + if dt > 0.0 { dt * -a / (b - a) } else { 0.0 };
+        }
+    }
+    f64::NAN
+}
+
+struct Parser<'a> {
+    chars: Vec<(usize, char)>,
+    pos: usize,
+    text: &'a str,
+    depth: usize,
+}
+
+impl Parser<'_> {
+    fn error(&self, message: &str) -> MetricError {
+        let column = self.pos + 1;
+        MetricError {
+            metric: self.text.to_string(),
+            message: format!("{message} at column {column}"),
+        }
+    }
+
+    fn peek(&self) -> Option<char> {
+        self.chars.get(self.pos).map(|(_, c)| *c)
+    }
+
+    fn skip_ws(&mut self) {
+        while self.peek().is_some_and(char::is_whitespace) {
+            self.pos += 1;
+        }
+    }
+
+    fn eat(&mut self, c: char) -> bool {
+        self.skip_ws();
+        if self.peek() == Some(c) {
+            self.pos += 1;
+            true
+        } else {
+            false
+        }
+    }
+
+    fn expr(&mut self) -> Result<Expr, MetricError> {
+        self.depth += 1;
+        if self.depth > 64 {
+            return Err(self.error("the expression is nested too deeply"));
+        }
+        let mut e = self.term()?;
+        loop {
+            let op = if self.eat('+') {
+                '+'
+            } else if self.eat('-') {
+                '-'
+            } else {
+                break;
+            };
+            e = Expr::Binary(op, Box::new(e), Box::new(self.term()?));
+        }
+        self.depth -= 1;
+        Ok(e)
+    }
+
+    fn term(&mut self) -> Result<Expr, MetricError> {
+        let mut e = self.unary()?;
+        loop {
+            let op = if self.eat('*') {
+                '*'
+            } else if self.eat('/') {
+                '/'
+            } else {
+                break;
+            };
+            e = Expr::Binary(op, Box::new(e), Box::new(self.unary()?));
+        }
+        Ok(e)
+    }
+
+    fn unary(&mut self) -> Result<Expr, MetricError> {
+        if self.eat('-') {
+            self.depth += 1;
+            if self.depth > 64 {
+                return Err(self.error("the expression is nested too deeply"));
+            }
+            let e = Expr::Neg(Box::new(self.unary()?));
+            self.depth -= 1;
+            return Ok(e);
+        }
+        let base = self.atom()?;
+        if self.eat('^') {
+            return Ok(Expr::Binary('^', Box::new(base), Box::new(self.unary()?)));
+        }
+        Ok(base)
+    }
+
+    fn atom(&mut self) -> Result<Expr, MetricError> {
+        self.skip_ws();
+        match self.peek() {
+            Some('(') => {
+                self.pos += 1;
+                let e = self.expr()?;
+                if !self.eat(')') {
+                    return Err(self.error("expected ')'"));
+                }
+                Ok(e)
+            }
+            Some(c) if c.is_ascii_digit() || c == '.' => self.number(),
+            Some(c) if c.is_alphabetic() || c == '_' => self.name(),
+            Some(_) => Err(self.error("expected a number, a variable or a function")),
+            None => Err(self.error("unexpected end")),
+        }
+    }
+
+    fn number(&mut self) -> Result<Expr, MetricError> {
+        let start = self.pos;
+        while self.peek().is_some_and(|c| c.is_ascii_digit() || c == '.') {
+            self.pos += 1;
+        }
+        if matches!(self.peek(), Some('e' | 'E')) {
+            let save = self.pos;
+            self.pos += 1;
+            if matches!(self.peek(), Some('+' | '-')) {
+                self.pos += 1;
+            }
+            if self.peek().is_some_and(|c| c.is_ascii_digit()) {
+                while self.peek().is_some_and(|c| c.is_ascii_digit()) {
+                    self.pos += 1;
+                }
+            } else {
+                self.pos = save;
+            }
+        }
+        let text: String = self.chars[start..self.pos].iter().map(|(_, c)| c).collect();
+        text.parse().map(Expr::Number).map_err(|_| {
+            self.pos = start;
+            self.error(&format!("'{text}' is not a number"))
+        })
+    }
+
+    fn name(&mut self) -> Result<Expr, MetricError> {
+        let start = self.pos;
+        while self
+            .peek()
+            .is_some_and(|c| c.is_alphanumeric() || c == '_' || c == '.')
+        {
+            self.pos += 1;
+        }
+        let name: String = self.chars[start..self.pos].iter().map(|(_, c)| c).collect();
+        if !self.eat('(') {
+            if name.ends_with('.') || name.contains("..") {
+                return Err(self.error(&format!("'{name}' is not a variable path")));
+            }
+            return Ok(Expr::Var(name));
+        }
+        let (_, f, arity) = *FUNCTIONS
+            .iter()
+            .find(|(n, _, _)| *n == name)
+            .ok_or_else(|| {
+                let names = FUNCTIONS.iter().map(|(n, _, _)| *n);
+                let hint = clutchwork_core::error::nearest(&name, names)
+                    .map(|n| format!(" (did you mean '{n}'?)"))
+                    .unwrap_or_default();
+                self.error(&format!("unknown function '{name}'{hint}"))
+            })?;
+        let mut args = vec![self.expr()?];
+        while self.eat(',') {
+            args.push(self.expr()?);
+        }
+        if !self.eat(')') {
+            return Err(self.error("expected ')'"));
+        }
+        if args.len() != arity {
+            return Err(self.error(&format!(
+                "{name} takes {arity} argument{}, not {}",
+                if arity == 1 { "" } else { "s" },
+                args.len()
+            )));
+        }
+        Ok(Expr::Call(f, args))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn run() -> SimResult {
+        // x = t on [0, 2] with an event at t = 1 where x jumps from 1 to 3.
+        SimResult {
+            variables: vec!["a.x".into()],
+            time: vec![0.0, 0.5, 1.0, 1.0, 1.5, 2.0],
+            columns: vec![vec![0.0, 0.5, 1.0, 3.0, 3.5, 4.0]],
+            ..SimResult::default()
+        }
+    }
+
+    fn eval(text: &str) -> f64 {
+        Metric::parse(text).unwrap().evaluate(&run()).unwrap()
+    }
+
+    #[test]
+    fn reductions() {
+        assert_eq!(eval("max(a.x)"), 4.0);
+        assert_eq!(eval("min(a.x - 1)"), -1.0);
+        assert_eq!(eval("final(a.x)"), 4.0);
+        assert_eq!(eval("initial(a.x)"), 0.0);
+        assert_eq!(eval("argmax(a.x)"), 2.0);
+        assert_eq!(eval("at(a.x, 1)"), 3.0);
+        assert_eq!(eval("at(a.x, 0.25)"), 0.25);
+        // ∫ = 0.5 (first second) + 3.5 (second second).
+        assert_eq!(eval("integral(a.x)"), 4.0);
+        assert_eq!(eval("mean(a.x)"), 2.0);
+        assert_eq!(eval("time_above(a.x, 0.5)"), 1.5);
+        assert_eq!(eval("first_above(a.x, 0.75)"), 0.75);
+        assert!(eval("first_above(a.x, 10)").is_nan());
+        // The slope is 1 everywhere but at the event, which der drops.
+        assert_eq!(eval("max(der(a.x))"), 1.0);
+        assert_eq!(eval("-max(abs(-2 * a.x)) / 2 ^ 2 + 1"), -1.0);
+    }
+
+    #[test]
+    fn errors() {
+        let err = |t: &str| match Metric::parse(t) {
+            Err(e) => e.message,
+            Ok(m) => m.evaluate(&run()).unwrap_err().message,
+        };
+        assert_eq!(
+            err("maxx(a.x)"),
+            "unknown function 'maxx' (did you mean 'max'?) at column 6"
+        );
+        assert_eq!(err("max(a.x"), "expected ')' at column 8");
+        assert_eq!(
+            err("abs(a.x)"),
+            "it is a series, not a number: reduce it with max, min, final, mean, integral, …"
+        );
+        assert_eq!(err("max(b.y)"), "the run did not record 'b.y'");
+        assert_eq!(err("at(a.x)"), "at takes 2 arguments, not 1 at column 8");
+        assert_eq!(
+            err("max(der(a.x) + a.x)"),
+            "the two series are sampled at different times (one went through der)"
+        );
+        assert_eq!(
+            Metric::parse("max(abs(m.la.i)) + final(w.w)")
+                .unwrap()
+                .variables(),
+            ["m.la.i", "w.w"]
+        );
+    }
+}

@@ -1,0 +1,201 @@
+//! The `clutchwork` command line: `list`, `check`, `simulate`, `sweep` and `figures`.
+//!
+//! The binary only parses its arguments and prints what [`run`] returns, so every command
+//! can be run (and tested) from here.
+
+pub mod args;
+mod check;
+mod list;
+pub mod metric;
+mod simulate;
+mod sweep;
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use clutchwork_models::paper::{figures, study::Study};
+use clutchwork_solvers::SimError;
+
+use crate::file::build::Places;
+use crate::file::node::{parse_toml_value, Node, Origin, Source, Span, Value};
+use crate::file::{Diagnostic, Override};
+use args::Command;
+
+/// What stopped a command.
+#[derive(Debug, thiserror::Error)]
+pub enum CliError {
+    /// The arguments are wrong.
+    #[error("{0}\n(`clutchwork help` prints the usage)")]
+    Usage(String),
+    /// The model file is wrong, or its run failed.
+    #[error("{}", .0.report())]
+    Model(#[from] Diagnostic),
+    /// An output could not be written.
+    #[error("cannot write '{path}': {message}")]
+    Write {
+        /// The file or directory.
+        path: PathBuf,
+        /// Why.
+        message: String,
+    },
+    /// The standard output could not be written (a closed pipe, a full disk).
+    #[error("cannot print: {0}")]
+    Output(std::io::Error),
+    /// The paper's study failed.
+    #[error("the paper's study failed: {0}")]
+    Study(String),
+}
+
+impl CliError {
+    /// Whether the reader of the output went away (`clutchwork list | head`): not a failure.
+    pub fn is_closed_output(&self) -> bool {
+        matches!(self, CliError::Output(e) if e.kind() == std::io::ErrorKind::BrokenPipe)
+    }
+
+    /// The process exit status for this error: 2 for usage errors, else 1.
+    pub fn exit_code(&self) -> i32 {
+        match self {
+            CliError::Usage(_) => 2,
+            _ => 1,
+        }
+    }
+}
+
+/// Whether the process may draw progress bars (stdout and stderr are terminals).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Terminal {
+    /// Draw progress on stderr.
+    pub progress: bool,
+}
+
+/// Runs the command line `args` (without the program name), printing to `out`.
+pub fn run(args: &[String], out: &mut dyn Write, terminal: Terminal) -> Result<(), CliError> {
+    let command = args::parse(args).map_err(CliError::Usage)?;
+    match command {
+        Command::Help => print(out, args::USAGE),
+        Command::List => list::list(out),
+        Command::Check {
+            file,
+            equations,
+            until,
+            set,
+        } => check::check(&file, equations, until, &overrides(&set)?, out),
+        Command::Simulate {
+            file,
+            set,
+            out: dir,
+            format,
+            plot,
+        } => simulate::simulate(&file, &overrides(&set)?, &dir, format, &plot, out),
+        Command::Sweep {
+            file,
+            vary,
+            metrics,
+            set,
+            out: dir,
+            threads,
+        } => sweep::sweep(
+            &sweep::Request {
+                file: &file,
+                vary: &vary,
+                metrics: &metrics,
+                overrides: overrides(&set)?,
+                dir: &dir,
+                threads,
+            },
+            out,
+            terminal,
+        ),
+        Command::Figures { out: dir } => paper_figures(&dir, out),
+    }
+}
+
+fn print(out: &mut dyn Write, text: &str) -> Result<(), CliError> {
+    out.write_all(text.as_bytes()).map_err(CliError::Output)
+}
+
+/// `writeln!` to the command's output, as a [`CliError`].
+macro_rules! say {
+    ($out:expr, $($arg:tt)*) => {
+        writeln!($out, $($arg)*).map_err($crate::cli::CliError::Output)
+    };
+}
+pub(crate) use say;
+
+/// The `--set PATH=VALUE` arguments as overrides: the value is read as TOML (`2`, `[1, 2]`,
+/// `"30 rpm"`), or taken as a string if it is not TOML (`30 rpm`).
+fn overrides(set: &[String]) -> Result<Vec<Override>, CliError> {
+    set.iter()
+        .map(|arg| {
+            let (path, value) = arg.split_once('=').ok_or_else(|| {
+                CliError::Usage(format!("--set {arg}: write PATH=VALUE, as motor.J=0.6"))
+            })?;
+            let path: Vec<String> = path.trim().split('.').map(String::from).collect();
+            if path.iter().any(|p| p.is_empty()) {
+                return Err(CliError::Usage(format!(
+                    "--set {arg}: the path is not valid"
+                )));
+            }
+            let source = Arc::new(Source {
+                origin: Origin::Argument(format!("--set {arg}")),
+                text: value.trim().to_string(),
+            });
+            let span = Span {
+                source: source.clone(),
+                start: 0,
+                end: source.text.len(),
+            };
+            let value = parse_toml_value(&source).unwrap_or(Node {
+                value: Value::String(source.text.clone()),
+                span: span.clone(),
+            });
+            Ok(Override {
+                path,
+                value,
+                span,
+                may_be_parameter: true,
+            })
+        })
+        .collect()
+}
+
+/// A failed run as a diagnostic: at the part of the file it names, if any.
+fn run_failed(e: &SimError, places: &Places, file: &Path) -> Diagnostic {
+    let span = match e {
+        SimError::Model { source, .. } => places.locate(source),
+        _ => None,
+    };
+    Diagnostic::at_or_file(span, file, format!("the simulation failed: {e}"))
+}
+
+/// Creates the output directory.
+fn create_dir(dir: &Path) -> Result<(), CliError> {
+    std::fs::create_dir_all(dir).map_err(|e| CliError::Write {
+        path: dir.to_path_buf(),
+        message: e.to_string(),
+    })
+}
+
+/// Writes a file into the output directory.
+fn write_file(path: &Path, contents: &[u8]) -> Result<(), CliError> {
+    std::fs::write(path, contents).map_err(|e| CliError::Write {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    })
+}
+
+/// `figures`: the paper's study and every figure, as the `in_wheel_clutch_start` example.
+fn paper_figures(dir: &Path, out: &mut dyn Write) -> Result<(), CliError> {
+    let study = Study::run().map_err(|e| CliError::Study(e.to_string()))?;
+    create_dir(dir)?;
+    for fig in figures::all(&study) {
+        let written = fig.write(dir).map_err(|e| CliError::Write {
+            path: PathBuf::from(&e.path),
+            message: e.message,
+        })?;
+        let names: Vec<String> = written.iter().map(|p| p.display().to_string()).collect();
+        say!(out, "{}: {}", fig.title, names.join(", "))?;
+    }
+    Ok(())
+}

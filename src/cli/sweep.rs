@@ -1,0 +1,308 @@
+//! `sweep`: one run per value of a parameter, in parallel on every core, and the metrics
+//! of each run.
+//!
+//! The model is built once; each run sets the parameter in its own copy of the parameter
+//! vector (`simulate_with`), so the structure, the compiled modes and their caches are
+//! shared by every run and thread. Into the output directory: `sweep.csv` (the parameter,
+//! then one column per metric, then the error of a run that failed), `sweep.json` (the
+//! same with the run statistics) and `sweep_metrics.{svg,png,csv}` (each metric against the
+//! parameter). A progress bar is drawn on stderr when stdout and stderr are terminals.
+
+use std::collections::BTreeSet;
+use std::io::Write;
+use std::path::Path;
+use std::time::Instant;
+
+use clutchwork_models::plot::{Figure, Panel, Series};
+use clutchwork_solvers::simulate_with;
+use indicatif::{ProgressBar, ProgressStyle};
+use rayon::prelude::*;
+
+use super::metric::{Metric, MetricError};
+use super::{create_dir, run_failed, say, write_file, CliError, Terminal};
+use crate::file::units::parse_quantity;
+use crate::file::units::parse_unit;
+use crate::file::{open, Diagnostic, Override};
+
+/// What `sweep` was asked to do.
+pub(crate) struct Request<'a> {
+    /// The model file.
+    pub file: &'a Path,
+    /// `PATH=START:STOP:STEP`.
+    pub vary: &'a str,
+    /// The metrics' texts.
+    pub metrics: &'a [String],
+    /// `--set` overrides.
+    pub overrides: Vec<Override>,
+    /// The output directory.
+    pub dir: &'a Path,
+    /// Worker threads (default: every core).
+    pub threads: Option<usize>,
+}
+
+/// The largest number of runs in one sweep.
+const MAX_POINTS: usize = 100_000;
+
+/// One run's outcome: its metrics, or why it failed.
+struct Point {
+    value: f64,
+    outcome: Result<Vec<f64>, String>,
+    thread: Option<usize>,
+}
+
+fn usage(message: String) -> CliError {
+    CliError::Usage(message)
+}
+
+/// The values `START:STOP:STEP` in the parameter's unit `unit`.
+fn grid(range: &str, unit: &str, vary: &str) -> Result<Vec<f64>, CliError> {
+    let parts: Vec<&str> = range.split(':').collect();
+    let [start, stop, step] = parts[..] else {
+        return Err(usage(format!(
+            "--vary {vary}: write PATH=START:STOP:STEP, as clutch.capacity=50:150:10"
+        )));
+    };
+    let want = parse_unit(unit).ok();
+    let read = |text: &str| -> Result<f64, CliError> {
+        let q = parse_quantity(text).map_err(|e| usage(format!("--vary {vary}: {e}")))?;
+        if let (Some((given_text, given)), Some(want)) = (&q.unit, want) {
+            if !unit.is_empty() && given.dimension != want.dimension {
+                return Err(usage(format!(
+                    "--vary {vary}: the parameter is in {unit} ({}), but '{given_text}' is {}",
+                    want.dimension.describe(),
+                    given.dimension.describe()
+                )));
+            }
+        }
+        Ok(q.si)
+    };
+    let (a, b, h) = (read(start)?, read(stop)?, read(step)?);
+    if !(h > 0.0 && b >= a && a.is_finite() && b.is_finite()) {
+        return Err(usage(format!(
+            "--vary {vary}: the step must be positive and STOP at least START"
+        )));
+    }
+    let n = ((b - a) / h + 1e-9).floor() + 1.0;
+    if n > MAX_POINTS as f64 {
+        return Err(usage(format!(
+            "--vary {vary}: {n} runs; a sweep makes at most {MAX_POINTS}"
+        )));
+    }
+    Ok((0..n as usize).map(|k| a + k as f64 * h).collect())
+}
+
+fn csv_number(x: f64) -> String {
+    if x.is_nan() {
+        String::new()
+    } else {
+        x.to_string()
+    }
+}
+
+/// Runs `sweep`.
+pub(crate) fn sweep(
+    req: &Request,
+    out: &mut dyn Write,
+    terminal: Terminal,
+) -> Result<(), CliError> {
+    let built = open(req.file, req.overrides.clone())?;
+    let sys = &built.system;
+    let model = sys.model();
+    let (path, range) = req
+        .vary
+        .split_once('=')
+        .ok_or_else(|| usage(format!("--vary {}: write PATH=START:STOP:STEP", req.vary)))?;
+    let id = model
+        .param_id(path.trim())
+        .map_err(|e| Diagnostic::plain(format!("--vary: {e}")))?;
+    let param = &model.params()[id.index()];
+    let values = grid(range, param.unit, req.vary)?;
+    for &v in &values {
+        model
+            .check_param(id, v)
+            .map_err(|e| Diagnostic::plain(format!("--vary: {e}")))?;
+    }
+    let mut opts = built.options.clone();
+    let texts: Vec<String> = if req.metrics.is_empty() {
+        opts.record.iter().map(|v| format!("final({v})")).collect()
+    } else {
+        req.metrics.to_vec()
+    };
+    if texts.is_empty() {
+        return Err(usage(
+            "sweep: give --metric EXPR (the file records no variables to default to)".into(),
+        ));
+    }
+    let metrics = texts
+        .iter()
+        .map(|t| Metric::parse(t))
+        .collect::<Result<Vec<_>, MetricError>>()
+        .map_err(|e| usage(format!("--metric: {e}")))?;
+    opts.record.clear();
+    for m in &metrics {
+        for v in m.variables() {
+            model
+                .var_id(&v)
+                .map_err(|e| usage(format!("--metric '{m}': {e}")))?;
+            if !opts.record.contains(&v) {
+                opts.record.push(v);
+            }
+        }
+    }
+    if opts.record.is_empty() {
+        // Metrics of constants only: record one variable so the run stays small.
+        opts.record
+            .extend(model.vars().first().map(|v| v.path.clone()));
+    }
+
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(req.threads.unwrap_or(0))
+        .build()
+        .map_err(|e| usage(format!("--threads: {e}")))?;
+    let bar = if terminal.progress {
+        let bar = ProgressBar::new(values.len() as u64);
+        if let Ok(style) = ProgressStyle::with_template(
+            "{prefix} [{bar:40}] {pos}/{len} runs, {elapsed} elapsed, about {eta} left",
+        ) {
+            bar.set_style(style.progress_chars("=> "));
+        }
+        bar.set_prefix(format!("sweeping {path}"));
+        bar
+    } else {
+        ProgressBar::hidden()
+    };
+    let base = model.param_values();
+    let clock = Instant::now();
+    let points: Vec<Point> = pool.install(|| {
+        values
+            .par_iter()
+            .map(|&value| {
+                let mut p = base.clone();
+                p[id.index()] = value;
+                let outcome = match simulate_with(sys, &p, &opts) {
+                    Ok(result) => metrics
+                        .iter()
+                        .map(|m| m.evaluate(&result).map_err(|e| e.to_string()))
+                        .collect(),
+                    Err(e) => Err(run_failed(&e, &built.places, req.file).message),
+                };
+                bar.inc(1);
+                Point {
+                    value,
+                    outcome,
+                    thread: rayon::current_thread_index(),
+                }
+            })
+            .collect()
+    });
+    bar.finish_and_clear();
+    let elapsed = clock.elapsed().as_secs_f64();
+    let failed = points.iter().filter(|p| p.outcome.is_err()).count();
+    if failed == points.len() {
+        let why = points
+            .first()
+            .and_then(|p| p.outcome.as_ref().err())
+            .cloned()
+            .unwrap_or_default();
+        return Err(Diagnostic::file(
+            req.file,
+            format!("every run of the sweep failed; the first: {why}"),
+        )
+        .into());
+    }
+    let threads: BTreeSet<usize> = points.iter().filter_map(|p| p.thread).collect();
+
+    create_dir(req.dir)?;
+    let mut csv = format!("\"{path}\"");
+    for m in &metrics {
+        csv.push_str(&format!(",\"{}\"", m.text.replace('"', "'")));
+    }
+    csv.push_str(",\"error\"\n");
+    for p in &points {
+        csv.push_str(&p.value.to_string());
+        match &p.outcome {
+            Ok(ms) => {
+                for x in ms {
+                    csv.push(',');
+                    csv.push_str(&csv_number(*x));
+                }
+                csv.push_str(",\n");
+            }
+            Err(e) => {
+                csv.push_str(&",".repeat(metrics.len()));
+                csv.push_str(&format!(",\"{}\"\n", e.replace('"', "'")));
+            }
+        }
+    }
+    let csv_path = req.dir.join("sweep.csv");
+    write_file(&csv_path, csv.as_bytes())?;
+    let rows: Vec<serde_json::Value> = points
+        .iter()
+        .map(|p| match &p.outcome {
+            Ok(ms) => serde_json::json!({ "value": p.value, "metrics": ms }),
+            Err(e) => serde_json::json!({ "value": p.value, "error": e }),
+        })
+        .collect();
+    let summary = serde_json::json!({
+        "model": model.name(),
+        "file": req.file.display().to_string(),
+        "parameter": path,
+        "unit": param.unit,
+        "metrics": texts,
+        "runs": points.len(),
+        "failed": failed,
+        "threads": threads.len(),
+        "elapsed_seconds": elapsed,
+        "points": rows,
+    });
+    let json_path = req.dir.join("sweep.json");
+    let mut text = serde_json::to_vec_pretty(&summary).unwrap_or_default();
+    text.push(b'\n');
+    write_file(&json_path, &text)?;
+    let x_label = if param.unit.is_empty() {
+        path.to_string()
+    } else {
+        format!("{path} ({})", param.unit)
+    };
+    let panels = metrics
+        .iter()
+        .enumerate()
+        .map(|(k, m)| {
+            let (xs, ys): (Vec<f64>, Vec<f64>) = points
+                .iter()
+                .filter_map(|p| p.outcome.as_ref().ok().map(|ms| (p.value, ms[k])))
+                .filter(|(_, y)| y.is_finite())
+                .unzip();
+            Panel {
+                title: m.text.clone(),
+                x_label: x_label.clone(),
+                y_label: m.text.clone(),
+                series: vec![Series::new(m.text.clone(), &xs, &ys)],
+                markers: Vec::new(),
+            }
+        })
+        .collect::<Vec<_>>();
+    let fig = Figure {
+        name: "sweep_metrics".into(),
+        title: format!("{}: sweep of {path}", model.name()),
+        columns: if panels.len() > 1 { 2 } else { 1 },
+        panels,
+    };
+    let plots = fig.write(req.dir).map_err(|e| CliError::Write {
+        path: e.path.into(),
+        message: e.message,
+    })?;
+    say!(
+        out,
+        "{}: swept {path} over {} values on {} thread{} in {elapsed:.2} s; {failed} run{} failed",
+        req.file.display(),
+        points.len(),
+        threads.len(),
+        if threads.len() == 1 { "" } else { "s" },
+        if failed == 1 { "" } else { "s" },
+    )?;
+    for p in [csv_path, json_path].iter().chain(&plots) {
+        say!(out, "  wrote {}", p.display())?;
+    }
+    Ok(())
+}
