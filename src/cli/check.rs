@@ -76,8 +76,9 @@ pub(crate) fn check(
     let built = open(file, overrides.to_vec())?;
     let sys = &built.system;
     let model = sys.model();
-    say!(
-        out,
+    // Printed only once everything is checked, so that a failure prints only its error.
+    let mut report = Vec::new();
+    report.push(format!(
         "{}: model '{}': {} components, {} connections, {} parameters, {} variables",
         file.display(),
         model.name(),
@@ -85,7 +86,7 @@ pub(crate) fn check(
         model.connections().len(),
         model.params().len(),
         model.vars().len()
-    )?;
+    ));
     let mut opts = built.options.clone();
     opts.output = OutputGrid::EventsOnly;
     if let Some(t) = until {
@@ -105,28 +106,29 @@ pub(crate) fn check(
         } else {
             format!("from t = {t} s")
         };
-        say!(
-            out,
+        report.push(format!(
             "  mode [{}] ({when}): {} states, {} algebraic variables, {} equations: ok",
             model.describe_mode(d),
             mode.states.len(),
             mode.flat.algebraics.len(),
             mode.flat.equations.len()
-        )?;
+        ));
         if equations {
             let text = dump(model, &mode.flat, Some(&mode.blt));
-            for line in text.lines() {
-                say!(out, "    {line}")?;
-            }
+            report.extend(text.lines().map(|line| format!("    {line}")));
         }
     }
-    say!(
-        out,
-        "ok: {} mode{} structurally square and non-singular, with linear algebraic loops and solvable impulses \
-         (the initial mode and every mode a run to t = {} s reaches, {} events)",
+    report.push(format!(
+        "ok: {} mode{} checked, each structurally square and non-singular, with linear algebraic \
+         loops and solvable impulses (the initial mode and every mode a run to t = {} s reaches \
+         through its {} events)",
         modes.len(),
         if modes.len() == 1 { "" } else { "s" },
         opts.stop,
         result.events.len()
-    )
+    ));
+    for line in report {
+        say!(out, "{line}")?;
+    }
+    Ok(())
 }

@@ -271,6 +271,37 @@ fn options(model: &Model, doc: &Document) -> Result<SimOptions, Diagnostic> {
             return Err(Diagnostic::at(span, e.to_string()));
         }
     }
+    let at = |key: &str| node.key(key).map_or(&node.span, |k| &k.span);
+    let positive = [
+        ("rtol", Some(sim.rtol)),
+        ("atol", Some(sim.atol)),
+        ("interval", sim.interval),
+        ("max_step", sim.max_step),
+    ];
+    for (key, value) in positive {
+        if let Some(v) = value {
+            if !(v > 0.0 && v.is_finite()) || (key == "rtol" && v >= 1.0) {
+                let range = if key == "rtol" {
+                    "within (0, 1)"
+                } else {
+                    "positive"
+                };
+                return Err(Diagnostic::at(
+                    at(key),
+                    format!("'{key}' = {v} must be {range}"),
+                ));
+            }
+        }
+    }
+    if !(sim.start.is_finite() && sim.stop.is_finite() && sim.stop > sim.start) {
+        return Err(Diagnostic::at(
+            at("stop"),
+            format!(
+                "the stop time {} s must come after the start time {} s",
+                sim.stop, sim.start
+            ),
+        ));
+    }
     let output = match (&sim.times, sim.interval, sim.events_only) {
         (Some(t), None, false) => OutputGrid::Times(t.clone()),
         (None, i, false) => OutputGrid::Interval(i.unwrap_or(0.01)),

@@ -52,6 +52,14 @@ impl DeError {
     fn or_at(mut self, span: &Span) -> DeError {
         if self.span.is_none() {
             self.span = Some(span.clone());
+            // serde's wording of a field left out, in the file's terms.
+            if let Some(field) = self
+                .message
+                .strip_prefix("missing field `")
+                .and_then(|r| r.strip_suffix('`'))
+            {
+                self.message = format!("missing key '{field}'");
+            }
         }
         self
     }
@@ -64,6 +72,8 @@ pub struct Reading {
     pub key: String,
     /// Where.
     pub span: Span,
+    /// The quantity as written (`30 rpm`).
+    pub text: String,
     /// The unit text and its meaning.
     pub unit: (String, Unit),
 }
@@ -228,6 +238,7 @@ impl<'a> NodeDe<'a> {
                     self.readings.borrow_mut().push(Reading {
                         key: self.key.unwrap_or("").to_string(),
                         span: self.node.span.clone(),
+                        text: s.trim().to_string(),
                         unit,
                     });
                 }
@@ -408,19 +419,28 @@ impl<'de, 'a> de::Deserializer<'de> for NodeDe<'a> {
             .map(|v| format!("{v} = {{ ... }}"))
             .collect::<Vec<_>>()
             .join(", ");
+        let unknown = |name: &str, span: &Span| {
+            let hint = nearest(name, variants.iter().copied())
+                .map(|n| format!(" (did you mean '{n}'?)"))
+                .unwrap_or_else(|| format!("; use one of: {}", variants.join(", ")));
+            DeError::at(format!("unknown kind '{name}'{hint}"), span)
+        };
+        if let Value::String(name) = &self.node.value {
+            if !variants.contains(&name.as_str()) {
+                return Err(unknown(name, &self.node.span));
+            }
+            let name: de::value::StrDeserializer<'_, DeError> = name.as_str().into_deserializer();
+            return visitor
+                .visit_enum(name)
+                .map_err(|e: DeError| e.or_at(&self.node.span));
+        }
         let entries = match &self.node.value {
             Value::Table(t) if t.len() == 1 => t,
             _ => return Err(self.expected(&format!("a table with one key, one of: {one_of}"))),
         };
         let (key, value) = &entries[0];
         if !variants.contains(&key.name.as_str()) {
-            let hint = nearest(&key.name, variants.iter().copied())
-                .map(|n| format!(" (did you mean '{n}'?)"))
-                .unwrap_or_else(|| format!("; use one of: {}", variants.join(", ")));
-            return Err(DeError::at(
-                format!("unknown kind '{}'{hint}", key.name),
-                &key.span,
-            ));
+            return Err(unknown(&key.name, &key.span));
         }
         visitor
             .visit_enum(Enum {
@@ -586,7 +606,7 @@ mod tests {
         let e = from_node::<FrictionLaw>(&tree("columb = { mu = 1 }"), &readings).unwrap_err();
         assert_eq!(e.message, "unknown kind 'columb' (did you mean 'coulomb'?)");
         let e = from_node::<FrictionLaw>(&tree("coulomb = { }"), &readings).unwrap_err();
-        assert_eq!(e.message, "missing field `mu`");
+        assert_eq!(e.message, "missing key 'mu'");
         assert_eq!(field_names::<Inertia>(), &["J", "w0", "phi0"]);
     }
 }

@@ -1,7 +1,6 @@
 //! The document tree of a model file, the same for TOML and JSON: every key and value keeps
 //! its place in the source, so that errors found long after parsing can point at it.
 
-use std::fmt;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
@@ -184,15 +183,6 @@ impl Format {
     }
 }
 
-impl fmt::Display for Format {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(match self {
-            Format::Toml => "TOML",
-            Format::Json => "JSON",
-        })
-    }
-}
-
 /// Parses a source in a format into its tree.
 pub fn parse(source: &Arc<Source>, format: Format) -> Result<Node, SyntaxError> {
     match format {
@@ -234,7 +224,7 @@ fn toml_tree(source: &Arc<Source>) -> Result<Node, SyntaxError> {
             })
         }
         Err(e) => Err(SyntaxError {
-            message: first_line(e.message()),
+            message: format!("TOML syntax: {}", first_line(e.message())),
             span: span(e.span().unwrap_or(0..0)),
         }),
     }
@@ -351,7 +341,7 @@ mod json {
 
         fn error(&self, message: &str, start: usize, end: usize) -> SyntaxError {
             SyntaxError {
-                message: message.into(),
+                message: format!("JSON syntax: {message}"),
                 span: self.span(start, end.min(self.bytes.len())),
             }
         }
@@ -376,11 +366,11 @@ mod json {
                 b't' => self.literal("true", Value::Bool(true))?,
                 b'f' => self.literal("false", Value::Bool(false))?,
                 b'n' => {
-                    return Err(self.error(
-                        "null is not a value in model files (leave the key out instead)",
-                        start,
-                        start + 4,
-                    ))
+                    return Err(SyntaxError {
+                        message: "null is not a value in model files (leave the key out instead)"
+                            .into(),
+                        span: self.span(start, (start + 4).min(self.bytes.len())),
+                    })
                 }
                 b'-' | b'0'..=b'9' => self.number()?,
                 _ => return Err(self.error("expected a value", start, start + 1)),
@@ -680,10 +670,10 @@ mod tests {
     #[test]
     fn json_errors_have_places() {
         let e = parse(&source("{\n  \"a\": 1,\n  \"a\": 2\n}"), Format::Json).unwrap_err();
-        assert_eq!(e.message, "duplicate key 'a'");
+        assert_eq!(e.message, "JSON syntax: duplicate key 'a'");
         assert_eq!(e.span.line_column(), (3, 3));
         let e = parse(&source("[1, 2"), Format::Json).unwrap_err();
-        assert_eq!(e.message, "expected ',' or ']'");
+        assert_eq!(e.message, "JSON syntax: expected ',' or ']'");
         let e = parse(&source(r#""\ud800""#), Format::Json).unwrap_err();
         assert!(e.message.contains("surrogate"), "{}", e.message);
         let deep = "[".repeat(100_000);

@@ -264,7 +264,8 @@ pub(crate) fn check_unit(
     expected: Option<&str>,
     what: &str,
 ) -> Result<(), Diagnostic> {
-    let (text, given) = &reading.unit;
+    let (_, given) = &reading.unit;
+    let text = &reading.text;
     let expected = match expected {
         Some("") => return Ok(()),
         Some(u) => u,
@@ -369,12 +370,8 @@ impl Reader {
             origin: Origin::File(path.to_path_buf()),
             text,
         });
-        let root = parse(&source, Format::of(path)).map_err(|e| {
-            Diagnostic::at(
-                &e.span,
-                format!("{} syntax: {}", Format::of(path), e.message),
-            )
-        })?;
+        let root =
+            parse(&source, Format::of(path)).map_err(|e| Diagnostic::at(&e.span, e.message))?;
         let entries = table(&root, "a model file")?;
         let mut doc = Document {
             name: path
