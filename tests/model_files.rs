@@ -1,0 +1,173 @@
+//! The paper's vehicle and rig as shipped model files give the models (and the results) of
+//! the Rust-built ones; includes build subsystems with hierarchical names; TOML and JSON
+//! read alike.
+
+use std::path::Path;
+
+use clutchwork::core::{HybridSystem, Model};
+use clutchwork::file::{open, Built};
+use clutchwork::models::paper::params::{Rig, Vehicle};
+use clutchwork::models::paper::run::{options, Bases, Paths, Start};
+use clutchwork::models::paper::{rig, vehicle};
+use clutchwork::solvers::simulate;
+
+fn shipped(name: &str) -> Built {
+    let path = format!("models/data/models/{name}");
+    open(Path::new(&path), Vec::new()).unwrap_or_else(|e| panic!("{}", e.report()))
+}
+
+/// The file's model has the Rust model's parts, parameters and variables; its run options
+/// are the paper's; and its run gives the same samples at 100 Hz.
+fn same_as(file: &Built, rust: Model, paths: &Paths, bases: &Bases) {
+    let fm = file.system.model();
+    assert_eq!(fm.name(), rust.name());
+    let names = |m: &Model| -> Vec<String> { m.vars().iter().map(|v| v.path.clone()).collect() };
+    assert_eq!(
+        names(fm),
+        names(&rust),
+        "the same variables, in the same order"
+    );
+    assert_eq!(fm.params().len(), rust.params().len());
+    for (a, b) in fm.params().iter().zip(rust.params()) {
+        assert_eq!(a.path, b.path);
+        assert!(
+            (a.value - b.value).abs() <= 1e-15 * b.value.abs().max(1.0),
+            "{}: {} in the file, {} in Rust",
+            a.path,
+            a.value,
+            b.value
+        );
+    }
+    let paper = options(paths, bases);
+    let opts = &file.options;
+    assert_eq!(
+        (
+            opts.start,
+            opts.stop,
+            opts.rtol,
+            opts.atol,
+            &opts.output,
+            &opts.record
+        ),
+        (
+            paper.start,
+            paper.stop,
+            paper.rtol,
+            paper.atol,
+            &paper.output,
+            &paper.record
+        )
+    );
+    let a = simulate(&file.system, opts).expect("the file's model runs");
+    let b = simulate(
+        &HybridSystem::new(rust).expect("the Rust model builds"),
+        &paper,
+    )
+    .expect("the Rust model runs");
+    assert_eq!(a.events.len(), b.events.len());
+    for (ea, eb) in a.events.iter().zip(&b.events) {
+        assert!(
+            (ea.time - eb.time).abs() < 1e-12,
+            "events at {} and {}",
+            ea.time,
+            eb.time
+        );
+    }
+    let samples = ((bases.stop / 0.01).round() as usize) + 1;
+    for var in &paper.record {
+        for k in 0..samples {
+            let t = k as f64 * 0.01;
+            let (x, y) = (a.value_at(var, t).unwrap(), b.value_at(var, t).unwrap());
+            assert!(
+                (x - y).abs() <= 1e-9 * y.abs().max(1.0),
+                "{var} at t = {t}: {x} from the file, {y} from Rust"
+            );
+        }
+    }
+}
+
+fn vehicle_bases(p: &Vehicle) -> Bases {
+    Bases {
+        rated_current: p.rated_current,
+        radius: p.wheel_radius,
+        start: p.start,
+        stop: p.stop,
+    }
+}
+
+fn rig_bases(p: &Rig) -> Bases {
+    Bases {
+        rated_current: p.rated_current,
+        radius: 1.0,
+        start: p.start,
+        stop: p.stop,
+    }
+}
+
+#[test]
+fn the_vehicle_files_are_the_paper_vehicle() {
+    let p = Vehicle::table1();
+    let form = vehicle::Form::Composed;
+    for (file, start) in [
+        ("vehicle_direct.toml", Start::Direct),
+        ("vehicle_clutch.toml", Start::Clutch { idle_rpm: 30.0 }),
+    ] {
+        let rust = vehicle::build(&p, start, form).unwrap();
+        same_as(
+            &shipped(file),
+            rust,
+            &vehicle::paths(form),
+            &vehicle_bases(&p),
+        );
+    }
+}
+
+#[test]
+fn the_rig_files_are_the_paper_rig() {
+    let p = Rig::table2();
+    for (file, start) in [
+        ("rig_direct.toml", Start::Direct),
+        ("rig_clutch.toml", Start::Clutch { idle_rpm: 32.0 }),
+    ] {
+        let rust = rig::build(&p, start).unwrap();
+        same_as(&shipped(file), rust, &rig::paths(), &rig_bases(&p));
+    }
+}
+
+#[test]
+fn an_include_is_a_subsystem_with_hierarchical_names() {
+    let built = open(Path::new("tests/data/good/two_axles.toml"), Vec::new())
+        .unwrap_or_else(|e| panic!("{}", e.report()));
+    let model = built.system.model();
+    // The included file's parts under the include's name, its `set` applied.
+    let j = |path: &str| model.params()[model.param_id(path).unwrap().index()].value;
+    assert_eq!(j("front.motor.J"), 0.5);
+    assert_eq!(j("rear.motor.J"), 0.25);
+    assert!(model.var_id("rear.wheel.w").is_ok());
+    let result = simulate(&built.system, &built.options).unwrap();
+    // Each axle locks at 1 s: ω₁ = J_e·ω₀/(J_e + J_v) with ω₀ = π (eq. 12), the two wheels
+    // then joined by the exposed shafts through the spring (which starts relaxed).
+    let pi = std::f64::consts::PI;
+    let front = result.value_at("front.wheel.w", 1.0).unwrap();
+    let rear = result.value_at("rear.wheel.w", 1.0).unwrap();
+    assert!((front - 0.5 * pi / 90.5).abs() < 1e-9, "{front}");
+    assert!((rear - 0.25 * pi / 90.25).abs() < 1e-9, "{rear}");
+}
+
+#[test]
+fn json_and_toml_read_alike() {
+    let t = open(Path::new("tests/data/good/lockup.toml"), Vec::new()).unwrap();
+    let j = open(Path::new("tests/data/good/lockup.json"), Vec::new()).unwrap();
+    let values = |b: &Built| -> Vec<(String, f64)> {
+        let m = b.system.model();
+        m.params()
+            .iter()
+            .map(|p| (p.path.clone(), p.value))
+            .collect()
+    };
+    assert_eq!(values(&t), values(&j));
+    assert_eq!(t.options, j.options);
+    let a = simulate(&t.system, &t.options).unwrap();
+    let b = simulate(&j.system, &j.options).unwrap();
+    assert_eq!(a, b);
+}
