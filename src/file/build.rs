@@ -161,6 +161,20 @@ fn add_document(
 
 /// Builds a loaded file into a system ready to simulate.
 pub fn build(loaded: &Loaded) -> Result<Built, Diagnostic> {
+    let (model, options, places) = build_model(loaded)?;
+    let system = HybridSystem::new(model).map_err(|e| {
+        Diagnostic::at_or_file(places.locate(&e), &loaded.document.path, e.to_string())
+    })?;
+    Ok(Built {
+        system,
+        options,
+        places,
+    })
+}
+
+/// Builds a loaded file into its model (not yet checked as a whole: its signal inputs may
+/// be undriven), the run options and the places of its parts.
+pub fn build_model(loaded: &Loaded) -> Result<(Model, SimOptions, Places), Diagnostic> {
     let doc = &loaded.document;
     let trace = Rc::new(Trace::default());
     let mut model = Model::new(doc.name.clone());
@@ -190,13 +204,7 @@ pub fn build(loaded: &Loaded) -> Result<Built, Diagnostic> {
         )?;
     }
     let options = options(&model, doc)?;
-    let system = HybridSystem::new(model)
-        .map_err(|e| Diagnostic::at_or_file(places.locate(&e), &doc.path, e.to_string()))?;
-    Ok(Built {
-        system,
-        options,
-        places,
-    })
+    Ok((model, options, places))
 }
 
 /// Sets a parameter of the built model, checking the unit it was written in.

@@ -1,0 +1,202 @@
+//! The file keys and the library cannot drift apart: every parameter a registered type
+//! declares can be set by its name from a file, every numeric key has a unit, and every
+//! unit is one the reader understands.
+
+use std::path::Path;
+
+use clutchwork::components::friction::FrictionLaw;
+use clutchwork::core::Model;
+use clutchwork::file::build::build_model;
+use clutchwork::file::de::enum_variants;
+use clutchwork::file::library::{library, ComponentType};
+use clutchwork::file::read::load_str;
+use clutchwork::file::units::parse_unit;
+
+/// Valid values of each friction law, to build every kind.
+fn law_base(kind: &str) -> Vec<(String, String)> {
+    let pairs: &[(&str, &str)] = match kind {
+        "coulomb" => &[("mu", "0.5")],
+        "static_kinetic" => &[("mu_static", "0.6"), ("mu_kinetic", "0.4")],
+        "stribeck" => &[("static", "0.6"), ("kinetic", "0.4"), ("w_s", "0.1")],
+        "table" => &[("speeds", "[0, 1]"), ("values", "[0.5, 0.4]")],
+        other => panic!("no valid values for the friction law '{other}': add them here"),
+    };
+    pairs
+        .iter()
+        .map(|(k, v)| (k.to_string(), v.to_string()))
+        .collect()
+}
+
+/// `k = v, …` with `name = value` set (replaced or added).
+fn keys_with(pairs: &[(String, String)], name: &str, value: f64) -> String {
+    pairs
+        .iter()
+        .filter(|(k, _)| k != name)
+        .map(|(k, v)| format!("{k} = {v}"))
+        .chain([format!("{name} = {value}")])
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// The model of a file with the single component `x = { type = T, <keys> }`.
+fn build_one(ty: &ComponentType, keys: &str) -> Model {
+    let keys = if keys.is_empty() {
+        String::new()
+    } else {
+        format!(", {keys}")
+    };
+    let text = format!("[components]\nx = {{ type = \"{}\"{keys} }}\n", ty.name);
+    let loaded = load_str(Path::new("drift.toml"), text.clone(), Vec::new())
+        .unwrap_or_else(|e| panic!("{text}: {}", e.report()));
+    build_model(&loaded)
+        .unwrap_or_else(|e| panic!("{text}: {}", e.report()))
+        .0
+}
+
+/// The parameters an instance declares itself (not its parts'), with their values.
+fn own_params(model: &Model) -> Vec<(String, f64)> {
+    model
+        .params()
+        .iter()
+        .filter_map(|p| {
+            let name = p.path.strip_prefix("x.")?;
+            (!name.contains('.')).then(|| (name.to_string(), p.value))
+        })
+        .collect()
+}
+
+/// A value different from `v` that every check accepts.
+fn other(v: f64) -> f64 {
+    if v == 0.0 {
+        0.25
+    } else {
+        v * 1.25
+    }
+}
+
+/// A friction law's kind and its keys' values.
+type Law = (String, Vec<(String, String)>);
+
+/// Each way to build the type: its defaults, or for a friction element each law kind.
+fn variants(ty: &ComponentType) -> Vec<Option<Law>> {
+    if !ty.keys.contains(&"law") {
+        return vec![None];
+    }
+    enum_variants::<FrictionLaw>()
+        .iter()
+        .map(|(kind, _)| Some((kind.to_string(), law_base(kind))))
+        .collect()
+}
+
+fn law_text(kind: &str, fields: &str) -> String {
+    format!("law = {{ {kind} = {{ {fields} }} }}")
+}
+
+#[test]
+fn every_declared_parameter_is_settable_by_its_name() {
+    let mut checked = 0;
+    for ty in library() {
+        for variant in variants(ty) {
+            let base = match &variant {
+                None => String::new(),
+                Some((kind, pairs)) => {
+                    let fields: Vec<String> =
+                        pairs.iter().map(|(k, v)| format!("{k} = {v}")).collect();
+                    law_text(kind, &fields.join(", "))
+                }
+            };
+            for (name, value) in own_params(&build_one(ty, &base)) {
+                let v = other(value);
+                let keys = if ty.keys.contains(&name.as_str()) {
+                    let own = format!("{name} = {v}");
+                    if base.is_empty() {
+                        own
+                    } else {
+                        format!("{base}, {own}")
+                    }
+                } else if let Some((kind, pairs)) = &variant {
+                    // A parameter of the friction law: set inside the law's table.
+                    law_text(kind, &keys_with(pairs, &name, v))
+                } else {
+                    panic!("{}: the parameter '{name}' is no key of the file", ty.name)
+                };
+                let set = own_params(&build_one(ty, &keys))
+                    .into_iter()
+                    .find(|(n, _)| *n == name)
+                    .map(|(_, x)| x);
+                assert_eq!(set, Some(v), "{}: {keys}", ty.name);
+                checked += 1;
+            }
+        }
+    }
+    assert!(checked > 80, "{checked} parameters checked");
+}
+
+#[test]
+fn every_numeric_key_has_a_unit_and_every_unit_parses() {
+    for ty in library() {
+        let instance = ty.default_instance();
+        let mut scratch = Model::new("scratch");
+        instance.add_to(&mut scratch.root(), "x").unwrap();
+        let settings = instance.settings();
+        for key in ty.keys {
+            let numeric = match settings.get(key) {
+                Some(serde_json::Value::Number(_)) => true,
+                Some(serde_json::Value::Array(a)) => a.iter().all(|v| v.is_number()),
+                Some(serde_json::Value::Null) => true,
+                _ => false,
+            };
+            if numeric {
+                assert!(
+                    ty.unit_of(&scratch, "x", key).is_some(),
+                    "{}: the key '{key}' has no unit",
+                    ty.name
+                );
+            }
+        }
+        for (key, unit) in ty.key_units {
+            let law_key = ty.keys.contains(&"law") && ["speeds", "values"].contains(key);
+            assert!(
+                ty.keys.contains(key) || law_key,
+                "{}: no key '{key}'",
+                ty.name
+            );
+            assert!(
+                scratch.param_id(&format!("x.{key}")).is_err(),
+                "{}: '{key}' is a built parameter; its unit comes from the build",
+                ty.name
+            );
+            let u = parse_unit(unit).unwrap_or_else(|e| panic!("{}: {e}", ty.name));
+            assert_eq!(u.factor, 1.0, "{}: '{unit}' is not coherent SI", ty.name);
+        }
+        for p in scratch.params() {
+            let u = parse_unit(p.unit).unwrap_or_else(|e| panic!("{}: {e}", p.path));
+            assert_eq!(u.factor, 1.0, "{}: '{}' is not coherent SI", p.path, p.unit);
+        }
+    }
+}
+
+#[test]
+fn an_optional_key_sets_the_parameter_it_declares_in_its_unit() {
+    // IdealClutch's capacity is a parameter only when given: the registered unit is the one
+    // the build then declares.
+    let ty = library().iter().find(|t| t.name == "IdealClutch").unwrap();
+    let model = build_one(ty, "capacity = \"150 N.m\"");
+    let p = &model.params()[model.param_id("x.capacity").unwrap().index()];
+    assert_eq!((p.value, p.unit), (150.0, "N.m"));
+    assert_eq!(ty.key_units, [("capacity", "N.m")]);
+}
+
+#[test]
+fn every_type_is_registered_once_under_its_own_name() {
+    let names: Vec<&str> = library().iter().map(|t| t.name).collect();
+    for (i, n) in names.iter().enumerate() {
+        assert!(!names[..i].contains(n), "{n} is registered twice");
+    }
+    for ty in library() {
+        let mut m = Model::new("m");
+        ty.default_instance().add_to(&mut m.root(), "x").unwrap();
+        assert_eq!(m.instances()[1].type_name, ty.name);
+    }
+    assert_eq!(names.len(), 46);
+}
