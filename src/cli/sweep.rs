@@ -161,9 +161,9 @@ pub(crate) fn sweep(
         .map_err(|e| usage(format!("--threads: {e}")))?;
     let bar = if terminal.progress {
         let bar = ProgressBar::new(values.len() as u64);
-        if let Ok(style) = ProgressStyle::with_template(
-            "{prefix} [{bar:40}] {pos}/{len} runs, {elapsed} elapsed, about {eta} left",
-        ) {
+        if let Ok(style) =
+            ProgressStyle::with_template("{prefix} [{bar:30}] {pos}/{len} runs, {eta} left")
+        {
             bar.set_style(style.progress_chars("=> "));
         }
         bar.set_prefix(format!("sweeping {path}"));

@@ -1,0 +1,334 @@
+//! The `clutchwork` binary, end to end, on the shipped model files: exit statuses, the files
+//! written and the values in them.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+use clutchwork::file::library::library;
+
+fn clutchwork(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_clutchwork"))
+        .args(args)
+        .output()
+        .expect("the binary runs")
+}
+
+fn stdout(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+/// A fresh, empty directory for one test's outputs.
+fn scratch(name: &str) -> PathBuf {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR"))
+        .join("cli")
+        .join(name);
+    let _ = std::fs::remove_dir_all(&dir);
+    dir
+}
+
+const VEHICLE_CLUTCH: &str = "models/data/models/vehicle_clutch.toml";
+
+/// The rows of a CSV file, split at commas (no quoted commas in ours).
+fn csv(path: &Path) -> Vec<Vec<String>> {
+    std::fs::read_to_string(path)
+        .unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+        .lines()
+        .map(|l| {
+            l.split(',')
+                .map(|c| c.trim_matches('"').to_string())
+                .collect()
+        })
+        .collect()
+}
+
+fn json(path: &Path) -> serde_json::Value {
+    let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    serde_json::from_str(&text).expect("valid JSON")
+}
+
+#[test]
+fn list_prints_every_registered_type_from_the_library() {
+    let o = clutchwork(&["list"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = stdout(&o);
+    for ty in library() {
+        assert!(
+            text.contains(&format!("\n{} ({})\n", ty.name, ty.module))
+                || text.starts_with(&format!("{} ({})\n", ty.name, ty.module)),
+            "{} is listed",
+            ty.name
+        );
+    }
+    assert!(text.contains("Inertia (rotational)\n  connectors: flange_a (rotational flange), flange_b (rotational flange)\n  keys (default):\n    J = 1.0  [kg.m2]\n"));
+    assert!(text.contains("  other parameters (for --set and --vary): emf.k = "));
+    assert!(text.contains("stribeck = { static, kinetic, w_s, delta, viscous }"));
+}
+
+#[test]
+fn check_reports_every_reached_mode_of_each_shipped_file() {
+    for (file, events) in [
+        ("vehicle_direct.toml", 3),
+        ("vehicle_clutch.toml", 2),
+        ("rig_direct.toml", 3),
+        ("rig_clutch.toml", 2),
+    ] {
+        let path = format!("models/data/models/{file}");
+        let o = clutchwork(&["check", &path]);
+        assert!(o.status.success(), "{file}: {}", stderr(&o));
+        let text = stdout(&o);
+        assert!(
+            text.contains("ok: 3 modes checked")
+                && text.contains(&format!("through its {events} events")),
+            "{file}: {text}"
+        );
+    }
+    let o = clutchwork(&["check", VEHICLE_CLUTCH, "--equations"]);
+    let text = stdout(&o);
+    assert!(
+        text.contains("  mode [clutch.mode=locked, road.mode=forward] (from t = 1 s): 5 states"),
+        "{text}"
+    );
+    assert!(text.contains("    states (5): "), "{text}");
+    assert!(text.contains("    blocks in evaluation order"), "{text}");
+}
+
+#[test]
+fn simulate_writes_results_summary_and_plots() {
+    let dir = scratch("simulate");
+    let d = dir.to_str().unwrap();
+    let o = clutchwork(&[
+        "simulate",
+        VEHICLE_CLUTCH,
+        "--out",
+        d,
+        "--plot",
+        "motor.rotor.w,wheel.flange_a.w",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stdout(&o).contains("2 events"), "{}", stdout(&o));
+    for f in [
+        "results.csv",
+        "summary.json",
+        "plot.svg",
+        "plot.png",
+        "plot.csv",
+    ] {
+        assert!(dir.join(f).is_file(), "{f} written");
+    }
+    let rows = csv(&dir.join("results.csv"));
+    assert_eq!(
+        rows[0],
+        ["time", "motor.la.i", "motor.rotor.w", "wheel.flange_a.w"]
+    );
+    // The lock-up at t = 1 s: two rows, before (idling at 30 r/min, the wheel at rest) and
+    // after (both at ω₁ = J_e·ω₀/(J_e + J_v), eq. 12).
+    let at_one: Vec<&Vec<String>> = rows[1..].iter().filter(|r| r[0] == "1").collect();
+    assert_eq!(at_one.len(), 2);
+    let num = |s: &str| s.parse::<f64>().unwrap();
+    let pi = std::f64::consts::PI;
+    assert!((num(&at_one[0][2]) - pi).abs() < 1e-9);
+    assert_eq!(num(&at_one[0][3]), 0.0);
+    let w1 = 0.5 * pi / (0.5 + 90.0);
+    assert!((num(&at_one[1][2]) - w1).abs() < 1e-9);
+    assert!((num(&at_one[1][3]) - w1).abs() < 1e-9);
+    assert_eq!(
+        rows.len(),
+        1 + 2001 + 1,
+        "100 Hz from 0 to 20 s, and the event's second row"
+    );
+    let summary = json(&dir.join("summary.json"));
+    assert_eq!(summary["model"], "vehicle_clutch_start");
+    assert_eq!(summary["events"].as_array().unwrap().len(), 2);
+    let lock = &summary["events"][1];
+    assert_eq!(lock["transitions"][0]["to"], "locked");
+    // The energy the lock-up dissipates: ½·J_e·J_v/(J_e + J_v)·ω₀².
+    let lost = 0.5 * 0.5 * 90.0 / 90.5 * pi * pi;
+    assert!((lock["energy_lost"].as_f64().unwrap() - lost).abs() < 1e-9);
+    assert!(summary["stats"]["steps"].as_u64().unwrap() > 10);
+    let svg = std::fs::read_to_string(dir.join("plot.svg")).unwrap();
+    assert!(svg.contains("<svg") && svg.contains("wheel.flange_a.w"));
+}
+
+#[test]
+fn simulate_takes_overrides_and_json() {
+    let dir = scratch("simulate_set");
+    let d = dir.to_str().unwrap();
+    // A key of the file (the clutch's capacity) and a parameter of the built model.
+    let o = clutchwork(&[
+        "simulate",
+        VEHICLE_CLUTCH,
+        "--out",
+        d,
+        "--format",
+        "json",
+        "--set",
+        "clutch.capacity=150 N.m",
+        "--set",
+        "motor.ra.R=0.06",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let result = json(&dir.join("results.json"));
+    assert_eq!(result["variables"][0], "motor.la.i");
+    let summary = json(&dir.join("summary.json"));
+    let to: Vec<&str> = summary["events"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .flat_map(|e| e["transitions"].as_array().unwrap())
+        .map(|t| t["to"].as_str().unwrap())
+        .collect();
+    assert!(
+        to.contains(&"slipping_backward") && to.contains(&"locked"),
+        "{to:?}"
+    );
+    let o = clutchwork(&[
+        "simulate",
+        VEHICLE_CLUTCH,
+        "--out",
+        d,
+        "--set",
+        "motor.r_a=-1",
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(
+        stderr(&o).contains("motor: parameter 'r_a' = -1 is invalid"),
+        "{}",
+        stderr(&o)
+    );
+}
+
+#[test]
+fn a_run_that_fails_to_build_writes_nothing() {
+    let dir = scratch("failed");
+    let d = dir.to_str().unwrap();
+    for bad in [
+        "tests/data/bad/unknown_type.toml",
+        "tests/data/bad/underdetermined.toml",
+    ] {
+        let o = clutchwork(&["simulate", bad, "--out", d]);
+        assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+        assert!(!dir.exists(), "{bad}: nothing written");
+        let o = clutchwork(&["sweep", bad, "--vary", "x.y=0:1:1", "--out", d]);
+        assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+        assert!(!dir.exists(), "{bad}: nothing written");
+    }
+    let o = clutchwork(&["simulate", VEHICLE_CLUTCH, "--out", d, "--plot", "wheel.ww"]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(
+        stderr(&o).contains("no variable 'wheel.ww' in the model (did you mean 'wheel.w'?)")
+            || stderr(&o).contains("no variable 'wheel.ww'"),
+        "{}",
+        stderr(&o)
+    );
+    assert!(!dir.exists());
+    let o = clutchwork(&["simulate"]);
+    assert_eq!(o.status.code(), Some(2), "a usage error");
+}
+
+#[test]
+fn a_sweep_of_121_runs_uses_every_core_without_progress_when_piped() {
+    let dir = scratch("sweep");
+    let d = dir.to_str().unwrap();
+    let o = clutchwork(&[
+        "sweep",
+        VEHICLE_CLUTCH,
+        "--vary",
+        "motor.rotor.w0=0:12:0.1",
+        "--metric",
+        "max(abs(motor.la.i))",
+        "--metric",
+        "final(wheel.flange_a.w)",
+        "--out",
+        d,
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    // Piped: no progress bar, on either stream.
+    assert_eq!(stderr(&o), "");
+    let text = stdout(&o);
+    assert!(
+        !text.contains('\r') && !text.contains('\u{1b}') && !text.contains("runs,"),
+        "{text:?}"
+    );
+    let rows = csv(&dir.join("sweep.csv"));
+    assert_eq!(rows.len(), 1 + 121);
+    assert_eq!(
+        rows[0],
+        [
+            "motor.rotor.w0",
+            "max(abs(motor.la.i))",
+            "final(wheel.flange_a.w)",
+            "error"
+        ]
+    );
+    let summary = json(&dir.join("sweep.json"));
+    assert_eq!(summary["runs"], 121);
+    assert_eq!(summary["failed"], 0);
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    assert_eq!(
+        summary["threads"],
+        cores.min(121),
+        "every core ran some of the runs"
+    );
+    for f in [
+        "sweep_metrics.svg",
+        "sweep_metrics.png",
+        "sweep_metrics.csv",
+    ] {
+        assert!(dir.join(f).is_file(), "{f} written");
+    }
+    // A point of the sweep is the run that `simulate` makes with the parameter set.
+    let row = &rows[31];
+    let one = scratch("sweep_point");
+    let o = clutchwork(&[
+        "simulate",
+        VEHICLE_CLUTCH,
+        "--out",
+        one.to_str().unwrap(),
+        "--set",
+        &format!("motor.rotor.w0={}", row[0]),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let summary = json(&one.join("summary.json"));
+    let final_w = summary["final"]["wheel.flange_a.w"].as_f64().unwrap();
+    assert_eq!(row[2].parse::<f64>().unwrap(), final_w);
+}
+
+#[test]
+fn a_sweep_shows_progress_on_a_terminal() {
+    // `script` runs the command on a pseudo-terminal (util-linux).
+    let dir = scratch("sweep_tty");
+    let cmd = format!(
+        "{} sweep {VEHICLE_CLUTCH} --vary supply.k=3:3.5:0.05 --metric 'final(wheel.flange_a.w)' --out {}",
+        env!("CARGO_BIN_EXE_clutchwork"),
+        dir.display()
+    );
+    let o = Command::new("script")
+        .args(["-qec", &cmd, "/dev/null"])
+        .output()
+        .expect("script (util-linux) runs");
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = stdout(&o);
+    assert!(
+        text.contains("sweeping supply.k") && text.contains("11/11 runs"),
+        "{text:?}"
+    );
+}
+
+#[test]
+fn figures_writes_the_papers_figures() {
+    let dir = scratch("figures");
+    let o = clutchwork(&["figures", "--out", dir.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    for fig in ["fig5", "fig6", "fig7", "fig11", "fig12", "fig13", "fig14"] {
+        for ext in ["csv", "svg", "png"] {
+            assert!(dir.join(format!("{fig}.{ext}")).is_file(), "{fig}.{ext}");
+        }
+    }
+    // The same data as the example's figures: Fig. 7's lock-up current rises with idle speed.
+    let rows = csv(&dir.join("fig7.csv"));
+    assert!(rows.len() > 25);
+}
