@@ -56,3 +56,13 @@ use std::path::Path;
 pub fn open(path: &Path, overrides: Vec<Override>) -> Result<Built, Diagnostic> {
     build(&load(path, overrides)?)
 }
+
+/// Reads and builds a model given as text (as if from `path`, which picks the format and
+/// anchors includes), and compiles its initial mode: every check short of a run.
+pub fn check_text(path: &Path, text: String) -> Result<Built, Diagnostic> {
+    let built = build(&read::load_str(path, text, Vec::new())?)?;
+    let sys = &built.system;
+    sys.mode(&sys.initial_discretes(built.options.start))
+        .map_err(|e| Diagnostic::at_or_file(built.places.locate(&e), path, e.to_string()))?;
+    Ok(built)
+}
