@@ -171,3 +171,15 @@ fn json_and_toml_read_alike() {
     let b = simulate(&j.system, &j.options).unwrap();
     assert_eq!(a, b);
 }
+
+#[test]
+fn the_readme_example_file_builds_and_runs() {
+    let readme = std::fs::read_to_string("README.md").unwrap();
+    let start = readme.find("```toml\n").expect("a TOML example") + 8;
+    let end = start + readme[start..].find("```").unwrap();
+    let built = clutchwork::file::check_text(Path::new("README.toml"), readme[start..end].into())
+        .unwrap_or_else(|e| panic!("{}", e.report()));
+    let result = simulate(&built.system, &built.options).unwrap();
+    let w = result.value_at("wheel.w", 1.5).unwrap();
+    assert!((w - 0.5 * std::f64::consts::PI / 90.5).abs() < 1e-9, "{w}");
+}
