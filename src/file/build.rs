@@ -133,7 +133,7 @@ fn add_document(
             .insert(path.clone(), (item.name.span.clone(), item.keys.clone()));
         trace.at(&item.name.span);
         match &item.kind {
-            ItemKind::Component { value, .. } => {
+            ItemKind::Component(value) => {
                 value.add_to(s, &item.name.name)?;
             }
             ItemKind::Include(inner) => {

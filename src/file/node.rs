@@ -56,14 +56,6 @@ impl Span {
         let width = text[start..end].chars().count().max(1);
         format!("{line}\n{}{}", " ".repeat(indent), "^".repeat(width))
     }
-
-    /// The span's text.
-    pub fn text(&self) -> &str {
-        let t = &self.source.text;
-        let a = floor_char_boundary(t, self.start.min(t.len()));
-        let b = floor_char_boundary(t, self.end.clamp(a, t.len()));
-        &t[a..b]
-    }
 }
 
 fn floor_char_boundary(s: &str, mut i: usize) -> usize {
@@ -144,14 +136,6 @@ impl Node {
             .iter()
             .find(|(k, _)| k.name == key)
             .map(|(k, _)| k)
-    }
-
-    /// The string, if this is one.
-    pub fn as_str(&self) -> Option<&str> {
-        match &self.value {
-            Value::String(s) => Some(s),
-            _ => None,
-        }
     }
 }
 

@@ -13,7 +13,7 @@ use serde::{Deserialize, Serialize};
 
 use super::de::{from_node, DeError, Reading};
 use super::error::Diagnostic;
-use super::library::{find, library, ComponentType, LibraryComponent};
+use super::library::{find, library, LibraryComponent};
 use super::node::{parse, Format, Key, Node, Origin, Source, Span, Value};
 use super::units::parse_unit;
 
@@ -142,12 +142,7 @@ pub struct Initial {
 /// What an item of a file is.
 pub enum ItemKind {
     /// A library component.
-    Component {
-        /// Its type.
-        ty: &'static ComponentType,
-        /// The component.
-        value: Box<dyn LibraryComponent>,
-    },
+    Component(Box<dyn LibraryComponent>),
     /// Another model file, as a subsystem.
     Include(Rc<Document>),
 }
@@ -661,7 +656,7 @@ impl Reader {
                 span: key.span.clone(),
             },
             keys,
-            kind: ItemKind::Component { ty, value },
+            kind: ItemKind::Component(value),
         })
     }
 }

@@ -8,7 +8,6 @@
 //! cycles: a frequency in `Hz` is not an angular speed in `rad/s`.
 
 use std::f64::consts::PI;
-use std::fmt;
 
 /// The exponents of a quantity's dimension over (m, kg, s, A, cycle).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
@@ -286,12 +285,6 @@ fn number_end(t: &str) -> usize {
         }
     }
     i
-}
-
-impl fmt::Display for Unit {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "{} × SI ({})", self.factor, self.dimension.describe())
-    }
 }
 
 #[cfg(test)]
