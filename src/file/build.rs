@@ -262,6 +262,9 @@ fn apply_initial(model: &mut Model, doc: &Document, prefix: &str) -> Result<(), 
     Ok(())
 }
 
+/// The most samples a run records on its interval (the engine's limit).
+const MAX_SAMPLES: f64 = 1e8;
+
 /// The run options of a file's `[simulation]` table.
 fn options(model: &Model, doc: &Document) -> Result<SimOptions, Diagnostic> {
     let Some((sim, node)) = &doc.simulation else {
@@ -309,6 +312,15 @@ fn options(model: &Model, doc: &Document) -> Result<SimOptions, Diagnostic> {
                 sim.stop, sim.start
             ),
         ));
+    }
+    if let Some(dt) = sim.interval {
+        let samples = (sim.stop - sim.start) / dt;
+        if samples > MAX_SAMPLES {
+            return Err(Diagnostic::at(
+                at("interval"),
+                format!("an interval of {dt} s gives {samples:.0} samples; at most {MAX_SAMPLES:.0} are recorded"),
+            ));
+        }
     }
     let output = match (&sim.times, sim.interval, sim.events_only) {
         (Some(t), None, false) => OutputGrid::Times(t.clone()),

@@ -44,17 +44,41 @@ impl Span {
         (line, before[line_start..].chars().count() + 1)
     }
 
-    /// The source line of the start, with a caret line under the span.
+    /// The source line of the start (a window of it, if long), with a caret line under the
+    /// span.
     pub fn excerpt(&self) -> String {
+        const BEFORE: usize = 40;
+        const WIDTH: usize = 100;
         let text = &self.source.text;
         let start = floor_char_boundary(text, self.start.min(text.len()));
         let line_start = text[..start].rfind('\n').map_or(0, |i| i + 1);
         let line_end = text[start..].find('\n').map_or(text.len(), |i| start + i);
-        let line = &text[line_start..line_end];
-        let indent = text[line_start..start].chars().count();
         let end = floor_char_boundary(text, self.end.clamp(start, line_end));
-        let width = text[start..end].chars().count().max(1);
-        format!("{line}\n{}{}", " ".repeat(indent), "^".repeat(width))
+        let before: Vec<char> = text[line_start..start].chars().collect();
+        let long = text[line_start..line_end].chars().count() > WIDTH + BEFORE;
+        let skip = if long {
+            before.len().saturating_sub(BEFORE)
+        } else {
+            0
+        };
+        let shown_before: String = before[skip..].iter().collect();
+        let room = if long { WIDTH } else { usize::MAX };
+        let rest: String = text[start..line_end]
+            .chars()
+            .take(room.saturating_sub(shown_before.chars().count()))
+            .collect();
+        let cut_end = rest.len() < line_end - start;
+        let width = text[start..end]
+            .chars()
+            .count()
+            .clamp(1, rest.chars().count().max(1));
+        let (lead, pad) = if skip > 0 { ("…", 1) } else { ("", 0) };
+        format!(
+            "{lead}{shown_before}{rest}{}\n{}{}",
+            if cut_end { "…" } else { "" },
+            " ".repeat(pad + shown_before.chars().count()),
+            "^".repeat(width)
+        )
     }
 }
 
@@ -649,6 +673,22 @@ mod tests {
             Value::Float(f) => f.to_string(),
             Value::Bool(b) => b.to_string(),
         }
+    }
+
+    #[test]
+    fn excerpts_show_a_window_of_long_lines() {
+        let text = format!("x = {}!", "1 + ".repeat(100));
+        let src = source(&text);
+        let at = text.find('!').unwrap();
+        let span = Span {
+            source: src,
+            start: at,
+            end: at + 1,
+        };
+        let excerpt = span.excerpt();
+        let (line, caret) = excerpt.split_once('\n').unwrap();
+        assert!(line.starts_with('…') && line.ends_with('!'), "{line}");
+        assert_eq!(caret.find('^'), line.chars().position(|c| c == '!'));
     }
 
     #[test]

@@ -17,12 +17,13 @@ impl Dimension {
     /// A pure number.
     pub const NONE: Dimension = Dimension([0; 5]);
 
-    fn times(self, other: Dimension, power: i8) -> Dimension {
+    /// `self · other^power`, if the exponents stay within range.
+    fn times(self, other: Dimension, power: i8) -> Option<Dimension> {
         let mut d = self.0;
         for (a, b) in d.iter_mut().zip(other.0) {
-            *a += b * power;
+            *a = a.checked_add(b.checked_mul(power)?)?;
         }
-        Dimension(d)
+        Some(Dimension(d))
     }
 
     /// A name for messages: "an angular speed", or the SI base units when it has no name.
@@ -220,8 +221,8 @@ pub fn parse_unit(text: &str) -> Result<Unit, UnitError> {
             any = true;
             let (name, power) = split_power(f).ok_or_else(|| unknown(f))?;
             let (d, k) = prefixed(name).ok_or_else(|| unknown(name))?;
-            let p = power * sign;
-            unit.dimension = unit.dimension.times(d, p);
+            let p = power.checked_mul(sign).ok_or_else(|| unknown(f))?;
+            unit.dimension = unit.dimension.times(d, p).ok_or_else(|| unknown(f))?;
             unit.factor *= k.powi(i32::from(p));
         }
         if !any {
@@ -342,5 +343,8 @@ mod tests {
             parse_quantity("3 kmin"),
             Err(UnitError::UnknownUnit { .. })
         ));
+        for overflowing in ["1 m^100.m^100", "1 1/m^-128", "1 m^-128.m^-1"] {
+            assert!(parse_quantity(overflowing).is_err(), "{overflowing}");
+        }
     }
 }
