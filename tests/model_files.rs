@@ -155,6 +155,54 @@ fn an_include_is_a_subsystem_with_hierarchical_names() {
 }
 
 #[test]
+fn command_line_overrides_reach_into_includes() {
+    let set = |args: &[&str]| {
+        let args: Vec<String> = args.iter().map(|a| a.to_string()).collect();
+        clutchwork::cli::overrides(&args).unwrap()
+    };
+    let file = Path::new("tests/data/good/two_axles.toml");
+    // A key of an included file's component, a parameter of its built part, and a key of
+    // this file's own component.
+    let built = open(
+        file,
+        set(&[
+            "front.motor.J=0.75",
+            "rear.clutch.phi_rel0=0",
+            "shaft.c=2e4 N.m/rad",
+        ]),
+    );
+    let e = built.err().map(|e| e.to_string()).unwrap_or_default();
+    assert!(
+        e.starts_with("--set rear.clutch.phi_rel0=0: no parameter"),
+        "{e}"
+    );
+    let built = open(
+        file,
+        set(&[
+            "front.motor.J=0.75",
+            "rear.motor.w0=1",
+            "shaft.c=2e4 N.m/rad",
+        ]),
+    )
+    .unwrap_or_else(|e| panic!("{}", e.report()));
+    let model = built.system.model();
+    let value = |path: &str| model.params()[model.param_id(path).unwrap().index()].value;
+    assert_eq!(value("front.motor.J"), 0.75);
+    assert_eq!(
+        value("rear.motor.J"),
+        0.25,
+        "the include's own `set` still applies"
+    );
+    assert_eq!(value("rear.motor.w0"), 1.0);
+    assert_eq!(value("shaft.c"), 2e4);
+    let e = open(file, set(&["front.motor.J=2 kg"])).err().unwrap();
+    assert_eq!(
+        e.to_string(),
+        "--set front.motor.J=2 kg: 'J' of Inertia 'motor' is in kg.m2 (a moment of inertia), but '2 kg' is a mass"
+    );
+}
+
+#[test]
 fn json_and_toml_read_alike() {
     let t = open(Path::new("tests/data/good/lockup.toml"), Vec::new()).unwrap();
     let j = open(Path::new("tests/data/good/lockup.json"), Vec::new()).unwrap();

@@ -125,7 +125,7 @@ pub(crate) use say;
 
 /// The `--set PATH=VALUE` arguments as overrides: the value is read as TOML (`2`, `[1, 2]`,
 /// `"30 rpm"`), or taken as a string if it is not TOML (`30 rpm`).
-fn overrides(set: &[String]) -> Result<Vec<Override>, CliError> {
+pub fn overrides(set: &[String]) -> Result<Vec<Override>, CliError> {
     set.iter()
         .map(|arg| {
             let (path, value) = arg.split_once('=').ok_or_else(|| {

@@ -354,6 +354,25 @@ fn set_key(node: &mut Node, path: &[String], value: &Node, span: &Span) -> Resul
 }
 
 impl Reader {
+    /// An override that names no key of a component: from the command line it may name a
+    /// parameter of the built model (checked when built); from a file it is an error.
+    fn unaddressed(&mut self, o: Override, prefix: &str) -> Result<(), Diagnostic> {
+        if !o.may_be_parameter {
+            return Err(Diagnostic::at(
+                &o.span,
+                format!(
+                    "'{}' must name a component and its key, as 'motor.J'",
+                    o.path.join(".")
+                ),
+            ));
+        }
+        self.parameter_overrides.push(Override {
+            path: prefixed_path(prefix, &o.path),
+            ..o
+        });
+        Ok(())
+    }
+
     fn document(
         &mut self,
         path: &Path,
@@ -399,7 +418,17 @@ impl Reader {
         let mut overrides = overrides;
         if let Some(inc) = root.get("include") {
             for (key, spec) in table(inc, "'include'")? {
-                let mine: Vec<Override> = take_overrides(&mut overrides, &key.name);
+                // Addressed to the included file: drop the include's name from the path.
+                let mut mine = Vec::new();
+                for o in take_overrides(&mut overrides, &key.name) {
+                    match o.path.split_first() {
+                        Some((_, rest)) if !rest.is_empty() => mine.push(Override {
+                            path: rest.to_vec(),
+                            ..o
+                        }),
+                        _ => self.unaddressed(o, prefix)?,
+                    }
+                }
                 let item = self.include(path, key, spec, mine, prefix)?;
                 doc.items.push(item);
             }
@@ -617,10 +646,7 @@ impl Reader {
         for o in overrides {
             let inner = &o.path[1..];
             if inner.is_empty() || (o.may_be_parameter && !ty.keys.contains(&inner[0].as_str())) {
-                self.parameter_overrides.push(Override {
-                    path: prefixed_path(prefix, &o.path),
-                    ..o
-                });
+                self.unaddressed(o, prefix)?;
                 continue;
             }
             set_key(&mut rest, inner, &o.value, &o.span)?;
