@@ -121,11 +121,12 @@ pub(crate) fn check(
     report.push(format!(
         "ok: {} mode{} checked, each structurally square and non-singular, with linear algebraic \
          loops and solvable impulses (the initial mode and every mode a run to t = {} s reaches \
-         through its {} events)",
+         through its {} event{})",
         modes.len(),
         if modes.len() == 1 { "" } else { "s" },
         opts.stop,
-        result.events.len()
+        result.events.len(),
+        if result.events.len() == 1 { "" } else { "s" },
     ));
     for line in report {
         say!(out, "{line}")?;
