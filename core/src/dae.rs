@@ -2,7 +2,7 @@
 //! unknowns `y` (states, then algebraic variables), with the mass matrix, `f` and the
 //! Jacobian `∂f/∂y` compiled to tapes.
 
-use crate::diff::{diff, diff_all, Wrt};
+use crate::diff::{diff, jacobian, Wrt};
 use crate::error::ModelError;
 use crate::expr::{Expr, Node};
 use crate::flatten::FlatMode;
@@ -54,7 +54,17 @@ impl Dae {
                         reason: "the equation is nonlinear in a derivative".into(),
                     });
                 }
-                let col = unknowns.iter().position(|u| *u == v).unwrap_or(0);
+                let Some(col) = unknowns.iter().position(|u| *u == v) else {
+                    let q = flat.quote(model, e);
+                    return Err(ModelError::InvalidEquation {
+                        component: q.origin,
+                        equation: q.text,
+                        reason: format!(
+                            "it reads der({}), which is not an unknown of this mode",
+                            model.vars()[v.index()].path
+                        ),
+                    });
+                };
                 mass.push((row, col, m));
             }
             let f = -e
@@ -72,23 +82,16 @@ impl Dae {
     /// Compiles the mass matrix, `f` and `∂f/∂y`.
     pub fn compile(&self, label: &str) -> Result<CompiledDae, ModelError> {
         let layout = InputLayout::from_vars(&self.unknowns);
-        let unbound = |e: crate::tape::UnboundInput| ModelError::UnknownVariable {
-            path: format!("{:?}", e.var),
-            nearest: None,
+        // Every variable `f` and `M` read is an unknown, a parameter or time.
+        let unbound = |e: crate::tape::UnboundInput| ModelError::InvalidEquation {
+            component: label.into(),
+            equation: "the DAE".into(),
+            reason: e.to_string(),
         };
         let mass_exprs: Vec<Expr> = self.mass.iter().map(|(_, _, m)| m.clone()).collect();
         let mass = Tape::compile(&mass_exprs, &layout, format!("{label} mass")).map_err(unbound)?;
         let rhs = Tape::compile(&self.rhs, &layout, format!("{label} f")).map_err(unbound)?;
-        let mut pattern = Vec::new();
-        let mut entries = Vec::new();
-        for (j, &y) in self.unknowns.iter().enumerate() {
-            for (i, d) in diff_all(&self.rhs, Wrt::Var(y)).into_iter().enumerate() {
-                if !d.is_const(0.0) {
-                    pattern.push((i, j));
-                    entries.push(d);
-                }
-            }
-        }
+        let (pattern, entries) = jacobian(&self.rhs, &self.unknowns);
         let jacobian =
             Tape::compile(&entries, &layout, format!("{label} jacobian")).map_err(unbound)?;
         Ok(CompiledDae {

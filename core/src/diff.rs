@@ -22,6 +22,33 @@ pub fn diff(e: &Expr, wrt: Wrt) -> Expr {
     diff_all(std::slice::from_ref(e), wrt).remove(0)
 }
 
+/// The sparse Jacobian `∂rows/∂unknowns`: its structurally non-zero entries as
+/// `(row, column)` in column-major order, and their expressions. Each column differentiates
+/// only the rows that read its unknown, so a large sparse system costs what its pattern costs.
+pub fn jacobian(rows: &[Expr], unknowns: &[VarId]) -> (Vec<(usize, usize)>, Vec<Expr>) {
+    let column: HashMap<VarId, usize> = unknowns.iter().enumerate().map(|(j, v)| (*v, j)).collect();
+    let mut readers: Vec<Vec<usize>> = vec![Vec::new(); unknowns.len()];
+    for (i, row) in rows.iter().enumerate() {
+        for v in row.vars() {
+            if let Some(&j) = column.get(&v) {
+                readers[j].push(i);
+            }
+        }
+    }
+    let mut pattern = Vec::new();
+    let mut entries = Vec::new();
+    for (j, &y) in unknowns.iter().enumerate() {
+        let read: Vec<Expr> = readers[j].iter().map(|&i| rows[i].clone()).collect();
+        for (&i, e) in readers[j].iter().zip(diff_all(&read, Wrt::Var(y))) {
+            if !e.is_const(0.0) {
+                pattern.push((i, j));
+                entries.push(e);
+            }
+        }
+    }
+    (pattern, entries)
+}
+
 /// `∂e/∂wrt` for several expressions in one pass: sub-expressions they share are
 /// differentiated once.
 pub fn diff_all(es: &[Expr], wrt: Wrt) -> Vec<Expr> {

@@ -572,11 +572,6 @@ impl Expr {
         found
     }
 
-    /// Whether the expression reads the time (directly, or through a table of time).
-    pub fn depends_on_time(&self) -> bool {
-        self.depends_on(&|n| matches!(n, Node::Time))
-    }
-
     /// Whether the expression is free of variables, derivatives and time (parameters allowed).
     pub fn is_parametric(&self) -> bool {
         !self.depends_on(&|n| {

@@ -14,17 +14,6 @@ pub enum Direction {
     Falling,
 }
 
-impl Direction {
-    /// Whether going from `before` to `after` crosses in this direction (zero counts as the
-    /// side it is approached from, so a value that only touches zero does not cross).
-    pub fn crossed(self, before: f64, after: f64) -> bool {
-        match self {
-            Direction::Rising => before <= 0.0 && after > 0.0,
-            Direction::Falling => before >= 0.0 && after < 0.0,
-        }
-    }
-}
-
 /// A comparison of an expression with zero.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub enum Relation {

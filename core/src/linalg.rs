@@ -36,13 +36,8 @@ impl DenseLu {
         self.a[row * self.n + col] = v;
     }
 
-    /// Adds to entry `(row, col)` before factorising.
-    pub fn add(&mut self, row: usize, col: usize, v: f64) {
-        self.a[row * self.n + col] += v;
-    }
-
-    /// Factorises in place; `false` if the matrix is singular (a zero or non-finite pivot,
-    /// relative to the largest entry of its column).
+    /// Factorises in place; `false` if the matrix is singular (a pivot that is not finite or
+    /// below `1e-14·n` times the largest entry of the whole matrix).
     pub fn factor(&mut self) -> bool {
         let n = self.n;
         let a = &mut self.a;

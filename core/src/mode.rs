@@ -5,7 +5,7 @@ use rustc_hash::FxHashMap as HashMap;
 use std::sync::{Arc, Mutex};
 
 use crate::causal::{in_states, solve, Solution};
-use crate::diff::{diff_all, time_derivative, Wrt};
+use crate::diff::{jacobian, time_derivative};
 use crate::error::ModelError;
 use crate::expr::Expr;
 use crate::flatten::{flatten, AliasLevel, FlatMode, SourceEquation};
@@ -92,43 +92,8 @@ impl CompiledMode {
         };
         let rhs = tape(&sol.derivatives, "rhs")?;
 
-        // The exact Jacobian, column by column: each state's column differentiates only the
-        // derivatives that read it, so a large sparse model costs what its pattern costs.
-        let state_column: HashMap<VarId, usize> = flat
-            .states
-            .iter()
-            .enumerate()
-            .map(|(j, v)| (*v, j))
-            .collect();
-        let mut readers: Vec<Vec<usize>> = vec![Vec::new(); flat.states.len()];
-        for (i, g) in sol.derivatives.iter().enumerate() {
-            for v in g.vars() {
-                if let Some(&j) = state_column.get(&v) {
-                    readers[j].push(i);
-                }
-            }
-        }
-        let mut pattern = Vec::new();
-        let mut entries = Vec::new();
-        for (j, &x) in flat.states.iter().enumerate() {
-            let rows: Vec<Expr> = readers[j]
-                .iter()
-                .map(|&i| sol.derivatives[i].clone())
-                .collect();
-            for (&i, e) in readers[j].iter().zip(diff_all(&rows, Wrt::Var(x))) {
-                if !e.is_const(0.0) {
-                    pattern.push((i, j));
-                    entries.push(e);
-                }
-            }
-        }
-        let order: Vec<usize> = {
-            let mut o: Vec<usize> = (0..pattern.len()).collect();
-            o.sort_by_key(|&k| (pattern[k].1, pattern[k].0));
-            o
-        };
-        let jacobian_pattern: Vec<(usize, usize)> = order.iter().map(|&k| pattern[k]).collect();
-        let entries: Vec<Expr> = order.iter().map(|&k| entries[k].clone()).collect();
+        // The exact Jacobian of the derivatives with respect to the states.
+        let (jacobian_pattern, entries) = jacobian(&sol.derivatives, &flat.states);
         let jacobian = tape(&entries, "jacobian")?;
 
         let mut value_exprs = sol.values.clone();

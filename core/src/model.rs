@@ -150,16 +150,6 @@ impl DiscreteInfo {
     }
 }
 
-/// Whether an equation holds as stated or is a velocity-level kinematic constraint.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum EquationKind {
-    /// An equation of the DAE.
-    Regular,
-    /// A kinematic constraint `g = 0` on velocities: the DAE uses `dg/dt = 0` where `g`
-    /// involves states, and impulses restore `g = 0` when it becomes active.
-    Constraint,
-}
-
 /// The modes in which an equation is active.
 #[derive(Clone, Debug)]
 pub struct ModeSet {
@@ -190,8 +180,6 @@ pub struct Release {
 pub struct Equation {
     /// The residual.
     pub residual: Expr,
-    /// How it is used.
-    pub kind: EquationKind,
     /// Active only in these modes, or always.
     pub when: Option<ModeSet>,
     /// The instance that states it (`None`: a connection equation).
@@ -797,7 +785,7 @@ impl<'m> Scope<'m> {
     fn push_equation(
         &mut self,
         residual: Expr,
-        kind: EquationKind,
+        constraint: bool,
         when: Option<ModeSet>,
     ) -> Result<(), ModelError> {
         if let Some(reason) = residual.invalid_reason() {
@@ -817,7 +805,7 @@ impl<'m> Scope<'m> {
         if let Some(set) = &when {
             self.check_mode_set(set)?;
         }
-        if kind == EquationKind::Constraint && !residual.ders().is_empty() {
+        if constraint && !residual.ders().is_empty() {
             return Err(ModelError::InvalidEquation {
                 component: self.path(),
                 equation: format!("{} = 0", residual.display(&*self.model)),
@@ -826,7 +814,6 @@ impl<'m> Scope<'m> {
         }
         self.model.equations.push(Equation {
             residual,
-            kind,
             when,
             owner: Some(self.instance),
             release: None,
@@ -857,7 +844,7 @@ impl<'m> Scope<'m> {
 
     /// States `lhs = rhs`.
     pub fn eq(&mut self, lhs: impl Into<Expr>, rhs: impl Into<Expr>) -> Result<(), ModelError> {
-        self.push_equation(lhs.into() - rhs.into(), EquationKind::Regular, None)
+        self.push_equation(lhs.into() - rhs.into(), false, None)
     }
 
     /// States `lhs = rhs` in the modes `when`.
@@ -867,17 +854,20 @@ impl<'m> Scope<'m> {
         lhs: impl Into<Expr>,
         rhs: impl Into<Expr>,
     ) -> Result<(), ModelError> {
-        self.push_equation(lhs.into() - rhs.into(), EquationKind::Regular, Some(when))
+        self.push_equation(lhs.into() - rhs.into(), false, Some(when))
     }
 
-    /// States the kinematic constraint `g = 0` on velocities (always active).
+    /// States the kinematic constraint `g = 0` on velocities (always active): an equation
+    /// without `der()`, checked to be one. Where `g` involves states the mode's DAE uses
+    /// `dg/dt = 0` (index reduction), and entering a mode where it is active restores `g = 0`
+    /// by an impulse.
     pub fn constraint(&mut self, g: impl Into<Expr>) -> Result<(), ModelError> {
-        self.push_equation(g.into(), EquationKind::Constraint, None)
+        self.push_equation(g.into(), true, None)
     }
 
     /// States the kinematic constraint `g = 0` on velocities in the modes `when`.
     pub fn constraint_in(&mut self, when: ModeSet, g: impl Into<Expr>) -> Result<(), ModelError> {
-        self.push_equation(g.into(), EquationKind::Constraint, Some(when))
+        self.push_equation(g.into(), true, Some(when))
     }
 
     /// States a holding constraint `g = 0` in the modes `when`: a kinematic constraint kept
@@ -899,7 +889,7 @@ impl<'m> Scope<'m> {
             reason: "the holding force of a constraint must be a variable".into(),
         })?;
         self.check_mode_set(&mode.is(&[positive, negative]))?;
-        self.push_equation(g.into(), EquationKind::Constraint, Some(when))?;
+        self.push_equation(g.into(), true, Some(when))?;
         if let Some(last) = self.model.equations.last_mut() {
             last.release = Some(Release {
                 discrete: mode.0,

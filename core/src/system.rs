@@ -89,10 +89,15 @@ impl HybridSystem {
             .iter()
             .fold(Expr::zero(), |acc, e| acc + &e.energy);
         let energy = Tape::compile(&[total_energy], &layout, "stored energy").map_err(|e| {
-            ModelError::UnknownVariable {
-                path: format!("{:?}", e.var),
-                nearest: None,
-            }
+            let owner = model.energies().iter().find(|term| {
+                term.energy.vars().contains(&e.var) || term.energy.ders().contains(&e.var)
+            });
+            unbound(
+                &model,
+                owner.map(|term| term.owner),
+                "its stored energy",
+                &e,
+            )
         })?;
         let start_exprs: Vec<Expr> = model
             .vars()
@@ -101,25 +106,24 @@ impl HybridSystem {
             .collect();
         let starts =
             Tape::compile(&start_exprs, &InputLayout::default(), "start values").map_err(|e| {
-                ModelError::UnknownVariable {
-                    path: format!("{:?}", e.var),
-                    nearest: None,
-                }
+                let owner = model.vars().iter().find(|v| {
+                    v.start
+                        .as_ref()
+                        .is_some_and(|s| s.vars().contains(&e.var) || s.ders().contains(&e.var))
+                });
+                unbound(&model, owner.map(|v| v.owner), "a start value", &e)
             })?;
         let reinits = model
             .transitions()
             .iter()
-            .map(|(_, t)| {
+            .map(|(owner, t)| {
                 if t.reinit.is_empty() {
                     return Ok(None);
                 }
                 let exprs: Vec<Expr> = t.reinit.iter().map(|(_, e)| e.clone()).collect();
                 Tape::compile(&exprs, &layout, format!("reinit of {}", t.label))
                     .map(Some)
-                    .map_err(|e| ModelError::UnknownVariable {
-                        path: format!("{:?}", e.var),
-                        nearest: None,
-                    })
+                    .map_err(|e| unbound(&model, Some(*owner), "a re-initialisation", &e))
             })
             .collect::<Result<Vec<_>, _>>()?;
         Ok(HybridSystem {
@@ -398,5 +402,56 @@ impl HybridSystem {
     pub fn transition_owner(&self, transition: usize) -> String {
         self.model
             .instance_path(self.model.transitions()[transition].0)
+    }
+}
+
+/// The error of a component's expression (`what`) that reads an input it cannot: a derivative,
+/// or a variable of another model.
+fn unbound(
+    model: &Model,
+    owner: Option<crate::model::InstanceId>,
+    what: &str,
+    e: &crate::tape::UnboundInput,
+) -> ModelError {
+    let name = model.vars().get(e.var.index()).map_or_else(
+        || "a variable of another model".to_string(),
+        |v| format!("'{}'", v.path),
+    );
+    ModelError::InvalidEquation {
+        component: owner.map_or_else(|| model.name().to_string(), |o| model.instance_path(o)),
+        equation: what.into(),
+        reason: format!("it reads the {} {name}, which it cannot", e.what),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{der, Component, Scope};
+
+    /// A body whose stated energy reads a derivative.
+    struct Odd;
+
+    impl Component for Odd {
+        fn type_name(&self) -> &'static str {
+            "Odd"
+        }
+        fn build(&self, s: &mut Scope) -> Result<(), ModelError> {
+            let w = s.var("w", "rad/s")?;
+            s.eq(der(&w), 1.0)?;
+            s.energy(der(&w) * &w);
+            Ok(())
+        }
+    }
+
+    #[test]
+    fn an_energy_reading_a_derivative_names_its_component() {
+        let mut m = Model::new("m");
+        m.add("odd", Odd).unwrap();
+        let e = HybridSystem::new(m).unwrap_err().to_string();
+        assert!(
+            e.contains("odd") && e.contains("stored energy") && e.contains("'odd.w'"),
+            "{e}"
+        );
     }
 }

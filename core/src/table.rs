@@ -71,11 +71,6 @@ impl Table1d {
         self.xs.partition_point(|&k| k <= x)
     }
 
-    /// The segment of the left limit at `x`: the number of breakpoints `< x`.
-    pub fn segment_before(&self, x: f64) -> usize {
-        self.xs.partition_point(|&k| k < x)
-    }
-
     /// The value on segment `s` at `x` (extrapolating the segment's line).
     pub fn value_on(&self, s: usize, x: f64) -> f64 {
         let n = self.xs.len();
@@ -135,7 +130,7 @@ mod tests {
         let t = Table1d::new("step", vec![1.0, 1.0, 2.0], vec![0.0, 5.0, 7.0]).unwrap();
         assert_eq!(t.value_at(0.5), 0.0);
         assert_eq!(t.value_at(1.0), 5.0);
-        assert_eq!(t.value_on(t.segment_before(1.0), 1.0), 0.0);
+        assert_eq!(t.value_on(0, 1.0), 0.0, "the left limit at the step");
         assert_eq!(t.value_at(1.5), 6.0);
         assert_eq!(t.slope_at(1.5), 2.0);
         assert_eq!(t.value_at(9.0), 7.0);
