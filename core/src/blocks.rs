@@ -91,9 +91,14 @@ impl BlockSolver {
         }
     }
 
-    /// Factorises the diagonal blocks; `false` if one is singular.
-    pub fn factor(&mut self) -> bool {
-        self.blocks.iter_mut().all(|b| b.lu.factor())
+    /// Factorises the diagonal blocks; on a singular one, the error lists its columns.
+    pub fn factor(&mut self) -> Result<(), Vec<usize>> {
+        for b in &mut self.blocks {
+            if !b.lu.factor() {
+                return Err(b.cols.clone());
+            }
+        }
+        Ok(())
     }
 
     /// Solves `A x = b` in place: `b` is indexed by row on entry and `x` by column on exit.
@@ -138,7 +143,7 @@ mod tests {
         s.set(3, 1, -1.0);
         s.set(3, 2, -1.0);
         s.set(3, 3, 1.0);
-        assert!(s.factor());
+        assert!(s.factor().is_ok());
         let mut b = vec![1.0, 5.0, 0.0, 0.0];
         s.solve_in_place(&mut b);
         // x1 − x2 = 1 and 2 x1 + x2 = 5 ⇒ x1 = 2, x2 = 1; x3 = 3.

@@ -175,7 +175,8 @@ pub enum ModelError {
     SingularImpulse {
         /// The mode entered, printed.
         mode: String,
-        /// The impulse problem's unknowns.
+        /// The impulse problem's unknowns at fault: those of the singular block when the
+        /// problem is singular at its values, every one when it is structurally.
         unknowns: Vec<String>,
     },
     /// Two variables that are rigidly tied were given start values that disagree.

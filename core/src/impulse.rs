@@ -328,8 +328,15 @@ impl ImpulseSystem {
                 converged = true;
                 break;
             }
-            if !worst.is_finite() || !ws.solver.factor() {
+            if !worst.is_finite() {
                 return Err(self.singular(model));
+            }
+            if let Err(columns) = ws.solver.factor() {
+                let unknowns: Vec<Unknown> = columns.iter().map(|&c| self.unknowns[c]).collect();
+                return Err(ModelError::SingularImpulse {
+                    mode: self.mode.clone(),
+                    unknowns: describe(model, &unknowns),
+                });
             }
             ws.solver.solve_in_place(&mut residual);
             for (uk, dk) in u.iter_mut().zip(&residual) {

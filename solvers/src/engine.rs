@@ -18,7 +18,7 @@ use diffsol::{
 
 use crate::equations::{Counters, EngineMatrix, ModeEquations};
 use crate::error::SimError;
-use crate::events::{event_iteration, gather, EventLimits, ZenoGuard};
+use crate::events::{evaluate_all, event_iteration, gather, EventLimits, ZenoGuard};
 use crate::options::{LinearSolver, Method, OutputGrid, SimOptions};
 use crate::probe::Probe;
 use crate::results::{EventKind, SimResult, Stats};
@@ -254,12 +254,7 @@ impl<'s> Run<'s> {
             };
             t = t_e;
             // The values just before the event, in the mode that was integrated.
-            let mut probe = Probe::new(&mode, p, &d, self.n_vars, &[])
-                .map_err(|e| self.eval_error(&mode, t, e))?;
-            probe
-                .values(t, &x_e)
-                .map_err(|e| self.eval_error(&mode, t, e))?;
-            values.copy_from_slice(&probe.values[..self.n_vars]);
+            evaluate_all(sys, &mode, t, p, &d, &x_e, &mut values)?;
             if crossed.is_none() && t >= opts.stop {
                 // The end, unless the grid already sampled it.
                 if self.rec.result.time.last() != Some(&t) {
@@ -306,16 +301,10 @@ impl<'s> Run<'s> {
                     limit: opts.max_events,
                 });
             }
+            // The event iteration left the values consistent with the mode it ended in.
             mode = sys
                 .mode(&d)
                 .map_err(|e| SimError::Model { time: t, source: e })?;
-            let x = gather(&mode, &values);
-            let mut probe = Probe::new(&mode, p, &d, self.n_vars, &[])
-                .map_err(|e| self.eval_error(&mode, t, e))?;
-            probe
-                .values(t, &x)
-                .map_err(|e| self.eval_error(&mode, t, e))?;
-            values.copy_from_slice(&probe.values[..self.n_vars]);
             self.rec.push(t, &values);
             self.rec.skip_through(t);
             if t >= opts.stop {
@@ -324,15 +313,6 @@ impl<'s> Run<'s> {
         }
         self.rec.result.stats = self.stats;
         Ok(self.rec.result)
-    }
-
-    fn eval_error(&self, mode: &CompiledMode, t: f64, e: EvalError) -> SimError {
-        SimError::Integrator {
-            time: t,
-            mode: self.sys.model().describe_mode(&mode.flat.discretes),
-            message: "cannot evaluate the mode".into(),
-            detail: Some(e.to_string()),
-        }
     }
 
     /// Integrates one continuous phase of `mode` from `(t0, x0)` to `stop` or the first zero
@@ -603,7 +583,7 @@ impl<'s> Run<'s> {
         stop: f64,
     ) -> Result<PhaseEnd, SimError> {
         let mut probe = Probe::new(mode, self.p, d, self.n_vars, &self.rec.selected)
-            .map_err(|e| self.eval_error(mode, t0, e))?;
+            .map_err(|e| SimError::unevaluable(self.sys, mode, t0, e))?;
         let fail = |e: StepFailure, t: f64| self.step_failure(mode, e, t, None);
         let (mut watcher, immediate) =
             Watcher::start(&mut probe, t0, &[]).map_err(|e| fail(e.into(), t0))?;
@@ -682,7 +662,7 @@ impl<'s> Run<'s> {
                 message,
                 detail,
             },
-            StepFailure::Eval(e) => self.eval_error(mode, t, e),
+            StepFailure::Eval(e) => SimError::unevaluable(self.sys, mode, t, e),
             StepFailure::Unresolved(transition) => SimError::Unresolved {
                 time: t,
                 transition: self.sys.describe_transition(transition),

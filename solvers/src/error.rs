@@ -1,6 +1,8 @@
 //! Errors of a simulation run. Each names the time and the components involved.
 
-use clutchwork_core::ModelError;
+use clutchwork_core::mode::CompiledMode;
+use clutchwork_core::tape::EvalError;
+use clutchwork_core::{HybridSystem, ModelError};
 
 /// What stopped a simulation.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -74,4 +76,21 @@ fn hint(detail: &Option<String>) -> String {
         .as_ref()
         .map(|d| format!(" ({d})"))
         .unwrap_or_default()
+}
+
+impl SimError {
+    /// A mode that cannot be evaluated at `time` (a block singular there).
+    pub(crate) fn unevaluable(
+        sys: &HybridSystem,
+        mode: &CompiledMode,
+        time: f64,
+        e: EvalError,
+    ) -> SimError {
+        SimError::Integrator {
+            time,
+            mode: sys.model().describe_mode(&mode.flat.discretes),
+            message: "cannot evaluate the mode".into(),
+            detail: Some(e.to_string()),
+        }
+    }
 }

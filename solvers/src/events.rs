@@ -21,20 +21,6 @@ fn model_error(time: f64, source: clutchwork_core::ModelError) -> SimError {
     SimError::Model { time, source }
 }
 
-fn singular(
-    time: f64,
-    mode: &CompiledMode,
-    sys: &HybridSystem,
-    e: clutchwork_core::tape::EvalError,
-) -> SimError {
-    SimError::Integrator {
-        time,
-        mode: sys.model().describe_mode(&mode.flat.discretes),
-        message: "cannot evaluate the mode".into(),
-        detail: Some(e.to_string()),
-    }
-}
-
 /// Runs the event iteration at `t`: fires transitions until none fires, applying
 /// re-initialisations and impulses after each pass. `values` (every variable) and `d` are
 /// updated in place; `crossed(k)` tells whether leaf `k` of the mode in force before the
@@ -81,11 +67,9 @@ pub(crate) fn event_iteration(
     let mut pass = 0;
     loop {
         let x = gather(&mode, values);
-        let mut probe =
-            Probe::new(&mode, p, d, n_vars, &[]).map_err(|e| singular(t, &mode, sys, e))?;
-        probe
-            .leaves(t, &x)
-            .map_err(|e| singular(t, &mode, sys, e))?;
+        let fail = |e| SimError::unevaluable(sys, &mode, t, e);
+        let mut probe = Probe::new(&mode, p, d, n_vars, &[]).map_err(fail)?;
+        probe.leaves(t, &x).map_err(fail)?;
         let first = pass == 0;
         let firings = sys.firings(&mode, d, &probe.leaves, &|k| first && crossed(k), first);
         if firings.is_empty() {
@@ -183,7 +167,8 @@ fn enter(
         }
     }
     let mode = sys.mode(d).map_err(|e| model_error(t, e))?;
-    consistent(sys, &mode, t, p, d, values, sys.model().vars().len())?;
+    let x = gather(&mode, values);
+    evaluate_all(sys, &mode, t, p, d, &x, values)?;
     Ok(mode)
 }
 
@@ -194,20 +179,20 @@ pub(crate) fn gather(mode: &CompiledMode, values: &[f64]) -> Vec<f64> {
     x
 }
 
-/// Recomputes every variable from the states, in `mode`.
-fn consistent(
+/// Every variable's value in `mode` at `(t, x)`, written into `values`.
+pub(crate) fn evaluate_all(
     sys: &HybridSystem,
     mode: &CompiledMode,
     t: f64,
     p: &[f64],
     d: &[u32],
+    x: &[f64],
     values: &mut [f64],
-    n_vars: usize,
 ) -> Result<(), SimError> {
-    let x = gather(mode, values);
-    let mut probe = Probe::new(mode, p, d, n_vars, &[]).map_err(|e| singular(t, mode, sys, e))?;
-    probe.values(t, &x).map_err(|e| singular(t, mode, sys, e))?;
-    values.copy_from_slice(&probe.values[..n_vars]);
+    let fail = |e| SimError::unevaluable(sys, mode, t, e);
+    let mut probe = Probe::new(mode, p, d, values.len(), &[]).map_err(fail)?;
+    probe.values(t, x).map_err(fail)?;
+    values.copy_from_slice(&probe.values[..values.len()]);
     Ok(())
 }
 
