@@ -47,27 +47,42 @@ pub enum Node {
 /// Functions of one argument.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum UnaryOp {
+    /// `−x`.
     Neg,
+    /// `sin x` (radians).
     Sin,
+    /// `cos x` (radians).
     Cos,
+    /// `eˣ`.
     Exp,
+    /// The natural logarithm (NaN for `x < 0`).
     Ln,
+    /// The square root (NaN for `x < 0`).
     Sqrt,
+    /// `|x|`.
     Abs,
     /// −1, 0 or 1.
     Sign,
+    /// The hyperbolic tangent.
     Tanh,
 }
 
 /// Functions of two arguments.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum BinaryOp {
+    /// `x + y`.
     Add,
+    /// `x − y`.
     Sub,
+    /// `x · y`.
     Mul,
+    /// `x / y`.
     Div,
+    /// `xʸ`.
     Pow,
+    /// The smaller of the two.
     Min,
+    /// The larger of the two.
     Max,
 }
 

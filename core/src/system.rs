@@ -255,7 +255,7 @@ impl HybridSystem {
     /// The first time event strictly after `t`.
     pub fn next_time_event(&self, t: f64) -> Option<f64> {
         self.time_tables()
-            .filter_map(|(_, table)| table.xs.iter().copied().find(|&x| x > t))
+            .filter_map(|(_, table)| table.xs.get(table.xs.partition_point(|&x| x <= t)).copied())
             .min_by(f64::total_cmp)
     }
 
