@@ -164,6 +164,11 @@ fn pressed_friction(
 ///
 /// Modes (variable `mode`), guards and parameters (`fn_max > 0`, `cgeo > 0`, `peak ≥ 1`,
 /// the law's) as for [`Clutch`].
+///
+/// Stuck, it holds by a bounded torque, which carries no impulse: if a clutch locks
+/// impulsively onto the braked shaft, the brake breaks away under the impact (recorded as a
+/// transition) and then slides or sticks again by its law. To hold through an impact, model
+/// the rigid support as a kinematic constraint instead (a [`crate::rotational::Fixed`]).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct Brake {
