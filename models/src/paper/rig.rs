@@ -9,7 +9,7 @@ use clutchwork_components::rotational::{Fixed, Inertia};
 use clutchwork_components::signals::Constant;
 use clutchwork_core::{Model, ModelError};
 
-use super::params::{rpm, Rig};
+use super::params::Rig;
 use super::run::{Paths, Start};
 use super::starting::{add_supply, couple};
 
@@ -32,14 +32,8 @@ pub fn paths() -> Paths {
 /// clutch engages at `start`. The brake's torque follows a Stribeck curve from its static
 /// value (`static_ratio × steady_load`) down to the steady load.
 pub fn build(p: &Rig, start: Start) -> Result<Model, ModelError> {
-    let mut m = Model::new(match start {
-        Start::Direct => "rig_direct_start",
-        Start::Clutch { .. } => "rig_clutch_start",
-    });
-    let idle = match start {
-        Start::Direct => 0.0,
-        Start::Clutch { idle_rpm } => rpm(idle_rpm),
-    };
+    let mut m = Model::new(format!("rig_{}", start.label()));
+    let idle = start.initial_speed();
     add_supply(&mut m, start, p.start, p.direct_voltage(), |n| {
         p.idle_voltage(n)
     })?;

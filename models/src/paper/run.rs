@@ -17,6 +17,24 @@ pub enum Start {
     },
 }
 
+impl Start {
+    /// The motor's speed before the start (rad/s): 0, or the idle speed.
+    pub fn initial_speed(self) -> f64 {
+        match self {
+            Start::Direct => 0.0,
+            Start::Clutch { idle_rpm } => super::params::rpm(idle_rpm),
+        }
+    }
+
+    /// `direct_start` or `clutch_start`, for model names.
+    pub fn label(self) -> &'static str {
+        match self {
+            Start::Direct => "direct_start",
+            Start::Clutch { .. } => "clutch_start",
+        }
+    }
+}
+
 /// The variables and components a run's metrics read (hierarchical names).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Paths {

@@ -8,7 +8,7 @@ use clutchwork_components::rotational::{Fixed, IdealGear, Inertia};
 use clutchwork_components::translational::{IdealWheel, Mass};
 use clutchwork_core::{Model, ModelError};
 
-use super::params::{rpm, Vehicle};
+use super::params::Vehicle;
 use super::run::{Paths, Start};
 use super::starting::{add_supply, couple};
 
@@ -44,14 +44,8 @@ pub fn paths(form: Form) -> Paths {
 /// the voltage is held, so after lock-up the wheel creeps at the speed where the motor
 /// torque balances the rolling resistance.
 pub fn build(p: &Vehicle, start: Start, form: Form) -> Result<Model, ModelError> {
-    let mut m = Model::new(match start {
-        Start::Direct => "vehicle_direct_start",
-        Start::Clutch { .. } => "vehicle_clutch_start",
-    });
-    let idle = match start {
-        Start::Direct => 0.0,
-        Start::Clutch { idle_rpm } => rpm(idle_rpm),
-    };
+    let mut m = Model::new(format!("vehicle_{}", start.label()));
+    let idle = start.initial_speed();
     add_supply(&mut m, start, p.start, p.direct_voltage(), |n| {
         p.idle_voltage(n)
     })?;
