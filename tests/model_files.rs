@@ -202,6 +202,54 @@ fn command_line_overrides_reach_into_includes() {
     );
 }
 
+/// The value of parameter `path` of `file` built with the `--set` arguments `set`.
+fn param_with(file: &str, set: &[&str], path: &str) -> f64 {
+    let args: Vec<String> = set.iter().map(|a| a.to_string()).collect();
+    let overrides = clutchwork::cli::overrides(&args).unwrap();
+    let built = open(Path::new(file), overrides).unwrap_or_else(|e| panic!("{}", e.report()));
+    let model = built.system.model();
+    model.params()[model.param_id(path).unwrap().index()].value
+}
+
+#[test]
+fn the_outermost_override_wins() {
+    const TWO: &str = "tests/data/good/two_axles.toml";
+    const THREE: &str = "tests/data/good/nested.toml";
+    // Two levels: two_axles.toml's `set` changes the rear motor's J of lockup.toml (0.5)...
+    assert_eq!(param_with(TWO, &[], "rear.motor.J"), 0.25);
+    // ...and the command line changes it again.
+    assert_eq!(
+        param_with(TWO, &["rear.motor.J=100"], "rear.motor.J"),
+        100.0
+    );
+    // Three levels: nested.toml's `set` beats two_axles.toml's, the command line beats both.
+    assert_eq!(param_with(THREE, &[], "pair.rear.motor.J"), 0.3);
+    assert_eq!(
+        param_with(THREE, &["pair.rear.motor.J=0.4"], "pair.rear.motor.J"),
+        0.4
+    );
+    // What an outer level does not change keeps the inner level's value.
+    assert_eq!(param_with(THREE, &[], "pair.front.motor.J"), 0.5);
+    assert_eq!(param_with(THREE, &[], "pair.front.clutch.capacity"), 200.0);
+    assert_eq!(
+        param_with(
+            THREE,
+            &["pair.front.clutch.capacity=100 N.m"],
+            "pair.front.clutch.capacity"
+        ),
+        100.0
+    );
+    // The run sees it: the heavier rear motor leaves its wheel faster after the lock-up.
+    let run = |set: &[&str]| {
+        let args: Vec<String> = set.iter().map(|a| a.to_string()).collect();
+        let built = open(Path::new(TWO), clutchwork::cli::overrides(&args).unwrap()).unwrap();
+        let r = simulate(&built.system, &built.options).unwrap();
+        r.value_at("rear.wheel.w", 1.0).unwrap()
+    };
+    let pi = std::f64::consts::PI;
+    assert!((run(&["rear.motor.J=100"]) - 100.0 * pi / 190.0).abs() < 1e-9);
+}
+
 #[test]
 fn json_and_toml_read_alike() {
     let t = open(Path::new("tests/data/good/lockup.toml"), Vec::new()).unwrap();

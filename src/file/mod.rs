@@ -18,7 +18,8 @@
 //!
 //! [include.front]                       # another file as a subsystem named `front`
 //! file = "axle.toml"                    # relative to this file
-//! set = { "brake.fn_max" = "2 kN" }     # its components' keys, changed
+//! set = { "brake.fn_max" = "2 kN" }     # its components' keys, changed (the outermost
+//!                                       # setting wins: --set, then the including file)
 //!
 //! [expose]                              # connectors offered to a file including this one
 //! shaft = "wheel.flange_b"

@@ -517,7 +517,7 @@ impl Reader {
         including: &Path,
         key: &Key,
         spec: &Node,
-        mut overrides: Vec<Override>,
+        outer: Vec<Override>,
         prefix: &str,
     ) -> Result<Item, Diagnostic> {
         if !valid_name(&key.name) {
@@ -542,6 +542,9 @@ impl Reader {
         let file = string(file_node, "'file'")?;
         let dir = including.parent().unwrap_or(Path::new(""));
         let target = dir.join(&file.name);
+        // The include's own `set` first, then what the including files and the command line
+        // pass down (`outer`): the outermost is applied last, so it wins.
+        let mut overrides = Vec::new();
         if let Some(set) = spec.get("set") {
             for (k, v) in table(set, "'set'")? {
                 let path: Vec<String> = k.name.split('.').map(String::from).collect();
@@ -559,6 +562,7 @@ impl Reader {
                 });
             }
         }
+        overrides.extend(outer);
         let canonical = std::fs::canonicalize(&target).map_err(|e| {
             Diagnostic::at(
                 &file.span,
