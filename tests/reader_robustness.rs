@@ -1,11 +1,14 @@
 //! Random bytes, random edits of good files and random model documents never make the
 //! reader panic: each is a model or an error. (The cargo-fuzz target in `fuzz/` explores
-//! the same entry point without bounds.)
+//! the same entry point without bounds.) Nor do random metric expressions of `sweep`, parsed
+//! and evaluated.
 
 use std::path::Path;
 
+use clutchwork::cli::metric::Metric;
 use clutchwork::file::check_text;
 use clutchwork::file::library::library;
+use clutchwork::solvers::SimResult;
 
 /// xorshift64*: a small deterministic generator, so that a failure reproduces.
 struct Rng(u64);
@@ -172,4 +175,128 @@ fn random_models_never_panic() {
     }
     // The generator reaches past the reader into building and structural analysis.
     assert!(built >= 10, "{built} random models built");
+}
+
+/// Runs with many samples (an event instant among them), one sample and none.
+fn metric_runs() -> Vec<SimResult> {
+    let run = |time: Vec<f64>, x: Vec<f64>| SimResult {
+        variables: vec!["a.x".into(), "b".into()],
+        columns: vec![x.clone(), x.iter().map(|v| -v).collect()],
+        time,
+        ..SimResult::default()
+    };
+    vec![
+        run(
+            vec![0.0, 0.5, 1.0, 1.0, 2.0],
+            vec![0.0, 1.0, 1.0, -3.0, f64::NAN],
+        ),
+        run(vec![1.0], vec![2.0]),
+        run(Vec::new(), Vec::new()),
+    ]
+}
+
+/// A random metric in the grammar: numbers, variables, calls, operators, signs.
+fn metric(rng: &mut Rng, depth: usize) -> String {
+    const ONE: [&str; 11] = [
+        "max", "min", "abs", "der", "argmax", "argmin", "initial", "final", "mean", "integral",
+        "abs",
+    ];
+    const TWO: [&str; 3] = ["at", "time_above", "first_above"];
+    const LEAVES: [&str; 8] = ["a.x", "b", "0", "1.5", "1e308", "-0", "nope.x", "2e-320"];
+    match rng.below(if depth > 4 { 1 } else { 6 }) {
+        0 => rng.pick(&LEAVES).to_string(),
+        1 => format!("{}({})", rng.pick(&ONE), metric(rng, depth + 1)),
+        2 => format!(
+            "{}({}, {})",
+            rng.pick(&TWO),
+            metric(rng, depth + 1),
+            metric(rng, depth + 1)
+        ),
+        3 => format!(
+            "{} {} {}",
+            metric(rng, depth + 1),
+            rng.pick(&["+", "-", "*", "/", "^"]),
+            metric(rng, depth + 1)
+        ),
+        4 => format!("-{}", metric(rng, depth + 1)),
+        _ => format!("({})", metric(rng, depth + 1)),
+    }
+}
+
+fn metric_never_panics(text: &str, runs: &[SimResult]) -> bool {
+    match Metric::parse(text) {
+        Ok(m) => {
+            let _ = m.variables();
+            for r in runs {
+                let _ = m.evaluate(r);
+            }
+            true
+        }
+        Err(_) => false,
+    }
+}
+
+#[test]
+fn random_metrics_never_panic() {
+    const TOKENS: [&str; 30] = [
+        "max(",
+        "min(",
+        "abs(",
+        "der(",
+        "at(",
+        "time_above(",
+        "first_above(",
+        "argmin(",
+        "mean(",
+        "integral(",
+        "final(",
+        "initial(",
+        "maxx(",
+        ")",
+        ",",
+        "a.x",
+        "b",
+        "c.",
+        "1",
+        "-",
+        "+",
+        "*",
+        "/",
+        "^",
+        "(",
+        " ",
+        "1e308",
+        ".5e",
+        "é",
+        "\u{0}",
+    ];
+    let runs = metric_runs();
+    let mut rng = Rng(0x5EED);
+    let mut parsed = 0;
+    for _ in 0..20_000 {
+        let text: String = (0..rng.below(24)).map(|_| *rng.pick(&TOKENS)).collect();
+        parsed += usize::from(metric_never_panics(&text, &runs));
+    }
+    for _ in 0..5000 {
+        let mut text = metric(&mut rng, 0);
+        if rng.below(3) == 0 {
+            let at = rng.below(text.len() + 1);
+            if text.is_char_boundary(at) {
+                let piece = *rng.pick(&TOKENS);
+                text.insert_str(at, piece);
+            }
+        }
+        parsed += usize::from(metric_never_panics(&text, &runs));
+    }
+    for _ in 0..2000 {
+        let len = rng.below(60);
+        let bytes: Vec<u8> = (0..len).map(|_| rng.next() as u8).collect();
+        metric_never_panics(&String::from_utf8_lossy(&bytes), &runs);
+    }
+    // Long and deep expressions: an error, not a stack overflow.
+    for piece in ["1+", "1-", "1*", "1/", "2^", "-", "(", "abs(", "max(a.x)+"] {
+        let text = format!("{}a.x", piece.repeat(200_000));
+        assert!(!metric_never_panics(&text, &runs), "{piece}… parsed");
+    }
+    assert!(parsed > 3000, "{parsed} random metrics parsed");
 }

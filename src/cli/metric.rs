@@ -18,11 +18,20 @@
 //! | `first_above(s, x)` | the first time `s > x` (NaN if never) |
 //!
 //! A metric must reduce to a number: `max(abs(der(wheel.flange_a.w)))` is one, `abs(x)` is not.
+//! It has at most [`MAX_NODES`] numbers, variables, operators and calls, nested at most
+//! [`MAX_NESTING`] parentheses, calls or signs deep (which bounds the stack its parsing and
+//! evaluation use).
 
 use std::fmt;
 use std::sync::Arc;
 
 use clutchwork_solvers::SimResult;
+
+/// The most numbers, variables, operators and function calls in one metric.
+pub const MAX_NODES: usize = 256;
+
+/// The deepest nesting of parentheses, calls and signs in one metric.
+pub const MAX_NESTING: usize = 64;
 
 /// A metric that could not be parsed or evaluated.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
@@ -112,6 +121,7 @@ impl Metric {
             pos: 0,
             text,
             depth: 0,
+            nodes: 0,
         };
         let expr = p.expr()?;
         p.skip_ws();
@@ -356,6 +366,7 @@ struct Parser<'a> {
     pos: usize,
     text: &'a str,
     depth: usize,
+    nodes: usize,
 }
 
 impl Parser<'_> {
@@ -365,6 +376,29 @@ impl Parser<'_> {
             metric: self.text.to_string(),
             message: format!("{message} at column {column}"),
         }
+    }
+
+    /// Counts a node of the tree, refusing more than [`MAX_NODES`]: a long chain of `+` or
+    /// `^` is as deep a tree as it is long.
+    fn node(&mut self, e: Expr) -> Result<Expr, MetricError> {
+        self.nodes += 1;
+        if self.nodes > MAX_NODES {
+            return Err(self.error(&format!(
+                "the expression is too long (at most {MAX_NODES} numbers, variables, operators and functions)"
+            )));
+        }
+        Ok(e)
+    }
+
+    /// Enters a nesting level (a parenthesis, a call's arguments, a sign).
+    fn enter(&mut self) -> Result<(), MetricError> {
+        self.depth += 1;
+        if self.depth > MAX_NESTING {
+            return Err(self.error(&format!(
+                "the expression is nested too deeply (at most {MAX_NESTING} levels)"
+            )));
+        }
+        Ok(())
     }
 
     fn peek(&self) -> Option<char> {
@@ -388,10 +422,7 @@ impl Parser<'_> {
     }
 
     fn expr(&mut self) -> Result<Expr, MetricError> {
-        self.depth += 1;
-        if self.depth > 64 {
-            return Err(self.error("the expression is nested too deeply"));
-        }
+        self.enter()?;
         let mut e = self.term()?;
         loop {
             let op = if self.eat('+') {
@@ -401,7 +432,8 @@ impl Parser<'_> {
             } else {
                 break;
             };
-            e = Expr::Binary(op, Box::new(e), Box::new(self.term()?));
+            let b = self.term()?;
+            e = self.node(Expr::Binary(op, Box::new(e), Box::new(b)))?;
         }
         self.depth -= 1;
         Ok(e)
@@ -417,24 +449,25 @@ impl Parser<'_> {
             } else {
                 break;
             };
-            e = Expr::Binary(op, Box::new(e), Box::new(self.unary()?));
+            let b = self.unary()?;
+            e = self.node(Expr::Binary(op, Box::new(e), Box::new(b)))?;
         }
         Ok(e)
     }
 
     fn unary(&mut self) -> Result<Expr, MetricError> {
         if self.eat('-') {
-            self.depth += 1;
-            if self.depth > 64 {
-                return Err(self.error("the expression is nested too deeply"));
-            }
-            let e = Expr::Neg(Box::new(self.unary()?));
+            self.enter()?;
+            let a = self.unary()?;
             self.depth -= 1;
-            return Ok(e);
+            return self.node(Expr::Neg(Box::new(a)));
         }
         let base = self.atom()?;
         if self.eat('^') {
-            return Ok(Expr::Binary('^', Box::new(base), Box::new(self.unary()?)));
+            // Right-associative: the exponent is parsed first, its nodes counted (the base
+            // is one already), so a long chain stops at MAX_NODES.
+            let exponent = self.unary()?;
+            return self.node(Expr::Binary('^', Box::new(base), Box::new(exponent)));
         }
         Ok(base)
     }
@@ -477,10 +510,13 @@ impl Parser<'_> {
             }
         }
         let text: String = self.chars[start..self.pos].iter().map(|(_, c)| c).collect();
-        text.parse().map(Expr::Number).map_err(|_| {
-            self.pos = start;
-            self.error(&format!("'{text}' is not a number"))
-        })
+        match text.parse() {
+            Ok(x) => self.node(Expr::Number(x)),
+            Err(_) => {
+                self.pos = start;
+                Err(self.error(&format!("'{text}' is not a number")))
+            }
+        }
     }
 
     fn name(&mut self) -> Result<Expr, MetricError> {
@@ -496,7 +532,7 @@ impl Parser<'_> {
             if name.ends_with('.') || name.contains("..") {
                 return Err(self.error(&format!("'{name}' is not a variable path")));
             }
-            return Ok(Expr::Var(name));
+            return self.node(Expr::Var(name));
         }
         let (_, f, arity) = *FUNCTIONS
             .iter()
@@ -522,7 +558,7 @@ impl Parser<'_> {
                 args.len()
             )));
         }
-        Ok(Expr::Call(f, args))
+        self.node(Expr::Call(f, args))
     }
 }
 
@@ -565,6 +601,21 @@ mod tests {
     }
 
     #[test]
+    fn the_longest_metric_evaluates_on_a_small_stack() {
+        // 127 additions of 1 and a final(a.x): MAX_NODES nodes, a left-deep tree of 128 levels;
+        // and 127 powers, right-deep.
+        let sum = format!("{}final(a.x)", "1 + ".repeat(127));
+        let power = format!("{}final(a.x) - 3", "1 ^ ".repeat(126));
+        let small = std::thread::Builder::new().stack_size(256 * 1024);
+        let values = small
+            .spawn(move || (eval(&sum), eval(&power)))
+            .unwrap()
+            .join()
+            .unwrap();
+        assert_eq!(values, (131.0, -2.0));
+    }
+
+    #[test]
     fn errors() {
         let err = |t: &str| match Metric::parse(t) {
             Err(e) => e.message,
@@ -585,6 +636,18 @@ mod tests {
             err("max(der(a.x) + a.x)"),
             "the two series are sampled at different times (one went through der)"
         );
+        let long = |op: &str, n: usize| format!("max({}a.x)", format!("1 {op} ").repeat(n));
+        for op in ["+", "-", "*", "/", "^"] {
+            let e = err(&long(op, 100_000));
+            assert!(
+                e.starts_with("the expression is too long (at most 256 numbers"),
+                "{op}: {e}"
+            );
+        }
+        let e = err(&format!("{}a.x", "-".repeat(100_000)));
+        assert!(e.starts_with("the expression is nested too deeply"), "{e}");
+        let e = err(&format!("{}a.x", "max(".repeat(100_000)));
+        assert!(e.starts_with("the expression is nested too deeply"), "{e}");
         assert_eq!(
             Metric::parse("max(abs(m.la.i)) + final(w.w)")
                 .unwrap()
