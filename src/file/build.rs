@@ -313,6 +313,9 @@ fn options(model: &Model, doc: &Document) -> Result<SimOptions, Diagnostic> {
             ),
         ));
     }
+    if let Some(times) = &sim.times {
+        check_times(times, sim.start, sim.stop).map_err(|m| Diagnostic::at(at("times"), m))?;
+    }
     if let Some(dt) = sim.interval {
         let samples = (sim.stop - sim.start) / dt;
         if samples > MAX_SAMPLES {
@@ -348,4 +351,29 @@ fn options(model: &Model, doc: &Document) -> Result<SimOptions, Diagnostic> {
         record: sim.record.clone(),
         ..SimOptions::default()
     })
+}
+
+/// Output times must be finite, ascending and within the run.
+fn check_times(times: &[f64], start: f64, stop: f64) -> Result<(), String> {
+    if times.is_empty() {
+        return Err("'times' is empty: give at least one output time, or leave it out".into());
+    }
+    for (k, &t) in times.iter().enumerate() {
+        if !t.is_finite() {
+            return Err(format!("times[{k}] = {t}: an output time must be finite"));
+        }
+        if !(start..=stop).contains(&t) {
+            return Err(format!(
+                "times[{k}] = {t} s is outside the run, from {start} s to {stop} s"
+            ));
+        }
+        if k > 0 && t <= times[k - 1] {
+            return Err(format!(
+                "times must increase: times[{k}] = {t} s does not come after times[{}] = {} s",
+                k - 1,
+                times[k - 1]
+            ));
+        }
+    }
+    Ok(())
 }
