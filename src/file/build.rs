@@ -15,7 +15,7 @@ use clutchwork_solvers::{Method, OutputGrid, SimOptions};
 use super::de::{from_node, Reading};
 use super::error::Diagnostic;
 use super::node::Span;
-use super::read::{check_unit, Document, ItemKind, Loaded, Named, Solver};
+use super::read::{check_unit, Connection, Document, ItemKind, Loaded, Named, Solver};
 
 /// A model built from a file: the system, the run options of its `[simulation]` table, and
 /// the places of its parts.
@@ -149,14 +149,30 @@ fn add_document(
         }
     }
     for c in &doc.connections {
-        trace.at(&c.b.span);
-        s.connect(&c.a.name, &c.b.name)?;
+        if let Err(e) = s.connect(&c.a.name, &c.b.name) {
+            trace.at(&connection_fault(&e, c, prefix));
+            return Err(e);
+        }
     }
     for (name, inner) in &doc.exposes {
         trace.at(&inner.span);
         s.expose(&name.name, &inner.name)?;
     }
     Ok(())
+}
+
+/// The place of what is wrong with a connection: the side that names no connector, or the
+/// whole connection when the two sides do not fit together.
+fn connection_fault(e: &ModelError, c: &Connection, prefix: &str) -> Span {
+    match e {
+        ModelError::UnknownConnector { connector, .. }
+            if *connector == format!("{prefix}{}", c.a.name) =>
+        {
+            c.a.span.clone()
+        }
+        ModelError::UnknownConnector { .. } => c.b.span.clone(),
+        _ => c.a.span.to(&c.b.span),
+    }
 }
 
 /// Builds a loaded file into a system ready to simulate.

@@ -44,6 +44,20 @@ impl Span {
         (line, before[line_start..].chars().count() + 1)
     }
 
+    /// From the start of this span to the end of `other` (a later span of the same source),
+    /// else this span.
+    pub fn to(&self, other: &Span) -> Span {
+        if Arc::ptr_eq(&self.source, &other.source) && other.end >= self.start {
+            Span {
+                source: self.source.clone(),
+                start: self.start,
+                end: other.end,
+            }
+        } else {
+            self.clone()
+        }
+    }
+
     /// The source line of the start (a window of it, if long), with a caret line under the
     /// span.
     pub fn excerpt(&self) -> String {

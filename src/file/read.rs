@@ -479,8 +479,17 @@ impl Reader {
                     name: key.name.clone(),
                     span: key.span.clone(),
                 };
-                doc.exposes
-                    .push((name, string(inner, "an exposed connector")?));
+                let inner = string(inner, "an exposed connector")?;
+                if let Some((first, _)) = doc.exposes.iter().find(|(_, i)| i.name == inner.name) {
+                    return Err(Diagnostic::at(
+                        &inner.span,
+                        format!(
+                            "'{}' is exposed twice, as '{}' and as '{}': expose it once and connect to that name",
+                            inner.name, first.name, name.name
+                        ),
+                    ));
+                }
+                doc.exposes.push((name, inner));
             }
         }
         if let Some(init) = root.get("initial") {
@@ -768,6 +777,23 @@ fn connections(node: &Node) -> Result<Vec<Connection>, Diagnostic> {
                     v.kind()
                 ),
             ))
+        }
+    }
+    for (k, c) in out.iter().enumerate() {
+        let same = |d: &Connection| {
+            (d.a.name == c.a.name && d.b.name == c.b.name)
+                || (d.a.name == c.b.name && d.b.name == c.a.name)
+        };
+        if let Some(first) = out[..k].iter().find(|d| same(d)) {
+            return Err(Diagnostic::at(
+                &c.b.span,
+                format!(
+                    "'{}' and '{}' are connected twice (first at line {})",
+                    c.a.name,
+                    c.b.name,
+                    first.b.span.line_column().0
+                ),
+            ));
         }
     }
     Ok(out)
