@@ -200,6 +200,13 @@ fn command_line_overrides_reach_into_includes() {
         e.to_string(),
         "--set front.motor.J=2 kg: 'J' of Inertia 'motor' is in kg.m2 (a moment of inertia), but '2 kg' is a mass"
     );
+    // A parameter of the built model, which has no key to name: the message names the path.
+    let vehicle = Path::new("models/data/models/vehicle_clutch.toml");
+    let e = open(vehicle, set(&["motor.ra.R=5 kg"])).err().unwrap();
+    assert_eq!(
+        e.to_string(),
+        "--set motor.ra.R=5 kg: parameter 'motor.ra.R' is in Ohm (a resistance), but '5 kg' is a mass"
+    );
 }
 
 /// The value of parameter `path` of `file` built with the `--set` arguments `set`.

@@ -211,32 +211,35 @@ pub fn build_model(loaded: &Loaded) -> Result<(Model, SimOptions, Places), Diagn
         let readings = RefCell::new(Vec::new());
         let value: f64 =
             from_node(&o.value, &readings).map_err(|e| Diagnostic::at(&o.span, e.message))?;
+        let what = format!("parameter '{path}'");
         set_param(
             &mut model,
             &path,
             value,
             readings.into_inner().pop(),
-            &o.span,
+            (&o.span, &what),
         )?;
     }
     let options = options(&model, doc)?;
     Ok((model, options, places))
 }
 
-/// Sets a parameter of the built model, checking the unit it was written in.
+/// Sets a parameter of the built model, checking the unit it was written in; `at` is the
+/// place that sets it and what that is, for messages.
 fn set_param(
     model: &mut Model,
     path: &str,
     value: f64,
     reading: Option<Reading>,
-    span: &Span,
+    at: (&Span, &str),
 ) -> Result<(), Diagnostic> {
+    let (span, what) = at;
     let id = model
         .param_id(path)
         .map_err(|e| Diagnostic::at(span, e.to_string()))?;
     if let Some(r) = reading {
         let unit = model.params()[id.index()].unit;
-        check_unit(&r, Some(unit), &format!("parameter '{path}'"))?;
+        check_unit(&r, Some(unit), what)?;
     }
     model
         .set_param(path, value)
@@ -262,12 +265,13 @@ fn apply_initial(model: &mut Model, doc: &Document, prefix: &str) -> Result<(), 
                 ))
             }
         };
+        let what = format!("the start value of '{path}' (parameter '{param}')");
         set_param(
             model,
             &param,
             init.value,
             init.reading.clone(),
-            &init.var.span,
+            (&init.var.span, &what),
         )?;
     }
     for item in &doc.items {

@@ -253,7 +253,9 @@ fn string(node: &Node, what: &str) -> Result<Named, Diagnostic> {
     }
 }
 
-/// Checks a number written with a unit against the unit `expected` (`""`: any).
+/// Checks a number written with a unit against the unit `expected` (`""`: any). `what` owns
+/// the key the number was written under (`Inertia 'motor'`), or is the number's subject
+/// itself when it has no key (`parameter 'motor.ra.R'`).
 pub(crate) fn check_unit(
     reading: &Reading,
     expected: Option<&str>,
@@ -261,16 +263,18 @@ pub(crate) fn check_unit(
 ) -> Result<(), Diagnostic> {
     let (_, given) = &reading.unit;
     let text = &reading.text;
+    let subject = if reading.key.is_empty() {
+        what.to_string()
+    } else {
+        format!("'{}' of {what}", reading.key)
+    };
     let expected = match expected {
         Some("") => return Ok(()),
         Some(u) => u,
         None => {
             return Err(Diagnostic::at(
                 &reading.span,
-                format!(
-                    "'{}' of {what} takes a plain number: it has no unit to convert '{text}' to",
-                    reading.key
-                ),
+                format!("{subject} takes a plain number: it has no unit to convert '{text}' to"),
             ))
         }
     };
@@ -279,8 +283,7 @@ pub(crate) fn check_unit(
         return Err(Diagnostic::at(
             &reading.span,
             format!(
-                "'{}' of {what} is in {expected} ({}), but '{text}' is {}",
-                reading.key,
+                "{subject} is in {expected} ({}), but '{text}' is {}",
                 want.dimension.describe(),
                 given.dimension.describe()
             ),
