@@ -257,6 +257,29 @@ fn the_outermost_override_wins() {
     assert!((run(&["rear.motor.J=100"]) - 100.0 * pi / 190.0).abs() < 1e-9);
 }
 
+/// The value of parameter `x.<param>` of a file with the one component `x = { <keys> }`.
+fn one_component(keys: &str, param: &str) -> Result<f64, String> {
+    let text = format!("[components]\nx = {{ {keys} }}\n");
+    let loaded = clutchwork::file::read::load_str(Path::new("one.toml"), text, Vec::new())
+        .map_err(|e| e.to_string())?;
+    let (model, _, _) = clutchwork::file::build::build_model(&loaded).map_err(|e| e.to_string())?;
+    Ok(model.params()[model.param_id(&format!("x.{param}")).unwrap().index()].value)
+}
+
+#[test]
+fn a_percentage_is_a_ratio_not_an_angle() {
+    let drag = one_component("type = \"AerodynamicDrag\", cd = \"30 %\"", "cd").unwrap();
+    assert!((drag - 0.3).abs() < 1e-15);
+    // GradeForce::percent(m, 15) is atan(0.15); a file writes that angle, in rad or deg.
+    let grade = one_component("type = \"GradeForce\", grade = \"8.531 deg\"", "grade").unwrap();
+    assert!((grade - 0.15f64.atan()).abs() < 1e-5, "{grade}");
+    let e = one_component("type = \"GradeForce\", grade = \"15 %\"", "grade").unwrap_err();
+    assert!(
+        e.ends_with("'grade' of GradeForce 'x' is an angle in rad, but '15 %' is a ratio: a 15 % grade is atan(0.15) = 0.1489 rad; write \"0.1489 rad\" or \"8.531 deg\""),
+        "{e}"
+    );
+}
+
 #[test]
 fn json_and_toml_read_alike() {
     let t = open(Path::new("tests/data/good/lockup.toml"), Vec::new()).unwrap();

@@ -15,7 +15,7 @@ use super::de::{from_node, DeError, Reading};
 use super::error::Diagnostic;
 use super::library::{find, library, LibraryComponent};
 use super::node::{parse, Format, Key, Node, Origin, Source, Span, Value};
-use super::units::parse_unit;
+use super::units::{angle_power, parse_quantity, parse_unit};
 
 /// The keys a model file may have at its top level.
 pub const TOP_KEYS: [&str; 7] = [
@@ -287,6 +287,23 @@ pub(crate) fn check_unit(
                 want.dimension.describe(),
                 given.dimension.describe()
             ),
+        ));
+    }
+    // Angles are pure numbers too, but a percentage is a ratio (a grade's rise over run).
+    if reading.unit.0.contains('%') && angle_power(expected) > 0 {
+        let ratio = parse_quantity(text).map_or(f64::NAN, |q| q.si);
+        let hint = if expected == "rad" {
+            let angle = ratio.atan();
+            format!(
+                ": a {text} grade is atan({ratio}) = {angle:.4} rad; write \"{angle:.4} rad\" or \"{:.3} deg\"",
+                angle.to_degrees()
+            )
+        } else {
+            String::new()
+        };
+        return Err(Diagnostic::at(
+            &reading.span,
+            format!("{subject} is an angle in {expected}, but '{text}' is a ratio{hint}"),
         ));
     }
     Ok(())

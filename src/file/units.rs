@@ -5,7 +5,8 @@
 //! usual prefixes where they make sense (`mH`, `kN`, `ms`, `mΩ`, `km`), and a few others:
 //! `rpm` and `r/min` (revolutions per minute, an angular speed), `deg`, `rev`, `%`, `km/h`,
 //! `min`, `h`. Angles are dimensionless, as in SI (so `N.m/rad` is `N.m`), but `Hz` counts
-//! cycles: a frequency in `Hz` is not an angular speed in `rad/s`.
+//! cycles: a frequency in `Hz` is not an angular speed in `rad/s`; and `%` is a ratio, which
+//! the reader does not take for an angle (a 15 % grade is atan(0.15) rad, not 0.15 rad).
 
 use std::f64::consts::PI;
 
@@ -232,6 +233,22 @@ pub fn parse_unit(text: &str) -> Result<Unit, UnitError> {
     Ok(unit)
 }
 
+/// The power of `rad` in a unit expression (`rad/s`: 1, `N.m/rad`: −1, `m`: 0). Angles are
+/// dimensionless, so this is how a unit that measures an angle is told from a ratio.
+pub fn angle_power(text: &str) -> i32 {
+    let mut power = 0;
+    for (part, sign) in text.trim().splitn(2, '/').zip([1, -1]) {
+        for f in part.split(['.', '·', '⋅', '*', ' ']) {
+            if let Some((name, p)) = split_power(f) {
+                if matches!(name, "rad" | "deg" | "°" | "rev" | "rpm") {
+                    power += sign * i32::from(p);
+                }
+            }
+        }
+    }
+    power
+}
+
 /// A number with a unit, read from a string.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Quantity {
@@ -327,6 +344,11 @@ mod tests {
         assert_eq!(d("Ohm"), d("V/A"));
         assert_eq!(d("S"), d("A/V"));
         assert_eq!(d("kg/m3"), parse_unit("kg.m-3").unwrap().dimension);
+        assert_eq!(angle_power("rad"), 1);
+        assert_eq!(angle_power("rad/s2"), 1);
+        assert_eq!(angle_power("N.m/rad"), -1);
+        assert_eq!(angle_power("%"), 0);
+        assert_eq!(angle_power("1"), 0);
     }
 
     #[test]
