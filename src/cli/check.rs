@@ -15,7 +15,7 @@ use clutchwork_core::HybridSystem;
 use clutchwork_solvers::{simulate, OutputGrid, SimResult};
 
 use super::{run_failed, say, CliError};
-use crate::file::{open, Diagnostic, Override};
+use crate::file::{open, Override};
 
 /// The modes a run passed through: the initial one, then each mode the events led to, with
 /// the time first reached.
@@ -93,9 +93,7 @@ pub(crate) fn check(
         opts.stop = t;
     }
     let initial = sys.initial_discretes(opts.start);
-    let locate = |e: &clutchwork_core::ModelError| {
-        Diagnostic::at_or_file(built.places.locate(e), file, e.to_string())
-    };
+    let locate = |e: &clutchwork_core::ModelError| built.places.diagnose(e, file, None);
     sys.mode(&initial).map_err(|e| locate(&e))?;
     let result = simulate(sys, &opts).map_err(|e| run_failed(&e, &built.places, file))?;
     let modes = reached_modes(sys, opts.start, &result);

@@ -6,6 +6,7 @@
 
 use std::cell::RefCell;
 use std::collections::HashMap;
+use std::path::Path;
 use std::rc::Rc;
 
 use clutchwork_core::expr::Node as ExprNode;
@@ -28,37 +29,135 @@ pub struct Built {
     pub places: Places,
 }
 
-/// Where each instance is defined: its name's place and its keys' places.
+/// Where each instance is defined.
 #[derive(Default)]
 pub struct Places {
-    items: HashMap<String, (Span, Vec<Named>)>,
+    items: HashMap<String, Place>,
+}
+
+/// Where an instance is defined, and what it was given.
+struct Place {
+    /// Its name's place.
+    span: Span,
+    /// Its keys' places.
+    keys: Vec<Named>,
+    /// A component's settings (its keys' values, as JSON); `Null` for an include.
+    settings: serde_json::Value,
 }
 
 impl Places {
     /// The place of the innermost instance that `path` (an instance, connector or
     /// variable path) lies in.
     pub fn of(&self, path: &str) -> Option<&Span> {
-        self.owner(path).map(|(s, _)| s)
+        self.owner(path).map(|(_, place)| &place.span)
     }
 
-    fn owner(&self, path: &str) -> Option<&(Span, Vec<Named>)> {
+    /// The innermost instance that `path` lies in: its path and place.
+    fn owner<'p>(&self, path: &'p str) -> Option<(&'p str, &Place)> {
         let mut p = path;
         loop {
             if let Some(place) = self.items.get(p) {
-                return Some(place);
+                return Some((p, place));
             }
             p = &p[..p.rfind('.')?];
         }
     }
 
-    /// The place of key `key` of instance `component`, else of the instance.
+    /// The place of key `key` of instance `component` (an element `times[2]` is at its key
+    /// `times`), else of the instance.
     fn key(&self, component: &str, key: &str) -> Option<&Span> {
-        let (span, keys) = self.owner(component)?;
+        let (_, place) = self.owner(component)?;
+        let key = key.split_once('[').map_or(key, |(k, _)| k);
         Some(
-            keys.iter()
+            place
+                .keys
+                .iter()
                 .find(|k| k.name == key || k.name.ends_with(&format!(".{key}")))
-                .map_or(span, |k| &k.span),
+                .map_or(&place.span, |k| &k.span),
         )
+    }
+
+    /// An error of the core as a diagnostic at the place it names, else at `site` (what was
+    /// being built), else about `file`.
+    pub fn diagnose(&self, e: &ModelError, file: &Path, site: Option<&Span>) -> Diagnostic {
+        if let ModelError::InvalidTable { table, .. } = e {
+            if let Some((span, message)) = self.table_fault(table) {
+                return Diagnostic::at(span, message);
+            }
+        }
+        Diagnostic::at_or_file(self.locate(e).or(site), file, e.to_string())
+    }
+
+    /// What is wrong with the `times` (and `values`) keys that made the table `table`, in
+    /// the file's words and at the key at fault; `None` if it is none of the checks of
+    /// [`clutchwork_core::table::Table1d::new`] as the keys give them.
+    fn table_fault(&self, table: &str) -> Option<(&Span, String)> {
+        let (component, place) = self.owner(table)?;
+        let times: Vec<Option<f64>> = place
+            .settings
+            .get("times")?
+            .as_array()?
+            .iter()
+            .map(|v| v.as_f64())
+            .collect();
+        let values: Option<Vec<Option<f64>>> = place
+            .settings
+            .get("values")
+            .and_then(|v| v.as_array())
+            .map(|a| a.iter().map(|v| v.as_f64()).collect());
+        let at = |key: &str, message: String| {
+            self.key(component, key)
+                .map(|span| (span, format!("{component}: {message}")))
+        };
+        if times.is_empty() {
+            return at(
+                "times",
+                "'times' is empty: a table needs at least one time".into(),
+            );
+        }
+        if let Some(values) = &values {
+            if values.len() != times.len() {
+                return at(
+                    "values",
+                    format!(
+                        "{} values for {} times: give one value per time",
+                        values.len(),
+                        times.len()
+                    ),
+                );
+            }
+            if let Some(k) = values.iter().position(Option::is_none) {
+                return at("values", format!("values[{k}] is not finite"));
+            }
+        }
+        if let Some(k) = times.iter().position(Option::is_none) {
+            return at("times", format!("times[{k}] is not finite"));
+        }
+        let times: Vec<f64> = times.into_iter().flatten().collect();
+        for k in 1..times.len() {
+            let (t, before) = (times[k], times[k - 1]);
+            // A schedule switches once at a time; a table may jump (one time twice).
+            let schedule = values.is_none();
+            if t < before || (schedule && t == before) {
+                let rule = if schedule { "increase" } else { "not decrease" };
+                let how = if t == before {
+                    format!("repeats times[{}]", k - 1)
+                } else {
+                    format!("is before times[{}] = {before} s", k - 1)
+                };
+                return at(
+                    "times",
+                    format!("times must {rule}: times[{k}] = {t} s {how}"),
+                );
+            }
+            if k >= 2 && t == times[k - 2] {
+                return at(
+                    "times",
+                    format!("the time {t} s is given three times (twice makes a jump)"),
+                );
+            }
+        }
+        None
     }
 
     /// The place an error of the core points at, if it names a part of the model.
@@ -126,11 +225,17 @@ fn add_document(
 ) -> Result<(), ModelError> {
     for item in &doc.items {
         let path = format!("{prefix}{}", item.name.name);
-        trace
-            .places
-            .borrow_mut()
-            .items
-            .insert(path.clone(), (item.name.span.clone(), item.keys.clone()));
+        trace.places.borrow_mut().items.insert(
+            path.clone(),
+            Place {
+                span: item.name.span.clone(),
+                keys: item.keys.clone(),
+                settings: match &item.kind {
+                    ItemKind::Component(value) => value.settings(),
+                    ItemKind::Include(_) => serde_json::Value::Null,
+                },
+            },
+        );
         trace.at(&item.name.span);
         match &item.kind {
             ItemKind::Component(value) => {
@@ -178,9 +283,8 @@ fn connection_fault(e: &ModelError, c: &Connection, prefix: &str) -> Span {
 /// Builds a loaded file into a system ready to simulate.
 pub fn build(loaded: &Loaded) -> Result<Built, Diagnostic> {
     let (model, options, places) = build_model(loaded)?;
-    let system = HybridSystem::new(model).map_err(|e| {
-        Diagnostic::at_or_file(places.locate(&e), &loaded.document.path, e.to_string())
-    })?;
+    let system =
+        HybridSystem::new(model).map_err(|e| places.diagnose(&e, &loaded.document.path, None))?;
     Ok(Built {
         system,
         options,
@@ -198,12 +302,7 @@ pub fn build_model(loaded: &Loaded) -> Result<(Model, SimOptions, Places), Diagn
     let places = std::mem::take(&mut *trace.places.borrow_mut());
     if let Err(e) = built {
         let site = trace.site.borrow().clone();
-        let span = places.locate(&e).cloned().or(site);
-        return Err(Diagnostic::at_or_file(
-            span.as_ref(),
-            &doc.path,
-            e.to_string(),
-        ));
+        return Err(places.diagnose(&e, &doc.path, site.as_ref()));
     }
     apply_initial(&mut model, doc, "")?;
     for o in &loaded.parameter_overrides {

@@ -64,6 +64,6 @@ pub fn check_text(path: &Path, text: String) -> Result<Built, Diagnostic> {
     let built = build(&read::load_str(path, text, Vec::new())?)?;
     let sys = &built.system;
     sys.mode(&sys.initial_discretes(built.options.start))
-        .map_err(|e| Diagnostic::at_or_file(built.places.locate(&e), path, e.to_string()))?;
+        .map_err(|e| built.places.diagnose(&e, path, None))?;
     Ok(built)
 }
