@@ -5,7 +5,7 @@ use clutchwork_core::{der, Check, Component, Domain, Expr, ModelError, Scope};
 use serde::{Deserialize, Serialize};
 
 use super::law::FrictionLaw;
-use super::machine::{Directions, Engage, Sliding, StickSlip, FRICTION_MODES};
+use super::machine::{Directions, Sliding, StickSlip};
 
 /// The relative motion of an element between `flange_a` and `flange_b`.
 pub(crate) struct Relative {
@@ -137,18 +137,16 @@ fn pressed_friction(
 ) -> Result<(), ModelError> {
     let mu = law.declare(s, &r.w_rel.abs(), peak, "1")?;
     let scale = cgeo * &fnv;
-    StickSlip {
-        slip: r.slip,
-        tau: r.tau,
-        normal: Some(fnv),
-        sliding: Some(Sliding {
+    StickSlip::friction(
+        r.slip,
+        r.tau,
+        Some(fnv),
+        Sliding {
             torque: &scale * mu.sliding,
             limit: scale * mu.at_rest,
-        }),
-        engage: Engage::BySlip,
-        directions: Directions::Both,
-        names: FRICTION_MODES,
-    }
+        },
+        Directions::Both,
+    )
     .build(s)?;
     Ok(())
 }
@@ -249,18 +247,16 @@ impl Component for BearingFriction {
     fn build(&self, s: &mut Scope) -> Result<(), ModelError> {
         let r = supported_shaft(s)?;
         let torque = self.law.declare(s, &r.w_rel.abs(), self.peak, "N.m")?;
-        StickSlip {
-            slip: r.slip,
-            tau: r.tau,
-            normal: None,
-            sliding: Some(Sliding {
+        StickSlip::friction(
+            r.slip,
+            r.tau,
+            None,
+            Sliding {
                 torque: torque.sliding,
                 limit: torque.at_rest,
-            }),
-            engage: Engage::BySlip,
-            directions: Directions::Both,
-            names: FRICTION_MODES,
-        }
+            },
+            Directions::Both,
+        )
         .build(s)?;
         Ok(())
     }
@@ -319,18 +315,16 @@ impl Component for OneWayClutch {
         let r = relative_flanges(s)?;
         let mu = self.law.declare(s, &r.w_rel.abs(), self.peak, "1")?;
         let scale = cgeo * fnv.max(0.0);
-        StickSlip {
-            slip: r.slip,
-            tau: r.tau,
-            normal: None,
-            sliding: Some(Sliding {
+        StickSlip::friction(
+            r.slip,
+            r.tau,
+            None,
+            Sliding {
                 torque: &scale * mu.sliding,
                 limit: scale * mu.at_rest,
-            }),
-            engage: Engage::BySlip,
-            directions: Directions::ForwardOnly,
-            names: FRICTION_MODES,
-        }
+            },
+            Directions::ForwardOnly,
+        )
         .build(s)?;
         Ok(())
     }

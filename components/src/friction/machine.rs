@@ -82,6 +82,26 @@ pub(crate) struct StickSlip {
 }
 
 impl StickSlip {
+    /// A friction element that engages by the sign of its slip, slides with `sliding` in
+    /// `directions`, and names its modes `free`, `stuck`, `forward`, `backward`.
+    pub(crate) fn friction(
+        slip: Expr,
+        tau: Expr,
+        normal: Option<Expr>,
+        sliding: Sliding,
+        directions: Directions,
+    ) -> StickSlip {
+        StickSlip {
+            slip,
+            tau,
+            normal,
+            sliding: Some(sliding),
+            engage: Engage::BySlip,
+            directions,
+            names: FRICTION_MODES,
+        }
+    }
+
     /// States the machine's equations and transitions on `s`; returns its mode variable
     /// (named `mode`).
     pub(crate) fn build(self, s: &mut Scope) -> Result<ModeVar, ModelError> {

@@ -3,7 +3,7 @@
 use clutchwork_core::{Check, Component, Domain, ModelError, Scope};
 use serde::{Deserialize, Serialize};
 
-use super::machine::{Directions, Engage, Sliding, StickSlip, FRICTION_MODES};
+use super::machine::{Directions, Sliding, StickSlip};
 use crate::signals::invalid;
 
 /// Rolling resistance of a vehicle on the ground (the paper's `f_s` / `f_r` model), on one
@@ -88,18 +88,16 @@ impl Component for RollingResistance {
         let normal = s.var("normal", "N")?;
         s.eq(&normal, mass * g * grade.cos())?;
         s.eq(flange.f(), &f)?;
-        StickSlip {
-            slip: flange.v().clone(),
-            tau: f,
-            normal: None,
-            sliding: Some(Sliding {
+        StickSlip::friction(
+            flange.v().clone(),
+            f,
+            None,
+            Sliding {
                 torque: &f_dynamic * &normal,
                 limit: f_static * normal,
-            }),
-            engage: Engage::BySlip,
-            directions: Directions::Both,
-            names: FRICTION_MODES,
-        }
+            },
+            Directions::Both,
+        )
         .build(s)?;
         Ok(())
     }
