@@ -5,7 +5,8 @@
 //! vector (`simulate_with`), so the structure, the compiled modes and their caches are
 //! shared by every run and thread. Into the output directory: `sweep.csv` (the parameter,
 //! then one column per metric, then the error of a run that failed), `sweep.json` (the
-//! same with the run statistics) and `sweep_metrics.{svg,png,csv}` (each metric against the
+//! same with the run statistics: the pool's `workers`, one per core unless `--threads`, and
+//! the `threads` that took runs) and `sweep_metrics.{svg,png,csv}` (each metric against the
 //! parameter). A progress bar is drawn on stderr when stdout and stderr are terminals.
 
 use std::collections::BTreeSet;
@@ -251,6 +252,7 @@ pub(crate) fn sweep(
         "metrics": texts,
         "runs": points.len(),
         "failed": failed,
+        "workers": pool.current_num_threads(),
         "threads": threads.len(),
         "elapsed_seconds": elapsed,
         "points": rows,
