@@ -9,8 +9,9 @@ use clutchwork_solvers::{simulate_with, SimOptions, SimResult};
 use rayon::prelude::*;
 
 use crate::msl::coupled_clutches::coupled_clutches;
-use crate::paper::params::{rpm, Vehicle};
+use crate::paper::params::Vehicle;
 use crate::paper::run::{options, Bases, RunError, Start};
+use crate::paper::study::IdleSetting;
 use crate::paper::vehicle::{self, Form};
 
 /// A compiled model with the options and parameters of one run.
@@ -62,14 +63,14 @@ pub fn vehicle_case(start: Start) -> Result<Case, ModelError> {
 /// wheel speed.
 pub fn idle_sweep(parallel: bool) -> Result<Vec<f64>, RunError> {
     let case = vehicle_case(Start::Clutch { idle_rpm: 30.0 })?;
-    let model = case.system.model();
-    let voltage = model.param_id("supply.k")?;
-    let speed = model.param_id("motor.rotor.w0")?;
-    let k = Vehicle::table1().k();
+    let idle = IdleSetting::find(
+        case.system.model(),
+        Vehicle::table1().k(),
+        &["motor.rotor.w0"],
+    )?;
     let one = |idle_rpm: f64| -> Result<f64, RunError> {
         let mut p = case.params.clone();
-        p[voltage.index()] = k * rpm(idle_rpm);
-        p[speed.index()] = rpm(idle_rpm);
+        idle.apply(&mut p, idle_rpm);
         let r = simulate_with(&case.system, &p, &case.options)?;
         Ok(r.column("wheel.flange_a.w")
             .and_then(|w| w.last().copied())

@@ -1,6 +1,6 @@
 //! Everything the paper's figures and claims need, computed once from our models.
 
-use clutchwork_core::{HybridSystem, Model};
+use clutchwork_core::{HybridSystem, Model, ModelError, ParamId};
 use clutchwork_solvers::simulate_with;
 
 use super::params::{rpm, Engagement, Rig, Vehicle};
@@ -116,10 +116,40 @@ pub fn rig_start(p: &Rig, start: Start) -> Result<StartRun, RunError> {
     run(rig::build(p, start)?, &rig::paths(), &rig_bases(p), start)
 }
 
+/// Where a compiled clutch-start model holds its idle speed: the idle voltage
+/// `supply.k = K·ω₀` and the driving end's initial speeds. Setting it changes parameters
+/// only, so the modes compiled for one idle speed serve every other.
+pub struct IdleSetting {
+    voltage: ParamId,
+    speeds: Vec<ParamId>,
+    k: f64,
+}
+
+impl IdleSetting {
+    /// The setting of `model` (motor constant `k`, V·s/rad) whose parts `spinning` (paths of
+    /// their `w0` parameters) idle with the motor.
+    pub fn find(model: &Model, k: f64, spinning: &[&str]) -> Result<IdleSetting, ModelError> {
+        Ok(IdleSetting {
+            voltage: model.param_id("supply.k")?,
+            speeds: spinning
+                .iter()
+                .map(|path| model.param_id(path))
+                .collect::<Result<Vec<_>, _>>()?,
+            k,
+        })
+    }
+
+    /// Sets the idle speed `idle_rpm` (r/min) in the parameter values `params`.
+    pub fn apply(&self, params: &mut [f64], idle_rpm: f64) {
+        params[self.voltage.index()] = self.k * rpm(idle_rpm);
+        for id in &self.speeds {
+            params[id.index()] = rpm(idle_rpm);
+        }
+    }
+}
+
 /// Clutch starts over the idle speeds `grid` of one compiled model (built at the first idle
-/// speed): each point only changes the parameters that set the idle speed — the idle voltage
-/// `supply.k = K·ω₀` and the driving end's initial speeds `spinning` — so modes are compiled
-/// once for the whole sweep.
+/// speed), each point changing only the [`IdleSetting`].
 fn idle_sweep(
     model: Model,
     paths: &Paths,
@@ -129,18 +159,11 @@ fn idle_sweep(
     spinning: &[&str],
 ) -> Result<Vec<SweepPoint>, RunError> {
     let sys = HybridSystem::new(model)?;
-    let voltage = sys.model().param_id("supply.k")?;
-    let speeds = spinning
-        .iter()
-        .map(|path| sys.model().param_id(path))
-        .collect::<Result<Vec<_>, _>>()?;
+    let idle = IdleSetting::find(sys.model(), k, spinning)?;
     let opts = options(paths, bases);
     let mut params = sys.model().param_values();
     sweep(grid, |idle_rpm| {
-        params[voltage.index()] = k * rpm(idle_rpm);
-        for id in &speeds {
-            params[id.index()] = rpm(idle_rpm);
-        }
+        idle.apply(&mut params, idle_rpm);
         let result = simulate_with(&sys, &params, &opts)?;
         measure(&result, paths, bases)
     })
