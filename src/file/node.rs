@@ -443,8 +443,17 @@ mod json {
                 }
                 *i > s
             };
+            let integer = i;
             if !digits(&mut i) {
                 return Err(self.error("expected digits", start, i + 1));
+            }
+            if b[integer] == b'0' && i > integer + 1 {
+                let text = &self.text[start..i];
+                return Err(self.error(
+                    &format!("a number must not have a leading zero: '{text}'"),
+                    start,
+                    i,
+                ));
             }
             let mut float = false;
             if b.get(i) == Some(&b'.') {
@@ -714,6 +723,18 @@ mod tests {
         assert_eq!(e.message, "JSON syntax: expected ',' or ']'");
         let e = parse(&source(r#""\ud800""#), Format::Json).unwrap_err();
         assert!(e.message.contains("surrogate"), "{}", e.message);
+        let e = parse(&source("{\"a\": 01}"), Format::Json).unwrap_err();
+        assert_eq!(
+            e.message,
+            "JSON syntax: a number must not have a leading zero: '01'"
+        );
+        assert_eq!(e.span.line_column(), (1, 7));
+        for bad in ["-01", "00", "012.5", "00e1"] {
+            assert!(parse(&source(bad), Format::Json).is_err(), "{bad}");
+        }
+        for good in ["0", "-0", "0.5", "0e1", "10", "-0.0"] {
+            assert!(parse(&source(good), Format::Json).is_ok(), "{good}");
+        }
         let deep = "[".repeat(100_000);
         assert!(parse(&source(&deep), Format::Json).is_err());
     }
