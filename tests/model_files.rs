@@ -281,6 +281,46 @@ fn a_percentage_is_a_ratio_not_an_angle() {
 }
 
 #[test]
+fn an_override_without_a_path_is_an_error() {
+    use std::sync::Arc;
+
+    use clutchwork::file::node::{Node, Origin, Source, Span, Value};
+    use clutchwork::file::Override;
+    let source = Arc::new(Source {
+        origin: Origin::Argument("api".into()),
+        text: "2".into(),
+    });
+    let span = Span {
+        source,
+        start: 0,
+        end: 1,
+    };
+    for path in [
+        vec![],
+        vec![String::new()],
+        vec!["motor".into(), String::new()],
+    ] {
+        let o = Override {
+            path,
+            value: Node {
+                value: Value::Integer(2),
+                span: span.clone(),
+            },
+            span: span.clone(),
+            may_be_parameter: true,
+        };
+        let e = open(Path::new("tests/data/good/lockup.toml"), vec![o])
+            .err()
+            .map(|e| e.to_string());
+        assert!(
+            e.as_deref().is_some_and(|e| e.starts_with("api: '")
+                && e.ends_with("' is not a path: name a component and its key, as 'motor.J'")),
+            "{e:?}"
+        );
+    }
+}
+
+#[test]
 fn json_and_toml_read_alike() {
     let t = open(Path::new("tests/data/good/lockup.toml"), Vec::new()).unwrap();
     let j = open(Path::new("tests/data/good/lockup.json"), Vec::new()).unwrap();

@@ -163,8 +163,6 @@ pub struct Document {
     pub name: String,
     /// The file.
     pub path: PathBuf,
-    /// The root table's place.
-    pub span: Span,
     /// Components and includes, in the order written.
     pub items: Vec<Item>,
     /// The connections.
@@ -188,22 +186,26 @@ pub struct Loaded {
 
 /// Reads `path` and everything it includes, applying `overrides`.
 pub fn load(path: &Path, overrides: Vec<Override>) -> Result<Loaded, Diagnostic> {
-    let mut reader = Reader {
-        stack: Vec::new(),
-        parameter_overrides: Vec::new(),
-    };
     let text = std::fs::read_to_string(path)
         .map_err(|e| Diagnostic::file(path, format!("cannot read the model file: {e}")))?;
-    let document = reader.document(path, text, overrides, "")?;
-    Ok(Loaded {
-        document,
-        parameter_overrides: reader.parameter_overrides,
-    })
+    load_str(path, text, overrides)
 }
 
 /// Reads a model from text (as if from `path`, which names it in messages and anchors its
 /// includes), applying `overrides`.
 pub fn load_str(path: &Path, text: String, overrides: Vec<Override>) -> Result<Loaded, Diagnostic> {
+    if let Some(o) = overrides
+        .iter()
+        .find(|o| o.path.is_empty() || o.path.iter().any(String::is_empty))
+    {
+        return Err(Diagnostic::at(
+            &o.span,
+            format!(
+                "'{}' is not a path: name a component and its key, as 'motor.J'",
+                o.path.join(".")
+            ),
+        ));
+    }
     let mut reader = Reader {
         stack: Vec::new(),
         parameter_overrides: Vec::new(),
@@ -414,7 +416,6 @@ impl Reader {
                 .unwrap_or("model")
                 .to_string(),
             path: path.to_path_buf(),
-            span: root.span.clone(),
             items: Vec::new(),
             connections: Vec::new(),
             exposes: Vec::new(),
@@ -467,6 +468,13 @@ impl Reader {
                 let mine = take_overrides(&mut overrides, &key.name);
                 doc.items.push(self.component(key, spec, mine, prefix)?);
             }
+        }
+        if doc.items.is_empty() {
+            return Err(Diagnostic::at(
+                &root.span,
+                "the model has no components: name them under [components] (`clutchwork list` \
+                 prints the types), or include another file",
+            ));
         }
         for o in overrides {
             let first = &o.path[0];
