@@ -202,6 +202,30 @@ fn simulate_takes_overrides_and_json() {
 }
 
 #[test]
+fn an_included_files_simulation_is_reported_unused() {
+    let dir = scratch("included_simulation");
+    let o = clutchwork(&[
+        "simulate",
+        "tests/data/good/two_axles.toml",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(
+        stderr(&o),
+        "warning: tests/data/good/lockup.toml:18:1: this [simulation] is not used where the file \
+         is included (by tests/data/good/two_axles.toml): a run follows the [simulation] of the \
+         file it starts from\n    [simulation]\n    ^^^^^^^^^^^^\n"
+    );
+    // The run is two_axles.toml's: to 1.5 s at 100 Hz, not lockup.toml's 2 s.
+    let summary = json(&dir.join("summary.json"));
+    assert_eq!(summary["options"]["stop"], 1.5);
+    let rows = csv(&dir.join("results.csv"));
+    assert_eq!(rows[0], ["time", "front.wheel.w", "rear.wheel.w"]);
+    assert_eq!(rows[rows.len() - 1][0], "1.5");
+}
+
+#[test]
 fn a_run_that_fails_to_build_writes_nothing() {
     let dir = scratch("failed");
     let d = dir.to_str().unwrap();

@@ -144,6 +144,16 @@ fn an_include_is_a_subsystem_with_hierarchical_names() {
     assert_eq!(j("front.motor.J"), 0.5);
     assert_eq!(j("rear.motor.J"), 0.25);
     assert!(model.var_id("rear.wheel.w").is_ok());
+    // lockup.toml's own [simulation] is not used here: a warning, once for both includes.
+    let warnings: Vec<String> = built.warnings.iter().map(|w| w.to_string()).collect();
+    assert_eq!(
+        warnings,
+        [
+            "tests/data/good/lockup.toml:18:1: this [simulation] is not used where the file is \
+          included (by tests/data/good/two_axles.toml): a run follows the [simulation] of the \
+          file it starts from"
+        ]
+    );
     let result = simulate(&built.system, &built.options).unwrap();
     // Each axle locks at 1 s: ω₁ = J_e·ω₀/(J_e + J_v) with ω₀ = π (eq. 12), the two wheels
     // then joined by the exposed shafts through the spring (which starts relaxed).

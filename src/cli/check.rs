@@ -14,8 +14,8 @@ use clutchwork_core::dump::dump;
 use clutchwork_core::HybridSystem;
 use clutchwork_solvers::{simulate, OutputGrid, SimResult};
 
-use super::{run_failed, say, CliError};
-use crate::file::{open, Override};
+use super::{open_model, run_failed, say, CliError};
+use crate::file::Override;
 
 /// The modes a run passed through: the initial one, then each mode the events led to, with
 /// the time first reached.
@@ -73,7 +73,7 @@ pub(crate) fn check(
     overrides: &[Override],
     out: &mut dyn Write,
 ) -> Result<(), CliError> {
-    let built = open(file, overrides.to_vec())?;
+    let built = open_model(file, overrides)?;
     let sys = &built.system;
     let model = sys.model();
     // Printed only once everything is checked, so that a failure prints only its error.

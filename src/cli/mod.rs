@@ -19,7 +19,7 @@ use clutchwork_solvers::SimError;
 
 use crate::file::build::Places;
 use crate::file::node::{parse_toml_value, Node, Origin, Source, Span, Value};
-use crate::file::{Diagnostic, Override};
+use crate::file::{open, Built, Diagnostic, Override};
 use args::Command;
 
 /// What stopped a command.
@@ -158,6 +158,15 @@ pub fn overrides(set: &[String]) -> Result<Vec<Override>, CliError> {
             })
         })
         .collect()
+}
+
+/// Reads and builds a model file, printing its warnings on stderr.
+fn open_model(file: &Path, overrides: &[Override]) -> Result<Built, CliError> {
+    let built = open(file, overrides.to_vec())?;
+    for w in &built.warnings {
+        eprintln!("warning: {}", w.report());
+    }
+    Ok(built)
 }
 
 /// A failed run as a diagnostic: at the part of the file it names, if any.

@@ -14,8 +14,8 @@ use clutchwork_models::plot::{Figure, Panel, Series};
 use clutchwork_solvers::{simulate_with, SimResult};
 
 use super::args::ResultFormat;
-use super::{create_dir, run_failed, say, write_file, CliError};
-use crate::file::{open, Diagnostic, Override};
+use super::{create_dir, open_model, run_failed, say, write_file, CliError};
+use crate::file::{Diagnostic, Override};
 
 /// A figure of `vars` against time, one panel each.
 pub(crate) fn plot(
@@ -67,7 +67,7 @@ pub(crate) fn simulate(
     plot_vars: &[String],
     out: &mut dyn Write,
 ) -> Result<(), CliError> {
-    let built = open(file, overrides.to_vec())?;
+    let built = open_model(file, overrides)?;
     let sys = &built.system;
     let model = sys.model();
     let mut opts = built.options.clone();

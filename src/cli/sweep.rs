@@ -20,10 +20,10 @@ use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 
 use super::metric::{Metric, MetricError};
-use super::{create_dir, run_failed, say, write_file, CliError, Terminal};
+use super::{create_dir, open_model, run_failed, say, write_file, CliError, Terminal};
 use crate::file::units::parse_quantity;
 use crate::file::units::parse_unit;
-use crate::file::{open, Diagnostic, Override};
+use crate::file::{Diagnostic, Override};
 
 /// What `sweep` was asked to do.
 pub(crate) struct Request<'a> {
@@ -106,7 +106,7 @@ pub(crate) fn sweep(
     out: &mut dyn Write,
     terminal: Terminal,
 ) -> Result<(), CliError> {
-    let built = open(req.file, req.overrides.clone())?;
+    let built = open_model(req.file, &req.overrides)?;
     let sys = &built.system;
     let model = sys.model();
     let (path, range) = req

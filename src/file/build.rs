@@ -27,6 +27,8 @@ pub struct Built {
     pub options: SimOptions,
     /// Where each instance (by hierarchical path) is defined.
     pub places: Places,
+    /// What the file gives but the model does not use ([`Loaded::warnings`]).
+    pub warnings: Vec<Diagnostic>,
 }
 
 /// Where each instance is defined.
@@ -289,6 +291,7 @@ pub fn build(loaded: &Loaded) -> Result<Built, Diagnostic> {
         system,
         options,
         places,
+        warnings: loaded.warnings.clone(),
     })
 }
 

@@ -182,6 +182,8 @@ pub struct Loaded {
     pub document: Document,
     /// Overrides to apply to the built model's parameters (full paths).
     pub parameter_overrides: Vec<Override>,
+    /// What was read but is not used (an included file's `[simulation]`), each once.
+    pub warnings: Vec<Diagnostic>,
 }
 
 /// Reads `path` and everything it includes, applying `overrides`.
@@ -209,11 +211,13 @@ pub fn load_str(path: &Path, text: String, overrides: Vec<Override>) -> Result<L
     let mut reader = Reader {
         stack: Vec::new(),
         parameter_overrides: Vec::new(),
+        warnings: Vec::new(),
     };
     let document = reader.document(path, text, overrides, "")?;
     Ok(Loaded {
         document,
         parameter_overrides: reader.parameter_overrides,
+        warnings: reader.warnings,
     })
 }
 
@@ -221,6 +225,7 @@ struct Reader {
     /// The files being read, outermost first (for cyclic includes).
     stack: Vec<PathBuf>,
     parameter_overrides: Vec<Override>,
+    warnings: Vec<Diagnostic>,
 }
 
 fn de_error(e: DeError, fallback: &Span) -> Diagnostic {
@@ -634,6 +639,23 @@ impl Reader {
         let inner_prefix = prefixed_path(prefix, std::slice::from_ref(&key.name)).join(".");
         let doc = self.document(&target, text, overrides, &inner_prefix);
         self.stack.pop();
+        if let Ok(Document {
+            simulation: Some((_, node)),
+            ..
+        }) = &doc
+        {
+            let unused = Diagnostic::at(
+                &node.span,
+                format!(
+                    "this [simulation] is not used where the file is included (by {}): a run \
+                     follows the [simulation] of the file it starts from",
+                    including.display()
+                ),
+            );
+            if !self.warnings.contains(&unused) {
+                self.warnings.push(unused);
+            }
+        }
         let mut keys = Vec::new();
         key_places("", entries, &mut keys);
         Ok(Item {
