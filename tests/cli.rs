@@ -193,11 +193,14 @@ fn simulate_takes_overrides_and_json() {
         "--set",
         "motor.r_a=-1",
     ]);
-    assert_eq!(o.status.code(), Some(1));
-    assert!(
-        stderr(&o).contains("motor: parameter 'r_a' = -1 is invalid"),
-        "{}",
-        stderr(&o)
+    assert_eq!(
+        o.status.code(),
+        Some(2),
+        "a value of the command line the model rejects"
+    );
+    assert_eq!(
+        stderr(&o),
+        "error: --set motor.r_a=-1: motor: parameter 'r_a' = -1 is invalid: it must be positive\n"
     );
 }
 
@@ -248,10 +251,10 @@ fn a_run_that_fails_to_build_writes_nothing() {
         "--plot",
         "wheel.flange_a.ww",
     ]);
-    assert_eq!(o.status.code(), Some(1));
+    assert_eq!(o.status.code(), Some(2), "an argument the model rejects");
     assert_eq!(
         stderr(&o),
-        "error: --plot: no variable 'wheel.flange_a.ww' in the model (did you mean 'wheel.flange_a.w'?)\n"
+        "error: --plot wheel.flange_a.ww: no variable 'wheel.flange_a.ww' in the model (did you mean 'wheel.flange_a.w'?)\n"
     );
     assert!(!dir.exists());
     let o = clutchwork(&["simulate"]);
@@ -315,6 +318,11 @@ fn a_sweep_of_121_runs_uses_every_core_without_progress_when_piped() {
     ] {
         assert!(dir.join(f).is_file(), "{f} written");
     }
+    // The values are 0, 0.1, …, 12 as written, without floating-point noise (0.3, not
+    // 0.30000000000000004).
+    for (k, row) in rows[1..].iter().enumerate() {
+        assert_eq!(row[0], (k as f64 / 10.0).to_string());
+    }
     // A point of the sweep is the run that `simulate` makes with the parameter set.
     let row = &rows[31];
     let one = scratch("sweep_point");
@@ -354,6 +362,106 @@ fn a_sweep_shows_progress_on_a_terminal() {
         text.contains("sweeping supply.k") && text.contains("11/11 runs"),
         "{text:?}"
     );
+}
+
+#[test]
+fn help_and_version() {
+    let o = clutchwork(&["simulate", "--help"]);
+    assert_eq!(o.status.code(), Some(0));
+    let text = stdout(&o);
+    assert!(
+        text.starts_with("usage: clutchwork simulate FILE [--set PATH=VALUE]...")
+            && text.contains("\n  --format csv|json  results.csv")
+            && !text.contains("clutchwork sweep"),
+        "{text}"
+    );
+    assert_eq!(
+        stdout(&clutchwork(&["help", "sweep"])),
+        stdout(&clutchwork(&["sweep", "-h"]))
+    );
+    let o = clutchwork(&[]);
+    assert_eq!(o.status.code(), Some(0));
+    for command in ["list", "check", "simulate", "sweep", "figures"] {
+        assert!(
+            stdout(&o).contains(&format!("\n  clutchwork {command}")),
+            "{command}"
+        );
+    }
+    let o = clutchwork(&["--version"]);
+    assert_eq!(o.status.code(), Some(0));
+    assert_eq!(
+        stdout(&o),
+        format!("clutchwork {}\n", env!("CARGO_PKG_VERSION"))
+    );
+}
+
+#[test]
+fn a_wrong_command_line_exits_with_2_and_a_model_error_with_1() {
+    let status = |o: &Output| (o.status.code(), stderr(o));
+    // Wrong as parsed: the hint to the usage, once.
+    assert_eq!(
+        status(&clutchwork(&["check", VEHICLE_CLUTCH, "--equationz"])),
+        (
+            Some(2),
+            "error: check: unknown option '--equationz'\n(`clutchwork help` prints the usage)\n"
+                .into()
+        )
+    );
+    assert_eq!(
+        status(&clutchwork(&["check", VEHICLE_CLUTCH, "--until", "-1"])),
+        (
+            Some(2),
+            "error: --until -1: the run starts at 0 s; give a later time\n(`clutchwork help` prints the usage)\n"
+                .into()
+        )
+    );
+    // Arguments that name nothing in the model: 2 as well, with the nearest name.
+    let dir = scratch("exit_codes");
+    let d = dir.to_str().unwrap();
+    let sweep = |vary: &str, metric: &str| {
+        status(&clutchwork(&[
+            "sweep",
+            VEHICLE_CLUTCH,
+            "--vary",
+            vary,
+            "--metric",
+            metric,
+            "--out",
+            d,
+        ]))
+    };
+    assert_eq!(
+        sweep("motor.rotor.ww0=0:1:1", "final(wheel.flange_a.w)"),
+        (
+            Some(2),
+            "error: --vary motor.rotor.ww0=0:1:1: no parameter 'motor.rotor.ww0' in the model (did you mean 'motor.rotor.w0'?)\n".into()
+        )
+    );
+    assert_eq!(
+        sweep("motor.rotor.w=0:1:1", "final(wheel.flange_a.w)"),
+        (
+            Some(2),
+            "error: --vary motor.rotor.w=0:1:1: 'motor.rotor.w' is a variable; --vary takes a parameter (its start value is the parameter 'motor.rotor.w0')\n".into()
+        )
+    );
+    assert_eq!(
+        sweep("motor.rotor.w0=0:1:1", "final(wheel.flange_a.ww)"),
+        (
+            Some(2),
+            "error: --metric final(wheel.flange_a.ww): no variable 'wheel.flange_a.ww' in the model (did you mean 'wheel.flange_a.w'?)\n".into()
+        )
+    );
+    assert_eq!(
+        sweep("motor.rotor.w0=0:1 kg:1", "final(wheel.flange_a.w)"),
+        (
+            Some(2),
+            "error: --vary motor.rotor.w0=0:1 kg:1: parameter 'motor.rotor.w0' is in rad/s (an angular speed), but '1 kg' is a mass\n".into()
+        )
+    );
+    assert!(!dir.exists(), "nothing written");
+    // The model file at fault: 1.
+    let o = clutchwork(&["check", "tests/data/bad/unknown_type.toml"]);
+    assert_eq!(o.status.code(), Some(1));
 }
 
 #[test]

@@ -2,36 +2,97 @@
 
 use std::path::PathBuf;
 
-/// The usage text.
-pub const USAGE: &str = "\
-clutchwork: simulate drivetrains described in model files
+/// Each command: its name, its synopsis, what it does and its options.
+const COMMANDS: [(&str, &str, &str, &str); 5] = [
+    (
+        "list",
+        "clutchwork list",
+        "every component type with its connectors, keys, units and defaults",
+        "",
+    ),
+    (
+        "check",
+        "clutchwork check FILE [--equations] [--until T] [--set PATH=VALUE]...",
+        "read, build and check the structure of every mode a run reaches",
+        "  --equations        print each mode's flattened equations and block order
+  --until T          find the modes by a run to T s (default: the file's stop time)
+  --set PATH=VALUE   change a key or a parameter first (see `clutchwork help simulate`)
+",
+    ),
+    (
+        "simulate",
+        "clutchwork simulate FILE [--set PATH=VALUE]... [--out DIR] [--format csv|json]
+                          [--plot VAR,VAR...]",
+        "run the file's [simulation]; write results, a JSON summary and plots",
+        "  --set PATH=VALUE   a component's key (motor.J=0.6, clutch.capacity=\"150 N.m\") or a
+                     parameter of the built model (motor.ra.R=0.06); repeatable
+  --out DIR          the output directory (default: out)
+  --format csv|json  results.csv (Modelica-style, the default) or results.json
+  --plot VAR,VAR     plot these variables against time (plot.svg, plot.png, plot.csv)
+",
+    ),
+    (
+        "sweep",
+        "clutchwork sweep FILE --vary PATH=START:STOP:STEP [--metric EXPR]... [--set PATH=VALUE]...
+                       [--out DIR] [--threads N]",
+        "run once per value of a parameter, in parallel; write the metrics and their plots",
+        "  --vary PATH=START:STOP:STEP
+                     a parameter of the built model (the structure is built once), e.g.
+                     motor.rotor.w0=0:12:0.1 or clutch.capacity=\"50 N.m:150 N.m:10 N.m\"
+  --metric EXPR      e.g. max(abs(motor.la.i)), final(wheel.flange_a.w), time_above(x, 1);
+                     repeatable (default: final() of each recorded variable)
+  --set PATH=VALUE   change a key or a parameter first (see `clutchwork help simulate`)
+  --out DIR          the output directory (default: out)
+  --threads N        worker threads (default: one per core)
+",
+    ),
+    (
+        "figures",
+        "clutchwork figures [--out DIR]",
+        "the paper's figures (the in_wheel_clutch_start example's study)",
+        "  --out DIR          the output directory (default: out)
+",
+    ),
+];
 
-usage:
-  clutchwork list
-      every component type with its connectors, keys, units and defaults
-  clutchwork check FILE [--equations] [--until T] [--set PATH=VALUE]...
-      read, build and check the structure of every mode a run reaches
-  clutchwork simulate FILE [--set PATH=VALUE]... [--out DIR] [--format csv|json]
-                          [--plot VAR,VAR...]
-      run the file's [simulation]; write results, a JSON summary and plots
-  clutchwork sweep FILE --vary PATH=START:STOP:STEP [--metric EXPR]... [--set PATH=VALUE]...
-                       [--out DIR] [--threads N]
-      run once per value of a parameter, in parallel; write the metrics and their plots
-  clutchwork figures [--out DIR]
-      the paper's figures (the in_wheel_clutch_start example's study)
+/// The usage text of every command.
+pub fn usage() -> String {
+    let mut text =
+        String::from("clutchwork: simulate drivetrains described in model files\n\nusage:\n");
+    for (_, synopsis, what, _) in COMMANDS {
+        text.push_str(&format!("  {synopsis}\n      {what}\n"));
+    }
+    text.push_str(
+        "\n`clutchwork help COMMAND` (or COMMAND --help) prints a command's options;
+`clutchwork --version` the version.
+exit status: 0 done, 1 the model file is wrong or its run failed, 2 the command line is
+wrong (also an argument that names nothing in the model, or a value the model rejects)
+",
+    );
+    text
+}
 
---set PATH=VALUE   a component's key (motor.J=0.6, clutch.capacity=\"150 N.m\") or a
-                   parameter of the built model (motor.ra.R=0.06)
---vary             a parameter of the built model; the structure is built once
---metric           e.g. max(abs(motor.la.i)), final(wheel.flange_a.w), time_above(x, 1)
---out              the output directory (default: out)
-";
+/// The help of one command (`None`: not a command).
+pub fn command_help(command: &str) -> Option<String> {
+    let (_, synopsis, what, options) = COMMANDS.iter().find(|(n, ..)| *n == command)?;
+    let options = if options.is_empty() {
+        String::new()
+    } else {
+        format!("\noptions:\n{options}")
+    };
+    Some(format!("usage: {synopsis}\n{what}\n{options}"))
+}
+
+/// The version line.
+pub const VERSION: &str = concat!("clutchwork ", env!("CARGO_PKG_VERSION"), "\n");
 
 /// A parsed command.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Command {
-    /// Print the usage.
-    Help,
+    /// Print the usage: of every command, or of one.
+    Help(Option<String>),
+    /// Print the version.
+    Version,
     /// List the component types.
     List,
     /// Check a file.
@@ -92,8 +153,12 @@ pub enum ResultFormat {
 /// Parses the arguments after the program name.
 pub fn parse(args: &[String]) -> Result<Command, String> {
     let Some((command, rest)) = args.split_first() else {
-        return Ok(Command::Help);
+        return Ok(Command::Help(None));
     };
+    let known = COMMANDS.iter().any(|(n, ..)| n == command);
+    if known && rest.iter().any(|a| a == "--help" || a == "-h") {
+        return Ok(Command::Help(Some(command.clone())));
+    }
     let mut it = Options {
         rest,
         pos: 0,
@@ -101,7 +166,17 @@ pub fn parse(args: &[String]) -> Result<Command, String> {
     };
     let out_default = || PathBuf::from("out");
     let cmd = match command.as_str() {
-        "help" | "--help" | "-h" => return Ok(Command::Help),
+        "help" | "--help" | "-h" => {
+            return match rest {
+                [] => Ok(Command::Help(None)),
+                [c] if COMMANDS.iter().any(|(n, ..)| n == c) => Ok(Command::Help(Some(c.clone()))),
+                [c, ..] => Err(format!("help: no command '{c}'{}", did_you_mean(c))),
+            }
+        }
+        "version" | "--version" | "-V" => {
+            it.no_more()?;
+            Command::Version
+        }
         "list" => {
             it.no_more()?;
             Command::List
@@ -199,15 +274,16 @@ pub fn parse(args: &[String]) -> Result<Command, String> {
             }
             Command::Figures { out }
         }
-        other => {
-            const COMMANDS: [&str; 5] = ["list", "check", "simulate", "sweep", "figures"];
-            let hint = clutchwork_core::error::nearest(other, COMMANDS)
-                .map(|n| format!(" (did you mean '{n}'?)"))
-                .unwrap_or_default();
-            return Err(format!("unknown command '{other}'{hint}"));
-        }
+        other => return Err(format!("unknown command '{other}'{}", did_you_mean(other))),
     };
     Ok(cmd)
+}
+
+/// ` (did you mean 'simulate'?)` for a command name, if one is near.
+fn did_you_mean(name: &str) -> String {
+    clutchwork_core::error::nearest(name, COMMANDS.iter().map(|(n, ..)| *n))
+        .map(|n| format!(" (did you mean '{n}'?)"))
+        .unwrap_or_default()
 }
 
 struct Options<'a> {
@@ -260,7 +336,7 @@ impl<'a> Options<'a> {
     }
 
     fn unknown(&self, opt: &str) -> String {
-        format!("{}: unknown option '{opt}' (clutchwork help)", self.command)
+        format!("{}: unknown option '{opt}'", self.command)
     }
 
     fn no_more(&mut self) -> Result<(), String> {
@@ -294,7 +370,24 @@ mod tests {
                 plot: vec!["a.w".into(), "b.w".into()],
             }
         );
-        assert_eq!(parse(&[]).unwrap(), Command::Help);
+        assert_eq!(parse(&[]).unwrap(), Command::Help(None));
+        assert_eq!(
+            parse(&args("simulate --help")).unwrap(),
+            Command::Help(Some("simulate".into()))
+        );
+        assert_eq!(
+            parse(&args("sweep m.toml --vary x=1:2:1 -h")).unwrap(),
+            Command::Help(Some("sweep".into()))
+        );
+        assert_eq!(
+            parse(&args("help check")).unwrap(),
+            Command::Help(Some("check".into()))
+        );
+        assert_eq!(
+            parse(&args("help chekc")).unwrap_err(),
+            "help: no command 'chekc' (did you mean 'check'?)"
+        );
+        assert_eq!(parse(&args("--version")).unwrap(), Command::Version);
         assert_eq!(
             parse(&args("simulat x")).unwrap_err(),
             "unknown command 'simulat' (did you mean 'simulate'?)"
@@ -305,7 +398,7 @@ mod tests {
         );
         assert_eq!(
             parse(&args("check m.toml --equationz")).unwrap_err(),
-            "check: unknown option '--equationz' (clutchwork help)"
+            "check: unknown option '--equationz'"
         );
         assert_eq!(
             parse(&args("simulate --out x")).unwrap_err(),

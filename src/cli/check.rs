@@ -90,11 +90,15 @@ pub(crate) fn check(
     let mut opts = built.options.clone();
     opts.output = OutputGrid::EventsOnly;
     if let Some(t) = until {
+        if t <= opts.start {
+            return Err(CliError::Usage(format!(
+                "--until {t}: the run starts at {} s; give a later time",
+                opts.start
+            )));
+        }
         opts.stop = t;
     }
-    let initial = sys.initial_discretes(opts.start);
     let locate = |e: &clutchwork_core::ModelError| built.places.diagnose(e, file, None);
-    sys.mode(&initial).map_err(|e| locate(&e))?;
     let result = simulate(sys, &opts).map_err(|e| run_failed(&e, &built.places, file))?;
     let modes = reached_modes(sys, opts.start, &result);
     for (k, (d, t)) in modes.iter().enumerate() {

@@ -19,7 +19,7 @@ use clutchwork_solvers::SimError;
 
 use crate::file::build::Places;
 use crate::file::node::{parse_toml_value, Node, Origin, Source, Span, Value};
-use crate::file::{open, Built, Diagnostic, Override};
+use crate::file::{compile_initial, open, Built, Diagnostic, Override};
 use args::Command;
 
 /// What stopped a command.
@@ -53,10 +53,13 @@ impl CliError {
         matches!(self, CliError::Output(e) if e.kind() == std::io::ErrorKind::BrokenPipe)
     }
 
-    /// The process exit status for this error: 2 for usage errors, else 1.
+    /// The process exit status for this error: 2 when the command line is wrong (as parsed,
+    /// or an argument the model rejects: a name it does not have, a value out of range),
+    /// else 1 (the model file is wrong, a run failed, an output could not be written).
     pub fn exit_code(&self) -> i32 {
         match self {
             CliError::Usage(_) => 2,
+            CliError::Model(d) if d.is_argument() => 2,
             _ => 1,
         }
     }
@@ -73,7 +76,9 @@ pub struct Terminal {
 pub fn run(args: &[String], out: &mut dyn Write, terminal: Terminal) -> Result<(), CliError> {
     let command = args::parse(args).map_err(CliError::Usage)?;
     match command {
-        Command::Help => print(out, args::USAGE),
+        Command::Help(None) => print(out, &args::usage()),
+        Command::Help(Some(c)) => print(out, &args::command_help(&c).unwrap_or_else(args::usage)),
+        Command::Version => print(out, args::VERSION),
         Command::List => list::list(out),
         Command::Check {
             file,
@@ -160,12 +165,14 @@ pub fn overrides(set: &[String]) -> Result<Vec<Override>, CliError> {
         .collect()
 }
 
-/// Reads and builds a model file, printing its warnings on stderr.
+/// Reads and builds a model file and compiles its initial mode (so that a fault of the file
+/// is reported before one of the other arguments), printing its warnings on stderr.
 fn open_model(file: &Path, overrides: &[Override]) -> Result<Built, CliError> {
     let built = open(file, overrides.to_vec())?;
     for w in &built.warnings {
         eprintln!("warning: {}", w.report());
     }
+    compile_initial(&built, file)?;
     Ok(built)
 }
 

@@ -75,7 +75,7 @@ pub(crate) fn simulate(
     for v in plot_vars {
         let id = model
             .var_id(v)
-            .map_err(|e| Diagnostic::plain(format!("--plot: {e}")))?;
+            .map_err(|e| Diagnostic::argument(format!("--plot {v}"), e.to_string()))?;
         units.push(model.vars()[id.index()].unit);
         if !opts.record.is_empty() && !opts.record.contains(v) {
             opts.record.push(v.clone());

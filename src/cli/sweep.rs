@@ -12,17 +12,22 @@
 use std::collections::BTreeSet;
 use std::io::Write;
 use std::path::Path;
+use std::sync::Arc;
 use std::time::Instant;
 
+use clutchwork_core::expr::Node as ExprNode;
+use clutchwork_core::{Model, ParamId};
 use clutchwork_models::plot::{Figure, Panel, Series};
 use clutchwork_solvers::simulate_with;
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 
-use super::metric::{Metric, MetricError};
+use super::metric::Metric;
 use super::{create_dir, open_model, run_failed, say, write_file, CliError, Terminal};
-use crate::file::units::parse_quantity;
-use crate::file::units::parse_unit;
+use crate::file::de::Reading;
+use crate::file::node::{Origin, Source, Span};
+use crate::file::read::check_unit;
+use crate::file::units::{parse_quantity, Quantity};
 use crate::file::{Diagnostic, Override};
 
 /// What `sweep` was asked to do.
@@ -55,41 +60,92 @@ fn usage(message: String) -> CliError {
     CliError::Usage(message)
 }
 
-/// The values `START:STOP:STEP` in the parameter's unit `unit`.
-fn grid(range: &str, unit: &str, vary: &str) -> Result<Vec<f64>, CliError> {
+/// The values of `--vary PATH=START:STOP:STEP` (`range` is what follows the `=`) for the
+/// parameter `path` in `unit`. Each value is START + k·STEP computed in the unit written and
+/// rounded to the decimals written, so that `0:12:0.1` gives 0.3, not 0.30000000000000004.
+fn grid(vary: &str, path: &str, range: &str, unit: &str) -> Result<Vec<f64>, CliError> {
     let parts: Vec<&str> = range.split(':').collect();
     let [start, stop, step] = parts[..] else {
         return Err(usage(format!(
             "--vary {vary}: write PATH=START:STOP:STEP, as clutch.capacity=50:150:10"
         )));
     };
-    let want = parse_unit(unit).ok();
-    let read = |text: &str| -> Result<f64, CliError> {
+    let source = Arc::new(Source {
+        origin: Origin::Argument(format!("--vary {vary}")),
+        text: range.to_string(),
+    });
+    let what = format!("parameter '{path}'");
+    let mut offset = 0;
+    let mut read = |text: &str| -> Result<Quantity, CliError> {
+        let span = Span {
+            source: source.clone(),
+            start: offset,
+            end: offset + text.len(),
+        };
+        offset += text.len() + 1;
         let q = parse_quantity(text).map_err(|e| usage(format!("--vary {vary}: {e}")))?;
-        if let (Some((given_text, given)), Some(want)) = (&q.unit, want) {
-            if !unit.is_empty() && given.dimension != want.dimension {
-                return Err(usage(format!(
-                    "--vary {vary}: the parameter is in {unit} ({}), but '{given_text}' is {}",
-                    want.dimension.describe(),
-                    given.dimension.describe()
-                )));
-            }
+        if let Some(unit_written) = &q.unit {
+            let reading = Reading {
+                key: String::new(),
+                span,
+                text: text.trim().to_string(),
+                unit: unit_written.clone(),
+            };
+            check_unit(&reading, Some(unit), &what)?;
         }
-        Ok(q.si)
+        Ok(q)
     };
     let (a, b, h) = (read(start)?, read(stop)?, read(step)?);
-    if !(h > 0.0 && b >= a && a.is_finite() && b.is_finite()) {
+    if !(h.si > 0.0 && b.si >= a.si && a.si.is_finite() && b.si.is_finite()) {
         return Err(usage(format!(
             "--vary {vary}: the step must be positive and STOP at least START"
         )));
     }
-    let n = ((b - a) / h + 1e-9).floor() + 1.0;
+    let n = ((b.si - a.si) / h.si + 1e-9).floor() + 1.0;
     if n > MAX_POINTS as f64 {
         return Err(usage(format!(
             "--vary {vary}: {n} runs; a sweep makes at most {MAX_POINTS}"
         )));
     }
-    Ok((0..n as usize).map(|k| a + k as f64 * h).collect())
+    let written = |q: &Quantity| q.unit.as_ref().map(|(text, _)| text.clone());
+    let same_unit = written(&a) == written(&h);
+    let factor = a.unit.as_ref().map_or(1.0, |(_, u)| u.factor);
+    let places = a.decimals.max(h.decimals);
+    Ok((0..n as usize)
+        .map(|k| {
+            if same_unit && places <= 15 {
+                let scale = 10f64.powi(places as i32);
+                let x = a.number + k as f64 * h.number;
+                (x * scale).round() / scale * factor
+            } else {
+                a.si + k as f64 * h.si
+            }
+        })
+        .collect())
+}
+
+/// The parameter `--vary` names, or why there is none (a variable named instead: its
+/// start value, if that is a parameter).
+fn varied_param(model: &Model, path: &str, vary: &str) -> Result<ParamId, Diagnostic> {
+    let arg = format!("--vary {vary}");
+    model.param_id(path).map_err(|e| {
+        let Ok(var) = model.var_id(path) else {
+            return Diagnostic::argument(&arg, e.to_string());
+        };
+        let start = match model.vars()[var.index()].start.as_ref().map(|s| s.node()) {
+            Some(ExprNode::Param(p)) => {
+                format!(
+                    " (its start value is the parameter '{}')",
+                    model.params()[p.index()].path
+                )
+            }
+            _ => String::new(),
+        };
+        Diagnostic::argument(
+            &arg,
+            format!("'{path}' is a variable; --vary takes a parameter{start}"),
+        )
+    })
 }
 
 fn csv_number(x: f64) -> String {
@@ -113,15 +169,14 @@ pub(crate) fn sweep(
         .vary
         .split_once('=')
         .ok_or_else(|| usage(format!("--vary {}: write PATH=START:STOP:STEP", req.vary)))?;
-    let id = model
-        .param_id(path.trim())
-        .map_err(|e| Diagnostic::plain(format!("--vary: {e}")))?;
+    let path = path.trim();
+    let id = varied_param(model, path, req.vary)?;
     let param = &model.params()[id.index()];
-    let values = grid(range, param.unit, req.vary)?;
+    let values = grid(req.vary, path, range, param.unit)?;
     for &v in &values {
         model
             .check_param(id, v)
-            .map_err(|e| Diagnostic::plain(format!("--vary: {e}")))?;
+            .map_err(|e| Diagnostic::argument(format!("--vary {}", req.vary), e.to_string()))?;
     }
     let mut opts = built.options.clone();
     let texts: Vec<String> = if req.metrics.is_empty() {
@@ -136,15 +191,14 @@ pub(crate) fn sweep(
     }
     let metrics = texts
         .iter()
-        .map(|t| Metric::parse(t))
-        .collect::<Result<Vec<_>, MetricError>>()
-        .map_err(|e| usage(format!("--metric: {e}")))?;
+        .map(|t| Metric::parse(t).map_err(|e| usage(format!("--metric {t}: {}", e.message))))
+        .collect::<Result<Vec<_>, CliError>>()?;
     opts.record.clear();
     for m in &metrics {
         for v in m.variables() {
             model
                 .var_id(&v)
-                .map_err(|e| usage(format!("--metric '{m}': {e}")))?;
+                .map_err(|e| Diagnostic::argument(format!("--metric {m}"), e.to_string()))?;
             if !opts.record.contains(&v) {
                 opts.record.push(v);
             }

@@ -51,6 +51,21 @@ impl Diagnostic {
         }
     }
 
+    /// An error of a command-line argument (`--plot wheel.ww`) that the model rejects.
+    pub fn argument(argument: impl Into<String>, message: impl Into<String>) -> Diagnostic {
+        Diagnostic {
+            origin: Some(Origin::Argument(argument.into())),
+            position: None,
+            message: message.into(),
+            excerpt: None,
+        }
+    }
+
+    /// Whether the fault is in a command-line argument rather than in a file.
+    pub fn is_argument(&self) -> bool {
+        matches!(self.origin, Some(Origin::Argument(_)))
+    }
+
     /// An error not tied to a file (a command-line usage error).
     pub fn plain(message: impl Into<String>) -> Diagnostic {
         Diagnostic {

@@ -62,8 +62,15 @@ pub fn open(path: &Path, overrides: Vec<Override>) -> Result<Built, Diagnostic> 
 /// anchors includes), and compiles its initial mode: every check short of a run.
 pub fn check_text(path: &Path, text: String) -> Result<Built, Diagnostic> {
     let built = build(&read::load_str(path, text, Vec::new())?)?;
+    compile_initial(&built, path)?;
+    Ok(built)
+}
+
+/// Compiles the initial mode of a model built from `path`: that it is structurally sound
+/// where a run starts.
+pub fn compile_initial(built: &Built, path: &Path) -> Result<(), Diagnostic> {
     let sys = &built.system;
     sys.mode(&sys.initial_discretes(built.options.start))
-        .map_err(|e| built.places.diagnose(&e, path, None))?;
-    Ok(built)
+        .map(|_| ())
+        .map_err(|e| built.places.diagnose(&e, path, None))
 }

@@ -254,6 +254,10 @@ pub fn angle_power(text: &str) -> i32 {
 pub struct Quantity {
     /// The value in coherent SI units.
     pub si: f64,
+    /// The number as written, in the unit written.
+    pub number: f64,
+    /// The decimal places of the number as written (`2.50`: 2, `1e-3`: 3, `30`: 0).
+    pub decimals: u32,
     /// The unit written, if any.
     pub unit: Option<(String, Unit)>,
 }
@@ -265,18 +269,32 @@ pub fn parse_quantity(text: &str) -> Result<Quantity, UnitError> {
     let value: f64 = t[..end]
         .parse()
         .map_err(|_| UnitError::NotAQuantity(text.into()))?;
+    let decimals = decimals(&t[..end]);
     let rest = t[end..].trim();
     if rest.is_empty() {
         return Ok(Quantity {
             si: value,
+            number: value,
+            decimals,
             unit: None,
         });
     }
     let unit = parse_unit(rest)?;
     Ok(Quantity {
         si: value * unit.factor,
+        number: value,
+        decimals,
         unit: Some((rest.to_string(), unit)),
     })
+}
+
+/// The decimal places of a decimal number's text: its fraction's digits less its exponent.
+fn decimals(number: &str) -> u32 {
+    let (mantissa, exponent) = number
+        .split_once(['e', 'E'])
+        .map_or((number, 0), |(m, e)| (m, e.parse::<i64>().unwrap_or(0)));
+    let fraction = mantissa.split_once('.').map_or(0, |(_, f)| f.len() as i64);
+    (fraction - exponent).clamp(0, i64::from(u32::MAX)) as u32
 }
 
 /// The length of the leading decimal number of `t`.
@@ -327,6 +345,18 @@ mod tests {
         assert!((si("1.5e-3 H") - 1.5e-3).abs() < 1e-15);
         assert!((si("2kN") - 2000.0).abs() < 1e-12);
         assert_eq!(si("7"), 7.0);
+        let places = |t: &str| parse_quantity(t).unwrap().decimals;
+        assert_eq!(
+            [
+                places("30"),
+                places("2.50 mH"),
+                places("1e-3"),
+                places("2.5e-4 s"),
+                places("1e3")
+            ],
+            [0, 2, 3, 5, 0]
+        );
+        assert_eq!(parse_quantity("30 rpm").unwrap().number, 30.0);
     }
 
     #[test]
