@@ -205,6 +205,66 @@ fn simulate_takes_overrides_and_json() {
 }
 
 #[test]
+fn results_json_holds_the_samples_of_results_csv() {
+    let (a, b) = (scratch("format_csv"), scratch("format_json"));
+    for (dir, format) in [(&a, "csv"), (&b, "json")] {
+        let o = clutchwork(&[
+            "simulate",
+            "tests/data/good/lockup.toml",
+            "--out",
+            dir.to_str().unwrap(),
+            "--format",
+            format,
+        ]);
+        assert!(o.status.success(), "{}", stderr(&o));
+    }
+    assert!(!a.join("results.json").exists() && !b.join("results.csv").exists());
+    let rows = csv(&a.join("results.csv"));
+    let result = json(&b.join("results.json"));
+    assert_eq!(
+        result["variables"],
+        serde_json::json!(["motor.w", "wheel.w"])
+    );
+    let time = result["time"].as_array().unwrap();
+    let columns = result["columns"].as_array().unwrap();
+    assert_eq!(time.len(), rows.len() - 1);
+    assert_eq!(columns.len(), 2);
+    // The same numbers: serde_json's default float parser (without `float_roundtrip`) may
+    // read a number one unit in the last place away from Rust's, hence the one-ulp slack.
+    let same = |j: &serde_json::Value, c: &str| {
+        let (x, y) = (j.as_f64().unwrap(), c.parse::<f64>().unwrap());
+        (x - y).abs() <= f64::EPSILON * y.abs()
+    };
+    for (k, row) in rows[1..].iter().enumerate() {
+        assert!(
+            same(&time[k], &row[0]),
+            "time, row {k}: {} {}",
+            time[k],
+            row[0]
+        );
+        for (c, column) in columns.iter().enumerate() {
+            assert!(
+                same(&column[k], &row[c + 1]),
+                "row {k}: {} {}",
+                column[k],
+                row[c + 1]
+            );
+        }
+    }
+    // The event log: the lock-up at 1 s, with the energy it dissipated.
+    let events = result["events"].as_array().unwrap();
+    let lock = events
+        .iter()
+        .find(|e| e["time"] == 1.0)
+        .expect("the lock-up");
+    assert_eq!(lock["transitions"][0]["to"], "locked");
+    let pi = std::f64::consts::PI;
+    let lost = 0.5 * 0.5 * 90.0 / 90.5 * pi * pi;
+    assert!((lock["energy_lost"].as_f64().unwrap() - lost).abs() < 1e-9);
+    assert_eq!(json(&b.join("summary.json"))["samples"], time.len());
+}
+
+#[test]
 fn an_included_files_simulation_is_reported_unused() {
     let dir = scratch("included_simulation");
     let o = clutchwork(&[

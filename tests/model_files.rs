@@ -330,6 +330,72 @@ fn an_override_without_a_path_is_an_error() {
     }
 }
 
+/// lockup.toml with an `[initial]` table and more `[simulation]` keys.
+fn lockup_with(simulation: &str, initial: &str) -> Built {
+    let text = std::fs::read_to_string("tests/data/good/lockup.toml").unwrap();
+    let text = text.replace(
+        "[simulation]\n",
+        &format!("[initial]\n{initial}\n\n[simulation]\n{simulation}\n"),
+    );
+    clutchwork::file::check_text(Path::new("tests/data/good/lockup_variant.toml"), text)
+        .unwrap_or_else(|e| panic!("{}", e.report()))
+}
+
+#[test]
+fn initial_values_set_the_start_parameter() {
+    // The wheel starts at 1 rad/s (its start value is the parameter wheel.w0); the lock-up
+    // at 1 s then conserves momentum: ω₁ = (J_e·ω₀ + J_v·1)/(J_e + J_v).
+    let built = lockup_with("", "\"wheel.w\" = \"1 rad/s\"");
+    let model = built.system.model();
+    assert_eq!(
+        model.params()[model.param_id("wheel.w0").unwrap().index()].value,
+        1.0
+    );
+    let r = simulate(&built.system, &built.options).unwrap();
+    assert_eq!(r.value_at("wheel.w", 0.0), Some(1.0));
+    let pi = std::f64::consts::PI;
+    let w1 = (0.5 * pi + 90.0) / 90.5;
+    assert!((r.value_at("wheel.w", 1.5).unwrap() - w1).abs() < 1e-9);
+}
+
+#[test]
+fn simulation_keys_reach_the_run_options() {
+    use clutchwork::solvers::{Method, OutputGrid};
+    // events_only: the start, each event instant (twice) and the stop.
+    let text = std::fs::read_to_string("tests/data/good/lockup.toml").unwrap();
+    let text = text.replace("interval = \"10 ms\"\n", "events_only = true\n");
+    let built = clutchwork::file::check_text(Path::new("events.toml"), text).unwrap();
+    assert_eq!(built.options.output, OutputGrid::EventsOnly);
+    let r = simulate(&built.system, &built.options).unwrap();
+    assert_eq!(r.time, [0.0, 1.0, 1.0, 2.0]);
+    // max_step: no step is longer, so a 2 s run takes at least 200 of 10 ms.
+    let built = lockup_with("max_step = \"10 ms\"", "");
+    assert_eq!(built.options.max_step, Some(0.01));
+    let r = simulate(&built.system, &built.options).unwrap();
+    assert!(r.stats.steps >= 200, "{} steps", r.stats.steps);
+    let free = simulate(&lockup_with("", "").system, &lockup_with("", "").options).unwrap();
+    assert!(
+        free.stats.steps < 200,
+        "{} steps unlimited",
+        free.stats.steps
+    );
+    // solver: each method gives the lock-up's exact speed, ω₁ = J_e·ω₀/(J_e + J_v).
+    let w1 = 0.5 * std::f64::consts::PI / 90.5;
+    for (name, method) in [
+        ("bdf", Method::Bdf),
+        ("esdirk34", Method::Esdirk34),
+        ("tr_bdf2", Method::TrBdf2),
+    ] {
+        let built = lockup_with(&format!("solver = \"{name}\""), "");
+        assert_eq!(built.options.method, method);
+        let r = simulate(&built.system, &built.options).unwrap();
+        assert!(
+            (r.value_at("wheel.w", 1.5).unwrap() - w1).abs() < 1e-9,
+            "{name}"
+        );
+    }
+}
+
 #[test]
 fn json_and_toml_read_alike() {
     let t = open(Path::new("tests/data/good/lockup.toml"), Vec::new()).unwrap();
