@@ -475,6 +475,13 @@ fn a_wrong_command_line_exits_with_2_and_a_model_error_with_1() {
                 .into()
         )
     );
+    assert_eq!(
+        status(&clutchwork(&["check", VEHICLE_CLUTCH, "--set", "motor.J"])),
+        (
+            Some(2),
+            "error: --set motor.J: write PATH=VALUE, as motor.J=0.6\n".into()
+        )
+    );
     // Arguments that name nothing in the model: 2 as well, with the nearest name.
     let dir = scratch("exit_codes");
     let d = dir.to_str().unwrap();

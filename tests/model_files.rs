@@ -5,11 +5,18 @@
 use std::path::Path;
 
 use clutchwork::core::{HybridSystem, Model};
-use clutchwork::file::{open, Built};
+use clutchwork::file::{open, Built, Override};
 use clutchwork::models::paper::params::{Rig, Vehicle};
 use clutchwork::models::paper::run::{options, Bases, Paths, Start};
 use clutchwork::models::paper::{rig, vehicle};
 use clutchwork::solvers::simulate;
+
+/// `--set` arguments as overrides.
+fn overrides(args: &[String]) -> Vec<Override> {
+    args.iter()
+        .map(|a| Override::from_argument(a).unwrap())
+        .collect()
+}
 
 fn shipped(name: &str) -> Built {
     let path = format!("models/data/models/{name}");
@@ -168,7 +175,7 @@ fn an_include_is_a_subsystem_with_hierarchical_names() {
 fn command_line_overrides_reach_into_includes() {
     let set = |args: &[&str]| {
         let args: Vec<String> = args.iter().map(|a| a.to_string()).collect();
-        clutchwork::cli::overrides(&args).unwrap()
+        overrides(&args)
     };
     let file = Path::new("tests/data/good/two_axles.toml");
     // A key of an included file's component, a parameter of its built part, and a key of
@@ -222,8 +229,8 @@ fn command_line_overrides_reach_into_includes() {
 /// The value of parameter `path` of `file` built with the `--set` arguments `set`.
 fn param_with(file: &str, set: &[&str], path: &str) -> f64 {
     let args: Vec<String> = set.iter().map(|a| a.to_string()).collect();
-    let overrides = clutchwork::cli::overrides(&args).unwrap();
-    let built = open(Path::new(file), overrides).unwrap_or_else(|e| panic!("{}", e.report()));
+    let built =
+        open(Path::new(file), overrides(&args)).unwrap_or_else(|e| panic!("{}", e.report()));
     let model = built.system.model();
     model.params()[model.param_id(path).unwrap().index()].value
 }
@@ -259,7 +266,7 @@ fn the_outermost_override_wins() {
     // The run sees it: the heavier rear motor leaves its wheel faster after the lock-up.
     let run = |set: &[&str]| {
         let args: Vec<String> = set.iter().map(|a| a.to_string()).collect();
-        let built = open(Path::new(TWO), clutchwork::cli::overrides(&args).unwrap()).unwrap();
+        let built = open(Path::new(TWO), overrides(&args)).unwrap();
         let r = simulate(&built.system, &built.options).unwrap();
         r.value_at("rear.wheel.w", 1.0).unwrap()
     };
@@ -295,7 +302,6 @@ fn an_override_without_a_path_is_an_error() {
     use std::sync::Arc;
 
     use clutchwork::file::node::{Node, Origin, Source, Span, Value};
-    use clutchwork::file::Override;
     let source = Arc::new(Source {
         origin: Origin::Argument("api".into()),
         text: "2".into(),

@@ -281,9 +281,7 @@ pub fn parse(args: &[String]) -> Result<Command, String> {
 
 /// ` (did you mean 'simulate'?)` for a command name, if one is near.
 fn did_you_mean(name: &str) -> String {
-    clutchwork_core::error::nearest(name, COMMANDS.iter().map(|(n, ..)| *n))
-        .map(|n| format!(" (did you mean '{n}'?)"))
-        .unwrap_or_default()
+    crate::file::error::did_you_mean(name, COMMANDS.iter().map(|(n, ..)| *n)).unwrap_or_default()
 }
 
 struct Options<'a> {

@@ -539,9 +539,7 @@ impl Parser<'_> {
             .find(|(n, _, _)| *n == name)
             .ok_or_else(|| {
                 let names = FUNCTIONS.iter().map(|(n, _, _)| *n);
-                let hint = clutchwork_core::error::nearest(&name, names)
-                    .map(|n| format!(" (did you mean '{n}'?)"))
-                    .unwrap_or_default();
+                let hint = crate::file::error::did_you_mean(&name, names).unwrap_or_default();
                 self.error(&format!("unknown function '{name}'{hint}"))
             })?;
         let mut args = vec![self.expr()?];

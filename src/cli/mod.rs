@@ -5,6 +5,7 @@
 
 pub mod args;
 mod check;
+mod figures;
 mod list;
 pub mod metric;
 mod simulate;
@@ -12,13 +13,10 @@ mod sweep;
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
-use std::sync::Arc;
 
-use clutchwork_models::paper::{figures, study::Study};
 use clutchwork_solvers::SimError;
 
 use crate::file::build::Places;
-use crate::file::node::{parse_toml_value, Node, Origin, Source, Span, Value};
 use crate::file::{compile_initial, open, Built, Diagnostic, Override};
 use args::Command;
 
@@ -112,7 +110,7 @@ pub fn run(args: &[String], out: &mut dyn Write, terminal: Terminal) -> Result<(
             out,
             terminal,
         ),
-        Command::Figures { out: dir } => paper_figures(&dir, out),
+        Command::Figures { out: dir } => figures::figures(&dir, out),
     }
 }
 
@@ -128,41 +126,19 @@ macro_rules! say {
 }
 pub(crate) use say;
 
-/// The `--set PATH=VALUE` arguments as overrides: the value is read as TOML (`2`, `[1, 2]`,
-/// `"30 rpm"`), or taken as a string if it is not TOML (`30 rpm`).
-pub fn overrides(set: &[String]) -> Result<Vec<Override>, CliError> {
-    set.iter()
-        .map(|arg| {
-            let (path, value) = arg.split_once('=').ok_or_else(|| {
-                CliError::Usage(format!("--set {arg}: write PATH=VALUE, as motor.J=0.6"))
-            })?;
-            let path: Vec<String> = path.trim().split('.').map(String::from).collect();
-            if path.iter().any(|p| p.is_empty()) {
-                return Err(CliError::Usage(format!(
-                    "--set {arg}: the path is not valid"
-                )));
-            }
-            let source = Arc::new(Source {
-                origin: Origin::Argument(format!("--set {arg}")),
-                text: value.trim().to_string(),
-            });
-            let span = Span {
-                source: source.clone(),
-                start: 0,
-                end: source.text.len(),
-            };
-            let value = parse_toml_value(&source).unwrap_or(Node {
-                value: Value::String(source.text.clone()),
-                span: span.clone(),
-            });
-            Ok(Override {
-                path,
-                value,
-                span,
-                may_be_parameter: true,
-            })
-        })
-        .collect()
+/// The `--set` arguments as overrides.
+fn overrides(set: &[String]) -> Result<Vec<Override>, CliError> {
+    Ok(set
+        .iter()
+        .map(|arg| Override::from_argument(arg))
+        .collect::<Result<_, _>>()?)
+}
+
+/// A value as pretty JSON, with a final newline.
+pub(crate) fn json_bytes(value: &impl serde::Serialize) -> Vec<u8> {
+    let mut text = serde_json::to_vec_pretty(value).unwrap_or_default();
+    text.push(b'\n');
+    text
 }
 
 /// Reads and builds a model file and compiles its initial mode (so that a fault of the file
@@ -199,19 +175,4 @@ fn write_file(path: &Path, contents: &[u8]) -> Result<(), CliError> {
         path: path.to_path_buf(),
         message: e.to_string(),
     })
-}
-
-/// `figures`: the paper's study and every figure, as the `in_wheel_clutch_start` example.
-fn paper_figures(dir: &Path, out: &mut dyn Write) -> Result<(), CliError> {
-    let study = Study::run().map_err(|e| CliError::Study(e.to_string()))?;
-    create_dir(dir)?;
-    for fig in figures::all(&study) {
-        let written = fig.write(dir).map_err(|e| CliError::Write {
-            path: PathBuf::from(&e.path),
-            message: e.message,
-        })?;
-        let names: Vec<String> = written.iter().map(|p| p.display().to_string()).collect();
-        say!(out, "{}: {}", fig.title, names.join(", "))?;
-    }
-    Ok(())
 }

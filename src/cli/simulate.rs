@@ -14,7 +14,7 @@ use clutchwork_models::plot::{Figure, Panel, Series};
 use clutchwork_solvers::{simulate_with, SimResult};
 
 use super::args::ResultFormat;
-use super::{create_dir, open_model, run_failed, say, write_file, CliError};
+use super::{create_dir, json_bytes, open_model, run_failed, say, write_file, CliError};
 use crate::file::{Diagnostic, Override};
 
 /// A figure of `vars` against time, one panel each.
@@ -50,12 +50,6 @@ pub(crate) fn plot(
         columns: if panels.len() > 1 { 2 } else { 1 },
         panels,
     }
-}
-
-fn json(value: &impl serde::Serialize) -> Vec<u8> {
-    let mut text = serde_json::to_vec_pretty(value).unwrap_or_default();
-    text.push(b'\n');
-    text
 }
 
 /// Runs `simulate`.
@@ -101,7 +95,7 @@ pub(crate) fn simulate(
         }
         ResultFormat::Json => {
             let path = dir.join("results.json");
-            write_file(&path, &json(&result))?;
+            write_file(&path, &json_bytes(&result))?;
             written.push(path);
         }
     }
@@ -122,7 +116,7 @@ pub(crate) fn simulate(
         "elapsed_seconds": elapsed,
     });
     let path = dir.join("summary.json");
-    write_file(&path, &json(&summary))?;
+    write_file(&path, &json_bytes(&summary))?;
     written.push(path);
     if !plot_vars.is_empty() {
         let fig = plot("plot", model.name(), &result, plot_vars, &units);

@@ -23,7 +23,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 
 use super::metric::Metric;
-use super::{create_dir, open_model, run_failed, say, write_file, CliError, Terminal};
+use super::{create_dir, json_bytes, open_model, run_failed, say, write_file, CliError, Terminal};
 use crate::file::de::Reading;
 use crate::file::node::{Origin, Source, Span};
 use crate::file::read::check_unit;
@@ -312,9 +312,7 @@ pub(crate) fn sweep(
         "points": rows,
     });
     let json_path = req.dir.join("sweep.json");
-    let mut text = serde_json::to_vec_pretty(&summary).unwrap_or_default();
-    text.push(b'\n');
-    write_file(&json_path, &text)?;
+    write_file(&json_path, &json_bytes(&summary))?;
     let x_label = if param.unit.is_empty() {
         path.to_string()
     } else {

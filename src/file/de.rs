@@ -9,9 +9,9 @@
 use std::cell::RefCell;
 use std::fmt;
 
-use clutchwork_core::error::nearest;
 use serde::de::{self, DeserializeSeed, IntoDeserializer, Visitor};
 
+use super::error::did_you_mean;
 use super::node::{Key, Node, Span, Value};
 use super::units::{parse_quantity, Unit};
 
@@ -256,22 +256,32 @@ impl<'a> NodeDe<'a> {
     }
 }
 
+/// The first key of `entries` that is not one of `fields`, and its message: the nearest
+/// field, else the fields that `what` has.
+pub fn unknown_key<'e>(
+    entries: &'e [(Key, Node)],
+    fields: &[&str],
+    what: &str,
+) -> Option<(&'e Key, String)> {
+    let (k, _) = entries
+        .iter()
+        .find(|(k, _)| !fields.contains(&k.name.as_str()))?;
+    let hint = did_you_mean(&k.name, fields.iter().copied()).unwrap_or_else(|| {
+        if fields.is_empty() {
+            format!("; {what} has none")
+        } else {
+            format!("; {what} has: {}", fields.join(", "))
+        }
+    });
+    Some((k, format!("unknown key '{}'{hint}", k.name)))
+}
+
 /// Rejects a key that is not one of `fields`, naming the nearest.
 fn check_keys(entries: &[(Key, Node)], fields: &[&str], what: &str) -> Result<(), DeError> {
-    for (k, _) in entries {
-        if !fields.contains(&k.name.as_str()) {
-            let hint = match nearest(&k.name, fields.iter().copied()) {
-                Some(n) => format!(" (did you mean '{n}'?)"),
-                None if fields.is_empty() => format!("; {what} has none"),
-                None => format!("; {what} has: {}", fields.join(", ")),
-            };
-            return Err(DeError::at(
-                format!("unknown key '{}'{hint}", k.name),
-                &k.span,
-            ));
-        }
+    match unknown_key(entries, fields, what) {
+        Some((k, message)) => Err(DeError::at(message, &k.span)),
+        None => Ok(()),
     }
-    Ok(())
 }
 
 impl<'de, 'a> de::Deserializer<'de> for NodeDe<'a> {
@@ -420,8 +430,7 @@ impl<'de, 'a> de::Deserializer<'de> for NodeDe<'a> {
             .collect::<Vec<_>>()
             .join(", ");
         let unknown = |name: &str, span: &Span| {
-            let hint = nearest(name, variants.iter().copied())
-                .map(|n| format!(" (did you mean '{n}'?)"))
+            let hint = did_you_mean(name, variants.iter().copied())
                 .unwrap_or_else(|| format!("; use one of: {}", variants.join(", ")));
             DeError::at(format!("unknown kind '{name}'{hint}"), span)
         };

@@ -5,6 +5,14 @@ use std::path::Path;
 
 use super::node::{Origin, Span};
 
+/// ` (did you mean 'x'?)` for the candidate nearest `name`, if one is near enough.
+pub fn did_you_mean<'a>(
+    name: &str,
+    candidates: impl IntoIterator<Item = &'a str>,
+) -> Option<String> {
+    clutchwork_core::error::nearest(name, candidates).map(|n| format!(" (did you mean '{n}'?)"))
+}
+
 /// What is wrong with a model file, and where (`file:line:column`).
 #[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
 pub struct Diagnostic {

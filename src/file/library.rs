@@ -78,12 +78,15 @@ impl ComponentType {
             .iter()
             .find(|p| p.path == path)
             .map(|p| p.unit)
-            .or_else(|| {
-                self.key_units
-                    .iter()
-                    .find(|(k, _)| *k == key)
-                    .map(|(_, u)| *u)
-            })
+            .or_else(|| self.key_unit(key))
+    }
+
+    /// The unit registered for `key` (one that sets no parameter of its own name).
+    pub fn key_unit(&self, key: &str) -> Option<&'static str> {
+        self.key_units
+            .iter()
+            .find(|(k, _)| *k == key)
+            .map(|(_, u)| *u)
     }
 }
 

@@ -7,14 +7,13 @@ use std::path::{Path, PathBuf};
 use std::rc::Rc;
 use std::sync::Arc;
 
-use clutchwork_core::error::nearest;
 use clutchwork_core::Model;
 use serde::{Deserialize, Serialize};
 
-use super::de::{from_node, DeError, Reading};
-use super::error::Diagnostic;
+use super::de::{from_node, unknown_key, DeError, Reading};
+use super::error::{did_you_mean, Diagnostic};
 use super::library::{find, library, LibraryComponent};
-use super::node::{parse, Format, Key, Node, Origin, Source, Span, Value};
+use super::node::{parse, parse_toml_value, Format, Key, Node, Origin, Source, Span, Value};
 use super::units::{angle_power, parse_quantity, parse_unit};
 
 /// The keys a model file may have at its top level.
@@ -108,6 +107,43 @@ pub struct Override {
     /// From the command line: a path that names no component key may name a parameter of
     /// the built model instead.
     pub may_be_parameter: bool,
+}
+
+impl Override {
+    /// A `--set PATH=VALUE` argument (without `--set`): the value is read as TOML (`2`,
+    /// `[1, 2]`, `"30 rpm"`), or taken as a string if it is not TOML (`30 rpm`).
+    pub fn from_argument(arg: &str) -> Result<Override, Diagnostic> {
+        let argument = format!("--set {arg}");
+        let (path, value) = arg
+            .split_once('=')
+            .ok_or_else(|| Diagnostic::argument(&argument, "write PATH=VALUE, as motor.J=0.6"))?;
+        let path: Vec<String> = path.trim().split('.').map(String::from).collect();
+        if path.iter().any(|p| p.is_empty()) {
+            return Err(Diagnostic::argument(
+                &argument,
+                "the path is not valid: name a component and its key, as motor.J",
+            ));
+        }
+        let source = Arc::new(Source {
+            origin: Origin::Argument(argument),
+            text: value.trim().to_string(),
+        });
+        let span = Span {
+            source: source.clone(),
+            start: 0,
+            end: source.text.len(),
+        };
+        let value = parse_toml_value(&source).unwrap_or(Node {
+            value: Value::String(source.text.clone()),
+            span: span.clone(),
+        });
+        Ok(Override {
+            path,
+            value,
+            span,
+            may_be_parameter: true,
+        })
+    }
 }
 
 /// One side of a connection or exposure: a connector path and its place.
@@ -427,16 +463,8 @@ impl Reader {
             initial: Vec::new(),
             simulation: None,
         };
-        for (key, _) in entries {
-            if !TOP_KEYS.contains(&key.name.as_str()) {
-                let hint = nearest(&key.name, TOP_KEYS)
-                    .map(|n| format!(" (did you mean '{n}'?)"))
-                    .unwrap_or_else(|| format!("; a model file has: {}", TOP_KEYS.join(", ")));
-                return Err(Diagnostic::at(
-                    &key.span,
-                    format!("unknown key '{}'{hint}", key.name),
-                ));
-            }
+        if let Some((key, message)) = unknown_key(entries, &TOP_KEYS, "a model file") {
+            return Err(Diagnostic::at(&key.span, message));
         }
         if let Some(n) = root.get("name") {
             doc.name = string(n, "'name'")?.name;
@@ -491,9 +519,7 @@ impl Reader {
                 continue;
             }
             let names = doc.items.iter().map(|i| i.name.name.as_str());
-            let hint = nearest(first, names)
-                .map(|n| format!(" (did you mean '{n}'?)"))
-                .unwrap_or_default();
+            let hint = did_you_mean(first, names).unwrap_or_default();
             return Err(Diagnostic::at(
                 &o.span,
                 format!(
@@ -566,17 +592,8 @@ impl Reader {
             return Err(invalid_name(key));
         }
         let entries = table(spec, &format!("include '{}'", key.name))?;
-        const KEYS: [&str; 2] = ["file", "set"];
-        for (k, _) in entries {
-            if !KEYS.contains(&k.name.as_str()) {
-                let hint = nearest(&k.name, KEYS)
-                    .map(|n| format!(" (did you mean '{n}'?)"))
-                    .unwrap_or_else(|| " (an include has 'file' and 'set')".into());
-                return Err(Diagnostic::at(
-                    &k.span,
-                    format!("unknown key '{}'{hint}", k.name),
-                ));
-            }
+        if let Some((k, message)) = unknown_key(entries, &["file", "set"], "an include") {
+            return Err(Diagnostic::at(&k.span, message));
         }
         let file_node = spec.get("file").ok_or_else(|| {
             Diagnostic::at(&key.span, format!("include '{}' has no 'file'", key.name))
@@ -688,8 +705,7 @@ impl Reader {
         })?;
         let type_name = string(type_node, "'type'")?;
         let ty = find(&type_name.name).ok_or_else(|| {
-            let hint = nearest(&type_name.name, library().iter().map(|t| t.name))
-                .map(|n| format!(" (did you mean '{n}'?)"))
+            let hint = did_you_mean(&type_name.name, library().iter().map(|t| t.name))
                 .unwrap_or_else(|| " (`clutchwork list` prints the types)".into());
             Diagnostic::at(
                 &type_name.span,
@@ -726,10 +742,7 @@ impl Reader {
             let unit = if built {
                 ty.unit_of(&scratch, &key.name, &r.key)
             } else {
-                ty.key_units
-                    .iter()
-                    .find(|(k, _)| *k == r.key)
-                    .map(|(_, u)| *u)
+                ty.key_unit(&r.key)
             };
             if built || unit.is_some() {
                 check_unit(&r, unit, &what)?;
