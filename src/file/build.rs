@@ -190,16 +190,22 @@ impl Places {
 }
 
 /// What the build records while the core builds: the item being built (so that an error
-/// of `add` or `connect` points at it) and the place of every instance.
+/// of `add` points at it unless the error names a place itself), the place of a failed
+/// connection or exposure (which is where the fault is), and the place of every instance.
 #[derive(Default)]
 struct Trace {
     site: RefCell<Option<Span>>,
+    fault: RefCell<Option<Span>>,
     places: RefCell<Places>,
 }
 
 impl Trace {
     fn at(&self, span: &Span) {
         *self.site.borrow_mut() = Some(span.clone());
+    }
+
+    fn fault(&self, span: Span) {
+        *self.fault.borrow_mut() = Some(span);
     }
 }
 
@@ -257,13 +263,20 @@ fn add_document(
     }
     for c in &doc.connections {
         if let Err(e) = s.connect(&c.a.name, &c.b.name) {
-            trace.at(&connection_fault(&e, c, prefix));
+            trace.fault(connection_fault(&e, c, prefix));
             return Err(e);
         }
     }
     for (name, inner) in &doc.exposes {
-        trace.at(&inner.span);
-        s.expose(&name.name, &inner.name)?;
+        if let Err(e) = s.expose(&name.name, &inner.name) {
+            // The inner connector, if it is none; else the name offered.
+            let at = match e {
+                ModelError::UnknownConnector { .. } => &inner.span,
+                _ => &name.span,
+            };
+            trace.fault(at.clone());
+            return Err(e);
+        }
     }
     Ok(())
 }
@@ -304,6 +317,9 @@ pub fn build_model(loaded: &Loaded) -> Result<(Model, SimOptions, Places), Diagn
     let built = add_document(&mut model.root(), doc, "", &trace);
     let places = std::mem::take(&mut *trace.places.borrow_mut());
     if let Err(e) = built {
+        if let Some(fault) = trace.fault.borrow().as_ref() {
+            return Err(Diagnostic::at(fault, e.to_string()));
+        }
         let site = trace.site.borrow().clone();
         return Err(places.diagnose(&e, &doc.path, site.as_ref()));
     }
