@@ -229,12 +229,9 @@ fn results_json_holds_the_samples_of_results_csv() {
     let columns = result["columns"].as_array().unwrap();
     assert_eq!(time.len(), rows.len() - 1);
     assert_eq!(columns.len(), 2);
-    // The same numbers: serde_json's default float parser (without `float_roundtrip`) may
-    // read a number one unit in the last place away from Rust's, hence the one-ulp slack.
-    let same = |j: &serde_json::Value, c: &str| {
-        let (x, y) = (j.as_f64().unwrap(), c.parse::<f64>().unwrap());
-        (x - y).abs() <= f64::EPSILON * y.abs()
-    };
+    // The same numbers, to the bit (both are written shortest-round-trip, and serde_json's
+    // `float_roundtrip` parser reads them back exactly).
+    let same = |j: &serde_json::Value, c: &str| j.as_f64().unwrap() == c.parse::<f64>().unwrap();
     for (k, row) in rows[1..].iter().enumerate() {
         assert!(
             same(&time[k], &row[0]),
