@@ -8,6 +8,7 @@ use clutchwork::core::{HybridSystem, Model};
 use clutchwork::file::{open, Built, Override};
 use clutchwork::models::paper::params::{Rig, Vehicle};
 use clutchwork::models::paper::run::{options, Bases, Paths, Start};
+use clutchwork::models::paper::study::{rig_bases, vehicle_bases};
 use clutchwork::models::paper::{rig, vehicle};
 use clutchwork::solvers::simulate;
 
@@ -90,24 +91,6 @@ fn same_as(file: &Built, rust: Model, paths: &Paths, bases: &Bases) {
                 "{var} at t = {t}: {x} from the file, {y} from Rust"
             );
         }
-    }
-}
-
-fn vehicle_bases(p: &Vehicle) -> Bases {
-    Bases {
-        rated_current: p.rated_current,
-        radius: p.wheel_radius,
-        start: p.start,
-        stop: p.stop,
-    }
-}
-
-fn rig_bases(p: &Rig) -> Bases {
-    Bases {
-        rated_current: p.rated_current,
-        radius: 1.0,
-        start: p.start,
-        stop: p.stop,
     }
 }
 

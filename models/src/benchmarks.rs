@@ -10,8 +10,8 @@ use rayon::prelude::*;
 
 use crate::msl::coupled_clutches::coupled_clutches;
 use crate::paper::params::Vehicle;
-use crate::paper::run::{options, Bases, RunError, Start};
-use crate::paper::study::IdleSetting;
+use crate::paper::run::{options, RunError, Start};
+use crate::paper::study::{vehicle_bases, IdleSetting};
 use crate::paper::vehicle::{self, Form};
 
 /// A compiled model with the options and parameters of one run.
@@ -46,12 +46,7 @@ impl Case {
 pub fn vehicle_case(start: Start) -> Result<Case, ModelError> {
     let p = Vehicle::table1();
     let form = Form::Composed;
-    let bases = Bases {
-        rated_current: p.rated_current,
-        radius: p.wheel_radius,
-        start: p.start,
-        stop: p.stop,
-    };
+    let bases = vehicle_bases(&p);
     Case::new(
         vehicle::build(&p, start, form)?,
         options(&vehicle::paths(form), &bases),

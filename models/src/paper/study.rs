@@ -79,7 +79,8 @@ pub struct Study {
     pub rig: RigStudy,
 }
 
-fn vehicle_bases(p: &Vehicle) -> Bases {
+/// The vehicle's per-unit bases and measuring window.
+pub fn vehicle_bases(p: &Vehicle) -> Bases {
     Bases {
         rated_current: p.rated_current,
         radius: p.wheel_radius,
@@ -88,7 +89,8 @@ fn vehicle_bases(p: &Vehicle) -> Bases {
     }
 }
 
-fn rig_bases(p: &Rig) -> Bases {
+/// The rig's per-unit bases and measuring window (its load speed stays angular).
+pub fn rig_bases(p: &Rig) -> Bases {
     Bases {
         rated_current: p.rated_current,
         radius: 1.0,
