@@ -24,6 +24,8 @@ pub struct Solution {
     pub derivatives: Vec<Expr>,
     /// Every model variable's value (states are themselves, aliases their alias value).
     pub values: Vec<Expr>,
+    /// Each state's index in `derivatives`.
+    state_index: HashMap<VarId, usize>,
 }
 
 fn wrt(u: Unknown) -> Wrt {
@@ -148,30 +150,27 @@ pub fn solve(model: &Model, flat: &FlatMode, blt: &Blt) -> Result<Solution, Mode
     Ok(Solution {
         derivatives,
         values,
+        state_index: flat.states.iter().enumerate().map(|(i, v)| (*v, i)).collect(),
     })
 }
 
-/// Rewrites `e` (over any model variables and derivatives) in terms of the states only.
-pub fn in_states(e: &Expr, flat: &FlatMode, sol: &Solution) -> Expr {
-    let state_index: HashMap<VarId, usize> = flat
-        .states
-        .iter()
-        .enumerate()
-        .map(|(i, v)| (*v, i))
-        .collect();
-    let state_ders = |e: &Expr| {
+impl Solution {
+    /// Rewrites `e` (over any model variables and derivatives) in terms of the states only.
+    pub fn in_states(&self, e: &Expr) -> Expr {
+        let state_ders = |e: &Expr| {
+            e.map_leaves(&mut |n| match n {
+                Node::Der(v) => self.state_index.get(v).map(|&i| self.derivatives[i].clone()),
+                _ => None,
+            })
+        };
         e.map_leaves(&mut |n| match n {
-            Node::Der(v) => state_index.get(v).map(|&i| sol.derivatives[i].clone()),
+            Node::Var(v) => Some(self.values[v.index()].clone()),
+            Node::Der(v) => Some(match self.state_index.get(v) {
+                Some(&i) => self.derivatives[i].clone(),
+                // The derivative of an algebraic variable, through its solution.
+                None => state_ders(&crate::diff::time_derivative(&self.values[v.index()])),
+            }),
             _ => None,
         })
-    };
-    e.map_leaves(&mut |n| match n {
-        Node::Var(v) => Some(sol.values[v.index()].clone()),
-        Node::Der(v) => Some(match state_index.get(v) {
-            Some(&i) => sol.derivatives[i].clone(),
-            // The derivative of an algebraic variable, through its solution.
-            None => state_ders(&crate::diff::time_derivative(&sol.values[v.index()])),
-        }),
-        _ => None,
-    })
+    }
 }

@@ -19,7 +19,7 @@ use crate::model::{Model, VarKind};
 use crate::tape::{InputLayout, Instant, Tape, TapeWorkspace};
 
 /// An unknown of the impulse problem.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 enum Unknown {
     /// The value of a state just after the instant.
     Post(VarId),
@@ -112,7 +112,9 @@ impl ImpulseSystem {
         let mode = model.describe_mode(d);
         let mut unknowns: Vec<Unknown> = flat.states.iter().map(|&v| Unknown::Post(v)).collect();
         unknowns.extend(flat.algebraics.iter().map(|&v| Unknown::Impulse(v)));
-        let column = |u: Unknown| unknowns.iter().position(|&w| w == u);
+        let columns: HashMap<Unknown, usize> =
+            unknowns.iter().enumerate().map(|(i, &u)| (u, i)).collect();
+        let column = |u: Unknown| columns.get(&u).copied();
         let mut coefficient_exprs = Vec::new();
         let mut constraint_exprs = Vec::new();
         let mut release_exprs = Vec::new();

@@ -4,7 +4,7 @@
 use rustc_hash::FxHashMap as HashMap;
 use std::sync::{Arc, Mutex};
 
-use crate::causal::{in_states, solve, Solution};
+use crate::causal::{solve, Solution};
 use crate::diff::{jacobian, time_derivative};
 use crate::error::ModelError;
 use crate::expr::Expr;
@@ -114,7 +114,7 @@ impl CompiledMode {
             });
             for leaf in t.when.leaves() {
                 let resolved = crate::flatten::resolve_modes(leaf.expr, model, d);
-                let s = in_states(&resolved, &flat, &sol);
+                let s = sol.in_states(&resolved);
                 if !s.is_parametric() {
                     guards.push(Guard {
                         leaf: leaf_exprs.len(),
@@ -129,7 +129,7 @@ impl CompiledMode {
         let leaves = tape(&leaf_exprs, "conditions")?;
         let rate_exprs: Vec<Expr> = leaf_exprs
             .iter()
-            .map(|e| in_states(&time_derivative(e), &flat, &sol))
+            .map(|e| sol.in_states(&time_derivative(e)))
             .collect();
         let leaf_rates = tape(&rate_exprs, "condition rates")?;
         Ok(CompiledMode {
