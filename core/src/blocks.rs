@@ -4,7 +4,7 @@
 //! one-unknown rows, with a few coupled blocks where constraints meet: this costs what those
 //! blocks cost, not the cube of the whole system.
 
-use crate::linalg::DenseLu;
+use crate::linalg::Lu;
 use crate::structure::{block_order, perfect_matching};
 
 /// One diagonal block: its rows, the columns they solve for, and its factors.
@@ -12,7 +12,7 @@ use crate::structure::{block_order, perfect_matching};
 struct Block {
     rows: Vec<usize>,
     cols: Vec<usize>,
-    lu: DenseLu,
+    lu: Lu,
 }
 
 /// A linear system with a fixed sparsity pattern, solved block by block.
@@ -48,8 +48,20 @@ impl BlockSolver {
                 for (k, &c) in cols.iter().enumerate() {
                     col_at[c] = (b, k);
                 }
+                // The block's own entries, in its local numbering.
+                let col_at = &col_at;
+                let pattern: Vec<(usize, usize)> = rows
+                    .iter()
+                    .enumerate()
+                    .flat_map(|(k, &r)| {
+                        adj[r].iter().filter_map(move |&c| {
+                            let (cb, ck) = col_at[c];
+                            (cb == b).then_some((k, ck))
+                        })
+                    })
+                    .collect();
                 Block {
-                    lu: DenseLu::new(rows.len()),
+                    lu: Lu::new(rows.len(), &pattern),
                     rows,
                     cols,
                 }
@@ -114,6 +126,8 @@ impl BlockSolver {
                 }
                 local.push(v);
             }
+            // A singular block the factorisation let through leaves non-finite values, which
+            // the caller sees in its next residual.
             block.lu.solve_in_place(local);
             for (&c, &v) in block.cols.iter().zip(local.iter()) {
                 x[c] = v;

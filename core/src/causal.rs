@@ -150,7 +150,12 @@ pub fn solve(model: &Model, flat: &FlatMode, blt: &Blt) -> Result<Solution, Mode
     Ok(Solution {
         derivatives,
         values,
-        state_index: flat.states.iter().enumerate().map(|(i, v)| (*v, i)).collect(),
+        state_index: flat
+            .states
+            .iter()
+            .enumerate()
+            .map(|(i, v)| (*v, i))
+            .collect(),
     })
 }
 
@@ -159,7 +164,10 @@ impl Solution {
     pub fn in_states(&self, e: &Expr) -> Expr {
         let state_ders = |e: &Expr| {
             e.map_leaves(&mut |n| match n {
-                Node::Der(v) => self.state_index.get(v).map(|&i| self.derivatives[i].clone()),
+                Node::Der(v) => self
+                    .state_index
+                    .get(v)
+                    .map(|&i| self.derivatives[i].clone()),
                 _ => None,
             })
         };

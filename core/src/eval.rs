@@ -4,7 +4,7 @@
 use rustc_hash::FxHashMap as HashMap;
 
 use crate::expr::{Expr, Node};
-use crate::linalg::DenseLu;
+use crate::linalg::Lu;
 use crate::tape::{EvalError, InputLayout, TapeArgs};
 
 /// Evaluates `e` with the inputs of `args` read through `layout`.
@@ -83,7 +83,14 @@ fn eval_rec(
             let key = std::sync::Arc::as_ptr(sys) as usize;
             if !solved.contains_key(&key) {
                 let n = sys.matrix.n;
-                let mut lu = DenseLu::new(n);
+                // The factorisation the tape uses, so that both agree to the bit.
+                let pattern: Vec<(usize, usize)> = sys
+                    .matrix
+                    .entries
+                    .iter()
+                    .map(|(r, c, _)| (*r, *c))
+                    .collect();
+                let mut lu = Lu::new(n, &pattern);
                 for (r, c, v) in &sys.matrix.entries {
                     lu.set(*r, *c, rec(v, memo, solved)?);
                 }
@@ -91,12 +98,15 @@ fn eval_rec(
                 for r in &sys.rhs {
                     b.push(rec(r, memo, solved)?);
                 }
+                let singular = || EvalError::Singular {
+                    label: format!("the linear system for {}", sys.matrix.label),
+                };
                 if !lu.factor() {
-                    return Err(EvalError::Singular {
-                        label: format!("the linear system for {}", sys.matrix.label),
-                    });
+                    return Err(singular());
                 }
-                lu.solve_in_place(&mut b);
+                if !lu.solve_in_place(&mut b) {
+                    return Err(singular());
+                }
                 solved.insert(key, b);
             }
             solved[&key][*index]

@@ -1,5 +1,202 @@
-//! A small dense LU factorisation with partial pivoting, for the linear blocks of a mode and
-//! the impulse equations (systems of a few to a few dozen unknowns).
+//! LU factorisations for the linear blocks of a mode and the impulse equations: a small dense
+//! one with partial pivoting for systems of a few to a few dozen unknowns, faer's sparse LU
+//! (fill-reducing ordering, symbolic analysis once per pattern) above, and [`Lu`], which picks
+//! one by size. A locked chain of N inertias is one linear block of N accelerations and
+//! torques whose every row reads the common acceleration: dense elimination fills it in at
+//! O(N³), the sparse factorisation costs O(N).
+
+use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::reborrow::ReborrowMut;
+use faer::sparse::linalg::lu::{factorize_symbolic_lu, LuRef, NumericLu, SymbolicLu};
+use faer::sparse::{SparseColMat, SymbolicSparseColMat};
+use faer::{Conj, MatMut, Par};
+use rustc_hash::FxHashMap as HashMap;
+
+/// Systems larger than this are factorised sparsely by [`Lu`].
+pub const SPARSE_ABOVE: usize = 24;
+
+/// An LU factorisation with a fixed sparsity pattern: dense for small systems, sparse above
+/// [`SPARSE_ABOVE`] unknowns.
+#[derive(Debug, Clone)]
+pub enum Lu {
+    /// Small: dense elimination.
+    Dense(DenseLu),
+    /// Large: faer's sparse LU.
+    Sparse(Box<SparseLu>),
+}
+
+impl Lu {
+    /// A zero `n × n` matrix whose non-zeros lie in `pattern` (`(row, col)` pairs).
+    pub fn new(n: usize, pattern: &[(usize, usize)]) -> Lu {
+        if n > SPARSE_ABOVE {
+            if let Some(s) = SparseLu::new(n, pattern) {
+                return Lu::Sparse(Box::new(s));
+            }
+        }
+        Lu::Dense(DenseLu::new(n))
+    }
+
+    /// Resets every entry to zero.
+    pub fn clear(&mut self) {
+        match self {
+            Lu::Dense(d) => d.clear(),
+            Lu::Sparse(s) => s.clear(),
+        }
+    }
+
+    /// Sets entry `(row, col)`, which must be in the pattern, before factorising.
+    pub fn set(&mut self, row: usize, col: usize, v: f64) {
+        match self {
+            Lu::Dense(d) => d.set(row, col, v),
+            Lu::Sparse(s) => s.set(row, col, v),
+        }
+    }
+
+    /// Factorises; `false` if the matrix is singular.
+    pub fn factor(&mut self) -> bool {
+        match self {
+            Lu::Dense(d) => d.factor(),
+            Lu::Sparse(s) => s.factor(),
+        }
+    }
+
+    /// Solves `A x = b` in place after a successful [`Lu::factor`]; `false` if a finite `b`
+    /// gave a solution that is not (a numerically singular matrix the factorisation let
+    /// through).
+    pub fn solve_in_place(&mut self, b: &mut [f64]) -> bool {
+        let finite = |b: &[f64]| b.iter().all(|v| v.is_finite());
+        let was_finite = finite(b);
+        match self {
+            Lu::Dense(d) => d.solve_in_place(b),
+            Lu::Sparse(s) => s.solve_in_place(b),
+        }
+        !was_finite || finite(b)
+    }
+}
+
+/// faer's sparse LU of a matrix with a fixed pattern: the column-compressed structure and the
+/// symbolic factorisation are built once, each [`SparseLu::factor`] is numeric only and
+/// allocates nothing.
+pub struct SparseLu {
+    /// The position in the compressed values of each `(row, col)` of the pattern.
+    slots: HashMap<(usize, usize), usize>,
+    matrix: SparseColMat<usize, f64>,
+    symbolic: SymbolicLu<usize>,
+    numeric: NumericLu<usize, f64>,
+    scratch: Scratch,
+}
+
+/// The working memory of a sparse factorisation and of a one-column solve.
+struct Scratch {
+    factor: MemBuffer,
+    solve: MemBuffer,
+}
+
+impl Scratch {
+    fn for_lu(symbolic: &SymbolicLu<usize>) -> Scratch {
+        Scratch {
+            factor: MemBuffer::new(
+                symbolic.factorize_numeric_lu_scratch::<f64>(Par::Seq, Default::default()),
+            ),
+            solve: MemBuffer::new(symbolic.solve_in_place_scratch::<f64>(1, Par::Seq)),
+        }
+    }
+}
+
+impl std::fmt::Debug for SparseLu {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("SparseLu")
+            .field("n", &self.matrix.nrows())
+            .field("non_zeros", &self.slots.len())
+            .finish()
+    }
+}
+
+impl Clone for SparseLu {
+    /// The same pattern and analysis, with scratch space of its own.
+    fn clone(&self) -> SparseLu {
+        SparseLu {
+            slots: self.slots.clone(),
+            matrix: self.matrix.clone(),
+            symbolic: self.symbolic.clone(),
+            numeric: self.numeric.clone(),
+            scratch: Scratch::for_lu(&self.symbolic),
+        }
+    }
+}
+
+impl SparseLu {
+    /// The factorisation of `n × n` matrices with the non-zeros `pattern`; `None` if faer
+    /// rejects the structure (it is then left to the dense factorisation to report).
+    pub fn new(n: usize, pattern: &[(usize, usize)]) -> Option<SparseLu> {
+        let mut entries: Vec<(usize, usize)> = pattern.iter().map(|&(r, c)| (c, r)).collect();
+        entries.sort_unstable();
+        entries.dedup();
+        let mut col_ptr = vec![0usize; n + 1];
+        for &(c, _) in &entries {
+            col_ptr[c + 1] += 1;
+        }
+        for c in 0..n {
+            col_ptr[c + 1] += col_ptr[c];
+        }
+        let row_idx: Vec<usize> = entries.iter().map(|&(_, r)| r).collect();
+        let slots = entries
+            .iter()
+            .enumerate()
+            .map(|(k, &(c, r))| ((r, c), k))
+            .collect();
+        let structure = SymbolicSparseColMat::new_checked(n, n, col_ptr, None, row_idx);
+        let symbolic = factorize_symbolic_lu(structure.as_ref(), Default::default()).ok()?;
+        Some(SparseLu {
+            slots,
+            matrix: SparseColMat::new(structure, vec![0.0; entries.len()]),
+            scratch: Scratch::for_lu(&symbolic),
+            symbolic,
+            numeric: NumericLu::new(),
+        })
+    }
+
+    /// Resets every entry to zero.
+    pub fn clear(&mut self) {
+        self.matrix.val_mut().iter_mut().for_each(|v| *v = 0.0);
+    }
+
+    /// Sets entry `(row, col)`; an entry outside the pattern is ignored in release builds.
+    pub fn set(&mut self, row: usize, col: usize, v: f64) {
+        debug_assert!(self.slots.contains_key(&(row, col)), "({row}, {col})");
+        if let Some(&k) = self.slots.get(&(row, col)) {
+            self.matrix.val_mut()[k] = v;
+        }
+    }
+
+    /// Factorises; `false` if faer finds the matrix singular or an entry is not finite.
+    pub fn factor(&mut self) -> bool {
+        if !self.matrix.val().iter().all(|v| v.is_finite()) {
+            return false;
+        }
+        self.symbolic
+            .factorize_numeric_lu(
+                &mut self.numeric,
+                self.matrix.as_ref(),
+                Par::Seq,
+                MemStack::new(&mut self.scratch.factor),
+                Default::default(),
+            )
+            .is_ok()
+    }
+
+    /// Solves `A x = b` in place after a successful [`SparseLu::factor`].
+    pub fn solve_in_place(&mut self, b: &mut [f64]) {
+        let n = b.len();
+        let mut rhs = MatMut::from_column_major_slice_mut(b, n, 1);
+        LuRef::new_unchecked(&self.symbolic, &self.numeric).solve_in_place_with_conj(
+            Conj::No,
+            rhs.rb_mut(),
+            Par::Seq,
+            MemStack::new(&mut self.scratch.solve),
+        );
+    }
+}
 
 /// Dense LU factors of an `n × n` matrix, stored row-major, with a row permutation.
 #[derive(Debug, Clone)]
@@ -141,5 +338,75 @@ mod tests {
         lu.set(1, 0, 2.0);
         lu.set(1, 1, 4.0);
         assert!(!lu.factor());
+    }
+
+    /// An arrow matrix (a dense first row and column over a diagonal), like a locked chain's
+    /// block: row k couples the common acceleration with its own torque.
+    fn arrow(n: usize) -> Vec<(usize, usize, f64)> {
+        let mut e = Vec::new();
+        for k in 0..n {
+            e.push((k, k, 2.0 + k as f64 * 0.1));
+            if k > 0 {
+                e.push((0, k, 1.0 / (1.0 + k as f64)));
+                e.push((k, 0, -0.5 + 0.01 * k as f64));
+            }
+        }
+        e
+    }
+
+    #[test]
+    fn sparse_and_dense_agree_on_a_large_system() {
+        let n = 60;
+        let entries = arrow(n);
+        let pattern: Vec<(usize, usize)> = entries.iter().map(|&(r, c, _)| (r, c)).collect();
+        let mut sparse = Lu::new(n, &pattern);
+        assert!(matches!(sparse, Lu::Sparse(_)));
+        let mut dense = DenseLu::new(n);
+        sparse.clear();
+        for &(r, c, v) in &entries {
+            sparse.set(r, c, v);
+            dense.set(r, c, v);
+        }
+        assert!(sparse.factor() && dense.factor());
+        let b: Vec<f64> = (0..n).map(|k| (k as f64).sin()).collect();
+        let (mut xs, mut xd) = (b.clone(), b.clone());
+        assert!(sparse.solve_in_place(&mut xs));
+        dense.solve_in_place(&mut xd);
+        for (s, d) in xs.iter().zip(&xd) {
+            assert!((s - d).abs() < 1e-12 * (1.0 + d.abs()), "{s} vs {d}");
+        }
+        // The residual of the sparse solution.
+        for (r, br) in b.iter().enumerate() {
+            let ax: f64 = entries
+                .iter()
+                .filter(|e| e.0 == r)
+                .map(|&(_, c, v)| v * xs[c])
+                .sum();
+            assert!((ax - br).abs() < 1e-12, "row {r}: {ax} vs {br}");
+        }
+        // Refactorised with other values, on the same pattern.
+        let mut clone = sparse.clone();
+        clone.clear();
+        for &(r, c, v) in &entries {
+            clone.set(r, c, if r == c { 2.0 * v } else { v });
+        }
+        assert!(clone.factor());
+    }
+
+    #[test]
+    fn a_singular_large_system_is_reported() {
+        let n = 40;
+        // Row 2 made a copy of row 1 (its diagonal kept in the pattern, at zero):
+        // structurally regular, numerically singular.
+        let mut entries: Vec<(usize, usize, f64)> =
+            arrow(n).into_iter().filter(|e| e.0 != 2).collect();
+        entries.extend([(2, 0, -0.49), (2, 1, 2.1), (2, 2, 0.0)]);
+        let pattern: Vec<(usize, usize)> = entries.iter().map(|&(r, c, _)| (r, c)).collect();
+        let mut lu = Lu::new(n, &pattern);
+        for &(r, c, v) in &entries {
+            lu.set(r, c, v);
+        }
+        let mut b = vec![1.0; n];
+        assert!(!lu.factor() || !lu.solve_in_place(&mut b));
     }
 }

@@ -12,7 +12,7 @@ use std::sync::Arc;
 
 use crate::expr::{pow, sign, BinaryOp, Expr, LinearSystem, Node, UnaryOp};
 use crate::ids::VarId;
-use crate::linalg::DenseLu;
+use crate::linalg::Lu;
 use crate::table::Table1d;
 
 /// Where the tape reads each variable and derivative from.
@@ -156,7 +156,6 @@ const NONE: u32 = u32::MAX;
 #[derive(Debug, Clone)]
 struct MatrixPlan {
     label: Arc<str>,
-    n: usize,
     entries: Vec<(u32, u32, u32)>,
 }
 
@@ -175,6 +174,8 @@ pub struct Tape {
     cases: Vec<u32>,
     tables: Vec<Arc<Table1d>>,
     matrices: Vec<MatrixPlan>,
+    /// One unfactorised LU per matrix (its pattern analysed once), copied into workspaces.
+    lus: Vec<Lu>,
     solves: Vec<SolvePlan>,
     outputs: Vec<u32>,
     label: String,
@@ -186,7 +187,7 @@ pub struct Tape {
 #[derive(Debug, Clone)]
 pub struct TapeWorkspace {
     regs: Vec<f64>,
-    lus: Vec<DenseLu>,
+    lus: Vec<Lu>,
     solutions: Vec<Vec<f64>>,
 }
 
@@ -243,6 +244,7 @@ impl Tape {
                 cases: Vec::new(),
                 tables: Vec::new(),
                 matrices: Vec::new(),
+                lus: Vec::new(),
                 solves: Vec::new(),
                 outputs: Vec::new(),
                 label: label.into(),
@@ -294,7 +296,7 @@ impl Tape {
     pub fn workspace(&self) -> TapeWorkspace {
         TapeWorkspace {
             regs: vec![0.0; self.ops.len()],
-            lus: self.matrices.iter().map(|m| DenseLu::new(m.n)).collect(),
+            lus: self.lus.clone(),
             solutions: self.solves.iter().map(|s| vec![0.0; s.rhs.len()]).collect(),
         }
     }
@@ -388,11 +390,17 @@ impl Tape {
         &self,
         plan: usize,
         r: &[f64],
-        lus: &mut [DenseLu],
+        lus: &mut [Lu],
         solutions: &mut [Vec<f64>],
     ) -> Result<(), EvalError> {
         let sp = &self.solves[plan];
         let m = sp.matrix as usize;
+        let singular = || EvalError::Singular {
+            label: format!(
+                "{}: the linear system for {}",
+                self.label, self.matrices[m].label
+            ),
+        };
         // Plans are emitted in creation order, so the factorising plan of a matrix runs first.
         if sp.factor {
             let mp = &self.matrices[m];
@@ -402,16 +410,16 @@ impl Tape {
                 lu.set(row as usize, col as usize, r[reg as usize]);
             }
             if !lu.factor() {
-                return Err(EvalError::Singular {
-                    label: format!("{}: the linear system for {}", self.label, mp.label),
-                });
+                return Err(singular());
             }
         }
         let out = &mut solutions[plan];
         for (o, &reg) in out.iter_mut().zip(&sp.rhs) {
             *o = r[reg as usize];
         }
-        lus[m].solve_in_place(out);
+        if !lus[m].solve_in_place(out) {
+            return Err(singular());
+        }
         Ok(())
     }
 
@@ -577,9 +585,13 @@ impl Compiler<'_> {
             Some(&m) => m,
             None => {
                 let m = self.tape.matrices.len() as u32;
+                let pattern: Vec<(usize, usize)> = entries
+                    .iter()
+                    .map(|&(r, c, _)| (r as usize, c as usize))
+                    .collect();
+                self.tape.lus.push(Lu::new(sys.matrix.n, &pattern));
                 self.tape.matrices.push(MatrixPlan {
                     label: sys.matrix.label.clone(),
-                    n: sys.matrix.n,
                     entries,
                 });
                 self.matrices.insert(mkey, m);

@@ -36,6 +36,25 @@ fn cases() -> Vec<(&'static str, Expr)> {
         matrix: m,
         rhs: vec![a.sin(), &b * &c],
     });
+    // An arrow system larger than the dense solver takes (a locked chain's shape), so that
+    // the tape solves it with the sparse LU and the tree walk densely.
+    let n = clutchwork_core::linalg::SPARSE_ABOVE + 6;
+    let mut entries = Vec::new();
+    for k in 0..n {
+        entries.push((k, k, 3.0 + &a * &a + 0.1 * k as f64));
+        if k > 0 {
+            entries.push((0, k, &b * (1.0 / (1.0 + k as f64))));
+            entries.push((k, 0, &c * (0.01 * k as f64) - 0.5));
+        }
+    }
+    let large = Arc::new(LinearSystem {
+        matrix: Arc::new(SparseMatrix {
+            label: "large".into(),
+            n,
+            entries,
+        }),
+        rhs: (0..n).map(|k| (&a * (0.1 * k as f64)).sin() + &b).collect(),
+    });
     vec![
         ("add", &a + &b),
         ("sub", &a - &b),
@@ -62,6 +81,8 @@ fn cases() -> Vec<(&'static str, Expr)> {
         ("table", Expr::interp(table, &a * 1.3, None)),
         ("solve0", Expr::solve(sys.clone(), 0)),
         ("solve1", Expr::solve(sys, 1) * &a),
+        ("solve_sparse_first", Expr::solve(large.clone(), 0)),
+        ("solve_sparse_last", Expr::solve(large, n - 1) * &c),
         (
             "composite",
             (&a * b.sin() + c.exp() / (1.0 + &a * &a)).tanh() * p,
