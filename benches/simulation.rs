@@ -4,7 +4,7 @@
 use criterion::{criterion_group, criterion_main, Criterion};
 
 use clutchwork::models::benchmarks::{
-    chain_case, coupled_clutches_case, idle_sweep, vehicle_case, Case,
+    chain_burst_case, chain_case, coupled_clutches_case, idle_sweep, vehicle_case, Case,
 };
 use clutchwork::models::paper::run::Start;
 
@@ -48,10 +48,15 @@ fn build(c: &mut Criterion) {
 fn scale(c: &mut Criterion) {
     let mut g = c.benchmark_group("chain");
     g.sample_size(10);
-    for n in [10usize, 100] {
+    // Every run builds its modes afresh: the cost per simulated second includes them.
+    for n in [10usize, 100, 1000] {
         g.bench_function(format!("n{n}"), |b| {
-            // Every run builds its modes afresh: the cost per simulated second includes them.
             b.iter(|| chain_case(n).map(|case| case.run().map(|r| r.stats.steps)))
+        });
+    }
+    for n in [10usize, 100] {
+        g.bench_function(format!("burst_n{n}"), |b| {
+            b.iter(|| chain_burst_case(n).map(|case| case.run().map(|r| r.stats.steps)))
         });
     }
     g.finish();

@@ -5,7 +5,7 @@
 use std::time::Instant;
 
 use clutchwork::models::benchmarks::{
-    chain_case, coupled_clutches_case, idle_sweep, vehicle_case, Case,
+    chain_burst_case, chain_case, coupled_clutches_case, idle_sweep, vehicle_case, Case,
 };
 use clutchwork::models::paper::run::Start;
 use clutchwork::solvers::{Method, Stats};
@@ -104,32 +104,42 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let _ = c.system.mode(&d);
     });
     report("build_vehicle", t, None, "");
-    // The chain: build (flatten and compile the initial mode) for every size; simulate only
-    // the sizes whose N new modes compile in reasonable time (each costs O(N): README).
-    let sizes: &[usize] = if quick { &[10, 100] } else { &[10, 100, 1000] };
+    // The chain at ten engagements per simulated second, for every size (the largest only
+    // without --quick), and with every clutch engaging within the second, for the sizes
+    // whose events stay affordable (their cost per event grows with N: README).
+    let sizes: &[usize] = if quick {
+        &[10, 100, 1000]
+    } else {
+        &[10, 100, 1000, 10_000]
+    };
     for &n in sizes {
-        let build = Instant::now();
-        let c = chain_case(n)?;
-        let _ = c.system.mode(&c.system.initial_discretes(0.0))?;
-        let built = build.elapsed().as_secs_f64();
-        if n > 100 {
-            report(&format!("chain_{n}_build"), built, None, "");
-            continue;
-        }
-        let start = Instant::now();
-        let r = c.run()?;
-        let run = start.elapsed().as_secs_f64();
-        report(
-            &format!("chain_{n}"),
-            run,
-            Some(&r.stats),
-            &format!(
-                ",\"build_ms\":{:.3},\"per_simulated_second_ms\":{:.3},\"modes\":{}",
-                built * 1e3,
-                run * 1e3,
-                c.system.compiled_modes()
-            ),
-        );
+        chain_report(&format!("chain_{n}"), chain_case(n)?)?;
     }
+    for n in [10, 100] {
+        chain_report(&format!("chain_burst_{n}"), chain_burst_case(n)?)?;
+    }
+    Ok(())
+}
+
+/// One chain run from a fresh model (so that its modes are compiled in it), reported with
+/// the build time (flatten and compile the initial mode) and the modes it compiled.
+fn chain_report(name: &str, c: Case) -> Result<(), Box<dyn std::error::Error>> {
+    let build = Instant::now();
+    let _ = c.system.mode(&c.system.initial_discretes(0.0))?;
+    let built = build.elapsed().as_secs_f64();
+    let start = Instant::now();
+    let r = c.run()?;
+    let run = start.elapsed().as_secs_f64();
+    report(
+        name,
+        run,
+        Some(&r.stats),
+        &format!(
+            ",\"build_ms\":{:.3},\"per_simulated_second_ms\":{:.3},\"modes\":{}",
+            built * 1e3,
+            run * 1e3 / (c.options.stop - c.options.start),
+            c.system.compiled_modes()
+        ),
+    );
     Ok(())
 }

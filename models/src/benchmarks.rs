@@ -85,16 +85,30 @@ pub fn coupled_clutches_case() -> Result<Case, ModelError> {
     Case::new(model, options)
 }
 
-/// A chain of `n` unit inertias joined by `n − 1` friction clutches (Coulomb, sliding at
-/// 10 N·m, static limit 15 N·m) that
-/// engage one after another over the first 0.9 s: the first inertia spins at 10 rad/s, each
-/// clutch slips, then sticks, and the chain ends turning as one. One simulated second,
-/// output at the events only.
+/// The scale case: a chain of `n` unit inertias joined by `n − 1` friction clutches (Coulomb,
+/// sliding at 10 N·m, static limit 15 N·m) that close one after another, one every 0.1 s
+/// (clutch k at 0.1·k − 0.05 s): the first inertia spins at 1 rad/s, each clutch slips, then
+/// sticks, and the turning part of the chain grows by one inertia at a time. One simulated
+/// second, output at the events only: whatever `n`, the same ten engagements happen in it,
+/// so its cost against `n` is what one simulated second of a larger drivetrain costs.
 pub fn chain_case(n: usize) -> Result<Case, ModelError> {
+    chain(n, 1.0, |k| 0.1 * k as f64 - 0.05)
+}
+
+/// The same chain with every clutch closing within the first 0.9 s (clutch k at
+/// 0.9·k / n s), the first inertia at 10 rad/s: the number of events in the simulated second
+/// grows with `n`, and so, with every event a new mode of the whole model, does the cost per
+/// event (README, Limitations).
+pub fn chain_burst_case(n: usize) -> Result<Case, ModelError> {
+    chain(n, 10.0, |k| 0.9 * k as f64 / n as f64)
+}
+
+/// `n` unit inertias, the first spinning at `w0`, clutch k closing at `close_at(k)`.
+fn chain(n: usize, w0: f64, close_at: impl Fn(usize) -> f64) -> Result<Case, ModelError> {
     let mut m = Model::new(format!("chain_{n}"));
     for k in 0..n {
-        let w0 = if k == 0 { 10.0 } else { 0.0 };
-        m.add(&format!("j{k}"), Inertia::spinning(1.0, w0))?;
+        let w = if k == 0 { w0 } else { 0.0 };
+        m.add(&format!("j{k}"), Inertia::spinning(1.0, w))?;
     }
     for k in 1..n {
         // A static limit 1.5 times the sliding torque: a stuck clutch carries at most the
@@ -107,7 +121,7 @@ pub fn chain_case(n: usize) -> Result<Case, ModelError> {
             Step {
                 height: 1.0,
                 offset: 0.0,
-                start: 0.9 * k as f64 / n as f64,
+                start: close_at(k),
             },
         )?;
         m.connect(&format!("j{}.flange_b", k - 1), &format!("c{k}.flange_a"))?;
@@ -116,6 +130,6 @@ pub fn chain_case(n: usize) -> Result<Case, ModelError> {
     }
     let mut options = SimOptions::until(1.0).tolerances(1e-6, 1e-8);
     options.output = clutchwork_solvers::OutputGrid::EventsOnly;
-    options.record = vec![format!("j{}.w", n - 1)];
+    options.record = vec!["j0.w".into()];
     Case::new(m, options)
 }

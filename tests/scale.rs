@@ -1,0 +1,39 @@
+//! The scale benchmark's chains are checked as physics: with no external torque, angular
+//! momentum is conserved through every engagement (eq. (12) applied clutch after clutch), so
+//! the speeds a chain ends at are known exactly. The burst chain locks more inertias than
+//! the dense block solver takes, so it runs through the sparse LU.
+
+use clutchwork::core::linalg::SPARSE_ABOVE;
+use clutchwork::models::benchmarks::{chain_burst_case, chain_case, Case};
+
+/// The final speed of every inertia of the chain.
+fn final_speeds(mut case: Case, n: usize) -> Vec<f64> {
+    case.options.record = (0..n).map(|k| format!("j{k}.w")).collect();
+    let r = case.run().expect("the chain runs");
+    (0..n)
+        .map(|k| *r.column(&format!("j{k}.w")).unwrap().last().unwrap())
+        .collect()
+}
+
+#[test]
+fn ten_paced_engagements_share_the_first_inertias_momentum() {
+    let n = 14;
+    let w = final_speeds(chain_case(n).unwrap(), n);
+    // Clutches 1..=10 close within the second and stick; the rest of the chain is at rest.
+    for (k, wk) in w.iter().enumerate() {
+        let expected = if k <= 10 { 1.0 / 11.0 } else { 0.0 };
+        assert!((wk - expected).abs() < 1e-9, "j{k}: {wk} vs {expected}");
+    }
+}
+
+#[test]
+fn a_burst_locks_the_whole_chain_at_the_mean_speed_through_the_sparse_solver() {
+    let n = 32;
+    assert!(n > SPARSE_ABOVE);
+    let w = final_speeds(chain_burst_case(n).unwrap(), n);
+    let total: f64 = w.iter().sum();
+    assert!((total - 10.0).abs() < 1e-9, "momentum {total}");
+    for (k, wk) in w.iter().enumerate() {
+        assert!((wk - 10.0 / n as f64).abs() < 1e-9, "j{k}: {wk}");
+    }
+}
