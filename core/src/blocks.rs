@@ -1,6 +1,7 @@
 //! A sparse square linear solver by block lower-triangular decomposition: the pattern is
 //! matched and ordered once (Hopcroft–Karp, Tarjan); each solve factorises the diagonal
-//! blocks densely and substitutes forward. The impulse equations of a model are mostly
+//! blocks ([`Lu`]: densely, sparsely above [`crate::linalg::SPARSE_ABOVE`] unknowns) and
+//! substitutes forward. The impulse equations of a model are mostly
 //! one-unknown rows, with a few coupled blocks where constraints meet: this costs what those
 //! blocks cost, not the cube of the whole system.
 
