@@ -609,9 +609,7 @@ fn visit_rec(e: &Expr, seen: &mut rustc_hash::FxHashSet<usize>, f: &mut dyn FnMu
     if !seen.insert(e.id()) {
         return;
     }
-    for child in e.children() {
-        visit_rec(child, seen, f);
-    }
+    e.for_each_child(|child| visit_rec(child, seen, f));
     f(e);
 }
 
@@ -709,26 +707,27 @@ fn map_system(
 }
 
 impl Expr {
-    /// The direct children of this node (for a `Solve`, every matrix and right-hand-side entry).
-    pub fn children(&self) -> Vec<&Expr> {
+    /// Calls `f` on each direct child of this node (for a `Solve`, every matrix and
+    /// right-hand-side entry), without collecting them.
+    pub fn for_each_child(&self, mut f: impl FnMut(&Expr)) {
         match self.node() {
             Node::Const(_)
             | Node::Time
             | Node::Param(_)
             | Node::Var(_)
             | Node::Der(_)
-            | Node::Invalid(_) => vec![],
-            Node::Unary(_, a) => vec![a],
-            Node::Binary(_, a, b) => vec![a, b],
-            Node::Select(_, cases) => cases.iter().collect(),
-            Node::Interp(i) => vec![&i.arg],
-            Node::Solve(sys, _) => sys
-                .matrix
-                .entries
-                .iter()
-                .map(|(_, _, e)| e)
-                .chain(sys.rhs.iter())
-                .collect(),
+            | Node::Invalid(_) => {}
+            Node::Unary(_, a) => f(a),
+            Node::Binary(_, a, b) => {
+                f(a);
+                f(b);
+            }
+            Node::Select(_, cases) => cases.iter().for_each(f),
+            Node::Interp(i) => f(&i.arg),
+            Node::Solve(sys, _) => {
+                sys.matrix.entries.iter().for_each(|(_, _, e)| f(e));
+                sys.rhs.iter().for_each(f);
+            }
         }
     }
 }
