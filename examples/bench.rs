@@ -121,8 +121,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     Ok(())
 }
 
-/// One chain run from a fresh model (so that its modes are compiled in it), reported with
-/// the build time (flatten and compile the initial mode) and the modes it compiled.
+/// One chain run from a fresh model, so that its modes are compiled in it (one run, not a
+/// median: `"runs":1`), reported with the build time (flatten and compile the initial mode)
+/// and the modes it compiled.
 fn chain_report(name: &str, c: Case) -> Result<(), Box<dyn std::error::Error>> {
     let build = Instant::now();
     let _ = c.system.mode(&c.system.initial_discretes(0.0))?;
@@ -135,7 +136,7 @@ fn chain_report(name: &str, c: Case) -> Result<(), Box<dyn std::error::Error>> {
         run,
         Some(&r.stats),
         &format!(
-            ",\"build_ms\":{:.3},\"per_simulated_second_ms\":{:.3},\"modes\":{}",
+            ",\"runs\":1,\"build_ms\":{:.3},\"per_simulated_second_ms\":{:.3},\"modes\":{}",
             built * 1e3,
             run * 1e3 / (c.options.stop - c.options.start),
             c.system.compiled_modes()

@@ -10,7 +10,6 @@ use faer::reborrow::ReborrowMut;
 use faer::sparse::linalg::lu::{factorize_symbolic_lu, LuRef, NumericLu, SymbolicLu};
 use faer::sparse::{SparseColMat, SymbolicSparseColMat};
 use faer::{Conj, MatMut, Par};
-use rustc_hash::FxHashMap as HashMap;
 
 /// Systems larger than this are factorised sparsely by [`Lu`].
 pub const SPARSE_ABOVE: usize = 24;
@@ -78,8 +77,6 @@ impl Lu {
 /// symbolic factorisation are built once, each [`SparseLu::factor`] is numeric only and
 /// allocates nothing.
 pub struct SparseLu {
-    /// The position in the compressed values of each `(row, col)` of the pattern.
-    slots: HashMap<(usize, usize), usize>,
     matrix: SparseColMat<usize, f64>,
     symbolic: SymbolicLu<usize>,
     numeric: NumericLu<usize, f64>,
@@ -107,7 +104,7 @@ impl std::fmt::Debug for SparseLu {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("SparseLu")
             .field("n", &self.matrix.nrows())
-            .field("non_zeros", &self.slots.len())
+            .field("non_zeros", &self.matrix.val().len())
             .finish()
     }
 }
@@ -116,7 +113,6 @@ impl Clone for SparseLu {
     /// The same pattern and analysis, with scratch space of its own.
     fn clone(&self) -> SparseLu {
         SparseLu {
-            slots: self.slots.clone(),
             matrix: self.matrix.clone(),
             symbolic: self.symbolic.clone(),
             numeric: self.numeric.clone(),
@@ -140,15 +136,9 @@ impl SparseLu {
             col_ptr[c + 1] += col_ptr[c];
         }
         let row_idx: Vec<usize> = entries.iter().map(|&(_, r)| r).collect();
-        let slots = entries
-            .iter()
-            .enumerate()
-            .map(|(k, &(c, r))| ((r, c), k))
-            .collect();
         let structure = SymbolicSparseColMat::new_checked(n, n, col_ptr, None, row_idx);
         let symbolic = factorize_symbolic_lu(structure.as_ref(), Default::default()).ok()?;
         Some(SparseLu {
-            slots,
             matrix: SparseColMat::new(structure, vec![0.0; entries.len()]),
             scratch: Scratch::for_lu(&symbolic),
             symbolic,
@@ -161,11 +151,15 @@ impl SparseLu {
         self.matrix.val_mut().iter_mut().for_each(|v| *v = 0.0);
     }
 
-    /// Sets entry `(row, col)`; an entry outside the pattern is ignored in release builds.
+    /// Sets entry `(row, col)`, found by bisection in its column's sorted rows; an entry
+    /// outside the pattern is ignored in release builds.
     pub fn set(&mut self, row: usize, col: usize, v: f64) {
-        debug_assert!(self.slots.contains_key(&(row, col)), "({row}, {col})");
-        if let Some(&k) = self.slots.get(&(row, col)) {
-            self.matrix.val_mut()[k] = v;
+        let structure = self.matrix.symbolic();
+        let (start, end) = (structure.col_ptr()[col], structure.col_ptr()[col + 1]);
+        let slot = structure.row_idx()[start..end].binary_search(&row);
+        debug_assert!(slot.is_ok(), "({row}, {col}) is not in the pattern");
+        if let Ok(k) = slot {
+            self.matrix.val_mut()[start + k] = v;
         }
     }
 
