@@ -100,6 +100,10 @@ impl<'a> Differentiator<'a> {
     }
 
     fn run(&mut self, e: &Expr) -> Expr {
+        // A node held once is reached once; only shared ones are remembered.
+        if !e.is_shared() {
+            return self.node(e);
+        }
         if let Some(d) = self.memo.get(&e.id()) {
             return d.clone();
         }

@@ -208,6 +208,12 @@ impl Expr {
         Arc::as_ptr(&self.0) as usize
     }
 
+    /// Whether anything else holds this node: a node held once is reached once in a walk
+    /// from any root (through its single parent), so walks need not remember it.
+    pub(crate) fn is_shared(&self) -> bool {
+        Arc::strong_count(&self.0) > 1
+    }
+
     /// Whether both point to the same node.
     pub fn ptr_eq(&self, other: &Expr) -> bool {
         Arc::ptr_eq(&self.0, &other.0)
@@ -551,7 +557,7 @@ impl Expr {
     /// Calls `f` on every node once, children before parents.
     pub fn visit(&self, f: &mut dyn FnMut(&Expr)) {
         let mut seen = rustc_hash::FxHashSet::default();
-        visit_rec(self, &mut seen, f);
+        visit_rec(self, false, &mut seen, f);
     }
 
     /// The variables this expression reads (`Var` nodes), without duplicates, in first-seen order.
@@ -605,11 +611,19 @@ impl Expr {
     }
 }
 
-fn visit_rec(e: &Expr, seen: &mut rustc_hash::FxHashSet<usize>, f: &mut dyn FnMut(&Expr)) {
-    if !seen.insert(e.id()) {
+/// Visits `e` unless seen. Only nodes that can be reached twice are remembered: shared ones,
+/// and the entries of a linear system (every `Solve` node of the system reaches them).
+fn visit_rec(
+    e: &Expr,
+    in_system: bool,
+    seen: &mut rustc_hash::FxHashSet<usize>,
+    f: &mut dyn FnMut(&Expr),
+) {
+    if (in_system || e.is_shared()) && !seen.insert(e.id()) {
         return;
     }
-    e.for_each_child(|child| visit_rec(child, seen, f));
+    let children_in_system = matches!(e.node(), Node::Solve(..));
+    e.for_each_child(|child| visit_rec(child, children_in_system, seen, f));
     f(e);
 }
 
@@ -618,8 +632,20 @@ fn map_rec(
     f: &mut dyn FnMut(&Node) -> Option<Expr>,
     memo: &mut HashMap<usize, Expr>,
 ) -> Expr {
-    if let Some(done) = memo.get(&e.id()) {
-        return done.clone();
+    map_node(e, e.is_shared(), f, memo)
+}
+
+/// Maps `e`, remembering the result if it can be reached again (`shared`).
+fn map_node(
+    e: &Expr,
+    shared: bool,
+    f: &mut dyn FnMut(&Node) -> Option<Expr>,
+    memo: &mut HashMap<usize, Expr>,
+) -> Expr {
+    if shared {
+        if let Some(done) = memo.get(&e.id()) {
+            return done.clone();
+        }
     }
     let out = match e.node() {
         Node::Const(_)
@@ -670,7 +696,9 @@ fn map_rec(
             }
         }
     };
-    memo.insert(e.id(), out.clone());
+    if shared {
+        memo.insert(e.id(), out.clone());
+    }
     out
 }
 
@@ -683,9 +711,10 @@ fn map_system(
         .matrix
         .entries
         .iter()
-        .map(|(r, c, v)| (*r, *c, map_rec(v, f, memo)))
+        .map(|(r, c, v)| (*r, *c, map_node(v, true, f, memo)))
         .collect();
-    let rhs: Vec<Expr> = sys.rhs.iter().map(|v| map_rec(v, f, memo)).collect();
+    // Every `Solve` node of the system reaches its entries: they are remembered.
+    let rhs: Vec<Expr> = sys.rhs.iter().map(|v| map_node(v, true, f, memo)).collect();
     let same_matrix = entries
         .iter()
         .zip(&sys.matrix.entries)

@@ -65,6 +65,146 @@ pub(crate) struct SourceEquation {
     pub release: Option<Release>,
 }
 
+/// A model's equations before mode selection (its components' and its connections'), with
+/// the aliases that hold in every mode found once for all modes.
+#[derive(Debug)]
+pub(crate) struct Equations {
+    sources: Vec<SourceEquation>,
+    invariant: Option<InvariantAliases>,
+}
+
+impl Equations {
+    /// The components' and connections' equations of `model`.
+    pub(crate) fn new(model: &Model) -> Result<Equations, ModelError> {
+        let mut sources: Vec<SourceEquation> = model
+            .equations()
+            .iter()
+            .map(|e| SourceEquation {
+                residual: e.residual.clone(),
+                when: e.when.clone(),
+                origin: Origin::Component(e.owner.unwrap_or(InstanceId(0))),
+                release: e.release.clone(),
+            })
+            .collect();
+        sources.extend(connection_equations(model)?);
+        let invariant = InvariantAliases::find(model, &sources);
+        Ok(Equations { sources, invariant })
+    }
+}
+
+/// The aliases eliminated from the equations active in every mode. They are the same in every
+/// mode (unless such an equation reads a mode, when there is no such cache), so each mode's
+/// flattening starts from them instead of finding them again.
+#[derive(Clone, Debug)]
+struct InvariantAliases {
+    alias_set: AliasSet,
+    /// By source equation: whether it was used up as an alias.
+    consumed: Vec<bool>,
+    /// The affine equations active in every mode that were not used up, by source index.
+    remaining: Vec<(usize, LinearForm)>,
+    /// The eliminated variables in representatives.
+    substitution: Substitution,
+    /// By source equation: the equations active in every mode that were not used up, in
+    /// representatives.
+    substituted: Vec<Option<FlatEquation>>,
+    /// The eliminated variables, as a flattened mode lists them.
+    aliases: Vec<Alias>,
+}
+
+impl InvariantAliases {
+    fn find(model: &Model, sources: &[SourceEquation]) -> Option<InvariantAliases> {
+        let reads_modes = |e: &Expr| {
+            e.depends_on(
+                &|n| matches!(n, Node::Select(d, _) if model.discretes()[d.index()].is_mode()),
+            )
+        };
+        if sources
+            .iter()
+            .any(|e| e.when.is_none() && reads_modes(&e.residual))
+        {
+            return None;
+        }
+        let always: Vec<(usize, &Expr)> = sources
+            .iter()
+            .enumerate()
+            .filter(|(_, e)| e.when.is_none())
+            .map(|(i, e)| (i, &e.residual))
+            .collect();
+        let mut differentiated: BTreeSet<VarId> = BTreeSet::new();
+        for (_, r) in &always {
+            differentiated.extend(r.ders());
+        }
+        let origins: Vec<BTreeSet<Origin>> =
+            sources.iter().map(|e| BTreeSet::from([e.origin])).collect();
+        let mut aliases = AliasSet {
+            parent: HashMap::default(),
+        };
+        let mut consumed = vec![false; sources.len()];
+        let remaining = eliminate_all(
+            &mut aliases,
+            affine_candidates(always.into_iter()),
+            &origins,
+            &mut consumed,
+            &differentiated,
+            model,
+        );
+        let substitution = Substitution::new(&mut aliases, model.vars().len());
+        let substituted = sources
+            .iter()
+            .zip(&consumed)
+            .map(|(e, used)| {
+                (e.when.is_none() && !used).then(|| {
+                    substitution.apply(&e.residual, e.release.clone(), BTreeSet::from([e.origin]))
+                })
+            })
+            .collect();
+        Some(InvariantAliases {
+            alias_set: aliases,
+            consumed,
+            remaining,
+            aliases: substitution.aliases(),
+            substitution,
+            substituted,
+        })
+    }
+}
+
+/// The equations among `eqs` (index, residual) that are affine and free of derivatives, with
+/// their affine forms: the only ones that can become aliases.
+fn affine_candidates<'a>(eqs: impl Iterator<Item = (usize, &'a Expr)>) -> Vec<(usize, LinearForm)> {
+    eqs.filter(|(_, r)| !r.depends_on(&|n| matches!(n, Node::Der(_))))
+        .filter_map(|(i, r)| {
+            linear_form(r)
+                .filter(|(terms, _)| !terms.is_empty())
+                .map(|f| (i, f))
+        })
+        .collect()
+}
+
+/// Eliminates aliases with the `candidates` (index into `origins` and `consumed`, affine
+/// form), repeating until none is used up: an equation of three variables becomes an alias
+/// once two of them are known to be one. Returns the candidates left.
+fn eliminate_all(
+    aliases: &mut AliasSet,
+    mut candidates: Vec<(usize, LinearForm)>,
+    origins: &[BTreeSet<Origin>],
+    consumed: &mut [bool],
+    differentiated: &BTreeSet<VarId>,
+    model: &Model,
+) -> Vec<(usize, LinearForm)> {
+    loop {
+        let before = candidates.len();
+        candidates.retain(|(i, form)| {
+            let used = eliminate(aliases, form, &origins[*i], differentiated, model);
+            consumed[*i] |= used;
+            !used
+        });
+        if candidates.len() == before {
+            return candidates;
+        }
+    }
+}
+
 /// The connection equations of a model: across equalities and through sums of every
 /// connection set, zero through variables of unconnected connectors, signal aliases.
 pub(crate) fn connection_equations(model: &Model) -> Result<Vec<SourceEquation>, ModelError> {
@@ -245,8 +385,11 @@ fn rewrite_rec(
     value: &dyn Fn(DiscreteId) -> Option<u32>,
     memo: &mut HashMap<usize, Expr>,
 ) -> Expr {
-    if let Some(r) = memo.get(&e.id()) {
-        return r.clone();
+    let shared = e.is_shared();
+    if shared {
+        if let Some(r) = memo.get(&e.id()) {
+            return r.clone();
+        }
     }
     let out = match e.node() {
         Node::Select(d, cases) => match value(*d) {
@@ -275,12 +418,17 @@ fn rewrite_rec(
         }
         _ => e.clone(),
     };
-    memo.insert(e.id(), out.clone());
+    if shared {
+        memo.insert(e.id(), out.clone());
+    }
     out
 }
 
-/// `Σ coeff·var + constant` with parametric coefficients, if `e` has that form.
-fn linear_form(e: &Expr) -> Option<(Vec<(VarId, Expr)>, Expr)> {
+/// `Σ coeff·var + constant`, with parametric coefficients and constant.
+type LinearForm = (Vec<(VarId, Expr)>, Expr);
+
+/// The affine form of `e`, if it has one.
+fn linear_form(e: &Expr) -> Option<LinearForm> {
     if e.is_parametric() {
         return Some((Vec::new(), e.clone()));
     }
@@ -344,6 +492,7 @@ struct Affine {
 }
 
 /// Weighted union-find over variables.
+#[derive(Clone, Debug)]
 struct AliasSet {
     parent: HashMap<VarId, Affine>,
 }
@@ -386,178 +535,283 @@ impl AliasSet {
     }
 }
 
+/// The eliminated variables of a mode, each with its value and derivative in terms of its
+/// representative, and the equations that made it an alias.
+#[derive(Clone, Debug)]
+struct Substitution {
+    of: HashMap<VarId, Substitute>,
+}
+
+#[derive(Clone, Debug)]
+struct Substitute {
+    value: Expr,
+    der: Expr,
+    origins: BTreeSet<Origin>,
+}
+
+impl Substitution {
+    /// Resolves every variable `aliases` eliminated to its class representative.
+    fn new(aliases: &mut AliasSet, n_vars: usize) -> Substitution {
+        let eliminated: Vec<VarId> = (0..n_vars as u32)
+            .map(VarId)
+            .filter(|v| aliases.parent.contains_key(v))
+            .collect();
+        let of = eliminated
+            .into_iter()
+            .map(|v| {
+                let a = aliases.resolve(v);
+                let (value, der) = match a.rep {
+                    Some(r) => (
+                        &a.factor * Expr::var(r) + &a.offset,
+                        &a.factor * Expr::der_of(r),
+                    ),
+                    None => (a.offset.clone(), Expr::zero()),
+                };
+                let origins = a.origins;
+                (
+                    v,
+                    Substitute {
+                        value,
+                        der,
+                        origins,
+                    },
+                )
+            })
+            .collect();
+        Substitution { of }
+    }
+
+    /// `residual = 0` in representatives, its origins extended by the aliases it used.
+    fn apply(
+        &self,
+        residual: &Expr,
+        release: Option<Release>,
+        mut origins: BTreeSet<Origin>,
+    ) -> FlatEquation {
+        let mut touched = BTreeSet::new();
+        let residual = residual.map_leaves(&mut |n| match n {
+            Node::Var(v) => self.of.get(v).map(|s| {
+                touched.insert(*v);
+                s.value.clone()
+            }),
+            Node::Der(v) => self.of.get(v).map(|s| {
+                touched.insert(*v);
+                s.der.clone()
+            }),
+            _ => None,
+        });
+        for v in touched {
+            origins.extend(self.of[&v].origins.iter().copied());
+        }
+        FlatEquation {
+            residual,
+            stated: None,
+            origins: origins.into_iter().collect(),
+            release,
+        }
+    }
+
+    /// The eliminated variables, in variable order.
+    fn aliases(&self) -> Vec<Alias> {
+        let mut list: Vec<Alias> = self
+            .of
+            .iter()
+            .map(|(v, s)| Alias {
+                var: *v,
+                value: s.value.clone(),
+                origins: s.origins.iter().copied().collect(),
+            })
+            .collect();
+        list.sort_by_key(|a| a.var);
+        list
+    }
+}
+
 /// Flattens the model in the mode `d` (one value per discrete variable).
 pub(crate) fn flatten(
     model: &Model,
-    sources: &[SourceEquation],
+    equations: &Equations,
     d: &[u32],
     level: AliasLevel,
 ) -> FlatMode {
-    // 1. The equations active in this mode, with mode selects resolved.
-    let active: Vec<&SourceEquation> = sources
-        .iter()
-        .filter(|e| match &e.when {
+    // 1. The equations active in this mode (by source index), with mode selects resolved.
+    let sources = &equations.sources;
+    let active: Vec<usize> = (0..sources.len())
+        .filter(|&i| match &sources[i].when {
             None => true,
             Some(set) => set.values.contains(&d[set.discrete.index()]),
         })
         .collect();
-    let mut eqs: Vec<(Expr, Option<Release>, BTreeSet<Origin>, bool)> = active
-        .iter()
-        .map(|e| {
-            (
-                resolve_modes(&e.residual, model, d),
-                e.release.clone(),
-                BTreeSet::from([e.origin]),
-                e.when.is_none(),
-            )
-        })
-        .collect();
-
-    // Variables that appear differentiated are preferred as representatives.
-    let mut differentiated: BTreeSet<VarId> = BTreeSet::new();
-    for (r, ..) in &eqs {
-        differentiated.extend(r.ders());
-    }
-
-    // 2. Alias elimination.
-    let mut aliases = AliasSet {
-        parent: HashMap::default(),
+    let resolved = |i: usize| {
+        let e = &sources[i];
+        (
+            resolve_modes(&e.residual, model, d),
+            e.release.clone(),
+            BTreeSet::from([e.origin]),
+        )
     };
-    // Repeat until no equation is consumed: an equation of three variables becomes an alias
-    // once two of them are known to be one.
-    loop {
-        let before = eqs.len();
-        eqs.retain(|(residual, _, origins, always)| {
-            let eligible = (*always || level == AliasLevel::Mode) && residual.ders().is_empty();
-            !(eligible && eliminate(&mut aliases, residual, origins, &differentiated, model))
-        });
-        if eqs.len() == before {
-            break;
+
+    // 2. and 3. Alias elimination and substitution. The invariant aliases of the model's
+    // cache are the whole answer for the equations active in every mode; a mode's own
+    // aliases start from them.
+    let cached = equations
+        .invariant
+        .as_ref()
+        .filter(|_| level == AliasLevel::Invariant);
+    let (mut flat, substitution) = match cached {
+        Some(inv) => {
+            let flat: Vec<FlatEquation> = active
+                .iter()
+                .filter_map(|&i| match sources[i].when {
+                    None => inv.substituted[i].clone(),
+                    Some(_) => {
+                        let (r, release, origins) = resolved(i);
+                        Some(inv.substitution.apply(&r, release, origins))
+                    }
+                })
+                .collect();
+            (flat, std::borrow::Cow::Borrowed(&inv.substitution))
         }
-    }
-    let keep: Vec<(Expr, Option<Release>, BTreeSet<Origin>)> =
-        eqs.into_iter().map(|(r, k, o, _)| (r, k, o)).collect();
-
-    // 3. Substitute the aliases.
-    let all_vars: Vec<VarId> = (0..model.vars().len() as u32).map(VarId).collect();
-    let eliminated: Vec<VarId> = all_vars
-        .iter()
-        .copied()
-        .filter(|v| aliases.parent.contains_key(v))
-        .collect();
-    let resolved: HashMap<VarId, Affine> = eliminated
-        .into_iter()
-        .map(|v| (v, aliases.resolve(v)))
-        .collect();
-    let value_of = |a: &Affine| match a.rep {
-        Some(r) => &a.factor * Expr::var(r) + &a.offset,
-        None => a.offset.clone(),
+        None => {
+            let eqs: Vec<_> = active.iter().map(|&i| resolved(i)).collect();
+            let whens: Vec<bool> = active.iter().map(|&i| sources[i].when.is_none()).collect();
+            let (mut aliases, consumed) =
+                mode_aliases(model, equations, &active, &eqs, &whens, level);
+            let substitution = Substitution::new(&mut aliases, model.vars().len());
+            let flat = eqs
+                .into_iter()
+                .zip(consumed)
+                .filter(|(_, used)| !used)
+                .map(|((r, release, origins), _)| substitution.apply(&r, release, origins))
+                .collect();
+            (flat, std::borrow::Cow::Owned(substitution))
+        }
     };
-    let substitutions: HashMap<VarId, (Expr, Expr)> = resolved
-        .iter()
-        .map(|(v, a)| {
-            let der = match a.rep {
-                Some(r) => &a.factor * Expr::der_of(r),
-                None => Expr::zero(),
-            };
-            (*v, (value_of(a), der))
-        })
-        .collect();
-    let mut equations: Vec<FlatEquation> = keep
-        .into_iter()
-        .map(|(residual, release, mut origins)| {
-            let mut touched = BTreeSet::new();
-            let residual = residual.map_leaves(&mut |n| match n {
-                Node::Var(v) => substitutions.get(v).map(|(val, _)| {
-                    touched.insert(*v);
-                    val.clone()
-                }),
-                Node::Der(v) => substitutions.get(v).map(|(_, der)| {
-                    touched.insert(*v);
-                    der.clone()
-                }),
-                _ => None,
-            });
-            for v in touched {
-                origins.extend(resolved[&v].origins.iter().copied());
-            }
-            FlatEquation {
-                residual,
-                stated: None,
-                origins: origins.into_iter().collect(),
-                release,
-            }
-        })
-        .collect();
 
     // 4. States, then differentiate equations that bind states only (hidden constraints).
     let mut states: BTreeSet<VarId> = BTreeSet::new();
-    for e in &equations {
-        states.extend(e.residual.ders());
+    // The equations without derivatives, with the variables they bind: the candidates.
+    let mut velocity_level: Vec<(usize, Vec<VarId>)> = Vec::new();
+    for (i, e) in flat.iter().enumerate() {
+        let ders = e.residual.ders();
+        if ders.is_empty() {
+            velocity_level.push((i, e.residual.vars()));
+        }
+        states.extend(ders);
     }
     loop {
-        let mut changed = false;
-        for e in equations.iter_mut() {
-            if e.stated.is_some() || !e.residual.ders().is_empty() {
-                continue;
-            }
-            let vars = e.residual.vars();
+        let before = velocity_level.len();
+        velocity_level.retain(|(i, vars)| {
             if vars.is_empty() || !vars.iter().all(|v| states.contains(v)) {
-                continue;
+                return true;
             }
+            let e = &mut flat[*i];
             let dg = time_derivative(&e.residual);
             states.extend(dg.ders());
             e.stated = Some(std::mem::replace(&mut e.residual, dg));
-            changed = true;
-        }
-        if !changed {
+            false
+        });
+        if velocity_level.len() == before {
             break;
         }
     }
 
-    let algebraics: Vec<VarId> = all_vars
-        .iter()
-        .copied()
-        .filter(|v| !resolved.contains_key(v) && !states.contains(v))
+    let algebraics: Vec<VarId> = (0..model.vars().len() as u32)
+        .map(VarId)
+        .filter(|v| !substitution.of.contains_key(v) && !states.contains(v))
         .collect();
-    let mut alias_list: Vec<Alias> = resolved
-        .into_iter()
-        .map(|(v, a)| Alias {
-            var: v,
-            value: value_of(&a),
-            origins: a.origins.into_iter().collect(),
-        })
-        .collect();
-    alias_list.sort_by_key(|a| a.var);
     FlatMode {
         discretes: d.to_vec(),
         states: states.into_iter().collect(),
         algebraics,
-        equations,
-        aliases: alias_list,
+        equations: flat,
+        aliases: match cached {
+            Some(inv) => inv.aliases.clone(),
+            None => substitution.aliases(),
+        },
     }
 }
 
-/// Uses `residual = 0` to eliminate a variable if it is an affine relation between at most
-/// two variables with parametric coefficients. Returns whether it was consumed.
+/// The aliases of a mode whose active equations (source indices `active`) are `eqs`, and
+/// which of those equations they used up. `always[k]`: whether equation `k` is active in
+/// every mode (only those may be used at [`AliasLevel::Invariant`]).
+fn mode_aliases(
+    model: &Model,
+    equations: &Equations,
+    active: &[usize],
+    eqs: &[(Expr, Option<Release>, BTreeSet<Origin>)],
+    always: &[bool],
+    level: AliasLevel,
+) -> (AliasSet, Vec<bool>) {
+    // Variables that appear differentiated are preferred as representatives.
+    let mut differentiated: BTreeSet<VarId> = BTreeSet::new();
+    for (r, ..) in eqs {
+        differentiated.extend(r.ders());
+    }
+    let origins: Vec<BTreeSet<Origin>> = eqs.iter().map(|(_, _, o)| o.clone()).collect();
+    let mut consumed = vec![false; eqs.len()];
+    let (mut aliases, candidates) = match &equations.invariant {
+        Some(inv) => {
+            // The invariant aliases are a fixed point for the equations active in every
+            // mode; the mode's own equations may extend them (and so let some of the
+            // remaining ones through).
+            let mut position = vec![usize::MAX; equations.sources.len()];
+            for (k, &i) in active.iter().enumerate() {
+                position[i] = k;
+                consumed[k] = inv.consumed[i];
+            }
+            let mut candidates = Vec::new();
+            if level == AliasLevel::Mode {
+                candidates = affine_candidates(
+                    (0..eqs.len())
+                        .filter(|&k| !always[k])
+                        .map(|k| (k, &eqs[k].0)),
+                );
+                candidates.extend(
+                    inv.remaining
+                        .iter()
+                        .map(|(i, form)| (position[*i], form.clone())),
+                );
+                candidates.sort_by_key(|(k, _)| *k);
+            }
+            (inv.alias_set.clone(), candidates)
+        }
+        None => (
+            AliasSet {
+                parent: HashMap::default(),
+            },
+            affine_candidates(
+                (0..eqs.len())
+                    .filter(|&k| always[k] || level == AliasLevel::Mode)
+                    .map(|k| (k, &eqs[k].0)),
+            ),
+        ),
+    };
+    eliminate_all(
+        &mut aliases,
+        candidates,
+        &origins,
+        &mut consumed,
+        &differentiated,
+        model,
+    );
+    (aliases, consumed)
+}
+
+/// Uses `Σ a_i·v_i + c = 0` (an equation's affine form) to eliminate a variable if, in
+/// representatives, it relates at most two variables. Returns whether it was consumed.
 fn eliminate(
     aliases: &mut AliasSet,
-    residual: &Expr,
+    (terms, constant): &LinearForm,
     origins: &BTreeSet<Origin>,
     differentiated: &BTreeSet<VarId>,
     model: &Model,
 ) -> bool {
-    let Some((terms, constant)) = linear_form(residual) else {
-        return false;
-    };
-    if terms.is_empty() {
-        return false;
-    }
     // Rewrite every term in representatives: Σ a_i (f_i r_i + o_i) + c = 0.
     let mut reps: Vec<(VarId, Expr)> = Vec::new();
-    let mut c = constant;
+    let mut c = constant.clone();
     let mut all_origins = origins.clone();
-    for (v, a) in &terms {
+    for (v, a) in terms {
         let r = aliases.resolve(*v);
         all_origins.extend(r.origins.iter().copied());
         c = c + a * &r.offset;

@@ -10,7 +10,7 @@
 use crate::diff::{diff, Wrt};
 use crate::error::ModelError;
 use crate::expr::Expr;
-use crate::flatten::{flatten, AliasLevel, FlatMode, SourceEquation};
+use crate::flatten::{flatten, AliasLevel, Equations, FlatMode};
 use crate::ids::{DiscreteId, VarId};
 use rustc_hash::FxHashMap as HashMap;
 
@@ -105,10 +105,10 @@ impl ImpulseSystem {
     /// Builds the impulse problem of entering mode `d`.
     pub(crate) fn build(
         model: &Model,
-        sources: &[SourceEquation],
+        equations: &Equations,
         d: &[u32],
     ) -> Result<ImpulseSystem, ModelError> {
-        let flat: FlatMode = flatten(model, sources, d, AliasLevel::Invariant);
+        let flat: FlatMode = flatten(model, equations, d, AliasLevel::Invariant);
         let mode = model.describe_mode(d);
         let mut unknowns: Vec<Unknown> = flat.states.iter().map(|&v| Unknown::Post(v)).collect();
         unknowns.extend(flat.algebraics.iter().map(|&v| Unknown::Impulse(v)));

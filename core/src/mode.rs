@@ -8,7 +8,7 @@ use crate::causal::{solve, Solution};
 use crate::diff::{jacobian, time_derivative};
 use crate::error::ModelError;
 use crate::expr::Expr;
-use crate::flatten::{flatten, AliasLevel, FlatMode, SourceEquation};
+use crate::flatten::{flatten, AliasLevel, Equations, FlatMode};
 use crate::hybrid::{Direction, LeafKind};
 use crate::ids::VarId;
 use crate::model::Model;
@@ -73,10 +73,10 @@ impl CompiledMode {
     /// Compiles the mode `d`.
     pub(crate) fn compile(
         model: &Model,
-        sources: &[SourceEquation],
+        equations: &Equations,
         d: &[u32],
     ) -> Result<CompiledMode, ModelError> {
-        let flat = flatten(model, sources, d, AliasLevel::Mode);
+        let flat = flatten(model, equations, d, AliasLevel::Mode);
         let blt = analyse(model, &flat)?;
         let sol: Solution = solve(model, &flat, &blt)?;
         let layout = InputLayout::from_vars(&flat.states);

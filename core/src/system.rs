@@ -10,7 +10,7 @@ use std::sync::{Arc, Mutex};
 
 use crate::error::ModelError;
 use crate::expr::Expr;
-use crate::flatten::{connection_equations, SourceEquation};
+use crate::flatten::Equations;
 use crate::hybrid::LeafKind;
 use crate::ids::{DiscreteId, VarId};
 use crate::impulse::{ImpulseReport, ImpulseSystem};
@@ -58,7 +58,7 @@ pub struct Firing {
 #[derive(Debug)]
 pub struct HybridSystem {
     model: Model,
-    sources: Vec<SourceEquation>,
+    equations: Equations,
     modes: Cache<CompiledMode>,
     impulses: Cache<ImpulseSystem>,
     energy: Tape,
@@ -69,19 +69,7 @@ pub struct HybridSystem {
 impl HybridSystem {
     /// Validates the model's connections and prepares it for simulation.
     pub fn new(model: Model) -> Result<HybridSystem, ModelError> {
-        let mut sources: Vec<SourceEquation> = model
-            .equations()
-            .iter()
-            .map(|e| SourceEquation {
-                residual: e.residual.clone(),
-                when: e.when.clone(),
-                origin: crate::flatten::Origin::Component(
-                    e.owner.unwrap_or(crate::model::InstanceId(0)),
-                ),
-                release: e.release.clone(),
-            })
-            .collect();
-        sources.extend(connection_equations(&model)?);
+        let equations = Equations::new(&model)?;
         let all: Vec<VarId> = (0..model.vars().len() as u32).map(VarId).collect();
         let layout = InputLayout::from_vars(&all);
         let total_energy = model
@@ -128,7 +116,7 @@ impl HybridSystem {
             .collect::<Result<Vec<_>, _>>()?;
         Ok(HybridSystem {
             model,
-            sources,
+            equations,
             modes: Mutex::new(HashMap::default()),
             impulses: Mutex::new(HashMap::default()),
             energy,
@@ -156,7 +144,7 @@ impl HybridSystem {
     pub fn mode(&self, d: &[u32]) -> Result<Arc<CompiledMode>, ModelError> {
         self.check_discretes(d)?;
         cached(&self.modes, self.key(d), |key| {
-            CompiledMode::compile(&self.model, &self.sources, key)
+            CompiledMode::compile(&self.model, &self.equations, key)
         })
     }
 
@@ -194,7 +182,7 @@ impl HybridSystem {
     fn impulse_system(&self, d: &[u32]) -> Result<Arc<ImpulseSystem>, ModelError> {
         self.check_discretes(d)?;
         cached(&self.impulses, self.key(d), |key| {
-            ImpulseSystem::build(&self.model, &self.sources, key)
+            ImpulseSystem::build(&self.model, &self.equations, key)
         })
     }
 

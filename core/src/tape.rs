@@ -455,8 +455,12 @@ impl Compiler<'_> {
     }
 
     fn compile(&mut self, e: &Expr) -> Result<u32, UnboundInput> {
-        if let Some(&r) = self.regs.get(&e.id()) {
-            return Ok(r);
+        // Only shared nodes can be reached again (and value numbering merges the rest).
+        let shared = e.is_shared();
+        if shared {
+            if let Some(&r) = self.regs.get(&e.id()) {
+                return Ok(r);
+            }
         }
         let r = match e.node() {
             Node::Const(c) => self.push(Key::Const(c.to_bits()), Op::Const(*c)),
@@ -562,7 +566,9 @@ impl Compiler<'_> {
                 )
             }
         };
-        self.regs.insert(e.id(), r);
+        if shared {
+            self.regs.insert(e.id(), r);
+        }
         Ok(r)
     }
 

@@ -211,3 +211,105 @@ fn floating_circuit_with_a_coil_still_asks_for_a_ground() {
     assert!(matches!(e, ModelError::UnderDetermined { .. }), "{text}");
     assert!(text.contains("needs a Ground"), "{text}");
 }
+
+/// A drag `tau = c·w` on a flange whose coefficient steps up at t = 0.5 (a mode of its own),
+/// stated either as one equation reading the mode through a select or as one equation per mode.
+struct Drag {
+    by_select: bool,
+}
+
+impl clutchwork_core::Component for Drag {
+    fn type_name(&self) -> &'static str {
+        "Drag"
+    }
+    fn build(&self, s: &mut clutchwork_core::Scope) -> Result<(), ModelError> {
+        let f = s.flange("flange")?;
+        let m = s.modes("mode", &["light", "heavy"], 0)?;
+        let (light, heavy) = (2.0 * f.w(), 5.0 * f.w());
+        if self.by_select {
+            s.eq(f.tau(), m.select(vec![light, heavy]))?;
+        } else {
+            s.eq_in(m.is(&[0]), f.tau(), light)?;
+            s.eq_in(m.is(&[1]), f.tau(), heavy)?;
+        }
+        let cmd = s.time_table("command", vec![0.5, 0.5], vec![0.0, 1.0])?;
+        s.transition(
+            m,
+            &[0],
+            1,
+            clutchwork_core::Condition::gt(cmd - 0.5),
+            "light -> heavy",
+        )?;
+        Ok(())
+    }
+}
+
+fn dragged_drive(by_select: bool) -> HybridSystem {
+    let mut m = drive(false);
+    m.add("drag", Drag { by_select }).unwrap();
+    m.connect("wheel.flange_b", "drag.flange").unwrap();
+    HybridSystem::new(m).unwrap()
+}
+
+/// A mode read through a select in an equation active in every mode keeps that equation out
+/// of the aliases shared by all modes; either way of stating the drag gives the same modes
+/// (states, derivatives) and the same lock-up impulse.
+#[test]
+fn a_mode_read_by_a_select_flattens_like_an_equation_per_mode() {
+    let (select, per_mode) = (dragged_drive(true), dragged_drive(false));
+    let model = select.model();
+    let p = model.param_values();
+    let index = |path: &str| {
+        model
+            .discretes()
+            .iter()
+            .position(|i| i.path == path)
+            .unwrap()
+    };
+    let (clutch, drag) = (index("clutch.mode"), index("drag.mode"));
+    for (c, g) in [(0, 0), (0, 1), (1, 0), (1, 1)] {
+        let mut d = select.initial_discretes(0.0);
+        d[clutch] = c;
+        d[drag] = g;
+        let (a, b) = (select.mode(&d).unwrap(), per_mode.mode(&d).unwrap());
+        assert_eq!(names(model, &a.states), names(model, &b.states), "{d:?}");
+        let x: Vec<f64> = (0..a.n_states()).map(|k| 1.0 + 0.5 * k as f64).collect();
+        let rates = |m: &clutchwork_core::mode::CompiledMode| {
+            let mut ws = m.rhs.workspace();
+            let args = clutchwork_core::tape::TapeArgs {
+                t: 0.7,
+                x: &x,
+                dx: &[],
+                p: &p,
+                d: &d,
+            };
+            m.rhs.eval(&args, &mut ws).unwrap();
+            (0..m.n_states())
+                .map(|k| m.rhs.output(&ws, k))
+                .collect::<Vec<f64>>()
+        };
+        let (ra, rb) = (rates(&a), rates(&b));
+        for (u, v) in ra.iter().zip(&rb) {
+            assert!(
+                (u - v).abs() <= 1e-12 * v.abs().max(1.0),
+                "{d:?}: {ra:?} vs {rb:?}"
+            );
+        }
+        // Entering the mode from the start values (the clutch locks with the wheel at rest).
+        let (mut va, mut vb) = (
+            select.start_values(&p).unwrap(),
+            per_mode.start_values(&p).unwrap(),
+        );
+        select.impulse(1.0, &p, &d, &mut va).unwrap();
+        per_mode.impulse(1.0, &p, &d, &mut vb).unwrap();
+        for path in ["motor.w", "wheel.w"] {
+            let v = model.var_id(path).unwrap().index();
+            assert!(
+                (va[v] - vb[v]).abs() <= 1e-12,
+                "{d:?} {path}: {} vs {}",
+                va[v],
+                vb[v]
+            );
+        }
+    }
+}

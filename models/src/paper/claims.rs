@@ -260,7 +260,7 @@ pub fn claims(s: &Study) -> Vec<Claim> {
         })
         .into(),
         verdict: same(r22.fell_back, true),
-        note: format!("final load speed {:.2} r/min", to_rpm(r22.final_load_speed)),
+        note: final_speed_note(r22.final_load_speed),
     });
     out.push(Claim {
         source: "rig",
@@ -273,7 +273,7 @@ pub fn claims(s: &Study) -> Vec<Claim> {
         })
         .into(),
         verdict: same(r32.fell_back, false),
-        note: format!("final load speed {:.2} r/min", to_rpm(r32.final_load_speed)),
+        note: final_speed_note(r32.final_load_speed),
     });
     let rig_creep = r.sweep.creep_from;
     out.push(Claim {
@@ -364,4 +364,10 @@ impl fmt::Display for Claim {
             self.source, self.statement, self.paper, self.ours, self.note
         )
     }
+}
+
+/// The note on a rig start's final load speed; a load at rest reads 0.00 whichever sign its
+/// zero carries (`+ 0.0` turns −0 into 0).
+fn final_speed_note(w: f64) -> String {
+    format!("final load speed {:.2} r/min", to_rpm(w) + 0.0)
 }
