@@ -13,6 +13,7 @@ use crate::expr::Expr;
 use crate::flatten::{flatten, AliasLevel, Equations, FlatMode};
 use crate::ids::{DiscreteId, VarId};
 use rustc_hash::FxHashMap as HashMap;
+use std::sync::Mutex;
 
 use crate::blocks::BlockSolver;
 use crate::model::{Model, VarKind};
@@ -65,6 +66,8 @@ pub struct ImpulseSystem {
     alias_vars: Vec<VarId>,
     /// The representative each alias is expressed in (`None` for a parametric constant).
     alias_reps: Vec<Option<VarId>>,
+    /// Buffers of earlier impulses, for reuse ([`ImpulseSystem::with_workspace`]).
+    pool: Mutex<Vec<ImpulseWorkspace>>,
 }
 
 /// What an impulse did.
@@ -233,11 +236,23 @@ impl ImpulseSystem {
             aliases,
             alias_vars,
             alias_reps,
+            pool: Mutex::new(Vec::new()),
         })
     }
 
+    /// Runs `f` with buffers from this system's pool (fresh ones if every pooled set is in
+    /// use), and returns them to the pool: an event reuses the block solver's storage instead
+    /// of copying the whole model's pattern.
+    pub fn with_workspace<R>(&self, f: impl FnOnce(&mut ImpulseWorkspace) -> R) -> R {
+        let pooled = self.pool.lock().unwrap_or_else(|p| p.into_inner()).pop();
+        let mut ws = pooled.unwrap_or_else(|| self.workspace());
+        let out = f(&mut ws);
+        self.pool.lock().unwrap_or_else(|p| p.into_inner()).push(ws);
+        out
+    }
+
     /// Fresh buffers.
-    pub fn workspace(&self) -> ImpulseWorkspace {
+    fn workspace(&self) -> ImpulseWorkspace {
         ImpulseWorkspace {
             coefficients: self.coefficients.workspace(),
             constraints: self.constraints.workspace(),

@@ -219,12 +219,9 @@ impl HybridSystem {
         // The mode's analysis names the parts at fault of a structural error first.
         self.mode(&d)?;
         let system = self.impulse_system(&d)?;
-        system.check_starts(
-            &self.model,
-            &mut system.workspace(),
-            Instant { t: 0.0, p, d: &d },
-            &out,
-        )?;
+        system.with_workspace(|ws| {
+            system.check_starts(&self.model, ws, Instant { t: 0.0, p, d: &d }, &out)
+        })?;
         Ok(out)
     }
 
@@ -354,14 +351,9 @@ impl HybridSystem {
         values: &mut [f64],
     ) -> Result<ImpulseReport, ModelError> {
         let system = self.impulse_system(d)?;
-        let mut ws = system.workspace();
-        system.apply(
-            &self.model,
-            &self.energy,
-            &mut ws,
-            Instant { t, p, d },
-            values,
-        )
+        system.with_workspace(|ws| {
+            system.apply(&self.model, &self.energy, ws, Instant { t, p, d }, values)
+        })
     }
 
     /// The total stored energy for `values`.
