@@ -8,6 +8,7 @@
 //! kept as an invariant for impulses and consistent initialisation).
 
 use std::collections::BTreeSet;
+use std::sync::Arc;
 
 use rustc_hash::FxHashMap as HashMap;
 
@@ -94,21 +95,23 @@ impl Equations {
 
 /// The aliases eliminated from the equations active in every mode. They are the same in every
 /// mode (unless such an equation reads a mode, when there is no such cache), so each mode's
-/// flattening starts from them instead of finding them again.
+/// flattening starts from them, and reuses every equation its own aliases leave untouched.
 #[derive(Clone, Debug)]
 struct InvariantAliases {
     alias_set: AliasSet,
+    /// The variables differentiated in the equations active in every mode.
+    differentiated: BTreeSet<VarId>,
     /// By source equation: whether it was used up as an alias.
     consumed: Vec<bool>,
     /// The affine equations active in every mode that were not used up, by source index.
     remaining: Vec<(usize, LinearForm)>,
     /// The eliminated variables in representatives.
     substitution: Substitution,
+    /// By representative: the variables eliminated in its terms.
+    members: HashMap<VarId, Vec<VarId>>,
     /// By source equation: the equations active in every mode that were not used up, in
-    /// representatives.
-    substituted: Vec<Option<FlatEquation>>,
-    /// The eliminated variables, as a flattened mode lists them.
-    aliases: Vec<Alias>,
+    /// representatives, with the variables they read before substitution.
+    substituted: Vec<Option<(Substituted, Vec<VarId>)>>,
 }
 
 impl InvariantAliases {
@@ -136,9 +139,7 @@ impl InvariantAliases {
         }
         let origins: Vec<BTreeSet<Origin>> =
             sources.iter().map(|e| BTreeSet::from([e.origin])).collect();
-        let mut aliases = AliasSet {
-            parent: HashMap::default(),
-        };
+        let mut aliases = AliasSet::default();
         let mut consumed = vec![false; sources.len()];
         let remaining = eliminate_all(
             &mut aliases,
@@ -149,23 +150,48 @@ impl InvariantAliases {
             model,
         );
         let substitution = Substitution::new(&mut aliases, model.vars().len());
+        let mut members: HashMap<VarId, Vec<VarId>> = HashMap::default();
+        for (v, s) in &substitution.of {
+            if let Some(r) = s.rep {
+                members.entry(r).or_default().push(*v);
+            }
+        }
         let substituted = sources
             .iter()
             .zip(&consumed)
             .map(|(e, used)| {
                 (e.when.is_none() && !used).then(|| {
-                    substitution.apply(&e.residual, e.release.clone(), BTreeSet::from([e.origin]))
+                    let mut reads = e.residual.vars();
+                    reads.extend(e.residual.ders());
+                    let eq = substitution.apply(
+                        &e.residual,
+                        e.release.clone(),
+                        BTreeSet::from([e.origin]),
+                    );
+                    (eq, reads)
                 })
             })
             .collect();
         Some(InvariantAliases {
             alias_set: aliases,
+            differentiated,
             consumed,
             remaining,
-            aliases: substitution.aliases(),
             substitution,
+            members,
             substituted,
         })
+    }
+
+    /// The variables whose substitution changes when the mode's own aliases link the
+    /// representatives `linked` to others: those and every variable in their terms.
+    fn changed_by(&self, linked: &[VarId]) -> rustc_hash::FxHashSet<VarId> {
+        let mut changed = rustc_hash::FxHashSet::default();
+        for r in linked {
+            changed.insert(*r);
+            changed.extend(self.members.get(r).into_iter().flatten().copied());
+        }
+        changed
     }
 }
 
@@ -492,9 +518,11 @@ struct Affine {
 }
 
 /// Weighted union-find over variables.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, Default)]
 struct AliasSet {
     parent: HashMap<VarId, Affine>,
+    /// The variables linked to a representative, in the order they were.
+    linked: Vec<VarId>,
 }
 
 impl AliasSet {
@@ -546,7 +574,38 @@ struct Substitution {
 struct Substitute {
     value: Expr,
     der: Expr,
-    origins: BTreeSet<Origin>,
+    /// The representative (`None` for a parametric constant).
+    rep: Option<VarId>,
+    origins: Arc<[Origin]>,
+}
+
+impl Substitute {
+    /// `v` in terms of its representative in `aliases`.
+    fn of(aliases: &mut AliasSet, v: VarId) -> Substitute {
+        let a = aliases.resolve(v);
+        let (value, der) = match a.rep {
+            Some(r) => (
+                &a.factor * Expr::var(r) + &a.offset,
+                &a.factor * Expr::der_of(r),
+            ),
+            None => (a.offset.clone(), Expr::zero()),
+        };
+        Substitute {
+            value,
+            der,
+            rep: a.rep,
+            origins: a.origins.into_iter().collect(),
+        }
+    }
+}
+
+/// An equation of a mode in representatives, with the derivatives and variables it reads
+/// (which decide the states).
+#[derive(Clone, Debug)]
+struct Substituted {
+    equation: FlatEquation,
+    ders: Vec<VarId>,
+    vars: Vec<VarId>,
 }
 
 impl Substitution {
@@ -558,25 +617,7 @@ impl Substitution {
             .collect();
         let of = eliminated
             .into_iter()
-            .map(|v| {
-                let a = aliases.resolve(v);
-                let (value, der) = match a.rep {
-                    Some(r) => (
-                        &a.factor * Expr::var(r) + &a.offset,
-                        &a.factor * Expr::der_of(r),
-                    ),
-                    None => (a.offset.clone(), Expr::zero()),
-                };
-                let origins = a.origins;
-                (
-                    v,
-                    Substitute {
-                        value,
-                        der,
-                        origins,
-                    },
-                )
-            })
+            .map(|v| (v, Substitute::of(aliases, v)))
             .collect();
         Substitution { of }
     }
@@ -587,7 +628,7 @@ impl Substitution {
         residual: &Expr,
         release: Option<Release>,
         mut origins: BTreeSet<Origin>,
-    ) -> FlatEquation {
+    ) -> Substituted {
         let mut touched = BTreeSet::new();
         let residual = residual.map_leaves(&mut |n| match n {
             Node::Var(v) => self.of.get(v).map(|s| {
@@ -603,11 +644,15 @@ impl Substitution {
         for v in touched {
             origins.extend(self.of[&v].origins.iter().copied());
         }
-        FlatEquation {
-            residual,
-            stated: None,
-            origins: origins.into_iter().collect(),
-            release,
+        Substituted {
+            ders: residual.ders(),
+            vars: residual.vars(),
+            equation: FlatEquation {
+                residual,
+                stated: None,
+                origins: origins.into_iter().collect(),
+                release,
+            },
         }
     }
 
@@ -619,13 +664,16 @@ impl Substitution {
             .map(|(v, s)| Alias {
                 var: *v,
                 value: s.value.clone(),
-                origins: s.origins.iter().copied().collect(),
+                origins: s.origins.to_vec(),
             })
             .collect();
         list.sort_by_key(|a| a.var);
         list
     }
 }
+
+/// An equation active in a mode, its mode selects resolved: residual, release, origins.
+type ActiveEquation = (Expr, Option<Release>, BTreeSet<Origin>);
 
 /// Flattens the model in the mode `d` (one value per discrete variable).
 pub(crate) fn flatten(
@@ -651,32 +699,13 @@ pub(crate) fn flatten(
         )
     };
 
-    // 2. and 3. Alias elimination and substitution. The invariant aliases of the model's
-    // cache are the whole answer for the equations active in every mode; a mode's own
-    // aliases start from them.
-    let cached = equations
-        .invariant
-        .as_ref()
-        .filter(|_| level == AliasLevel::Invariant);
-    let (mut flat, substitution) = match cached {
-        Some(inv) => {
-            let flat: Vec<FlatEquation> = active
-                .iter()
-                .filter_map(|&i| match sources[i].when {
-                    None => inv.substituted[i].clone(),
-                    Some(_) => {
-                        let (r, release, origins) = resolved(i);
-                        Some(inv.substitution.apply(&r, release, origins))
-                    }
-                })
-                .collect();
-            (flat, std::borrow::Cow::Borrowed(&inv.substitution))
-        }
+    // 2. and 3. Alias elimination and substitution.
+    let (substitution, mut flat) = match &equations.invariant {
+        Some(inv) => substitute_from_invariant(model, inv, &active, &resolved, level, sources),
         None => {
             let eqs: Vec<_> = active.iter().map(|&i| resolved(i)).collect();
-            let whens: Vec<bool> = active.iter().map(|&i| sources[i].when.is_none()).collect();
-            let (mut aliases, consumed) =
-                mode_aliases(model, equations, &active, &eqs, &whens, level);
+            let always: Vec<bool> = active.iter().map(|&i| sources[i].when.is_none()).collect();
+            let (mut aliases, consumed) = aliases_of(model, &eqs, &always, level);
             let substitution = Substitution::new(&mut aliases, model.vars().len());
             let flat = eqs
                 .into_iter()
@@ -684,7 +713,7 @@ pub(crate) fn flatten(
                 .filter(|(_, used)| !used)
                 .map(|((r, release, origins), _)| substitution.apply(&r, release, origins))
                 .collect();
-            (flat, std::borrow::Cow::Owned(substitution))
+            (substitution, flat)
         }
     };
 
@@ -692,13 +721,13 @@ pub(crate) fn flatten(
     let mut states: BTreeSet<VarId> = BTreeSet::new();
     // The equations without derivatives, with the variables they bind: the candidates.
     let mut velocity_level: Vec<(usize, Vec<VarId>)> = Vec::new();
-    for (i, e) in flat.iter().enumerate() {
-        let ders = e.residual.ders();
-        if ders.is_empty() {
-            velocity_level.push((i, e.residual.vars()));
+    for (i, e) in flat.iter_mut().enumerate() {
+        if e.ders.is_empty() {
+            velocity_level.push((i, std::mem::take(&mut e.vars)));
         }
-        states.extend(ders);
+        states.extend(e.ders.iter().copied());
     }
+    let mut flat: Vec<FlatEquation> = flat.into_iter().map(|e| e.equation).collect();
     loop {
         let before = velocity_level.len();
         velocity_level.retain(|(i, vars)| {
@@ -725,21 +754,94 @@ pub(crate) fn flatten(
         states: states.into_iter().collect(),
         algebraics,
         equations: flat,
-        aliases: match cached {
-            Some(inv) => inv.aliases.clone(),
-            None => substitution.aliases(),
-        },
+        aliases: substitution.aliases(),
     }
 }
 
-/// The aliases of a mode whose active equations (source indices `active`) are `eqs`, and
-/// which of those equations they used up. `always[k]`: whether equation `k` is active in
-/// every mode (only those may be used at [`AliasLevel::Invariant`]).
-fn mode_aliases(
+/// The substitution of a mode and its equations in representatives, from the model's
+/// invariant aliases: the mode's own equations (at [`AliasLevel::Mode`]) extend them, and
+/// only the equations that read a variable whose substitution that changes are rewritten.
+fn substitute_from_invariant(
     model: &Model,
-    equations: &Equations,
+    inv: &InvariantAliases,
     active: &[usize],
-    eqs: &[(Expr, Option<Release>, BTreeSet<Origin>)],
+    resolved: &dyn Fn(usize) -> ActiveEquation,
+    level: AliasLevel,
+    sources: &[SourceEquation],
+) -> (Substitution, Vec<Substituted>) {
+    // The mode's own equations, by position among the active ones.
+    let own: Vec<(usize, ActiveEquation)> = active
+        .iter()
+        .enumerate()
+        .filter(|(_, &i)| sources[i].when.is_some())
+        .map(|(k, &i)| (k, resolved(i)))
+        .collect();
+    let mut consumed: Vec<bool> = active.iter().map(|&i| inv.consumed[i]).collect();
+    let mut substitution = inv.substitution.clone();
+    let mut changed = rustc_hash::FxHashSet::default();
+    if level == AliasLevel::Mode && !own.is_empty() {
+        let mut aliases = inv.alias_set.clone();
+        let first_link = aliases.linked.len();
+        let mut position = vec![usize::MAX; sources.len()];
+        for (k, &i) in active.iter().enumerate() {
+            position[i] = k;
+        }
+        // The invariant aliases are a fixed point for the equations active in every mode;
+        // the mode's own equations may extend them (and so let some of the remaining ones
+        // through), in the order the equations were stated.
+        let mut candidates = affine_candidates(own.iter().map(|(k, (r, ..))| (*k, r)));
+        candidates.extend(
+            inv.remaining
+                .iter()
+                .map(|(i, form)| (position[*i], form.clone())),
+        );
+        candidates.sort_by_key(|(k, _)| *k);
+        let mut differentiated = inv.differentiated.clone();
+        for (_, (r, ..)) in &own {
+            differentiated.extend(r.ders());
+        }
+        let mut origins = vec![BTreeSet::new(); active.len()];
+        for (k, &i) in active.iter().enumerate() {
+            origins[k].insert(sources[i].origin);
+        }
+        eliminate_all(
+            &mut aliases,
+            candidates,
+            &origins,
+            &mut consumed,
+            &differentiated,
+            model,
+        );
+        changed = inv.changed_by(&aliases.linked[first_link..]);
+        for &v in &changed {
+            substitution.of.insert(v, Substitute::of(&mut aliases, v));
+        }
+    }
+    let mut own = own.into_iter().peekable();
+    let mut flat = Vec::with_capacity(active.len());
+    for (k, &i) in active.iter().enumerate() {
+        let own_equation = own.next_if(|(j, _)| *j == k).map(|(_, eq)| eq);
+        if consumed[k] {
+            continue;
+        }
+        flat.push(match (own_equation, &inv.substituted[i]) {
+            (Some((r, release, origins)), _) => substitution.apply(&r, release, origins),
+            (None, Some((eq, reads))) if !reads.iter().any(|v| changed.contains(v)) => eq.clone(),
+            (None, _) => {
+                let e = &sources[i];
+                substitution.apply(&e.residual, e.release.clone(), BTreeSet::from([e.origin]))
+            }
+        });
+    }
+    (substitution, flat)
+}
+
+/// The aliases of a mode whose active equations are `eqs` (without the model's invariant
+/// aliases), and which of those equations they used up. `always[k]`: whether equation `k` is
+/// active in every mode (only those may be used at [`AliasLevel::Invariant`]).
+fn aliases_of(
+    model: &Model,
+    eqs: &[ActiveEquation],
     always: &[bool],
     level: AliasLevel,
 ) -> (AliasSet, Vec<bool>) {
@@ -750,43 +852,12 @@ fn mode_aliases(
     }
     let origins: Vec<BTreeSet<Origin>> = eqs.iter().map(|(_, _, o)| o.clone()).collect();
     let mut consumed = vec![false; eqs.len()];
-    let (mut aliases, candidates) = match &equations.invariant {
-        Some(inv) => {
-            // The invariant aliases are a fixed point for the equations active in every
-            // mode; the mode's own equations may extend them (and so let some of the
-            // remaining ones through).
-            let mut position = vec![usize::MAX; equations.sources.len()];
-            for (k, &i) in active.iter().enumerate() {
-                position[i] = k;
-                consumed[k] = inv.consumed[i];
-            }
-            let mut candidates = Vec::new();
-            if level == AliasLevel::Mode {
-                candidates = affine_candidates(
-                    (0..eqs.len())
-                        .filter(|&k| !always[k])
-                        .map(|k| (k, &eqs[k].0)),
-                );
-                candidates.extend(
-                    inv.remaining
-                        .iter()
-                        .map(|(i, form)| (position[*i], form.clone())),
-                );
-                candidates.sort_by_key(|(k, _)| *k);
-            }
-            (inv.alias_set.clone(), candidates)
-        }
-        None => (
-            AliasSet {
-                parent: HashMap::default(),
-            },
-            affine_candidates(
-                (0..eqs.len())
-                    .filter(|&k| always[k] || level == AliasLevel::Mode)
-                    .map(|k| (k, &eqs[k].0)),
-            ),
-        ),
-    };
+    let mut aliases = AliasSet::default();
+    let candidates = affine_candidates(
+        (0..eqs.len())
+            .filter(|&k| always[k] || level == AliasLevel::Mode)
+            .map(|k| (k, &eqs[k].0)),
+    );
     eliminate_all(
         &mut aliases,
         candidates,
@@ -836,6 +907,7 @@ fn eliminate(
     match reps.as_slice() {
         // k·r + c = 0 ⇒ r = −c/k
         [(r, k)] => {
+            aliases.linked.push(*r);
             aliases.parent.insert(
                 *r,
                 Affine {
@@ -855,6 +927,7 @@ fn eliminate(
                 (*r2, k2, *r1, k1)
             };
             // gone = −(kr/kg)·root − c/kg
+            aliases.linked.push(gone);
             aliases.parent.insert(
                 gone,
                 Affine {
