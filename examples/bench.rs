@@ -10,6 +10,11 @@ use clutchwork::models::benchmarks::{
 use clutchwork::models::paper::run::Start;
 use clutchwork::solvers::{Method, Stats};
 
+/// Compiling a large model allocates and frees millions of small expression nodes; the
+/// system allocator's free lists fragment over them (README, Performance).
+#[global_allocator]
+static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 /// The median of `reps` timings of `f` (seconds).
 fn median(reps: usize, mut f: impl FnMut()) -> f64 {
     let mut t: Vec<f64> = (0..reps)
@@ -122,8 +127,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
 }
 
 /// One chain run from a fresh model, so that its modes are compiled in it (one run, not a
-/// median: `"runs":1`), reported with the build time (flatten and compile the initial mode)
-/// and the modes it compiled.
+/// median: `"runs":1`), reported with the build time (flatten and compile the initial mode),
+/// the modes it compiled, and the time of the same run again with its modes compiled.
 fn chain_report(name: &str, c: Case) -> Result<(), Box<dyn std::error::Error>> {
     let build = Instant::now();
     let _ = c.system.mode(&c.system.initial_discretes(0.0))?;
@@ -131,15 +136,19 @@ fn chain_report(name: &str, c: Case) -> Result<(), Box<dyn std::error::Error>> {
     let start = Instant::now();
     let r = c.run()?;
     let run = start.elapsed().as_secs_f64();
+    let again = Instant::now();
+    c.run()?;
+    let cached = again.elapsed().as_secs_f64();
     report(
         name,
         run,
         Some(&r.stats),
         &format!(
-            ",\"runs\":1,\"build_ms\":{:.3},\"per_simulated_second_ms\":{:.3},\"modes\":{}",
+            ",\"runs\":1,\"build_ms\":{:.3},\"per_simulated_second_ms\":{:.3},\"modes\":{},\"compiled_run_ms\":{:.3}",
             built * 1e3,
             run * 1e3 / (c.options.stop - c.options.start),
-            c.system.compiled_modes()
+            c.system.compiled_modes(),
+            cached * 1e3
         ),
     );
     Ok(())
