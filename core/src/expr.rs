@@ -239,14 +239,16 @@ impl Expr {
         Expr::new(Node::Const(value))
     }
 
-    /// The constant zero.
+    /// The constant zero (one shared node: simplifications produce it often).
     pub fn zero() -> Expr {
-        Expr::c(0.0)
+        static ZERO: std::sync::LazyLock<Expr> = std::sync::LazyLock::new(|| Expr::c(0.0));
+        ZERO.clone()
     }
 
-    /// The constant one.
+    /// The constant one (one shared node).
     pub fn one() -> Expr {
-        Expr::c(1.0)
+        static ONE: std::sync::LazyLock<Expr> = std::sync::LazyLock::new(|| Expr::c(1.0));
+        ONE.clone()
     }
 
     /// The simulation time.

@@ -507,6 +507,36 @@ fn linear_form(e: &Expr) -> Option<LinearForm> {
     }
 }
 
+/// The equations behind an alias, sorted and shared by the aliases composed from them.
+#[derive(Clone, Debug, Default)]
+struct Origins(Option<Arc<[Origin]>>);
+
+impl Origins {
+    fn iter(&self) -> impl Iterator<Item = Origin> + '_ {
+        self.0.iter().flat_map(|o| o.iter().copied())
+    }
+
+    /// Both sets of equations.
+    fn union(&self, other: &Origins) -> Origins {
+        match (&self.0, &other.0) {
+            (None, _) => other.clone(),
+            (_, None) => self.clone(),
+            (Some(a), Some(b)) if Arc::ptr_eq(a, b) => self.clone(),
+            _ => self
+                .iter()
+                .chain(other.iter())
+                .collect::<BTreeSet<_>>()
+                .into(),
+        }
+    }
+}
+
+impl From<BTreeSet<Origin>> for Origins {
+    fn from(set: BTreeSet<Origin>) -> Origins {
+        Origins((!set.is_empty()).then(|| set.into_iter().collect()))
+    }
+}
+
 /// The value of a variable in terms of its class representative: `factor·rep + offset`,
 /// or a constant (`rep == None`).
 #[derive(Clone, Debug)]
@@ -514,7 +544,7 @@ struct Affine {
     rep: Option<VarId>,
     factor: Expr,
     offset: Expr,
-    origins: BTreeSet<Origin>,
+    origins: Origins,
 }
 
 /// Weighted union-find over variables.
@@ -543,7 +573,7 @@ impl AliasSet {
                 rep: Some(v),
                 factor: Expr::one(),
                 offset: Expr::zero(),
-                origins: BTreeSet::new(),
+                origins: Origins::default(),
             };
         };
         // The last link points at the root (or is a constant); compose back down the chain:
@@ -555,7 +585,7 @@ impl AliasSet {
                 rep: acc.rep,
                 factor: &link.factor * &acc.factor,
                 offset: &link.factor * &acc.offset + &link.offset,
-                origins: link.origins.union(&acc.origins).copied().collect(),
+                origins: link.origins.union(&acc.origins),
             };
             self.parent.insert(u, acc.clone());
         }
@@ -576,7 +606,7 @@ struct Substitute {
     der: Expr,
     /// The representative (`None` for a parametric constant).
     rep: Option<VarId>,
-    origins: Arc<[Origin]>,
+    origins: Origins,
 }
 
 impl Substitute {
@@ -594,7 +624,7 @@ impl Substitute {
             value,
             der,
             rep: a.rep,
-            origins: a.origins.into_iter().collect(),
+            origins: a.origins,
         }
     }
 }
@@ -642,7 +672,7 @@ impl Substitution {
             _ => None,
         });
         for v in touched {
-            origins.extend(self.of[&v].origins.iter().copied());
+            origins.extend(self.of[&v].origins.iter());
         }
         Substituted {
             ders: residual.ders(),
@@ -664,7 +694,7 @@ impl Substitution {
             .map(|(v, s)| Alias {
                 var: *v,
                 value: s.value.clone(),
-                origins: s.origins.to_vec(),
+                origins: s.origins.iter().collect(),
             })
             .collect();
         list.sort_by_key(|a| a.var);
@@ -884,7 +914,7 @@ fn eliminate(
     let mut all_origins = origins.clone();
     for (v, a) in terms {
         let r = aliases.resolve(*v);
-        all_origins.extend(r.origins.iter().copied());
+        all_origins.extend(r.origins.iter());
         c = c + a * &r.offset;
         if let Some(rep) = r.rep {
             let k = a * &r.factor;
@@ -914,7 +944,7 @@ fn eliminate(
                     rep: None,
                     factor: Expr::zero(),
                     offset: -(c / k),
-                    origins: all_origins,
+                    origins: all_origins.into(),
                 },
             );
             true
@@ -934,7 +964,7 @@ fn eliminate(
                     rep: Some(root),
                     factor: -(kr / kg),
                     offset: -(&c / kg),
-                    origins: all_origins,
+                    origins: all_origins.into(),
                 },
             );
             true
