@@ -3,6 +3,7 @@
 
 use criterion::{criterion_group, criterion_main, Criterion};
 
+use clutchwork::core::ModelError;
 use clutchwork::models::benchmarks::{
     chain_burst_case, chain_case, coupled_clutches_case, idle_sweep, vehicle_case, Case,
 };
@@ -40,14 +41,21 @@ fn sweeps(c: &mut Criterion) {
     g.finish();
 }
 
+/// A built model's initial mode, flattened and compiled: its number of states.
+fn first_mode(case: Result<Case, ModelError>) -> Result<usize, ModelError> {
+    let case = case?;
+    let d = case.system.initial_discretes(0.0);
+    case.system.mode(&d).map(|m| m.n_states())
+}
+
 fn build(c: &mut Criterion) {
     c.bench_function("build_vehicle", |b| {
-        b.iter(|| {
-            let case = vehicle_case(Start::Clutch { idle_rpm: 30.0 }).expect("builds");
-            let d = case.system.initial_discretes(0.0);
-            case.system.mode(&d).map(|m| m.n_states())
-        })
+        b.iter(|| first_mode(vehicle_case(Start::Clutch { idle_rpm: 30.0 })))
     });
+    let mut g = c.benchmark_group("build_chain");
+    g.sample_size(10);
+    g.bench_function("n1000", |b| b.iter(|| first_mode(chain_case(1000))));
+    g.finish();
 }
 
 fn scale(c: &mut Criterion) {

@@ -4,6 +4,7 @@
 
 use std::time::Instant;
 
+use clutchwork::core::ModelError;
 use clutchwork::models::benchmarks::{
     chain_burst_case, chain_case, coupled_clutches_case, idle_sweep, vehicle_case, Case,
 };
@@ -118,21 +119,26 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         &[10, 100, 1000, 10_000]
     };
     for &n in sizes {
-        chain_report(&format!("chain_{n}"), chain_case(n)?)?;
+        chain_report(&format!("chain_{n}"), || chain_case(n))?;
     }
     for n in [10, 100] {
-        chain_report(&format!("chain_burst_{n}"), chain_burst_case(n)?)?;
+        chain_report(&format!("chain_burst_{n}"), || chain_burst_case(n))?;
     }
     Ok(())
 }
 
 /// One chain run from a fresh model, so that its modes are compiled in it (one run, not a
-/// median: `"runs":1`), reported with the build time (flatten and compile the initial mode),
-/// the modes it compiled, and the time of the same run again with its modes compiled.
-fn chain_report(name: &str, c: Case) -> Result<(), Box<dyn std::error::Error>> {
-    let build = Instant::now();
+/// median: `"runs":1`), reported with the build time (the model built by `build`, prepared
+/// for simulation, and its initial mode flattened and compiled), the modes it compiled, and
+/// the time of the same run again with its modes compiled.
+fn chain_report(
+    name: &str,
+    build: impl Fn() -> Result<Case, ModelError>,
+) -> Result<(), Box<dyn std::error::Error>> {
+    let started = Instant::now();
+    let c = build()?;
     let _ = c.system.mode(&c.system.initial_discretes(0.0))?;
-    let built = build.elapsed().as_secs_f64();
+    let built = started.elapsed().as_secs_f64();
     let start = Instant::now();
     let r = c.run()?;
     let run = start.elapsed().as_secs_f64();
