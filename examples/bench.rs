@@ -112,49 +112,65 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     report("build_vehicle", t, None, "");
     // The chain at ten engagements per simulated second, for every size (the largest only
     // without --quick), and with every clutch engaging within the second, for the sizes
-    // whose events stay affordable (their cost per event grows with N: README).
+    // whose events stay affordable (their cost per event grows with N: README); medians of
+    // three runs from fresh models (one with --quick).
+    let runs = if quick { 1 } else { 3 };
     let sizes: &[usize] = if quick {
         &[10, 100, 1000]
     } else {
         &[10, 100, 1000, 10_000]
     };
     for &n in sizes {
-        chain_report(&format!("chain_{n}"), || chain_case(n))?;
+        chain_report(&format!("chain_{n}"), runs, || chain_case(n))?;
     }
     for n in [10, 100] {
-        chain_report(&format!("chain_burst_{n}"), || chain_burst_case(n))?;
+        chain_report(&format!("chain_burst_{n}"), runs, || chain_burst_case(n))?;
     }
     Ok(())
 }
 
-/// One chain run from a fresh model, so that its modes are compiled in it (one run, not a
-/// median: `"runs":1`), reported with the build time (the model built by `build`, prepared
-/// for simulation, and its initial mode flattened and compiled), the modes it compiled, and
-/// the time of the same run again with its modes compiled.
+/// Chain runs from fresh models, so that their modes are compiled in them, reported as
+/// medians of `runs` with the build time (the model built by `build`, prepared for
+/// simulation, and its initial mode flattened and compiled), the modes it compiled, and the
+/// time of the same run again with its modes compiled.
 fn chain_report(
     name: &str,
+    runs: usize,
     build: impl Fn() -> Result<Case, ModelError>,
 ) -> Result<(), Box<dyn std::error::Error>> {
-    let started = Instant::now();
-    let c = build()?;
-    let _ = c.system.mode(&c.system.initial_discretes(0.0))?;
-    let built = started.elapsed().as_secs_f64();
-    let start = Instant::now();
-    let r = c.run()?;
-    let run = start.elapsed().as_secs_f64();
-    let again = Instant::now();
-    c.run()?;
-    let cached = again.elapsed().as_secs_f64();
+    let (mut built, mut fresh, mut compiled) = (Vec::new(), Vec::new(), Vec::new());
+    let mut last = None;
+    for _ in 0..runs {
+        let started = Instant::now();
+        let c = build()?;
+        let _ = c.system.mode(&c.system.initial_discretes(0.0))?;
+        built.push(started.elapsed().as_secs_f64());
+        let start = Instant::now();
+        let r = c.run()?;
+        fresh.push(start.elapsed().as_secs_f64());
+        let again = Instant::now();
+        c.run()?;
+        compiled.push(again.elapsed().as_secs_f64());
+        last = Some((c, r));
+    }
+    let Some((c, r)) = last else {
+        return Ok(());
+    };
+    let mid = |t: &mut Vec<f64>| {
+        t.sort_by(f64::total_cmp);
+        t[t.len() / 2]
+    };
+    let run = mid(&mut fresh);
     report(
         name,
         run,
         Some(&r.stats),
         &format!(
-            ",\"runs\":1,\"build_ms\":{:.3},\"per_simulated_second_ms\":{:.3},\"modes\":{},\"compiled_run_ms\":{:.3}",
-            built * 1e3,
+            ",\"runs\":{runs},\"build_ms\":{:.3},\"per_simulated_second_ms\":{:.3},\"modes\":{},\"compiled_run_ms\":{:.3}",
+            mid(&mut built) * 1e3,
             run * 1e3 / (c.options.stop - c.options.start),
             c.system.compiled_modes(),
-            cached * 1e3
+            mid(&mut compiled) * 1e3
         ),
     );
     Ok(())

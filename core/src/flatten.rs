@@ -96,7 +96,7 @@ impl Equations {
 /// The aliases eliminated from the equations active in every mode. They are the same in every
 /// mode (unless such an equation reads a mode, when there is no such cache), so each mode's
 /// flattening starts from them, and reuses every equation its own aliases leave untouched.
-#[derive(Clone, Debug)]
+#[derive(Debug)]
 struct InvariantAliases {
     alias_set: AliasSet,
     /// The variables differentiated in the equations active in every mode.
