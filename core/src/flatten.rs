@@ -5,7 +5,9 @@
 //! `k`, `c`, from connections and simple component equations), finds the differentiated
 //! variables, and differentiates kinematic constraints that bind states only (so that the
 //! mode stays index 1: `w_a − w_b = 0` is used as `der(w_a) − der(w_b) = 0`, its original
-//! kept as an invariant for impulses and consistent initialisation).
+//! kept as an invariant for impulses and consistent initialisation). The aliases of the
+//! equations active in every mode are found once per model (`Equations`); each mode starts
+//! from them and rewrites only the equations its own aliases touch.
 
 use std::collections::BTreeSet;
 use std::sync::Arc;
@@ -790,7 +792,7 @@ pub(crate) fn flatten(
 
 /// The substitution of a mode and its equations in representatives, from the model's
 /// invariant aliases: the mode's own equations (at [`AliasLevel::Mode`]) extend them, and
-/// only the equations that read a variable whose substitution that changes are rewritten.
+/// only the equations that read a variable whose substitution changes are rewritten.
 fn substitute_from_invariant(
     model: &Model,
     inv: &InvariantAliases,
