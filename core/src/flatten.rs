@@ -139,8 +139,7 @@ impl InvariantAliases {
         for (_, r) in &always {
             differentiated.extend(r.ders());
         }
-        let origins: Vec<BTreeSet<Origin>> =
-            sources.iter().map(|e| BTreeSet::from([e.origin])).collect();
+        let origins: Vec<Origin> = sources.iter().map(|e| e.origin).collect();
         let mut aliases = AliasSet::default();
         let mut consumed = vec![false; sources.len()];
         let remaining = eliminate_all(
@@ -165,11 +164,7 @@ impl InvariantAliases {
                 (e.when.is_none() && !used).then(|| {
                     let mut reads = e.residual.vars();
                     reads.extend(e.residual.ders());
-                    let eq = substitution.apply(
-                        &e.residual,
-                        e.release.clone(),
-                        BTreeSet::from([e.origin]),
-                    );
+                    let eq = substitution.apply(&e.residual, e.release.clone(), e.origin);
                     (eq, reads)
                 })
             })
@@ -215,7 +210,7 @@ fn affine_candidates<'a>(eqs: impl Iterator<Item = (usize, &'a Expr)>) -> Vec<(u
 fn eliminate_all(
     aliases: &mut AliasSet,
     mut candidates: Vec<(usize, LinearForm)>,
-    origins: &[BTreeSet<Origin>],
+    origins: &[Origin],
     consumed: &mut [bool],
     differentiated: &BTreeSet<VarId>,
     model: &Model,
@@ -223,7 +218,7 @@ fn eliminate_all(
     loop {
         let before = candidates.len();
         candidates.retain(|(i, form)| {
-            let used = eliminate(aliases, form, &origins[*i], differentiated, model);
+            let used = eliminate(aliases, form, origins[*i], differentiated, model);
             consumed[*i] |= used;
             !used
         });
@@ -341,7 +336,7 @@ pub struct Alias {
     /// Its value as an expression of the representative (or a parametric constant).
     pub value: Expr,
     /// The equations used to eliminate it.
-    pub origins: Vec<Origin>,
+    pub origins: Arc<[Origin]>,
 }
 
 /// An equation of a flattened mode.
@@ -518,6 +513,11 @@ impl Origins {
         self.0.iter().flat_map(|o| o.iter().copied())
     }
 
+    /// The equations as a shared slice.
+    fn shared(&self) -> Arc<[Origin]> {
+        self.0.clone().unwrap_or_else(|| Arc::from([]))
+    }
+
     /// Both sets of equations.
     fn union(&self, other: &Origins) -> Origins {
         match (&self.0, &other.0) {
@@ -636,8 +636,8 @@ impl Substitute {
 #[derive(Clone, Debug)]
 struct Substituted {
     equation: FlatEquation,
-    ders: Vec<VarId>,
-    vars: Vec<VarId>,
+    ders: Arc<[VarId]>,
+    vars: Arc<[VarId]>,
 }
 
 impl Substitution {
@@ -655,12 +655,8 @@ impl Substitution {
     }
 
     /// `residual = 0` in representatives, its origins extended by the aliases it used.
-    fn apply(
-        &self,
-        residual: &Expr,
-        release: Option<Release>,
-        mut origins: BTreeSet<Origin>,
-    ) -> Substituted {
+    fn apply(&self, residual: &Expr, release: Option<Release>, origin: Origin) -> Substituted {
+        let mut origins = BTreeSet::from([origin]);
         let mut touched = BTreeSet::new();
         let residual = residual.map_leaves(&mut |n| match n {
             Node::Var(v) => self.of.get(v).map(|s| {
@@ -677,8 +673,8 @@ impl Substitution {
             origins.extend(self.of[&v].origins.iter());
         }
         Substituted {
-            ders: residual.ders(),
-            vars: residual.vars(),
+            ders: residual.ders().into(),
+            vars: residual.vars().into(),
             equation: FlatEquation {
                 residual,
                 stated: None,
@@ -696,7 +692,7 @@ impl Substitution {
             .map(|(v, s)| Alias {
                 var: *v,
                 value: s.value.clone(),
-                origins: s.origins.iter().collect(),
+                origins: s.origins.shared(),
             })
             .collect();
         list.sort_by_key(|a| a.var);
@@ -704,8 +700,8 @@ impl Substitution {
     }
 }
 
-/// An equation active in a mode, its mode selects resolved: residual, release, origins.
-type ActiveEquation = (Expr, Option<Release>, BTreeSet<Origin>);
+/// An equation active in a mode, its mode selects resolved: residual, release, origin.
+type ActiveEquation = (Expr, Option<Release>, Origin);
 
 /// Flattens the model in the mode `d` (one value per discrete variable).
 pub(crate) fn flatten(
@@ -727,12 +723,12 @@ pub(crate) fn flatten(
         (
             resolve_modes(&e.residual, model, d),
             e.release.clone(),
-            BTreeSet::from([e.origin]),
+            e.origin,
         )
     };
 
     // 2. and 3. Alias elimination and substitution.
-    let (substitution, mut flat) = match &equations.invariant {
+    let (substitution, flat) = match &equations.invariant {
         Some(inv) => substitute_from_invariant(model, inv, &active, &resolved, level, sources),
         None => {
             let eqs: Vec<_> = active.iter().map(|&i| resolved(i)).collect();
@@ -743,7 +739,7 @@ pub(crate) fn flatten(
                 .into_iter()
                 .zip(consumed)
                 .filter(|(_, used)| !used)
-                .map(|((r, release, origins), _)| substitution.apply(&r, release, origins))
+                .map(|((r, release, origin), _)| substitution.apply(&r, release, origin))
                 .collect();
             (substitution, flat)
         }
@@ -752,10 +748,10 @@ pub(crate) fn flatten(
     // 4. States, then differentiate equations that bind states only (hidden constraints).
     let mut states: BTreeSet<VarId> = BTreeSet::new();
     // The equations without derivatives, with the variables they bind: the candidates.
-    let mut velocity_level: Vec<(usize, Vec<VarId>)> = Vec::new();
-    for (i, e) in flat.iter_mut().enumerate() {
+    let mut velocity_level: Vec<(usize, Arc<[VarId]>)> = Vec::new();
+    for (i, e) in flat.iter().enumerate() {
         if e.ders.is_empty() {
-            velocity_level.push((i, std::mem::take(&mut e.vars)));
+            velocity_level.push((i, e.vars.clone()));
         }
         states.extend(e.ders.iter().copied());
     }
@@ -832,10 +828,7 @@ fn substitute_from_invariant(
         for (_, (r, ..)) in &own {
             differentiated.extend(r.ders());
         }
-        let mut origins = vec![BTreeSet::new(); active.len()];
-        for (k, &i) in active.iter().enumerate() {
-            origins[k].insert(sources[i].origin);
-        }
+        let origins: Vec<Origin> = active.iter().map(|&i| sources[i].origin).collect();
         eliminate_all(
             &mut aliases,
             candidates,
@@ -857,11 +850,11 @@ fn substitute_from_invariant(
             continue;
         }
         flat.push(match (own_equation, &inv.substituted[i]) {
-            (Some((r, release, origins)), _) => substitution.apply(&r, release, origins),
+            (Some((r, release, origin)), _) => substitution.apply(&r, release, origin),
             (None, Some((eq, reads))) if !reads.iter().any(|v| changed.contains(v)) => eq.clone(),
             (None, _) => {
                 let e = &sources[i];
-                substitution.apply(&e.residual, e.release.clone(), BTreeSet::from([e.origin]))
+                substitution.apply(&e.residual, e.release.clone(), e.origin)
             }
         });
     }
@@ -882,7 +875,7 @@ fn aliases_of(
     for (r, ..) in eqs {
         differentiated.extend(r.ders());
     }
-    let origins: Vec<BTreeSet<Origin>> = eqs.iter().map(|(_, _, o)| o.clone()).collect();
+    let origins: Vec<Origin> = eqs.iter().map(|(_, _, o)| *o).collect();
     let mut consumed = vec![false; eqs.len()];
     let mut aliases = AliasSet::default();
     let candidates = affine_candidates(
@@ -906,14 +899,14 @@ fn aliases_of(
 fn eliminate(
     aliases: &mut AliasSet,
     (terms, constant): &LinearForm,
-    origins: &BTreeSet<Origin>,
+    origin: Origin,
     differentiated: &BTreeSet<VarId>,
     model: &Model,
 ) -> bool {
     // Rewrite every term in representatives: Σ a_i (f_i r_i + o_i) + c = 0.
     let mut reps: Vec<(VarId, Expr)> = Vec::new();
     let mut c = constant.clone();
-    let mut all_origins = origins.clone();
+    let mut all_origins = BTreeSet::from([origin]);
     for (v, a) in terms {
         let r = aliases.resolve(*v);
         all_origins.extend(r.origins.iter());

@@ -285,7 +285,7 @@ pub fn analyse(model: &Model, flat: &FlatMode) -> Result<Blt, ModelError> {
             .collect();
         let mut components = BTreeSet::new();
         for &e in &seen {
-            for o in &flat.equations[e].origins {
+            for o in flat.equations[e].origins.iter() {
                 components.extend(o.component(model));
             }
         }
