@@ -100,7 +100,7 @@ impl Equations {
 /// flattening starts from them, and reuses every equation its own aliases leave untouched.
 #[derive(Debug)]
 struct InvariantAliases {
-    alias_set: AliasSet,
+    alias_set: AliasSet<'static>,
     /// The variables differentiated in the equations active in every mode.
     differentiated: BTreeSet<VarId>,
     /// By source equation: whether it was used up as an alias.
@@ -108,7 +108,7 @@ struct InvariantAliases {
     /// The affine equations active in every mode that were not used up, by source index.
     remaining: Vec<(usize, LinearForm)>,
     /// The eliminated variables in representatives.
-    substitution: Substitution,
+    substitution: Substitution<'static>,
     /// By representative: the variables eliminated in its terms.
     members: HashMap<VarId, Vec<VarId>>,
     /// By source equation: the equations active in every mode that were not used up, in
@@ -152,7 +152,7 @@ impl InvariantAliases {
         );
         let substitution = Substitution::new(&mut aliases, model.vars().len());
         let mut members: HashMap<VarId, Vec<VarId>> = HashMap::default();
-        for (v, s) in &substitution.of {
+        for (v, s) in substitution.iter() {
             if let Some(r) = s.rep {
                 members.entry(r).or_default().push(*v);
             }
@@ -208,7 +208,7 @@ fn affine_candidates<'a>(eqs: impl Iterator<Item = (usize, &'a Expr)>) -> Vec<(u
 /// form), repeating until none is used up: an equation of three variables becomes an alias
 /// once two of them are known to be one. Returns the candidates left.
 fn eliminate_all(
-    aliases: &mut AliasSet,
+    aliases: &mut AliasSet<'_>,
     mut candidates: Vec<(usize, LinearForm)>,
     origins: &[Origin],
     consumed: &mut [bool],
@@ -549,28 +549,60 @@ struct Affine {
     origins: Origins,
 }
 
-/// Weighted union-find over variables.
-#[derive(Clone, Debug, Default)]
-struct AliasSet {
+/// Weighted union-find over variables, over an optional base set it reads but never changes
+/// (a mode's aliases over the model's invariant ones: the base is not copied per mode).
+#[derive(Debug, Default)]
+struct AliasSet<'b> {
     parent: HashMap<VarId, Affine>,
-    /// The variables linked to a representative, in the order they were.
+    base: Option<&'b HashMap<VarId, Affine>>,
+    /// The variables linked to a representative in this set, in the order they were.
     linked: Vec<VarId>,
 }
 
-impl AliasSet {
+impl<'b> AliasSet<'b> {
+    /// An empty set over `base`.
+    fn over(base: &'b AliasSet<'_>) -> AliasSet<'b> {
+        debug_assert!(base.base.is_none(), "a base over a base");
+        AliasSet {
+            parent: HashMap::default(),
+            base: Some(&base.parent),
+            linked: Vec::new(),
+        }
+    }
+
+    fn link(&self, v: VarId) -> Option<&Affine> {
+        self.parent
+            .get(&v)
+            .or_else(|| self.base.and_then(|b| b.get(&v)))
+    }
+
+    /// Whether `v` was eliminated.
+    fn eliminates(&self, v: VarId) -> bool {
+        self.link(v).is_some()
+    }
+
+    /// Links `v` (a representative) to another representative or a constant.
+    fn insert(&mut self, v: VarId, to: Affine) {
+        self.linked.push(v);
+        self.parent.insert(v, to);
+    }
+
     /// `v = factor·root + offset` (or a constant), following the chain to the root and
     /// compressing it, so that chains of aliases cost their length once.
     fn resolve(&mut self, v: VarId) -> Affine {
-        let mut chain = Vec::new();
+        let mut chain: Vec<(VarId, Affine)> = Vec::new();
         let mut cur = v;
-        while let Some(link) = self.parent.get(&cur) {
-            chain.push(cur);
-            match link.rep {
+        while let Some(link) = self.link(cur) {
+            let next = link.rep;
+            chain.push((cur, link.clone()));
+            match next {
                 Some(r) if r != cur => cur = r,
                 _ => break,
             }
         }
-        let Some(&last) = chain.last() else {
+        // The last link points at the root (or is a constant); compose back down the chain:
+        // u = f·next + o and next = f2·root + o2  ⇒  u = f·f2·root + (f·o2 + o).
+        let Some((_, mut acc)) = chain.pop() else {
             return Affine {
                 rep: Some(v),
                 factor: Expr::one(),
@@ -578,11 +610,7 @@ impl AliasSet {
                 origins: Origins::default(),
             };
         };
-        // The last link points at the root (or is a constant); compose back down the chain:
-        // u = f·next + o and next = f2·root + o2  ⇒  u = f·f2·root + (f·o2 + o).
-        let mut acc = self.parent[&last].clone();
-        for &u in chain.iter().rev().skip(1) {
-            let link = &self.parent[&u];
+        for (u, link) in chain.into_iter().rev() {
             acc = Affine {
                 rep: acc.rep,
                 factor: &link.factor * &acc.factor,
@@ -596,10 +624,12 @@ impl AliasSet {
 }
 
 /// The eliminated variables of a mode, each with its value and derivative in terms of its
-/// representative, and the equations that made it an alias.
-#[derive(Clone, Debug)]
-struct Substitution {
+/// representative, and the equations that made it an alias; over an optional base it reads
+/// but never changes (a mode's substitution over the model's invariant one).
+#[derive(Debug, Default)]
+struct Substitution<'b> {
     of: HashMap<VarId, Substitute>,
+    base: Option<&'b HashMap<VarId, Substitute>>,
 }
 
 #[derive(Clone, Debug)]
@@ -613,7 +643,7 @@ struct Substitute {
 
 impl Substitute {
     /// `v` in terms of its representative in `aliases`.
-    fn of(aliases: &mut AliasSet, v: VarId) -> Substitute {
+    fn of(aliases: &mut AliasSet<'_>, v: VarId) -> Substitute {
         let a = aliases.resolve(v);
         let (value, der) = match a.rep {
             Some(r) => (
@@ -640,38 +670,60 @@ struct Substituted {
     vars: Arc<[VarId]>,
 }
 
-impl Substitution {
+impl<'b> Substitution<'b> {
     /// Resolves every variable `aliases` eliminated to its class representative.
-    fn new(aliases: &mut AliasSet, n_vars: usize) -> Substitution {
+    fn new(aliases: &mut AliasSet<'_>, n_vars: usize) -> Substitution<'b> {
         let eliminated: Vec<VarId> = (0..n_vars as u32)
             .map(VarId)
-            .filter(|v| aliases.parent.contains_key(v))
+            .filter(|&v| aliases.eliminates(v))
             .collect();
         let of = eliminated
             .into_iter()
             .map(|v| (v, Substitute::of(aliases, v)))
             .collect();
-        Substitution { of }
+        Substitution { of, base: None }
+    }
+
+    /// An empty substitution over `base`.
+    fn over(base: &'b Substitution<'_>) -> Substitution<'b> {
+        debug_assert!(base.base.is_none(), "a base over a base");
+        Substitution {
+            of: HashMap::default(),
+            base: Some(&base.of),
+        }
+    }
+
+    fn get(&self, v: VarId) -> Option<&Substitute> {
+        self.of
+            .get(&v)
+            .or_else(|| self.base.and_then(|b| b.get(&v)))
+    }
+
+    /// Every eliminated variable with its substitute, in no particular order.
+    fn iter(&self) -> impl Iterator<Item = (&VarId, &Substitute)> {
+        let shadowed = |v: &VarId| self.of.contains_key(v);
+        self.of.iter().chain(
+            self.base
+                .into_iter()
+                .flatten()
+                .filter(move |(v, _)| !shadowed(v)),
+        )
     }
 
     /// `residual = 0` in representatives, its origins extended by the aliases it used.
     fn apply(&self, residual: &Expr, release: Option<Release>, origin: Origin) -> Substituted {
         let mut origins = BTreeSet::from([origin]);
-        let mut touched = BTreeSet::new();
         let residual = residual.map_leaves(&mut |n| match n {
-            Node::Var(v) => self.of.get(v).map(|s| {
-                touched.insert(*v);
+            Node::Var(v) => self.get(*v).map(|s| {
+                origins.extend(s.origins.iter());
                 s.value.clone()
             }),
-            Node::Der(v) => self.of.get(v).map(|s| {
-                touched.insert(*v);
+            Node::Der(v) => self.get(*v).map(|s| {
+                origins.extend(s.origins.iter());
                 s.der.clone()
             }),
             _ => None,
         });
-        for v in touched {
-            origins.extend(self.of[&v].origins.iter());
-        }
         Substituted {
             ders: residual.ders().into(),
             vars: residual.vars().into(),
@@ -687,7 +739,6 @@ impl Substitution {
     /// The eliminated variables, in variable order.
     fn aliases(&self) -> Vec<Alias> {
         let mut list: Vec<Alias> = self
-            .of
             .iter()
             .map(|(v, s)| Alias {
                 var: *v,
@@ -775,7 +826,7 @@ pub(crate) fn flatten(
 
     let algebraics: Vec<VarId> = (0..model.vars().len() as u32)
         .map(VarId)
-        .filter(|v| !substitution.of.contains_key(v) && !states.contains(v))
+        .filter(|&v| substitution.get(v).is_none() && !states.contains(&v))
         .collect();
     FlatMode {
         discretes: d.to_vec(),
@@ -789,14 +840,14 @@ pub(crate) fn flatten(
 /// The substitution of a mode and its equations in representatives, from the model's
 /// invariant aliases: the mode's own equations (at [`AliasLevel::Mode`]) extend them, and
 /// only the equations that read a variable whose substitution changes are rewritten.
-fn substitute_from_invariant(
+fn substitute_from_invariant<'a>(
     model: &Model,
-    inv: &InvariantAliases,
+    inv: &'a InvariantAliases,
     active: &[usize],
     resolved: &dyn Fn(usize) -> ActiveEquation,
     level: AliasLevel,
     sources: &[SourceEquation],
-) -> (Substitution, Vec<Substituted>) {
+) -> (Substitution<'a>, Vec<Substituted>) {
     // The mode's own equations, by position among the active ones.
     let own: Vec<(usize, ActiveEquation)> = active
         .iter()
@@ -805,11 +856,10 @@ fn substitute_from_invariant(
         .map(|(k, &i)| (k, resolved(i)))
         .collect();
     let mut consumed: Vec<bool> = active.iter().map(|&i| inv.consumed[i]).collect();
-    let mut substitution = inv.substitution.clone();
+    let mut substitution = Substitution::over(&inv.substitution);
     let mut changed = rustc_hash::FxHashSet::default();
     if level == AliasLevel::Mode && !own.is_empty() {
-        let mut aliases = inv.alias_set.clone();
-        let first_link = aliases.linked.len();
+        let mut aliases = AliasSet::over(&inv.alias_set);
         let mut position = vec![usize::MAX; sources.len()];
         for (k, &i) in active.iter().enumerate() {
             position[i] = k;
@@ -837,7 +887,7 @@ fn substitute_from_invariant(
             &differentiated,
             model,
         );
-        changed = inv.changed_by(&aliases.linked[first_link..]);
+        changed = inv.changed_by(&aliases.linked);
         for &v in &changed {
             substitution.of.insert(v, Substitute::of(&mut aliases, v));
         }
@@ -869,7 +919,7 @@ fn aliases_of(
     eqs: &[ActiveEquation],
     always: &[bool],
     level: AliasLevel,
-) -> (AliasSet, Vec<bool>) {
+) -> (AliasSet<'static>, Vec<bool>) {
     // Variables that appear differentiated are preferred as representatives.
     let mut differentiated: BTreeSet<VarId> = BTreeSet::new();
     for (r, ..) in eqs {
@@ -897,7 +947,7 @@ fn aliases_of(
 /// Uses `Σ a_i·v_i + c = 0` (an equation's affine form) to eliminate a variable if, in
 /// representatives, it relates at most two variables. Returns whether it was consumed.
 fn eliminate(
-    aliases: &mut AliasSet,
+    aliases: &mut AliasSet<'_>,
     (terms, constant): &LinearForm,
     origin: Origin,
     differentiated: &BTreeSet<VarId>,
@@ -932,8 +982,7 @@ fn eliminate(
     match reps.as_slice() {
         // k·r + c = 0 ⇒ r = −c/k
         [(r, k)] => {
-            aliases.linked.push(*r);
-            aliases.parent.insert(
+            aliases.insert(
                 *r,
                 Affine {
                     rep: None,
@@ -952,8 +1001,7 @@ fn eliminate(
                 (*r2, k2, *r1, k1)
             };
             // gone = −(kr/kg)·root − c/kg
-            aliases.linked.push(gone);
-            aliases.parent.insert(
+            aliases.insert(
                 gone,
                 Affine {
                     rep: Some(root),
