@@ -13,7 +13,7 @@ use crate::expr::Expr;
 use crate::flatten::{flatten, AliasLevel, Equations, FlatMode};
 use crate::ids::{DiscreteId, VarId};
 use rustc_hash::FxHashMap as HashMap;
-use std::sync::Mutex;
+use std::sync::{Mutex, OnceLock};
 
 use crate::blocks::BlockSolver;
 use crate::model::{Model, VarKind};
@@ -48,26 +48,41 @@ struct ReleaseCheck {
     negative: u32,
 }
 
-/// The compiled impulse problem of entering one mode.
+/// The compiled impulse problem of entering one mode. The new mode's velocity-level
+/// constraints are compiled with it; the rest of the problem (every equation's impulse row and
+/// the Newton matrix's solver) only when an entry finds a constraint violated: most mode
+/// changes (a clutch starting to slip, a friction breaking away) add none, and then the state
+/// does not jump.
 #[derive(Debug)]
 pub struct ImpulseSystem {
     mode: String,
+    /// The mode flattened with the aliases valid on both sides of the instant.
+    flat: FlatMode,
     unknowns: Vec<Unknown>,
-    rows: Vec<Row>,
-    coefficients: Tape,
+    /// By constrained equation, in equation order: `g` and `∂g/∂x⁺` in the constraint tape.
+    constraint_rows: Vec<Row>,
     constraints: Tape,
     /// The holding constraints' `g`, evaluated after the jump.
     releases: Tape,
-    /// The Newton matrix's solver, for its pattern (rows × unknowns).
-    solver: BlockSolver,
     release_checks: Vec<ReleaseCheck>,
     /// Values of the variables eliminated as aliases, from their representatives.
     aliases: Tape,
     alias_vars: Vec<VarId>,
     /// The representative each alias is expressed in (`None` for a parametric constant).
     alias_reps: Vec<Option<VarId>>,
+    /// The whole problem, compiled on the first entry that needs it.
+    newton: OnceLock<Result<Newton, ModelError>>,
     /// Buffers of earlier impulses, for reuse ([`ImpulseSystem::with_workspace`]).
     pool: Mutex<Vec<ImpulseWorkspace>>,
+}
+
+/// The impulse problem's rows (in equation order), their coefficients, and the solver of its
+/// Newton matrix (rows × unknowns).
+#[derive(Debug)]
+struct Newton {
+    rows: Vec<Row>,
+    coefficients: Tape,
+    solver: BlockSolver,
 }
 
 /// What an impulse did.
@@ -97,15 +112,15 @@ impl ImpulseReport {
 /// Reusable buffers for [`ImpulseSystem::apply`].
 #[derive(Debug)]
 pub struct ImpulseWorkspace {
-    coefficients: TapeWorkspace,
     constraints: TapeWorkspace,
     aliases: TapeWorkspace,
     releases: TapeWorkspace,
-    solver: BlockSolver,
+    /// The coefficient tape's buffers and the Newton matrix, once the problem is compiled.
+    newton: Option<(TapeWorkspace, BlockSolver)>,
 }
 
 impl ImpulseSystem {
-    /// Builds the impulse problem of entering mode `d`.
+    /// Builds the impulse problem of entering mode `d` (its constraints; the rest on demand).
     pub(crate) fn build(
         model: &Model,
         equations: &Equations,
@@ -115,89 +130,41 @@ impl ImpulseSystem {
         let mode = model.describe_mode(d);
         let mut unknowns: Vec<Unknown> = flat.states.iter().map(|&v| Unknown::Post(v)).collect();
         unknowns.extend(flat.algebraics.iter().map(|&v| Unknown::Impulse(v)));
-        let columns: HashMap<Unknown, usize> =
-            unknowns.iter().enumerate().map(|(i, &u)| (u, i)).collect();
-        let column = |u: Unknown| columns.get(&u).copied();
-        let mut coefficient_exprs = Vec::new();
-        let mut constraint_exprs = Vec::new();
-        let mut release_exprs = Vec::new();
-        let mut release_checks = Vec::new();
-        let mut rows = Vec::new();
-        let alias_of: HashMap<VarId, &Expr> =
-            flat.aliases.iter().map(|a| (a.var, &a.value)).collect();
-        for e in &flat.equations {
-            if let Some(release) = &e.release {
-                // A bounded force carries no impulse: instead of the constraint, the force's
-                // impulse is zero (through its alias if it was eliminated).
-                let force = match alias_of.get(&release.force) {
-                    Some(value) => (*value).clone(),
-                    None => Expr::var(release.force),
-                };
-                let mut entries = Vec::new();
-                for v in force.vars() {
-                    if let Some(c) = column(Unknown::Impulse(v)) {
-                        entries.push((c, coefficient_exprs.len()));
-                        coefficient_exprs.push(diff(&force, Wrt::Var(v)));
-                    }
-                }
-                rows.push(Row::Impulse(entries));
-                release_exprs.push(e.stated.clone().unwrap_or_else(|| e.residual.clone()));
-                release_checks.push(ReleaseCheck {
-                    discrete: release.discrete,
-                    positive: release.positive,
-                    negative: release.negative,
-                });
-                continue;
-            }
-            match &e.stated {
-                Some(g) => {
-                    let value = constraint_exprs.len();
-                    constraint_exprs.push(g.clone());
-                    let mut gradient = Vec::new();
-                    for v in g.vars() {
-                        if let Some(c) = column(Unknown::Post(v)) {
-                            gradient.push((c, constraint_exprs.len()));
-                            constraint_exprs.push(diff(g, Wrt::Var(v)));
-                        }
-                    }
-                    rows.push(Row::Constraint { value, gradient });
-                }
-                None => {
-                    let mut entries = Vec::new();
-                    for v in e.residual.ders() {
-                        if let Some(c) = column(Unknown::Post(v)) {
-                            entries.push((c, coefficient_exprs.len()));
-                            coefficient_exprs.push(diff(&e.residual, Wrt::Der(v)));
-                        }
-                    }
-                    for v in e.residual.vars() {
-                        if let Some(c) = column(Unknown::Impulse(v)) {
-                            entries.push((c, coefficient_exprs.len()));
-                            coefficient_exprs.push(diff(&e.residual, Wrt::Var(v)));
-                        }
-                    }
-                    rows.push(Row::Impulse(entries));
-                }
-            }
-        }
-        if rows.len() != unknowns.len() {
+        if flat.equations.len() != unknowns.len() {
             // The continuous analysis of the same mode reports this with the parts at fault.
             return Err(ModelError::SingularImpulse {
                 mode,
                 unknowns: describe(model, &unknowns),
             });
         }
-        let all: Vec<VarId> = (0..model.vars().len() as u32).map(VarId).collect();
-        let layout = InputLayout::from_vars(&all);
-        let compile = |outs: &[Expr], what: &str| {
-            Tape::compile(outs, &layout, format!("impulse of [{mode}] {what}")).map_err(|_| {
-                ModelError::SingularImpulse {
-                    mode: mode.clone(),
-                    unknowns: describe(model, &unknowns),
+        let columns = Columns::new(&unknowns);
+        let mut constraint_exprs = Vec::new();
+        let mut constraint_rows = Vec::new();
+        let mut release_exprs = Vec::new();
+        let mut release_checks = Vec::new();
+        for e in &flat.equations {
+            if let Some(release) = &e.release {
+                release_exprs.push(e.stated.clone().unwrap_or_else(|| e.residual.clone()));
+                release_checks.push(ReleaseCheck {
+                    discrete: release.discrete,
+                    positive: release.positive,
+                    negative: release.negative,
+                });
+            } else if let Some(g) = &e.stated {
+                let value = constraint_exprs.len();
+                constraint_exprs.push(g.clone());
+                let mut gradient = Vec::new();
+                for v in g.vars() {
+                    if let Some(c) = columns.of(Unknown::Post(v)) {
+                        gradient.push((c, constraint_exprs.len()));
+                        constraint_exprs.push(diff(g, Wrt::Var(v)));
+                    }
                 }
-            })
-        };
-        let coefficients = compile(&coefficient_exprs, "coefficients")?;
+                constraint_rows.push(Row::Constraint { value, gradient });
+            }
+        }
+        let compile =
+            |outs: &[Expr], what: &str| compile_over_all(model, &mode, &unknowns, outs, what);
         let constraints = compile(&constraint_exprs, "constraints")?;
         let alias_vars: Vec<VarId> = flat.aliases.iter().map(|a| a.var).collect();
         let alias_reps: Vec<Option<VarId>> = flat
@@ -208,36 +175,107 @@ impl ImpulseSystem {
         let alias_exprs: Vec<Expr> = flat.aliases.iter().map(|a| a.value.clone()).collect();
         let aliases = compile(&alias_exprs, "aliases")?;
         let releases = compile(&release_exprs, "holding constraints")?;
-        let pattern: Vec<Vec<usize>> = rows
-            .iter()
-            .map(|row| {
-                let mut cols: Vec<usize> = match row {
-                    Row::Impulse(entries) => entries.iter().map(|&(c, _)| c).collect(),
-                    Row::Constraint { gradient, .. } => gradient.iter().map(|&(c, _)| c).collect(),
-                };
-                cols.sort_unstable();
-                cols.dedup();
-                cols
-            })
-            .collect();
-        let solver = BlockSolver::new(&pattern).ok_or_else(|| ModelError::SingularImpulse {
-            mode: mode.clone(),
-            unknowns: describe(model, &unknowns),
-        })?;
         Ok(ImpulseSystem {
-            solver,
             mode,
+            flat,
             unknowns,
-            rows,
-            coefficients,
+            constraint_rows,
             constraints,
             releases,
             release_checks,
             aliases,
             alias_vars,
             alias_reps,
+            newton: OnceLock::new(),
             pool: Mutex::new(Vec::new()),
         })
+    }
+
+    /// The whole impulse problem, compiled on first use: one row per equation, in equation
+    /// order. A holding constraint's row says its force carries no impulse; a constraint's is
+    /// the compiled one; every other equation's is its derivatives read as jumps and its
+    /// algebraic variables as impulses.
+    fn newton(&self, model: &Model) -> Result<&Newton, ModelError> {
+        self.newton
+            .get_or_init(|| {
+                let columns = Columns::new(&self.unknowns);
+                let alias_of: HashMap<VarId, &Expr> = self
+                    .flat
+                    .aliases
+                    .iter()
+                    .map(|a| (a.var, &a.value))
+                    .collect();
+                let mut coefficient_exprs = Vec::new();
+                let mut constraint_rows = self.constraint_rows.iter();
+                let mut rows = Vec::with_capacity(self.flat.equations.len());
+                for e in &self.flat.equations {
+                    let mut entries = Vec::new();
+                    let mut coefficient = |c: usize, a: Expr| {
+                        entries.push((c, coefficient_exprs.len()));
+                        coefficient_exprs.push(a);
+                    };
+                    if let Some(release) = &e.release {
+                        // A bounded force carries no impulse: instead of the constraint, the
+                        // force's impulse is zero (through its alias if it was eliminated).
+                        let force = match alias_of.get(&release.force) {
+                            Some(value) => (*value).clone(),
+                            None => Expr::var(release.force),
+                        };
+                        for v in force.vars() {
+                            if let Some(c) = columns.of(Unknown::Impulse(v)) {
+                                coefficient(c, diff(&force, Wrt::Var(v)));
+                            }
+                        }
+                    } else if e.stated.is_some() {
+                        match constraint_rows.next() {
+                            Some(row) => rows.push(row.clone()),
+                            None => return Err(self.singular(model)),
+                        }
+                        continue;
+                    } else {
+                        for v in e.residual.ders() {
+                            if let Some(c) = columns.of(Unknown::Post(v)) {
+                                coefficient(c, diff(&e.residual, Wrt::Der(v)));
+                            }
+                        }
+                        for v in e.residual.vars() {
+                            if let Some(c) = columns.of(Unknown::Impulse(v)) {
+                                coefficient(c, diff(&e.residual, Wrt::Var(v)));
+                            }
+                        }
+                    }
+                    rows.push(Row::Impulse(entries));
+                }
+                let coefficients = compile_over_all(
+                    model,
+                    &self.mode,
+                    &self.unknowns,
+                    &coefficient_exprs,
+                    "coefficients",
+                )?;
+                let pattern: Vec<Vec<usize>> = rows
+                    .iter()
+                    .map(|row| {
+                        let mut cols: Vec<usize> = match row {
+                            Row::Impulse(entries) => entries.iter().map(|&(c, _)| c).collect(),
+                            Row::Constraint { gradient, .. } => {
+                                gradient.iter().map(|&(c, _)| c).collect()
+                            }
+                        };
+                        cols.sort_unstable();
+                        cols.dedup();
+                        cols
+                    })
+                    .collect();
+                let solver = BlockSolver::new(&pattern).ok_or_else(|| self.singular(model))?;
+                Ok(Newton {
+                    rows,
+                    coefficients,
+                    solver,
+                })
+            })
+            .as_ref()
+            .map_err(Clone::clone)
     }
 
     /// Runs `f` with buffers from this system's pool (fresh ones if every pooled set is in
@@ -254,16 +292,17 @@ impl ImpulseSystem {
     /// Fresh buffers.
     fn workspace(&self) -> ImpulseWorkspace {
         ImpulseWorkspace {
-            coefficients: self.coefficients.workspace(),
             constraints: self.constraints.workspace(),
             aliases: self.aliases.workspace(),
             releases: self.releases.workspace(),
-            solver: self.solver.clone(),
+            newton: None,
         }
     }
 
     /// Applies the impulse to `values` (every model variable, just before the instant): the
     /// states jump, aliases follow; algebraic values are left for the new mode to recompute.
+    /// Where every constraint of the new mode already holds (to the Newton iteration's own
+    /// tolerance) nothing jumps, and the rest of the problem is not needed.
     pub fn apply(
         &self,
         model: &Model,
@@ -272,16 +311,12 @@ impl ImpulseSystem {
         at: Instant,
         values: &mut [f64],
     ) -> Result<ImpulseReport, ModelError> {
-        let n = self.unknowns.len();
         let pre = values.to_vec();
         let mut energy_ws = energy.workspace();
         energy
             .eval(&at.args(&pre), &mut energy_ws)
             .map_err(|_| self.singular(model))?;
         let energy_before = energy.output(&energy_ws, 0);
-        self.coefficients
-            .eval(&at.args(&pre), &mut ws.coefficients)
-            .map_err(|_| self.singular(model))?;
         let mut u: Vec<f64> = self
             .unknowns
             .iter()
@@ -290,115 +325,40 @@ impl ImpulseSystem {
                 Unknown::Impulse(_) => 0.0,
             })
             .collect();
-        let mut residual = vec![0.0; n];
+        self.constraints
+            .eval(&at.args(&pre), &mut ws.constraints)
+            .map_err(|_| self.singular(model))?;
         let mut violation = 0.0f64;
-        let mut worst = f64::INFINITY;
-        let mut converged = false;
-        for iteration in 0..20 {
-            for (k, unk) in self.unknowns.iter().enumerate() {
-                if let Unknown::Post(v) = unk {
-                    values[v.index()] = u[k];
-                }
-            }
-            self.constraints
-                .eval(&at.args(values), &mut ws.constraints)
-                .map_err(|_| self.singular(model))?;
-            ws.solver.clear();
-            // Each row's residual is judged against the size of the terms it sums, so rows
-            // of inertias decades apart converge alike.
-            let mut within = true;
-            worst = 0.0;
-            for (r, row) in self.rows.iter().enumerate() {
-                let (mut res, mut size) = (0.0, 0.0);
-                match row {
-                    Row::Impulse(entries) => {
-                        for &(c, k) in entries {
-                            let a = self.coefficients.output(&ws.coefficients, k);
-                            ws.solver.set(r, c, a);
-                            let (term, magnitude) = match self.unknowns[c] {
-                                Unknown::Post(v) => {
-                                    (u[c] - pre[v.index()], u[c].abs() + pre[v.index()].abs())
-                                }
-                                Unknown::Impulse(_) => (u[c], u[c].abs()),
-                            };
-                            res += a * term;
-                            size += a.abs() * magnitude;
-                        }
-                    }
-                    Row::Constraint { value, gradient } => {
-                        res = self.constraints.output(&ws.constraints, *value);
-                        if iteration == 0 {
-                            violation = violation.max(res.abs());
-                        }
-                        for &(c, k) in gradient {
-                            let g = self.constraints.output(&ws.constraints, k);
-                            ws.solver.set(r, c, g);
-                            size += g.abs() * u[c].abs();
-                        }
-                    }
-                }
-                residual[r] = -res;
-                worst = worst.max(res.abs());
-                within &= res.abs() <= 1e-12 * size;
-            }
-            if within && iteration > 0 {
-                converged = true;
-                break;
-            }
-            if !worst.is_finite() {
-                return Err(self.singular(model));
-            }
-            if let Err(columns) = ws.solver.factor() {
-                let unknowns: Vec<Unknown> = columns.iter().map(|&c| self.unknowns[c]).collect();
-                return Err(ModelError::SingularImpulse {
-                    mode: self.mode.clone(),
-                    unknowns: describe(model, &unknowns),
-                });
-            }
-            ws.solver.solve_in_place(&mut residual);
-            for (uk, dk) in u.iter_mut().zip(&residual) {
-                *uk += dk;
+        let mut holds = true;
+        for row in &self.constraint_rows {
+            if let Row::Constraint { value, gradient } = row {
+                let (res, size) = constraint_residual(
+                    &self.constraints,
+                    &ws.constraints,
+                    *value,
+                    gradient,
+                    &u,
+                    |_, _| {},
+                );
+                violation = violation.max(res.abs());
+                holds &= res.abs() <= 1e-12 * size;
             }
         }
-        if !converged {
-            return Err(ModelError::ImpulseDiverged {
-                mode: self.mode.clone(),
-                residual: worst,
-            });
+        if !holds {
+            self.jump(model, ws, at, &pre, values, &mut u)?;
         }
-        // Aliases follow their representatives; impulses of aliased through variables are
-        // the linear part of their alias expression, evaluated on the impulses.
+        // Aliases follow their representatives.
         self.aliases
             .eval(&at.args(values), &mut ws.aliases)
             .map_err(|_| self.singular(model))?;
         for (k, v) in self.alias_vars.iter().enumerate() {
             values[v.index()] = self.aliases.output(&ws.aliases, k);
         }
-        let mut impulse_frame = vec![0.0; values.len()];
-        for (k, unk) in self.unknowns.iter().enumerate() {
-            if let Unknown::Impulse(v) = unk {
-                impulse_frame[v.index()] = u[k];
-            }
-        }
-        let zero_frame = vec![0.0; values.len()];
-        let mut on_impulses = vec![0.0; self.alias_vars.len()];
-        let mut on_zero = vec![0.0; self.alias_vars.len()];
-        self.aliases
-            .eval_into(&at.args(&impulse_frame), &mut ws.aliases, &mut on_impulses)
-            .map_err(|_| self.singular(model))?;
-        self.aliases
-            .eval_into(&at.args(&zero_frame), &mut ws.aliases, &mut on_zero)
-            .map_err(|_| self.singular(model))?;
-        for (k, v) in self.alias_vars.iter().enumerate() {
-            impulse_frame[v.index()] = on_impulses[k] - on_zero[k];
-        }
-        let impulses = model
-            .vars()
-            .iter()
-            .enumerate()
-            .filter(|(i, info)| info.kind == VarKind::Through && impulse_frame[*i].abs() > 1e-12)
-            .map(|(i, _)| (VarId(i as u32), impulse_frame[i]))
-            .collect();
+        let impulses = if holds {
+            Vec::new()
+        } else {
+            self.impulses(model, ws, at, &u, values.len())?
+        };
         energy
             .eval(&at.args(values), &mut energy_ws)
             .map_err(|_| self.singular(model))?;
@@ -428,6 +388,138 @@ impl ImpulseSystem {
             energy_after: energy.output(&energy_ws, 0),
             violation,
             releases,
+        })
+    }
+
+    /// The impulses through variables carry, where non-zero, from the solution `u`: the
+    /// unknowns' own, and those of aliased through variables as the linear part of their
+    /// alias expression evaluated on the impulses.
+    fn impulses(
+        &self,
+        model: &Model,
+        ws: &mut ImpulseWorkspace,
+        at: Instant,
+        u: &[f64],
+        n_values: usize,
+    ) -> Result<Vec<(VarId, f64)>, ModelError> {
+        let mut impulse_frame = vec![0.0; n_values];
+        for (k, unk) in self.unknowns.iter().enumerate() {
+            if let Unknown::Impulse(v) = unk {
+                impulse_frame[v.index()] = u[k];
+            }
+        }
+        let zero_frame = vec![0.0; n_values];
+        let mut on_impulses = vec![0.0; self.alias_vars.len()];
+        let mut on_zero = vec![0.0; self.alias_vars.len()];
+        self.aliases
+            .eval_into(&at.args(&impulse_frame), &mut ws.aliases, &mut on_impulses)
+            .map_err(|_| self.singular(model))?;
+        self.aliases
+            .eval_into(&at.args(&zero_frame), &mut ws.aliases, &mut on_zero)
+            .map_err(|_| self.singular(model))?;
+        for (k, v) in self.alias_vars.iter().enumerate() {
+            impulse_frame[v.index()] = on_impulses[k] - on_zero[k];
+        }
+        Ok(model
+            .vars()
+            .iter()
+            .enumerate()
+            .filter(|(i, info)| info.kind == VarKind::Through && impulse_frame[*i].abs() > 1e-12)
+            .map(|(i, _)| (VarId(i as u32), impulse_frame[i]))
+            .collect())
+    }
+
+    /// Solves the impulse equations by Newton's method from `u` (the states before, no
+    /// impulses), leaving the states after in `u` and `values`.
+    fn jump(
+        &self,
+        model: &Model,
+        ws: &mut ImpulseWorkspace,
+        at: Instant,
+        pre: &[f64],
+        values: &mut [f64],
+        u: &mut [f64],
+    ) -> Result<(), ModelError> {
+        let newton = self.newton(model)?;
+        let ImpulseWorkspace {
+            constraints: constraints_ws,
+            newton: newton_ws,
+            ..
+        } = ws;
+        let (coefficients_ws, solver) = newton_ws
+            .get_or_insert_with(|| (newton.coefficients.workspace(), newton.solver.clone()));
+        newton
+            .coefficients
+            .eval(&at.args(pre), coefficients_ws)
+            .map_err(|_| self.singular(model))?;
+        let mut residual = vec![0.0; u.len()];
+        let mut worst = f64::INFINITY;
+        for iteration in 0..20 {
+            for (k, unk) in self.unknowns.iter().enumerate() {
+                if let Unknown::Post(v) = unk {
+                    values[v.index()] = u[k];
+                }
+            }
+            self.constraints
+                .eval(&at.args(values), constraints_ws)
+                .map_err(|_| self.singular(model))?;
+            solver.clear();
+            // Each row's residual is judged against the size of the terms it sums, so rows
+            // of inertias decades apart converge alike.
+            let mut within = true;
+            worst = 0.0;
+            for (r, row) in newton.rows.iter().enumerate() {
+                let (res, size) = match row {
+                    Row::Impulse(entries) => {
+                        let (mut res, mut size) = (0.0, 0.0);
+                        for &(c, k) in entries {
+                            let a = newton.coefficients.output(coefficients_ws, k);
+                            solver.set(r, c, a);
+                            let (term, magnitude) = match self.unknowns[c] {
+                                Unknown::Post(v) => {
+                                    (u[c] - pre[v.index()], u[c].abs() + pre[v.index()].abs())
+                                }
+                                Unknown::Impulse(_) => (u[c], u[c].abs()),
+                            };
+                            res += a * term;
+                            size += a.abs() * magnitude;
+                        }
+                        (res, size)
+                    }
+                    Row::Constraint { value, gradient } => constraint_residual(
+                        &self.constraints,
+                        constraints_ws,
+                        *value,
+                        gradient,
+                        u,
+                        |c, g| solver.set(r, c, g),
+                    ),
+                };
+                residual[r] = -res;
+                worst = worst.max(res.abs());
+                within &= res.abs() <= 1e-12 * size;
+            }
+            if within && iteration > 0 {
+                return Ok(());
+            }
+            if !worst.is_finite() {
+                return Err(self.singular(model));
+            }
+            if let Err(columns) = solver.factor() {
+                let unknowns: Vec<Unknown> = columns.iter().map(|&c| self.unknowns[c]).collect();
+                return Err(ModelError::SingularImpulse {
+                    mode: self.mode.clone(),
+                    unknowns: describe(model, &unknowns),
+                });
+            }
+            solver.solve_in_place(&mut residual);
+            for (uk, dk) in u.iter_mut().zip(&residual) {
+                *uk += dk;
+            }
+        }
+        Err(ModelError::ImpulseDiverged {
+            mode: self.mode.clone(),
+            residual: worst,
         })
     }
 
@@ -469,6 +561,57 @@ impl ImpulseSystem {
             mode: self.mode.clone(),
             unknowns: describe(model, &self.unknowns),
         }
+    }
+}
+
+/// A constraint row's residual `g` and the size of the terms it sums (`Σ |∂g/∂x⁺|·|x⁺|`, its
+/// convergence scale), calling `set(column, ∂g/∂x⁺)` for each gradient entry.
+fn constraint_residual(
+    tape: &Tape,
+    ws: &TapeWorkspace,
+    value: usize,
+    gradient: &[(usize, usize)],
+    u: &[f64],
+    mut set: impl FnMut(usize, f64),
+) -> (f64, f64) {
+    let mut size = 0.0;
+    for &(c, k) in gradient {
+        let g = tape.output(ws, k);
+        set(c, g);
+        size += g.abs() * u[c].abs();
+    }
+    (tape.output(ws, value), size)
+}
+
+/// Compiles an impulse tape over every model variable; a tape that reads what it cannot is a
+/// singular impulse problem of `mode`.
+fn compile_over_all(
+    model: &Model,
+    mode: &str,
+    unknowns: &[Unknown],
+    outs: &[Expr],
+    what: &str,
+) -> Result<Tape, ModelError> {
+    let all: Vec<VarId> = (0..model.vars().len() as u32).map(VarId).collect();
+    let layout = InputLayout::from_vars(&all);
+    Tape::compile(outs, &layout, format!("impulse of [{mode}] {what}")).map_err(|_| {
+        ModelError::SingularImpulse {
+            mode: mode.to_string(),
+            unknowns: describe(model, unknowns),
+        }
+    })
+}
+
+/// The columns of the impulse problem, by unknown.
+struct Columns(HashMap<Unknown, usize>);
+
+impl Columns {
+    fn new(unknowns: &[Unknown]) -> Columns {
+        Columns(unknowns.iter().enumerate().map(|(i, &u)| (u, i)).collect())
+    }
+
+    fn of(&self, u: Unknown) -> Option<usize> {
+        self.0.get(&u).copied()
     }
 }
 

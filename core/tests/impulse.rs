@@ -161,3 +161,49 @@ fn clutch_locking_onto_a_stuck_brake_stops_both_sides() {
     assert!(rel(impulse, ja * wa + jb * wb) < 1e-14, "{impulse}");
     assert!(rel(report.energy_lost(), 0.5 * ja * wa * wa) < 1e-14);
 }
+
+/// A clutch locking two inertias that already turn together adds a constraint that holds:
+/// nothing jumps, no impulse, no energy lost, and the speeds stay to the bit.
+#[test]
+fn locking_what_already_turns_together_changes_nothing() {
+    let w0 = 3.0;
+    let mut m = Model::new("synchronous");
+    m.add("motor", Inertia { j: 0.5, w0 }).unwrap();
+    m.add(
+        "clutch",
+        Clutch {
+            t_lock: 1.0,
+            initially_locked: false,
+        },
+    )
+    .unwrap();
+    m.add("wheel", Inertia { j: 90.0, w0 }).unwrap();
+    m.connect("motor.flange_b", "clutch.flange_a").unwrap();
+    m.connect("clutch.flange_b", "wheel.flange_a").unwrap();
+    let sys = HybridSystem::new(m).unwrap();
+    let p = sys.model().param_values();
+    let mut values = sys.start_values(&p).unwrap();
+    let before = values.clone();
+    let mut d = sys.initial_discretes(0.0);
+    d[discrete(&sys, "clutch.mode")] = 1;
+    let report = sys.impulse(1.0, &p, &d, &mut values).unwrap();
+    assert_eq!(report.violation, 0.0, "{report:?}");
+    assert!(report.impulses.is_empty(), "{report:?}");
+    assert_eq!(report.energy_lost(), 0.0);
+    for side in ["motor.w", "wheel.w"] {
+        assert_eq!(value(&sys, &values, side), value(&sys, &before, side));
+    }
+    // Slightly apart, the same entry is an inelastic collision again.
+    let mut values = before.clone();
+    values[sys.model().var_id("wheel.w").unwrap().index()] = w0 * (1.0 - 1e-9);
+    let report = sys.impulse(1.0, &p, &d, &mut values).unwrap();
+    assert!(
+        report.violation > 0.0 && !report.impulses.is_empty(),
+        "{report:?}"
+    );
+    let (a, b) = (
+        value(&sys, &values, "motor.w"),
+        value(&sys, &values, "wheel.w"),
+    );
+    assert!((a - b).abs() <= 4.0 * f64::EPSILON * w0, "{a} vs {b}");
+}
