@@ -9,11 +9,6 @@ use clutchwork::models::benchmarks::{
 };
 use clutchwork::models::paper::run::Start;
 
-/// Compiling a large model allocates and frees millions of small expression nodes; the
-/// system allocator's free lists fragment over them (README, Performance).
-#[global_allocator]
-static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
-
 fn timed(c: &mut Criterion, name: &str, case: &Case) {
     match case.run() {
         Ok(r) => eprintln!("{name}: {:?}", r.stats),

@@ -11,11 +11,6 @@ use clutchwork::models::benchmarks::{
 use clutchwork::models::paper::run::Start;
 use clutchwork::solvers::{Method, Stats};
 
-/// Compiling a large model allocates and frees millions of small expression nodes; the
-/// system allocator's free lists fragment over them (README, Performance).
-#[global_allocator]
-static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
-
 /// The median of `reps` timings of `f` (seconds).
 fn median(reps: usize, mut f: impl FnMut()) -> f64 {
     let mut t: Vec<f64> = (0..reps)
