@@ -22,11 +22,17 @@ fn rel(a: f64, b: f64) -> f64 {
     (a - b).abs() / b.abs().max(1e-300)
 }
 
-#[test]
-fn two_inertias_lock_at_the_momentum_weighted_speed() {
-    let (je, jv, w0) = (0.5, 90.0, 30.0 * std::f64::consts::PI / 30.0);
+/// A motor and a wheel (inertia, initial speed each) joined by an open clutch.
+fn lockup(motor: (f64, f64), wheel: (f64, f64)) -> HybridSystem {
     let mut m = Model::new("lockup");
-    m.add("motor", Inertia { j: je, w0 }).unwrap();
+    m.add(
+        "motor",
+        Inertia {
+            j: motor.0,
+            w0: motor.1,
+        },
+    )
+    .unwrap();
     m.add(
         "clutch",
         Clutch {
@@ -35,10 +41,23 @@ fn two_inertias_lock_at_the_momentum_weighted_speed() {
         },
     )
     .unwrap();
-    m.add("wheel", Inertia { j: jv, w0: 0.0 }).unwrap();
+    m.add(
+        "wheel",
+        Inertia {
+            j: wheel.0,
+            w0: wheel.1,
+        },
+    )
+    .unwrap();
     m.connect("motor.flange_b", "clutch.flange_a").unwrap();
     m.connect("clutch.flange_b", "wheel.flange_a").unwrap();
-    let sys = HybridSystem::new(m).unwrap();
+    HybridSystem::new(m).unwrap()
+}
+
+#[test]
+fn two_inertias_lock_at_the_momentum_weighted_speed() {
+    let (je, jv, w0) = (0.5, 90.0, 30.0 * std::f64::consts::PI / 30.0);
+    let sys = lockup((je, w0), (jv, 0.0));
     let p = sys.model().param_values();
     let mut values = sys.start_values(&p).unwrap();
     let mut d = sys.initial_discretes(0.0);
@@ -167,20 +186,7 @@ fn clutch_locking_onto_a_stuck_brake_stops_both_sides() {
 #[test]
 fn locking_what_already_turns_together_changes_nothing() {
     let w0 = 3.0;
-    let mut m = Model::new("synchronous");
-    m.add("motor", Inertia { j: 0.5, w0 }).unwrap();
-    m.add(
-        "clutch",
-        Clutch {
-            t_lock: 1.0,
-            initially_locked: false,
-        },
-    )
-    .unwrap();
-    m.add("wheel", Inertia { j: 90.0, w0 }).unwrap();
-    m.connect("motor.flange_b", "clutch.flange_a").unwrap();
-    m.connect("clutch.flange_b", "wheel.flange_a").unwrap();
-    let sys = HybridSystem::new(m).unwrap();
+    let sys = lockup((0.5, w0), (90.0, w0));
     let p = sys.model().param_values();
     let mut values = sys.start_values(&p).unwrap();
     let before = values.clone();
