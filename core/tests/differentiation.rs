@@ -37,7 +37,7 @@ use clutchwork_core::model::DiscreteKind;
 use clutchwork_core::table::Table1d;
 use clutchwork_core::tape::{InputLayout, Tape, TapeArgs};
 use clutchwork_core::{der, Component, DiscreteId, Model, ModelError, ParamId, Scope, VarId};
-use common::Rng;
+use common::{assert_tape_matches_tree, Rng};
 
 const H: f64 = 1e-3;
 const TOL: f64 = 1e-8;
@@ -70,15 +70,19 @@ fn layout() -> InputLayout {
     }
 }
 
-fn value(e: &Expr, pt: &Point) -> f64 {
-    let args = TapeArgs {
+/// The evaluation arguments of a point.
+fn args(pt: &Point) -> TapeArgs<'_> {
+    TapeArgs {
         t: pt.t,
         x: &pt.x,
         dx: &pt.dx,
         p: &P,
         d: &pt.d,
-    };
-    eval(e, &layout(), &args).expect("evaluates")
+    }
+}
+
+fn value(e: &Expr, pt: &Point) -> f64 {
+    eval(e, &layout(), &args(pt)).expect("evaluates")
 }
 
 /// The directions of differentiation, with the point moved by `h` along each.
@@ -488,25 +492,9 @@ fn tapes_of_the_derivatives_equal_the_tree_walk() {
     let layout = layout();
     let tape = Tape::compile(&outputs, &layout, "derivatives").unwrap();
     let mut ws = tape.workspace();
-    let mut out = vec![0.0; outputs.len()];
     let mut rng = Rng(4242);
     for pt in points(&mut rng, 30) {
-        let args = TapeArgs {
-            t: pt.t,
-            x: &pt.x,
-            dx: &pt.dx,
-            p: &P,
-            d: &pt.d,
-        };
-        tape.eval_into(&args, &mut ws, &mut out).unwrap();
-        for (k, e) in outputs.iter().enumerate() {
-            let tree = eval(e, &layout, &args).unwrap();
-            assert_eq!(
-                out[k].to_bits(),
-                tree.to_bits(),
-                "output {k} at {pt:?}: tape {} vs tree {tree}",
-                out[k]
-            );
-        }
+        let at = format!("{pt:?}");
+        assert_tape_matches_tree(&tape, &mut ws, &outputs, &layout, &args(&pt), &at);
     }
 }

@@ -11,7 +11,7 @@ use clutchwork_core::expr::{Expr, LinearSystem, SparseMatrix};
 use clutchwork_core::table::Table1d;
 use clutchwork_core::tape::{InputLayout, Tape, TapeArgs};
 use clutchwork_core::{DiscreteId, ParamId, VarId};
-use common::Rng;
+use common::{assert_tape_matches_tree, Rng};
 
 fn x(i: u32) -> Expr {
     Expr::var(VarId(i))
@@ -164,7 +164,6 @@ fn tape_equals_tree_bit_for_bit() {
     let layout = InputLayout::from_vars(&[VarId(0), VarId(1), VarId(2)]);
     let tape = Tape::compile(&outputs, &layout, "test").unwrap();
     let mut ws = tape.workspace();
-    let mut out = vec![0.0; outputs.len()];
     for _ in 0..50 {
         let xs = [
             rng.range(-1.5, 1.5),
@@ -179,16 +178,8 @@ fn tape_equals_tree_bit_for_bit() {
                 p: &[1.7],
                 d: &d,
             };
-            tape.eval_into(&args, &mut ws, &mut out).unwrap();
-            for (k, e) in outputs.iter().enumerate() {
-                let tree = eval(e, &layout, &args).unwrap();
-                assert_eq!(
-                    out[k].to_bits(),
-                    tree.to_bits(),
-                    "output {k}: tape {} vs tree {tree}",
-                    out[k]
-                );
-            }
+            let at = format!("x = {xs:?}, d = {d:?}");
+            assert_tape_matches_tree(&tape, &mut ws, &outputs, &layout, &args, &at);
         }
     }
 }

@@ -1,7 +1,9 @@
 //! Small test components for core's tests (the real library lives in clutchwork-components).
 #![allow(dead_code)]
 
+use clutchwork_core::eval::eval;
 use clutchwork_core::model::Check;
+use clutchwork_core::tape::{InputLayout, Tape, TapeArgs, TapeWorkspace};
 use clutchwork_core::{der, Component, Condition, Domain, Expr, Model, ModelError, Scope};
 
 /// J·der(w) = flange_a.tau + flange_b.tau.
@@ -222,5 +224,28 @@ impl Rng {
     }
     pub fn range(&mut self, lo: f64, hi: f64) -> f64 {
         lo + (hi - lo) * self.next_f64()
+    }
+}
+
+/// Evaluates `tape` (compiled from `outputs` against `layout`) at `args` and asserts that
+/// every output equals the reference tree walk to the bit; `at` names the point in failures.
+pub fn assert_tape_matches_tree(
+    tape: &Tape,
+    ws: &mut TapeWorkspace,
+    outputs: &[Expr],
+    layout: &InputLayout,
+    args: &TapeArgs,
+    at: &str,
+) {
+    let mut out = vec![0.0; outputs.len()];
+    tape.eval_into(args, ws, &mut out).unwrap();
+    for (k, e) in outputs.iter().enumerate() {
+        let tree = eval(e, layout, args).unwrap();
+        assert_eq!(
+            out[k].to_bits(),
+            tree.to_bits(),
+            "output {k} at {at}: tape {} vs tree {tree}",
+            out[k]
+        );
     }
 }
