@@ -430,7 +430,8 @@ impl ImpulseSystem {
     }
 
     /// Solves the impulse equations by Newton's method from `u` (the states before, no
-    /// impulses), leaving the states after in `u` and `values`.
+    /// impulses; the constraint buffers hold their values there), leaving the states after in
+    /// `u` and `values`.
     fn jump(
         &self,
         model: &Model,
@@ -460,9 +461,12 @@ impl ImpulseSystem {
                     values[v.index()] = u[k];
                 }
             }
-            self.constraints
-                .eval(&at.args(values), constraints_ws)
-                .map_err(|_| self.singular(model))?;
+            // The first iterate is the state before, where `apply` evaluated the constraints.
+            if iteration > 0 {
+                self.constraints
+                    .eval(&at.args(values), constraints_ws)
+                    .map_err(|_| self.singular(model))?;
+            }
             solver.clear();
             // Each row's residual is judged against the size of the terms it sums, so rows
             // of inertias decades apart converge alike.
