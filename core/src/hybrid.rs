@@ -63,9 +63,15 @@ pub enum Condition {
     /// The expression crossed zero in the direction during continuous integration (an edge;
     /// true only at the event where the crossing happened, before any other mode change).
     Crosses(Expr, Direction),
-    /// The relation holds at the event instant (a level, re-checked in every event iteration
-    /// and monitored by a zero-crossing so that it is noticed when it becomes true).
+    /// The relation holds just after the event instant (a level, re-checked in every event
+    /// iteration and monitored by a zero-crossing so that it is noticed when it becomes
+    /// true). An expression exactly on zero is judged by where it is heading: `fn > 0`
+    /// holds at the instant a ramp starts raising `fn` from zero.
     Holds(Expr, Relation),
+    /// The relation holds for the value at the event instant (on zero is on zero, wherever
+    /// it heads). Not monitored: it only chooses between transitions at events that other
+    /// leaves raise (a clutch engaging slides the way its slip already is, or sticks).
+    Now(Expr, Relation),
     /// Every condition holds.
     All(Vec<Condition>),
     /// At least one condition holds.
@@ -88,6 +94,14 @@ impl Condition {
     /// `e ≤ 0`.
     pub fn le(e: impl Into<Expr>) -> Condition {
         Condition::Holds(e.into(), Relation::Le)
+    }
+    /// `e > 0` at the instant (see [`Condition::Now`]).
+    pub fn now_gt(e: impl Into<Expr>) -> Condition {
+        Condition::Now(e.into(), Relation::Gt)
+    }
+    /// `e < 0` at the instant (see [`Condition::Now`]).
+    pub fn now_lt(e: impl Into<Expr>) -> Condition {
+        Condition::Now(e.into(), Relation::Lt)
     }
     /// `e` crosses zero upwards.
     pub fn rises(e: impl Into<Expr>) -> Condition {
@@ -125,6 +139,10 @@ impl Condition {
                 expr: e,
                 kind: LeafKind::Level(*r),
             }),
+            Condition::Now(e, r) => out.push(Leaf {
+                expr: e,
+                kind: LeafKind::Instant(*r),
+            }),
             Condition::All(cs) | Condition::Any(cs) => {
                 cs.iter().for_each(|c| c.collect_leaves(out))
             }
@@ -140,7 +158,7 @@ impl Condition {
 
     fn eval_rec(&self, leaf: &mut dyn FnMut(usize) -> bool, next: &mut usize) -> bool {
         match self {
-            Condition::Crosses(..) | Condition::Holds(..) => {
+            Condition::Crosses(..) | Condition::Holds(..) | Condition::Now(..) => {
                 let i = *next;
                 *next += 1;
                 leaf(i)
@@ -169,8 +187,10 @@ impl Condition {
 pub enum LeafKind {
     /// A zero crossing in a direction.
     Edge(Direction),
-    /// A relation that holds or not.
+    /// A relation that holds or not just after the instant.
     Level(Relation),
+    /// A relation that holds or not at the instant, not monitored.
+    Instant(Relation),
 }
 
 /// One leaf of a condition.
@@ -183,11 +203,16 @@ pub struct Leaf<'a> {
 }
 
 impl Leaf<'_> {
+    /// Whether the leaf is monitored as a zero crossing (every kind but [`LeafKind::Instant`]).
+    pub fn is_watched(&self) -> bool {
+        !matches!(self.kind, LeafKind::Instant(_))
+    }
+
     /// The crossing direction that can make the leaf true.
     pub fn direction(&self) -> Direction {
         match self.kind {
             LeafKind::Edge(d) => d,
-            LeafKind::Level(r) => r.becomes_true(),
+            LeafKind::Level(r) | LeafKind::Instant(r) => r.becomes_true(),
         }
     }
 }

@@ -5,7 +5,7 @@ use rustc_hash::FxHashMap as HashMap;
 use std::sync::{Arc, Mutex};
 
 use crate::causal::{solve, Solution};
-use crate::diff::{jacobian, time_derivative};
+use crate::diff::jacobian;
 use crate::error::ModelError;
 use crate::expr::Expr;
 use crate::flatten::{flatten, AliasLevel, Equations, FlatMode};
@@ -13,7 +13,9 @@ use crate::hybrid::{Direction, LeafKind};
 use crate::ids::VarId;
 use crate::model::Model;
 use crate::structure::{analyse, Blt};
-use crate::tape::{InputLayout, Tape};
+use crate::tape::{
+    constant_series, EvalError, InputLayout, Instant, Series, SeriesArgs, SeriesWorkspace, Tape,
+};
 
 /// A transition condition leaf monitored as a zero crossing.
 #[derive(Clone, Debug)]
@@ -35,6 +37,16 @@ pub struct ActiveTransition {
     pub transition: usize,
     /// The first leaf's output index.
     pub first_leaf: usize,
+}
+
+/// Buffers for a mode's [`CompiledMode::leaf_series`].
+#[derive(Debug, Clone)]
+pub struct SeriesBuffers {
+    rhs: SeriesWorkspace,
+    leaves: SeriesWorkspace,
+    states: Vec<Series>,
+    /// The series of each leaf, after [`CompiledMode::leaf_series`].
+    pub out: Vec<Series>,
 }
 
 /// One mode, flattened, analysed, solved and compiled.
@@ -60,9 +72,6 @@ pub struct CompiledMode {
     recorders: Mutex<HashMap<Vec<VarId>, Arc<Tape>>>,
     /// The values of the condition leaves of every transition that can fire from here.
     pub leaves: Tape,
-    /// The time derivatives of the leaves, which tell where a leaf that sits on zero after
-    /// an event is heading.
-    pub leaf_rates: Tape,
     /// The transitions that can fire from this mode.
     pub active: Vec<ActiveTransition>,
     /// The leaves monitored as zero crossings (those that can change between events).
@@ -115,7 +124,7 @@ impl CompiledMode {
             for leaf in t.when.leaves() {
                 let resolved = crate::flatten::resolve_modes(leaf.expr, model, d);
                 let s = sol.in_states(&resolved);
-                if !s.is_parametric() {
+                if leaf.is_watched() && !s.is_parametric() {
                     guards.push(Guard {
                         leaf: leaf_exprs.len(),
                         direction: leaf.direction(),
@@ -127,11 +136,6 @@ impl CompiledMode {
             }
         }
         let leaves = tape(&leaf_exprs, "conditions")?;
-        let rate_exprs: Vec<Expr> = leaf_exprs
-            .iter()
-            .map(|e| sol.in_states(&time_derivative(e)))
-            .collect();
-        let leaf_rates = tape(&rate_exprs, "condition rates")?;
         Ok(CompiledMode {
             states: flat.states.clone(),
             flat,
@@ -143,7 +147,6 @@ impl CompiledMode {
             value_exprs,
             recorders: Mutex::new(HashMap::default()),
             leaves,
-            leaf_rates,
             active,
             guards,
         })
@@ -169,6 +172,56 @@ impl CompiledMode {
         let tape = Arc::new(Tape::compile(&exprs, &layout, "recorder")?);
         cache.insert(vars.to_vec(), tape.clone());
         Ok(tape)
+    }
+
+    /// Buffers for [`CompiledMode::leaf_series`].
+    pub fn series_buffers(&self) -> SeriesBuffers {
+        SeriesBuffers {
+            rhs: self.rhs.series_workspace(),
+            leaves: self.leaves.series_workspace(),
+            states: vec![[0.0; crate::tape::SERIES_LEN]; self.n_states()],
+            out: vec![[0.0; crate::tape::SERIES_LEN]; self.leaves.n_outputs()],
+        }
+    }
+
+    /// The first `n` Taylor coefficients of every condition leaf along this mode's
+    /// trajectory from `(at.t, x)`, into `ws.out`: the states' coefficients come from the
+    /// ODE one order at a time (`x_{k+1} = g_k/(k + 1)`), then the leaves are evaluated on
+    /// them. They tell which side of zero a leaf that sits on zero is about to take.
+    pub fn leaf_series(
+        &self,
+        at: Instant,
+        x: &[f64],
+        n: usize,
+        ws: &mut SeriesBuffers,
+    ) -> Result<(), EvalError> {
+        let n = n.clamp(1, crate::tape::SERIES_LEN);
+        for (s, &xi) in ws.states.iter_mut().zip(x) {
+            *s = constant_series(xi);
+        }
+        for k in 0..n - 1 {
+            let args = SeriesArgs {
+                t: at.t,
+                x: &ws.states,
+                p: at.p,
+                d: at.d,
+            };
+            self.rhs.eval_series(&args, k + 1, &mut ws.rhs)?;
+            for i in 0..ws.states.len() {
+                ws.states[i][k + 1] = self.rhs.output_series(&ws.rhs, i)[k] / (k + 1) as f64;
+            }
+        }
+        let args = SeriesArgs {
+            t: at.t,
+            x: &ws.states,
+            p: at.p,
+            d: at.d,
+        };
+        self.leaves.eval_series(&args, n, &mut ws.leaves)?;
+        for (j, out) in ws.out.iter_mut().enumerate() {
+            *out = self.leaves.output_series(&ws.leaves, j);
+        }
+        Ok(())
     }
 
     /// Picks this mode's state vector out of a vector of every variable's value.

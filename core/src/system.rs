@@ -258,15 +258,18 @@ impl HybridSystem {
         changed
     }
 
-    /// The transitions that fire in `mode` given its leaf values: a level leaf holds if its
-    /// relation holds or its guard just crossed; an edge leaf holds only in the first pass
-    /// of an event, if its guard crossed. At most one transition per discrete variable fires
-    /// (the first declared).
+    /// The transitions that fire in `mode` given each leaf's value at the instant and the
+    /// side of zero (−1, 0, 1) it takes just after: a level leaf holds if its relation holds
+    /// for that side (so a relation on zero is judged by where its expression is heading) or
+    /// its guard just crossed; an instant leaf if its relation holds for the value; an edge
+    /// leaf only in the first pass of an event, if its guard crossed. At most one transition
+    /// per discrete variable fires (the first declared).
     pub fn firings(
         &self,
         mode: &CompiledMode,
         d: &[u32],
-        leaf_values: &[f64],
+        values: &[f64],
+        sides: &[f64],
         crossed: &dyn Fn(usize) -> bool,
         first_pass: bool,
     ) -> Vec<Firing> {
@@ -282,7 +285,8 @@ impl HybridSystem {
                 let hit = crossed(index);
                 match leaves[k].kind {
                     LeafKind::Edge(_) => first_pass && hit,
-                    LeafKind::Level(rel) => rel.holds(leaf_values[index]) || hit,
+                    LeafKind::Level(rel) => rel.holds(sides[index]) || hit,
+                    LeafKind::Instant(rel) => rel.holds(values[index]),
                 }
             });
             if fires {

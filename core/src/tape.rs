@@ -15,6 +15,11 @@ use crate::ids::VarId;
 use crate::linalg::Lu;
 use crate::table::Table1d;
 
+mod series;
+pub use series::{
+    constant as constant_series, side, Series, SeriesArgs, SeriesWorkspace, SERIES_LEN,
+};
+
 /// Where the tape reads each variable and derivative from.
 #[derive(Debug, Clone, Default)]
 pub struct InputLayout {

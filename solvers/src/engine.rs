@@ -546,6 +546,7 @@ impl<'s> Run<'s> {
         state_at: &mut StateAt<'_>,
     ) -> Result<Option<Crossing>, StepFailure> {
         while let Some(c) = watcher.step(probe, from, t, x, state_at)? {
+            probe.sides(c.t, &c.x).map_err(StepFailure::Eval)?;
             if self.fires(probe, d, &c.crossed) {
                 self.emit(probe, state_at, c.t, true)?;
                 return Ok(Some(c));
@@ -624,7 +625,7 @@ impl<'s> Run<'s> {
         })
     }
 
-    /// Whether crossing the leaves `crossed` (with the probe's leaves evaluated there) fires
+    /// Whether crossing the leaves `crossed` (with the probe's sides evaluated there) fires
     /// any transition.
     fn fires(&self, probe: &Probe, d: &[u32], crossed: &[usize]) -> bool {
         !crossed.is_empty()
@@ -634,6 +635,7 @@ impl<'s> Run<'s> {
                     probe.mode,
                     d,
                     &probe.leaves,
+                    &probe.sides,
                     &|k| crossed.contains(&k),
                     true,
                 )

@@ -69,9 +69,16 @@ pub(crate) fn event_iteration(
         let x = gather(&mode, values);
         let fail = |e| SimError::unevaluable(sys, &mode, t, e);
         let mut probe = Probe::new(&mode, p, d, n_vars, &[]).map_err(fail)?;
-        probe.leaves(t, &x).map_err(fail)?;
+        probe.sides(t, &x).map_err(fail)?;
         let first = pass == 0;
-        let firings = sys.firings(&mode, d, &probe.leaves, &|k| first && crossed(k), first);
+        let firings = sys.firings(
+            &mode,
+            d,
+            &probe.leaves,
+            &probe.sides,
+            &|k| first && crossed(k),
+            first,
+        );
         if firings.is_empty() {
             break;
         }

@@ -40,8 +40,8 @@ pub(crate) type StateAt<'a> = dyn FnMut(f64, &mut [f64]) -> Result<(), String> +
 pub(crate) struct Watcher {
     /// Per guard, the sign it had when last seen off zero.
     reference: Vec<f64>,
-    /// Per guard, whether its reference is the sign of its rate on zero at the start rather
-    /// than a value seen: then it may have left zero to the firing side and come back.
+    /// Per guard, whether its reference is the side it was heading to on zero at the start
+    /// rather than a value seen: then it may have left zero to the firing side and come back.
     from_rate: Vec<bool>,
     x: Vec<f64>,
 }
@@ -79,18 +79,17 @@ fn after(direction: Direction, v: f64) -> bool {
 }
 
 impl Watcher {
-    /// Starts watching at `(t0, x0)`. A guard sitting on zero (within what its rate covers in
-    /// 1e-12 of the time) takes the sign it is heading to, so it fires when it comes back but
-    /// not at once; the second value lists the guards on zero heading across, which cross at
-    /// once. A guard on zero that is not moving counts as before its crossing, so it fires as
-    /// soon as it leaves zero the firing way.
+    /// Starts watching at `(t0, x0)`. A guard sitting on zero (see [`Probe::sides`]) takes
+    /// the side it is heading to, so it fires when it comes back but not at once; the second
+    /// value lists the guards on zero heading across, which cross at once. A guard on zero
+    /// that is not moving counts as before its crossing, so it fires as soon as it leaves
+    /// zero the firing way.
     pub fn start(
         probe: &mut Probe,
         t0: f64,
         x0: &[f64],
     ) -> Result<(Watcher, Vec<usize>), WatchError> {
-        probe.leaves(t0, x0)?;
-        probe.rates(t0, x0)?;
+        probe.sides(t0, x0)?;
         let mut immediate = Vec::new();
         let mut from_rate = Vec::with_capacity(probe.mode.guards.len());
         let reference = probe
@@ -98,19 +97,19 @@ impl Watcher {
             .guards
             .iter()
             .map(|g| {
-                let (v, r) = (probe.leaves[g.leaf], probe.rates[g.leaf]);
-                let on_zero = v == 0.0 || v.abs() <= r.abs() * 1e-12 * t0.abs().max(1.0);
-                from_rate.push(on_zero && r != 0.0);
+                let (v, heading) = (probe.leaves[g.leaf], probe.sides[g.leaf]);
+                let on_zero = probe.on_zero[g.leaf];
+                from_rate.push(on_zero && heading != 0.0);
                 if !on_zero {
                     return sign(v);
                 }
-                if after(g.direction, r) {
+                if after(g.direction, heading) {
                     immediate.push(g.leaf);
                 }
-                if r == 0.0 {
+                if heading == 0.0 {
                     before(g.direction)
                 } else {
-                    sign(r)
+                    heading
                 }
             })
             .collect();

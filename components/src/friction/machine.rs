@@ -57,9 +57,15 @@ pub(crate) struct Sliding {
 ///    watched only while stuck);
 /// 3. forward → stuck when `slip` falls through 0, backward → stuck when it rises through 0
 ///    (edges; if the holding torque then exceeds the limit, the next pass slides on);
-/// 4. free → forward / backward / stuck when `normal > 0`, by the sign of `slip`
-///    ([`Engage::BySlip`]), or free → stuck at once ([`Engage::Lock`]). Only the normal
-///    force is watched for this: while free the slip's sign raises no events.
+/// 4. free → forward / backward / stuck when `normal > 0` just after the instant (a normal
+///    force rising from exactly zero engages where it starts), by the sign of `slip` at the
+///    instant ([`Engage::BySlip`]), or free → stuck at once ([`Engage::Lock`]). Only the
+///    normal force is watched for this: while free the slip's sign raises no events.
+///
+/// Every level condition is judged just after the instant: a normal force that is zero and
+/// rising does not release the element, and the breakaway compares the holding torque with
+/// the static limit where both are heading, so an element engaged by a ramp from zero
+/// against a torque slides at once, one engaged without a torque sticks.
 ///
 /// The machine starts free; the event iteration at the start puts it where the initial
 /// values say (so an engaged element starts sliding, or stuck, as the Modelica library's
@@ -185,21 +191,22 @@ impl StickSlip {
             }
         }
 
-        // Engaging: the normal force becomes positive (always true without one: the empty
-        // conjunction). That guard reports the instant; the direction is then read from the
-        // sign of the slip. With a normal force, "engaged and slipping forward" is stated as
-        // the one product `max(normal, 0)·max(slip, 0) > 0`, which stays zero while free, so
-        // that the slip does not raise zero crossings of its own while nothing can engage.
-        let engaged_and = |slip: Expr| match &self.normal {
-            Some(n) => Condition::gt(n.max(0.0) * slip.max(0.0)),
-            None => Condition::gt(slip),
+        // Engaging: the normal force is positive just after the instant (so a ramp from zero
+        // engages where it starts); without one, always (the empty conjunction). The element
+        // then slides the way it slips at the instant, or sticks; stuck, its static limit at
+        // once decides whether the torque that holds it breaks it away (at the start of a
+        // ramp the limit is zero, so any torque does). Only the normal force is watched: the
+        // slip's sign raises no events while nothing can engage.
+        let engage = match &self.normal {
+            Some(n) => Condition::gt(n.clone()),
+            None => Condition::All(Vec::new()),
         };
         if self.engage == Engage::BySlip && self.sliding.is_some() {
             s.transition(
                 m,
                 &[FREE],
                 FORWARD,
-                engaged_and(slip.clone()),
+                engage.clone().and(Condition::now_gt(slip.clone())),
                 &label(FREE, FORWARD, "engaged"),
             )?;
             if has(BACKWARD) {
@@ -207,15 +214,11 @@ impl StickSlip {
                     m,
                     &[FREE],
                     BACKWARD,
-                    engaged_and(-slip),
+                    engage.clone().and(Condition::now_lt(slip.clone())),
                     &label(FREE, BACKWARD, "engaged"),
                 )?;
             }
         }
-        let engage = match &self.normal {
-            Some(n) => Condition::gt(n.clone()),
-            None => Condition::All(Vec::new()),
-        };
         s.transition(m, &[FREE], STUCK, engage, &label(FREE, STUCK, "engaged"))?;
         Ok(m)
     }
