@@ -37,7 +37,7 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
             changes.join(", ")
         );
     }
-    let cmp = compare(sys.model(), &res, 2e-3)?;
+    let cmp = compare(&res, 2e-3)?;
     println!("\nlargest deviation from the reference (relative to each signal's range):");
     for r in &cmp.signals {
         println!(
@@ -66,10 +66,6 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
             cmp.reference_events.len()
         );
     }
-    println!(
-        "\nnot compared (library internals): {}",
-        cmp.skipped.join(", ")
-    );
     let s = &res.stats;
     println!(
         "\nsolver: {} steps ({} rejected), {} time events, {} state events",

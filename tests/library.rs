@@ -198,5 +198,5 @@ fn every_type_is_registered_once_under_its_own_name() {
         ty.default_instance().add_to(&mut m.root(), "x").unwrap();
         assert_eq!(m.instances()[1].type_name, ty.name);
     }
-    assert_eq!(names.len(), 46);
+    assert_eq!(names.len(), 50);
 }

@@ -4,10 +4,8 @@
 //! prints the largest deviation of each signal and the event-time differences.
 
 use clutchwork::core::HybridSystem;
-use clutchwork::models::msl::coupled_clutches::{
-    compare, coupled_clutches, mode_history, msl_mode, reference_files, CLUTCHES,
-};
-use clutchwork::models::reference::Table;
+use clutchwork::models::msl::coupled_clutches::{compare, coupled_clutches, CLUTCHES};
+use clutchwork::models::reference::{reference_dir, Table};
 use clutchwork::solvers::{simulate, SimResult};
 
 /// Consecutive distinct values.
@@ -30,29 +28,20 @@ fn run() -> (HybridSystem, SimResult) {
 
 #[test]
 fn coupled_clutches_reproduces_the_reference() {
-    let (sys, res) = run();
-    let cmp = compare(sys.model(), &res, 2e-3).unwrap();
+    let (_, res) = run();
+    let cmp = compare(&res, 2e-3).unwrap();
 
     // A mode column is a step signal: any time offset of a mode change makes a pointwise
     // deviation of the whole step (1 or 2) at the change; the tube allows 3e-3 s.
     println!("largest deviation from the reference (relative to the signal's range):");
     for r in &cmp.signals {
         println!(
-            "  {:<16} {:.3e} at t = {:.4}, outside the tube by {:.1e}",
+            "  {:<22} {:.3e} at t = {:.4}, outside the tube by {:.1e}",
             r.signal, r.max_deviation, r.max_deviation_time, r.worst_excess
         );
     }
-    // Every signal of the list but the library's startForward/startBackward flags: they
-    // mark the ~1e-10 s between a breakaway event and the event where sliding starts in
-    // its PartialFriction; our machine enters the sliding mode at the breakaway itself, so
-    // there is no such flag. The mode columns and the event times below check the timing
-    // those flags encode.
-    assert_eq!(cmp.signals.len(), 11);
-    assert_eq!(cmp.skipped.len(), 6);
-    assert!(cmp
-        .skipped
-        .iter()
-        .all(|s| s.ends_with(".startForward") || s.ends_with(".startBackward")));
+    // Every signal of the list, the clutches' modes and start flags among them.
+    assert_eq!(cmp.signals.len(), 17);
     for r in &cmp.signals {
         assert!(r.passed(), "{r:?}");
     }
@@ -74,25 +63,21 @@ fn coupled_clutches_reproduces_the_reference() {
 
 #[test]
 fn each_clutch_runs_through_the_reference_mode_sequence() {
-    let (sys, res) = run();
-    let (csv, _) = reference_files();
-    let reference = Table::read(&csv).unwrap();
+    let (_, res) = run();
+    let reference = Table::read(&reference_dir().join("CoupledClutches.csv")).unwrap();
     for clutch in CLUTCHES {
-        let name = format!("{clutch}.mode");
-        let expected = sequence(reference.column(&name).unwrap().iter().copied());
-        let ours = sequence(
-            mode_history(sys.model(), &res, clutch)
-                .unwrap()
-                .iter()
-                .map(|m| msl_mode(m).unwrap()),
-        );
-        println!("{name}: {ours:?}");
-        assert_eq!(ours, expected, "{name}");
+        for flag in ["mode", "startBackward", "startForward"] {
+            let name = format!("{clutch}.{flag}");
+            let expected = sequence(reference.column(&name).unwrap().iter().copied());
+            let ours = sequence(res.column(&name).unwrap().iter().copied());
+            println!("{name}: {ours:?}");
+            assert_eq!(ours, expected, "{name}");
+        }
     }
-    // As the reference describes it (−1 backward, 0 stuck, 2 free).
-    let c1 = mode_history(sys.model(), &res, "clutch1").unwrap();
-    assert_eq!(
-        sequence(c1.iter().map(|m| msl_mode(m).unwrap())),
-        [-1.0, 0.0, -1.0, 0.0, -1.0, 2.0]
-    );
+    // As the reference describes it (−1 backward, 0 stuck, 2 free), and the breakaways
+    // flagged at their instants.
+    let c1 = sequence(res.column("clutch1.mode").unwrap().iter().copied());
+    assert_eq!(c1, [-1.0, 0.0, -1.0, 0.0, -1.0, 2.0]);
+    let starts = sequence(res.column("clutch1.startBackward").unwrap().iter().copied());
+    assert_eq!(starts, [0.0, 1.0, 0.0, 1.0, 0.0]);
 }

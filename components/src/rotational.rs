@@ -1,4 +1,4 @@
-//! Rotational mechanics: inertias, supports, sources and sensors.
+//! Rotational mechanics: inertias, supports, sources, sensors, compliant elements and gears.
 //!
 //! Sign conventions as in the Modelica Standard Library: a flange's torque is the torque
 //! acting on the component at that flange (positive into it); connecting flanges makes their
@@ -92,6 +92,95 @@ impl Component for TorqueSource {
     fn build(&self, s: &mut Scope) -> Result<(), ModelError> {
         let tau = s.input("tau", Domain::Real)?;
         let f = s.flange("flange")?;
+        s.eq(f.tau(), -tau)
+    }
+}
+
+/// A torque step (MSL `TorqueStep`) driving its flange (reacting on a fixed support):
+/// `tau = offset_torque + (t < start ? 0 : step_torque)`, `flange.tau = −tau`. A negative
+/// torque acts as a load. The step is a time event.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct TorqueStep {
+    /// The height of the step (N·m).
+    pub step_torque: f64,
+    /// The torque before the step (N·m).
+    pub offset_torque: f64,
+    /// When it steps (s).
+    pub start: f64,
+}
+
+impl Default for TorqueStep {
+    /// A step of 1 N·m at `t = 0` (the Modelica library's defaults).
+    fn default() -> Self {
+        TorqueStep {
+            step_torque: 1.0,
+            offset_torque: 0.0,
+            start: 0.0,
+        }
+    }
+}
+
+impl Component for TorqueStep {
+    fn type_name(&self) -> &'static str {
+        "TorqueStep"
+    }
+    fn build(&self, s: &mut Scope) -> Result<(), ModelError> {
+        let step = s.param("step_torque", self.step_torque, "N.m", Check::Finite)?;
+        let offset = s.param("offset_torque", self.offset_torque, "N.m", Check::Finite)?;
+        crate::signals::check_time(s, "start", self.start)?;
+        let unit = s.time_table("jump", vec![self.start, self.start], vec![0.0, 1.0])?;
+        let f = s.flange("flange")?;
+        let tau = s.var("tau", "N.m")?;
+        s.eq(&tau, offset + step * unit)?;
+        s.eq(f.tau(), -tau)
+    }
+}
+
+/// A torque quadratic in its flange's speed (MSL `QuadraticSpeedDependentTorque`), reacting
+/// on a fixed support: `tau = tau_nominal·(w/w_nominal)²`, or with `same_direction = false`
+/// `tau = tau_nominal·w·|w|/w_nominal²` (odd in the speed, as the library's
+/// `TorqueDirection = false`); `flange.tau = −tau`. A negative `tau_nominal` is a load in
+/// the positive direction (a fan, aerodynamic drag). `w_nominal` must be positive.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct QuadraticSpeedDependentTorque {
+    /// The torque at `w_nominal` (N·m).
+    pub tau_nominal: f64,
+    /// The speed at which the torque is `tau_nominal` (rad/s).
+    pub w_nominal: f64,
+    /// The same sign of torque in both directions of rotation (the library's
+    /// `TorqueDirection`).
+    pub same_direction: bool,
+}
+
+impl Default for QuadraticSpeedDependentTorque {
+    /// A load of 1 N·m at 1 rad/s, the same in both directions.
+    fn default() -> Self {
+        QuadraticSpeedDependentTorque {
+            tau_nominal: -1.0,
+            w_nominal: 1.0,
+            same_direction: true,
+        }
+    }
+}
+
+impl Component for QuadraticSpeedDependentTorque {
+    fn type_name(&self) -> &'static str {
+        "QuadraticSpeedDependentTorque"
+    }
+    fn build(&self, s: &mut Scope) -> Result<(), ModelError> {
+        let tau_nominal = s.param("tau_nominal", self.tau_nominal, "N.m", Check::Finite)?;
+        let w_nominal = s.param("w_nominal", self.w_nominal, "rad/s", Check::Positive)?;
+        let f = s.flange("flange")?;
+        let tau = s.var("tau", "N.m")?;
+        let ratio = f.w() / w_nominal;
+        let shape = if self.same_direction {
+            &ratio * &ratio
+        } else {
+            &ratio * ratio.abs()
+        };
+        s.eq(&tau, tau_nominal * shape)?;
         s.eq(f.tau(), -tau)
     }
 }
@@ -321,6 +410,41 @@ impl Component for SpringDamper {
         let rel = compliant(s)?;
         let spring = spring_torque(s, &rel, self.c, self.phi_rel0)?;
         s.eq(&rel.tau, spring + d * &rel.w_rel)
+    }
+}
+
+/// An ideal planetary gear set without inertia or losses (MSL `IdealPlanetary`): a sun, a
+/// ring and the planet carrier, with `ratio` the ring's teeth over the sun's (> 0, e.g.
+/// 100/50). `(1 + ratio)·carrier.w = sun.w + ratio·ring.w` (a kinematic constraint),
+/// `ring.tau = ratio·sun.tau`, `carrier.tau = −(1 + ratio)·sun.tau` (power balance). With
+/// the ring held the carrier turns at `sun.w/(1 + ratio)`; with sun and ring locked
+/// together, everything turns as one.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct IdealPlanetary {
+    /// Ring teeth over sun teeth.
+    pub ratio: f64,
+}
+
+impl Default for IdealPlanetary {
+    /// `ratio = 100/50` (the Modelica library's start value).
+    fn default() -> Self {
+        IdealPlanetary { ratio: 2.0 }
+    }
+}
+
+impl Component for IdealPlanetary {
+    fn type_name(&self) -> &'static str {
+        "IdealPlanetary"
+    }
+    fn build(&self, s: &mut Scope) -> Result<(), ModelError> {
+        let ratio = s.param("ratio", self.ratio, "1", Check::Positive)?;
+        let sun = s.flange("sun")?;
+        let carrier = s.flange("carrier")?;
+        let ring = s.flange("ring")?;
+        s.constraint((1.0 + &ratio) * carrier.w() - sun.w() - &ratio * ring.w())?;
+        s.eq(ring.tau(), &ratio * sun.tau())?;
+        s.eq(carrier.tau(), -(1.0 + ratio) * sun.tau())
     }
 }
 

@@ -329,6 +329,23 @@ impl Component for Add {
     }
 }
 
+/// The difference of its inputs (MSL `Feedback`): `y = u1 − u2` (a control error, or one
+/// signal's complement: `1 − u`).
+#[derive(Clone, Debug, Default, Serialize, Deserialize)]
+pub struct Feedback;
+
+impl Component for Feedback {
+    fn type_name(&self) -> &'static str {
+        "Feedback"
+    }
+    fn build(&self, s: &mut Scope) -> Result<(), ModelError> {
+        let u1 = s.input("u1", Domain::Real)?;
+        let u2 = s.input("u2", Domain::Real)?;
+        let y = s.output("y", Domain::Real)?;
+        s.eq(y, u1 - u2)
+    }
+}
+
 /// `y = u` limited to `[min, max]`.
 #[derive(Clone, Debug, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]

@@ -134,7 +134,7 @@ pub fn solve(model: &Model, flat: &FlatMode, blt: &Blt) -> Result<Solution, Mode
         .map(|&x| known[&Unknown::Der(x)].clone())
         .collect();
     let aliases: HashMap<VarId, &Expr> = flat.aliases.iter().map(|a| (a.var, &a.value)).collect();
-    let values = (0..model.vars().len() as u32)
+    let mut values: Vec<Expr> = (0..model.vars().len() as u32)
         .map(VarId)
         .map(|v| {
             if let Some(value) = aliases.get(&v) {
@@ -147,6 +147,16 @@ pub fn solve(model: &Model, flat: &FlatMode, blt: &Blt) -> Result<Solution, Mode
             }
         })
         .collect();
+    // Observed variables: their expressions over the others' solutions, in this mode.
+    for (k, info) in model.vars().iter().enumerate() {
+        if let Some(observed) = &info.observed {
+            let resolved = crate::flatten::resolve_modes(observed, model, &flat.discretes);
+            values[k] = resolved.map_leaves(&mut |n| match n {
+                Node::Var(v) => Some(values[v.index()].clone()),
+                _ => None,
+            });
+        }
+    }
     Ok(Solution {
         derivatives,
         values,

@@ -826,7 +826,11 @@ pub(crate) fn flatten(
 
     let algebraics: Vec<VarId> = (0..model.vars().len() as u32)
         .map(VarId)
-        .filter(|&v| substitution.get(v).is_none() && !states.contains(&v))
+        .filter(|&v| {
+            substitution.get(v).is_none()
+                && !states.contains(&v)
+                && model.vars()[v.index()].observed.is_none()
+        })
         .collect();
     FlatMode {
         discretes: d.to_vec(),

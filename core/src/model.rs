@@ -75,6 +75,9 @@ pub enum VarKind {
     Signal,
     /// A variable internal to a component.
     Internal,
+    /// A variable observed from the others ([`Scope::observe`]): its value is an expression
+    /// of them, computed from the solution; never an unknown, never in an equation.
+    Observed,
 }
 
 /// What the model knows about a variable.
@@ -90,6 +93,9 @@ pub struct VarInfo {
     pub start: Option<Expr>,
     /// The instance that declares it.
     pub owner: InstanceId,
+    /// For an observed variable, its value as an expression of the other variables,
+    /// parameters, time and modes.
+    pub observed: Option<Expr>,
 }
 
 /// What the model knows about a parameter.
@@ -615,8 +621,57 @@ impl<'m> Scope<'m> {
             kind,
             start,
             owner: self.instance,
+            observed: None,
         });
         Ok(Expr::var(id))
+    }
+
+    /// Declares the variable `name` observed from `value`, an expression of this model's
+    /// other variables, parameters, time and modes (not of derivatives or other observed
+    /// variables): recorded, printed and plotted like any variable, computed from the
+    /// solution, adding nothing to the equations (a clutch's mode code, a sensor's flag).
+    pub fn observe(
+        &mut self,
+        name: &str,
+        unit: &'static str,
+        value: impl Into<Expr>,
+    ) -> Result<Expr, ModelError> {
+        let path = self.full(name)?;
+        self.observed_var(path, unit, value.into())
+    }
+
+    fn observed_var(
+        &mut self,
+        path: String,
+        unit: &'static str,
+        value: Expr,
+    ) -> Result<Expr, ModelError> {
+        let reason = if !value.ders().is_empty() {
+            Some("an observed variable cannot read a derivative")
+        } else if value.vars().iter().any(|v| {
+            self.model
+                .vars
+                .get(v.index())
+                .is_none_or(|i| i.observed.is_some())
+        }) {
+            Some("an observed variable can read only this model's other, unobserved variables")
+        } else {
+            value
+                .invalid_reason()
+                .map(|_| "the expression cannot be formed")
+        };
+        if let Some(reason) = reason {
+            return Err(ModelError::InvalidEquation {
+                component: self.path(),
+                equation: format!("{path} = {}", value.display(&*self.model)),
+                reason: reason.into(),
+            });
+        }
+        let var = self.new_var(path, unit, VarKind::Observed, None)?;
+        if let Some(id) = var.as_var() {
+            self.model.vars[id.index()].observed = Some(value);
+        }
+        Ok(var)
     }
 
     /// Declares an internal variable.
@@ -805,6 +860,20 @@ impl<'m> Scope<'m> {
         if let Some(set) = &when {
             self.check_mode_set(set)?;
         }
+        if let Some(v) = residual
+            .vars()
+            .into_iter()
+            .find(|v| self.model.vars[v.index()].observed.is_some())
+        {
+            return Err(ModelError::InvalidEquation {
+                component: self.path(),
+                equation: format!("{} = 0", residual.display(&*self.model)),
+                reason: format!(
+                    "'{}' is observed from other variables and cannot appear in an equation",
+                    self.model.vars[v.index()].path
+                ),
+            });
+        }
         if constraint && !residual.ders().is_empty() {
             return Err(ModelError::InvalidEquation {
                 component: self.path(),
@@ -901,30 +970,48 @@ impl<'m> Scope<'m> {
         Ok(())
     }
 
-    /// Declares the component's mode variable with named modes.
+    /// Declares the component's mode variable with named modes, observable as the variable
+    /// of the same name whose value is the mode's index.
     pub fn modes(
         &mut self,
         name: &str,
         names: &[&str],
         initial: u32,
     ) -> Result<ModeVar, ModelError> {
+        let coded: Vec<(&str, i32)> = names.iter().zip(0..).map(|(n, k)| (*n, k)).collect();
+        self.coded_modes(name, &coded, initial)
+    }
+
+    /// Declares the component's mode variable with named modes, observable as the variable
+    /// of the same name whose value is each mode's code (the Modelica library's numbering,
+    /// where it has one: a friction element's `mode` is −1 backward, 0 stuck, 1 forward,
+    /// 2 free).
+    pub fn coded_modes(
+        &mut self,
+        name: &str,
+        modes: &[(&str, i32)],
+        initial: u32,
+    ) -> Result<ModeVar, ModelError> {
         let path = self.full(name)?;
+        let names: Vec<String> = modes.iter().map(|(n, _)| n.to_string()).collect();
         if names.is_empty() || initial as usize >= names.len() {
             return Err(ModelError::InvalidMode {
                 component: self.path(),
                 reason: format!("initial mode {initial} is not one of {names:?}"),
             });
         }
-        self.model.register_name(&path)?;
         let id = DiscreteId(self.model.discretes.len() as u32);
         self.model.discretes.push(DiscreteInfo {
-            path,
-            kind: DiscreteKind::Mode {
-                names: names.iter().map(|s| s.to_string()).collect(),
-                initial,
-            },
+            path: path.clone(),
+            kind: DiscreteKind::Mode { names, initial },
             owner: self.instance,
         });
+        // The mode and its observed code share the name (registered once, with the code).
+        let codes = modes.iter().map(|(_, c)| Expr::c(f64::from(*c))).collect();
+        if let Err(e) = self.observed_var(path, "1", Expr::select(id, codes)) {
+            self.model.discretes.pop();
+            return Err(e);
+        }
         Ok(ModeVar(id))
     }
 

@@ -313,3 +313,76 @@ fn a_mode_read_by_a_select_flattens_like_an_equation_per_mode() {
         }
     }
 }
+
+/// A component that observes its relative speed and tries to use an observed variable.
+struct Observer {
+    misuse: bool,
+}
+
+impl clutchwork_core::Component for Observer {
+    fn type_name(&self) -> &'static str {
+        "Observer"
+    }
+    fn build(&self, s: &mut clutchwork_core::Scope) -> Result<(), ModelError> {
+        let a = s.flange("flange_a")?;
+        let b = s.flange("flange_b")?;
+        s.eq(a.tau(), 0.0)?;
+        s.eq(b.tau(), 0.0)?;
+        let slip = s.observe("slip", "rad/s", b.w() - a.w())?;
+        if self.misuse {
+            s.eq(&slip, 1.0)?;
+        }
+        Ok(())
+    }
+}
+
+#[test]
+fn observed_variables_are_computed_from_the_solution_and_never_unknowns() {
+    let mut m = drive(false);
+    m.add("probe", Observer { misuse: false }).unwrap();
+    m.connect("probe.flange_a", "motor.flange_b").unwrap();
+    m.connect("probe.flange_b", "wheel.flange_b").unwrap();
+    let sys = HybridSystem::new(m).unwrap();
+    let model = sys.model();
+    let p = model.param_values();
+    for locked in [0u32, 1] {
+        let mut d = sys.initial_discretes(0.0);
+        let clutch = model
+            .discretes()
+            .iter()
+            .position(|i| i.path == "clutch.mode")
+            .unwrap();
+        d[clutch] = locked;
+        let mode = sys.mode(&d).unwrap();
+        let observed: Vec<_> = ["clutch.mode", "probe.slip"]
+            .iter()
+            .map(|n| model.var_id(n).unwrap())
+            .collect();
+        for v in &observed {
+            assert!(!mode.flat.algebraics.contains(v) && !mode.states.contains(v));
+        }
+        // The mode's code and the slip, from states chosen freely.
+        let x: Vec<f64> = (0..mode.n_states()).map(|k| 1.0 + k as f64).collect();
+        let mut values = vec![0.0; mode.values.n_outputs()];
+        let args = clutchwork_core::tape::Instant {
+            t: 0.0,
+            p: &p,
+            d: &d,
+        };
+        mode.values
+            .eval_into(&args.args(&x), &mut mode.values.workspace(), &mut values)
+            .unwrap();
+        let value = |name: &str| values[model.var_id(name).unwrap().index()];
+        assert_eq!(value("clutch.mode"), f64::from(locked));
+        assert_eq!(value("probe.slip"), value("wheel.w") - value("motor.w"));
+    }
+    let mut m = drive(false);
+    let err = m
+        .add("probe", Observer { misuse: true })
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("'probe.slip' is observed") && err.contains("cannot appear in an equation"),
+        "{err}"
+    );
+}

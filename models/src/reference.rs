@@ -5,7 +5,7 @@
 
 use std::path::{Path, PathBuf};
 
-use clutchwork_solvers::interpolate;
+use clutchwork_solvers::{interpolate, EventKind, SimResult};
 
 /// A result file: named columns over time (event instants appear as two rows).
 #[derive(Clone, Debug, PartialEq)]
@@ -123,9 +123,6 @@ pub enum CompareError {
         /// `reference`, `model` or `result`.
         source_name: &'static str,
     },
-    /// A mode name without a code in the other tool's numbering.
-    #[error("mode '{0}' has no code in the reference's numbering")]
-    UnknownMode(String),
 }
 
 /// The compared signals listed in a reference's signal file (one name per line, `time`
@@ -141,6 +138,72 @@ pub fn signal_list(path: &Path) -> Result<Vec<String>, ReadError> {
         .filter(|l| !l.is_empty() && *l != "time")
         .map(String::from)
         .collect())
+}
+
+/// A comparison of a run with a reference result.
+#[derive(Clone, Debug)]
+pub struct Comparison {
+    /// One tube report per compared signal, in the order of the signal list.
+    pub signals: Vec<TubeReport>,
+    /// The reference's event instants (see [`reference_events`]).
+    pub reference_events: Vec<f64>,
+    /// Ours (see [`result_events`]).
+    pub events: Vec<f64>,
+}
+
+/// Compares the run `res` with the reference `name` (`models/data/reference/{name}.csv`,
+/// its signals listed in `{name}.signals.txt`): every listed signal, modes and flags
+/// included, inside csv-compare's tube of relative width `tol`, and the event instants,
+/// those closer than `merge` seconds counting as one.
+pub fn compare(
+    name: &str,
+    res: &SimResult,
+    tol: f64,
+    merge: f64,
+) -> Result<Comparison, CompareError> {
+    let dir = reference_dir();
+    let reference = Table::read(&dir.join(format!("{name}.csv")))?;
+    let signals = signal_list(&dir.join(format!("{name}.signals.txt")))?
+        .iter()
+        .map(|signal| {
+            let ours = res.column(signal).ok_or_else(|| CompareError::Missing {
+                signal: signal.clone(),
+                source_name: "result",
+            })?;
+            compare_column(&reference, signal, &res.time, ours, tol)
+        })
+        .collect::<Result<_, _>>()?;
+    Ok(Comparison {
+        signals,
+        reference_events: reference_events(&reference, merge),
+        events: result_events(res, merge),
+    })
+}
+
+/// A reference's event instants: the times of its repeated rows (before and after), without
+/// the final duplicate row; events closer than `merge` seconds count as one.
+pub fn reference_events(reference: &Table, merge: f64) -> Vec<f64> {
+    let t = reference.time();
+    let end = t[t.len() - 1];
+    let mut events: Vec<f64> = Vec::new();
+    for k in 1..t.len() {
+        if t[k] == t[k - 1] && t[k] < end && events.last().is_none_or(|&e| t[k] - e > merge) {
+            events.push(t[k]);
+        }
+    }
+    events
+}
+
+/// Our event instants after the start (every event but the initial one, as a Modelica
+/// result file has two rows at each), those closer than `merge` seconds counting as one.
+pub fn result_events(res: &SimResult, merge: f64) -> Vec<f64> {
+    let mut events: Vec<f64> = Vec::new();
+    for e in res.events.iter().filter(|e| e.kind != EventKind::Initial) {
+        if events.last().is_none_or(|&last| e.time - last > merge) {
+            events.push(e.time);
+        }
+    }
+    events
 }
 
 /// Compares the samples `(t, y)` of signal `name` with the reference's column of that name.

@@ -71,7 +71,9 @@ fn normal_force(s: &mut Scope, fn_max: f64, cgeo: f64) -> Result<(Expr, Expr), M
 /// - stuck: `w_rel = 0` (a constraint; `tau` is the holding torque);
 /// - forward: `tau = cgeo·fn·μ(|w_rel|)`; backward: `tau = −cgeo·fn·μ(|w_rel|)`.
 ///
-/// Modes (variable `mode`): `free`, `stuck`, `forward`, `backward`. Guards: stuck → forward
+/// Modes (variable `mode`, observed with the Modelica library's codes −1 backward, 0 stuck,
+/// 1 forward, 2 free, and its flags `free`, `locked`, `startForward`, `startBackward` as
+/// 0/1 variables): `free`, `stuck`, `forward`, `backward`. Guards: stuck → forward
 /// when `tau > cgeo·fn·μ_s`, → backward when `tau < −cgeo·fn·μ_s`; forward → stuck when
 /// `w_rel` falls through 0, backward → stuck when it rises through 0; → free when `fn ≤ 0`;
 /// free → forward / backward / stuck by the sign of `w_rel` when `fn > 0`. See the module

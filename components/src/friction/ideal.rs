@@ -18,8 +18,10 @@ use super::machine::{Directions, Engage, Sliding, StickSlip};
 ///   dissipates `½·J_e·J_v/(J_e + J_v)·ω₀²`;
 /// - with a `capacity` C: slipping forward / backward, `tau = ±C`.
 ///
-/// Modes (variable `mode`): `open`, `locked`, and with a capacity `slipping_forward`,
-/// `slipping_backward`. Guards: → open when `engaged` turns false (priority); when it turns
+/// Modes (variable `mode`, observed with the friction elements' codes: open 2, locked 0,
+/// slipping_forward 1, slipping_backward −1; flags `free` and `locked`, with a capacity
+/// `startForward` and `startBackward`): `open`, `locked`, and with a capacity
+/// `slipping_forward`, `slipping_backward`. Guards: → open when `engaged` turns false (priority); when it turns
 /// true, open → locked at once without a capacity (the impulsive lock), or with a capacity
 /// → slipping in the direction of `w_rel` (locked if there is no slip), so that the sides
 /// synchronise under `±C` in a finite time — the paper's eqs. (6)–(11), with

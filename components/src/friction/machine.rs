@@ -14,6 +14,10 @@ pub(crate) const BACKWARD: u32 = 3;
 /// The mode names of the friction elements, indexed by mode value.
 pub(crate) const FRICTION_MODES: [&str; 4] = ["free", "stuck", "forward", "backward"];
 
+/// The Modelica library's code of each mode (its `PartialFriction.mode`), indexed by mode
+/// value: free 2, stuck 0, forward 1, backward −1.
+const MSL_CODES: [i32; 4] = [2, 0, 1, -1];
+
 /// What an element does when it becomes engaged.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub(crate) enum Engage {
@@ -108,17 +112,57 @@ impl StickSlip {
         }
     }
 
+    /// Declares the Modelica library's flags of a friction element as observed variables:
+    /// `free`, `locked` (stuck), and where it slides, `startForward` / `startBackward`: 1 at
+    /// the instant a stuck element breaks away that way, while its slip is still exactly
+    /// zero (the library holds them over the instants between the breakaway event and the
+    /// one where the slip leaves zero; here both are one event).
+    fn observe_flags(&self, s: &mut Scope, m: ModeVar, n_modes: usize) -> Result<(), ModelError> {
+        let flag = |on: u32| -> Vec<Expr> {
+            (0..n_modes as u32)
+                .map(|k| Expr::c(f64::from(u8::from(k == on))))
+                .collect()
+        };
+        s.observe("free", "1", m.select(flag(FREE)))?;
+        s.observe("locked", "1", m.select(flag(STUCK)))?;
+        if n_modes > FORWARD as usize {
+            let at_rest = 1.0 - self.slip.abs().sign();
+            let start = |way: u32| -> Vec<Expr> {
+                (0..n_modes as u32)
+                    .map(|k| {
+                        if k == way {
+                            at_rest.clone()
+                        } else {
+                            Expr::zero()
+                        }
+                    })
+                    .collect()
+            };
+            s.observe("startForward", "1", m.select(start(FORWARD)))?;
+            if n_modes > BACKWARD as usize {
+                s.observe("startBackward", "1", m.select(start(BACKWARD)))?;
+            }
+        }
+        Ok(())
+    }
+
     /// States the machine's equations and transitions on `s`; returns its mode variable
-    /// (named `mode`).
+    /// (named `mode`, observed with the library's codes: −1 backward, 0 stuck, 1 forward,
+    /// 2 free).
     pub(crate) fn build(self, s: &mut Scope) -> Result<ModeVar, ModelError> {
         let n_modes = match (&self.sliding, self.directions) {
             (None, _) => 2,
             (Some(_), Directions::ForwardOnly) => 3,
             (Some(_), Directions::Both) => 4,
         };
-        let names = &self.names[..n_modes];
         let has = |m: u32| (m as usize) < n_modes;
-        let m = s.modes("mode", names, FREE)?;
+        let coded: Vec<(&str, i32)> = self.names[..n_modes]
+            .iter()
+            .copied()
+            .zip(MSL_CODES)
+            .collect();
+        let m = s.coded_modes("mode", &coded, FREE)?;
+        self.observe_flags(s, m, n_modes)?;
         let label = |from: u32, to: u32, why: &str| {
             format!(
                 "{} -> {} ({why})",

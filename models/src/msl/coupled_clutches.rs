@@ -9,18 +9,13 @@
 //! at 0.4 s, clutch3 at 0.9 s. The library's torque source reacts on a `Fixed` support;
 //! ours reacts on the ground directly, which is the same.
 
-use std::path::PathBuf;
-
 use clutchwork_components::friction::{Clutch, FrictionLaw};
 use clutchwork_components::rotational::{Inertia, TorqueSource};
 use clutchwork_components::signals::{Sine, Step};
-use clutchwork_core::model::DiscreteKind;
 use clutchwork_core::{Model, ModelError};
-use clutchwork_solvers::{EventKind, SimOptions, SimResult};
+use clutchwork_solvers::{SimOptions, SimResult};
 
-use crate::reference::{
-    compare_column, reference_dir, signal_list, CompareError, Table, TubeReport,
-};
+use crate::reference::{self, CompareError, Comparison};
 
 /// The clutches of the example.
 pub const CLUTCHES: [&str; 3] = ["clutch1", "clutch2", "clutch3"];
@@ -92,139 +87,13 @@ pub fn coupled_clutches() -> Result<(Model, SimOptions), ModelError> {
     Ok((m, opts))
 }
 
-/// The library's integer code of a friction mode: −1 backward, 0 stuck, 1 forward, 2 free.
-pub fn msl_mode(name: &str) -> Option<f64> {
-    match name {
-        "backward" => Some(-1.0),
-        "stuck" => Some(0.0),
-        "forward" => Some(1.0),
-        "free" => Some(2.0),
-        _ => None,
-    }
-}
-
-/// The mode of `component` (its variable `mode`) at every sample of `res`, by name: its
-/// initial mode, changed by each event's transitions. The result has a row before and a
-/// row after every event after the start (in event order), and one row after the initial
-/// event; grid samples never fall on an event instant.
-pub fn mode_history(model: &Model, res: &SimResult, component: &str) -> Option<Vec<String>> {
-    let path = format!("{component}.mode");
-    let info = model.discretes().iter().find(|d| d.path == path)?;
-    let DiscreteKind::Mode { names, initial } = &info.kind else {
-        return None;
-    };
-    let mut mode = names.get(*initial as usize)?.clone();
-    let apply = |mode: &mut String, e: &clutchwork_solvers::EventRecord| {
-        for tr in e.transitions.iter().filter(|tr| tr.component == component) {
-            mode.clone_from(&tr.to);
-        }
-    };
-    let mut events = res.events.iter().peekable();
-    if let Some(init) = events.next_if(|e| e.kind == EventKind::Initial) {
-        apply(&mut mode, init);
-    }
-    let mut before_written = false;
-    let history = res
-        .time
-        .iter()
-        .map(|&t| {
-            if let Some(e) = events.next_if(|e| e.time == t && before_written) {
-                apply(&mut mode, e);
-                before_written = false;
-            } else if events.peek().is_some_and(|e| e.time == t) {
-                before_written = true;
-            }
-            mode.clone()
-        })
-        .collect();
-    Some(history)
-}
-
-/// The reference's event instants: the times of repeated rows (before and after), without
-/// the final duplicate row; events closer than `merge` seconds count as one instant.
-pub fn reference_events(reference: &Table, merge: f64) -> Vec<f64> {
-    let t = reference.time();
-    let end = t[t.len() - 1];
-    let mut events: Vec<f64> = Vec::new();
-    for k in 1..t.len() {
-        if t[k] == t[k - 1] && t[k] < end && events.last().is_none_or(|&e| t[k] - e > merge) {
-            events.push(t[k]);
-        }
-    }
-    events
-}
-
-/// Our event instants after the start: the events at which some mode changed.
-pub fn result_events(res: &SimResult) -> Vec<f64> {
-    res.events
-        .iter()
-        .filter(|e| e.kind != EventKind::Initial && !e.transitions.is_empty())
-        .map(|e| e.time)
-        .collect()
-}
-
-/// A comparison of a run with the reference.
-#[derive(Clone, Debug)]
-pub struct Comparison {
-    /// One tube report per compared signal, in the order of the signal list.
-    pub signals: Vec<TubeReport>,
-    /// The signals of the list that are not compared (the library's internal flags).
-    pub skipped: Vec<String>,
-    /// The reference's event instants.
-    pub reference_events: Vec<f64>,
-    /// Ours.
-    pub events: Vec<f64>,
-}
-
-/// The reference result and its signal list.
-pub fn reference_files() -> (PathBuf, PathBuf) {
-    let dir = reference_dir();
-    (
-        dir.join("CoupledClutches.csv"),
-        dir.join("CoupledClutches.signals.txt"),
-    )
-}
-
-/// Compares every signal of the reference's list with `res` (a run of
-/// [`coupled_clutches`]) inside csv-compare's tube of relative width `tol`.
-///
-/// The mode columns are compared through [`msl_mode`] of our mode history. The library's
-/// `startForward`/`startBackward` flags are not compared: they are internal to its
-/// `PartialFriction` and mark the ~1e-10 s between a breakaway event and the event at
-/// which sliding starts; our machine enters the sliding mode at the breakaway itself (see
-/// the friction module), so it has no such flag. Their effect, the timing of the mode
-/// changes, is checked through the mode columns and the event times.
-pub fn compare(model: &Model, res: &SimResult, tol: f64) -> Result<Comparison, CompareError> {
-    let (csv, list) = reference_files();
-    let reference = Table::read(&csv)?;
-    let missing = |name: &str, source_name| CompareError::Missing {
-        signal: name.into(),
-        source_name,
-    };
-    let mut signals = Vec::new();
-    let mut skipped = Vec::new();
-    for name in signal_list(&list)? {
-        if name.ends_with(".startForward") || name.ends_with(".startBackward") {
-            skipped.push(name);
-            continue;
-        }
-        let ours: Vec<f64> = match name.strip_suffix(".mode") {
-            Some(component) => mode_history(model, res, component)
-                .ok_or_else(|| missing(&name, "model"))?
-                .iter()
-                .map(|m| msl_mode(m).ok_or_else(|| CompareError::UnknownMode(m.clone())))
-                .collect::<Result<_, _>>()?,
-            None => res
-                .column(&name)
-                .ok_or_else(|| missing(&name, "result"))?
-                .to_vec(),
-        };
-        signals.push(compare_column(&reference, &name, &res.time, &ours, tol)?);
-    }
-    Ok(Comparison {
-        signals,
-        skipped,
-        reference_events: reference_events(&reference, 1e-6),
-        events: result_events(res),
-    })
+/// Compares a run of [`coupled_clutches`] with the library's reference result
+/// (`data/reference/CoupledClutches.csv`): every signal of its list inside csv-compare's tube
+/// of relative width `tol`, the clutches' `mode`, `startForward` and `startBackward`
+/// included (our recorded flags: the library's are true over the ~1e-10 s between a
+/// breakaway event and the one where sliding starts, ours at the breakaway's instant, where
+/// the slip is still zero), and the event instants, the reference's two events of a
+/// breakaway counting as one.
+pub fn compare(res: &SimResult, tol: f64) -> Result<Comparison, CompareError> {
+    reference::compare("CoupledClutches", res, tol, 1e-6)
 }

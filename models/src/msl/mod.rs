@@ -3,3 +3,4 @@
 
 pub mod coupled_clutches;
 pub mod dcpm_start;
+pub mod simple_gear_shift;
