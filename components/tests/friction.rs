@@ -933,7 +933,7 @@ fn bad_wiring_is_a_named_error() {
         "{e}"
     );
     // A brake with nothing to react on: its support's torque is both 0 (unconnected) and
-    // the brake torque.
+    // the brake torque, so its support's speed is free and the unconnected support named.
     let mut m = Model::new("no_support");
     m.add("body", Inertia::spinning(1.0, 1.0)).unwrap();
     m.add("pedal", Constant { k: 1.0 }).unwrap();
@@ -946,7 +946,7 @@ fn bad_wiring_is_a_named_error() {
         .unwrap_err()
         .to_string();
     assert!(
-        e.contains("over-determined") && e.contains("unconnected brake.support"),
+        e.contains("under-determined") && e.contains("nothing is connected to brake.support"),
         "{e}"
     );
     // A misspelt connector names what the clutch offers.

@@ -3,7 +3,9 @@
 //!
 //! Scalar blocks that are linear in their unknown are solved symbolically; larger linear
 //! blocks (a locked clutch couples two accelerations and a torque) become [`Node::Solve`]
-//! nodes, factorised numerically when evaluated. The result is an explicit ODE
+//! nodes, factorised numerically when evaluated; blocks that are not linear in their
+//! unknowns become [`Node::Newton`] nodes, solved by Newton's method with their exact
+//! Jacobian. A linear block singular at the parameters' values is rejected by name. The result is an explicit ODE
 //! `x' = g(t, x)` whose Jacobian is exact by symbolic differentiation (through the solves).
 
 use rustc_hash::FxHashMap as HashMap;
@@ -11,9 +13,11 @@ use std::sync::Arc;
 
 use crate::diff::{diff, Wrt};
 use crate::error::ModelError;
-use crate::expr::{Expr, LinearSystem, Node, SparseMatrix};
-use crate::flatten::FlatMode;
+use crate::eval::parametric_value;
+use crate::expr::{Expr, LinearSystem, Node, NonlinearSystem, SparseMatrix};
+use crate::flatten::{FlatMode, Origin};
 use crate::ids::VarId;
+use crate::linalg::Lu;
 use crate::model::Model;
 use crate::structure::{Blt, Unknown};
 
@@ -75,14 +79,12 @@ pub fn solve(model: &Model, flat: &FlatMode, blt: &Blt) -> Result<Solution, Mode
             }
         }
         if !linear {
-            return Err(ModelError::NonlinearLoop {
-                mode: model.describe_mode(&flat.discretes),
-                unknowns: unknowns.iter().map(|u| u.describe(model)).collect(),
-                equations: block
-                    .iter()
-                    .map(|&e| flat.quote(model, &flat.equations[e]))
-                    .collect(),
-            });
+            // Solved by Newton's method when evaluated (its Jacobian is `entries`).
+            let system = nonlinear_system(model, &unknowns, &residuals, &entries);
+            for (k, &u) in unknowns.iter().enumerate() {
+                known.insert(u, Expr::newton(system.clone(), k));
+            }
+            continue;
         }
         // b = −F(u = 0)
         let rhs: Vec<Expr> = residuals
@@ -91,24 +93,8 @@ pub fn solve(model: &Model, flat: &FlatMode, blt: &Blt) -> Result<Solution, Mode
                 -f.map_leaves(&mut |n| unknowns.iter().any(|&u| is_leaf(n, u)).then(Expr::zero))
             })
             .collect();
-        if entries.is_empty() {
-            // Matched structurally, but the unknown cancels out of its equation.
-            return Err(ModelError::OverDetermined {
-                mode: model.describe_mode(&flat.discretes),
-                equations: block
-                    .iter()
-                    .map(|&e| flat.quote(model, &flat.equations[e]))
-                    .collect(),
-                components: block
-                    .iter()
-                    .flat_map(|&e| {
-                        flat.equations[e]
-                            .origins
-                            .iter()
-                            .filter_map(|o| o.component(model))
-                    })
-                    .collect(),
-            });
+        if let Some(reason) = singular_at_parameters(model, &entries, &rhs, unknowns.len()) {
+            return Err(singular_loop(model, flat, block, &unknowns, reason));
         }
         if unknowns.len() == 1 {
             let a = entries.pop().map(|(_, _, a)| a).unwrap_or_else(Expr::zero);
@@ -167,6 +153,123 @@ pub fn solve(model: &Model, flat: &FlatMode, blt: &Blt) -> Result<Solution, Mode
             .map(|(i, v)| (*v, i))
             .collect(),
     })
+}
+
+/// The nonlinear block `F(u) = 0` (its residuals and `∂F/∂u` entries) as a
+/// [`NonlinearSystem`]: the block's unknowns read as [`Node::Unknown`], first guessed at their
+/// start values (0 for those without one, and for derivatives).
+fn nonlinear_system(
+    model: &Model,
+    unknowns: &[Unknown],
+    residuals: &[Expr],
+    entries: &[(usize, usize, Expr)],
+) -> Arc<NonlinearSystem> {
+    let slot: HashMap<Unknown, usize> = unknowns.iter().enumerate().map(|(k, u)| (*u, k)).collect();
+    let placeholders = |e: &Expr| {
+        e.map_leaves(&mut |n| {
+            let u = match n {
+                Node::Var(v) => Unknown::Var(*v),
+                Node::Der(v) => Unknown::Der(*v),
+                _ => return None,
+            };
+            slot.get(&u).map(|&k| Expr::unknown(k))
+        })
+    };
+    let label: Vec<String> = unknowns.iter().map(|u| u.describe(model)).collect();
+    Arc::new(NonlinearSystem {
+        label: label.join(", ").into(),
+        residuals: residuals.iter().map(placeholders).collect(),
+        jacobian: entries
+            .iter()
+            .map(|(r, c, a)| (*r, *c, placeholders(a)))
+            .collect(),
+        start: unknowns
+            .iter()
+            .map(|u| match u {
+                Unknown::Var(v) => model.vars()[v.index()]
+                    .start
+                    .clone()
+                    .unwrap_or_else(Expr::zero),
+                Unknown::Der(_) => Expr::zero(),
+            })
+            .collect(),
+    })
+}
+
+/// Why the linear block `A·u = b` (entries of `A`, `b`) has no unique solution at the
+/// parameters' values, if its matrix reads parameters only and is singular there (always,
+/// if it has no entry left: the unknowns cancelled out).
+fn singular_at_parameters(
+    model: &Model,
+    entries: &[(usize, usize, Expr)],
+    rhs: &[Expr],
+    n: usize,
+) -> Option<&'static str> {
+    let p = model.param_values();
+    if !entries.is_empty() {
+        let pattern: Vec<(usize, usize)> = entries.iter().map(|&(r, c, _)| (r, c)).collect();
+        let mut lu = Lu::new(n, &pattern);
+        for (r, c, a) in entries {
+            lu.set(*r, *c, parametric_value(a, &p)?);
+        }
+        if lu.factor() {
+            return None;
+        }
+    }
+    let values: Option<Vec<f64>> = rhs.iter().map(|b| parametric_value(b, &p)).collect();
+    Some(match values {
+        Some(b) if b.iter().all(|&v| v == 0.0) && n == 1 => {
+            "its equation holds for any value (0 = 0 at these parameter values), so nothing fixes it"
+        }
+        Some(_) if n == 1 => {
+            "its equation has no solution at these parameter values (it reads 0 = a non-zero constant)"
+        }
+        _ => "its equations are linearly dependent at these parameter values, so they either contradict each other or leave the unknowns free",
+    })
+}
+
+/// The error of a block that cannot be solved, naming its equations and where they come
+/// from.
+fn singular_loop(
+    model: &Model,
+    flat: &FlatMode,
+    block: &[usize],
+    unknowns: &[Unknown],
+    reason: &'static str,
+) -> ModelError {
+    let mut components = std::collections::BTreeSet::new();
+    let mut connections = std::collections::BTreeSet::new();
+    for &e in block {
+        for o in &flat.equations[e].origins {
+            match o {
+                Origin::Component(i) => {
+                    components.insert(model.instance_path(*i));
+                }
+                Origin::Connection(c) | Origin::Unconnected(c) => {
+                    let info = &model.connectors()[c.0 as usize];
+                    components.insert(model.instance_path(info.owner));
+                    if matches!(o, Origin::Connection(_)) {
+                        connections.insert(info.path.clone());
+                    }
+                }
+            }
+        }
+    }
+    let mut parts: Vec<String> = components.into_iter().collect();
+    if !connections.is_empty() {
+        let joints: Vec<String> = connections.into_iter().collect();
+        parts.push(format!("connected at {}", joints.join(", ")));
+    }
+    ModelError::SingularLoop {
+        mode: model.describe_mode(&flat.discretes),
+        unknowns: unknowns.iter().map(|u| u.describe(model)).collect(),
+        reason,
+        parts,
+        equations: block
+            .iter()
+            .map(|&e| flat.quote(model, &flat.equations[e]))
+            .collect(),
+    }
 }
 
 impl Solution {

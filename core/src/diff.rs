@@ -3,7 +3,7 @@
 use rustc_hash::FxHashMap as HashMap;
 use std::sync::Arc;
 
-use crate::expr::{BinaryOp, Expr, LinearSystem, Node, UnaryOp};
+use crate::expr::{BinaryOp, Expr, LinearSystem, Node, NonlinearSystem, SparseMatrix, UnaryOp};
 use crate::ids::VarId;
 
 /// What to differentiate with respect to.
@@ -88,6 +88,7 @@ struct Differentiator<'a> {
     leaf: &'a dyn Fn(&Node) -> Option<Expr>,
     memo: HashMap<usize, Expr>,
     systems: HashMap<usize, Option<Arc<LinearSystem>>>,
+    loops: HashMap<usize, Option<Arc<LinearSystem>>>,
 }
 
 impl<'a> Differentiator<'a> {
@@ -96,6 +97,7 @@ impl<'a> Differentiator<'a> {
             leaf,
             memo: HashMap::default(),
             systems: HashMap::default(),
+            loops: HashMap::default(),
         }
     }
 
@@ -118,6 +120,12 @@ impl<'a> Differentiator<'a> {
             Node::Const(_) | Node::Param(_) => zero(),
             Node::Time | Node::Var(_) | Node::Der(_) => (self.leaf)(e.node()).unwrap_or_else(zero),
             Node::Invalid(_) => e.clone(),
+            // Inside a loop's residuals its unknowns are held fixed (see `loop_system`).
+            Node::Unknown(_) => zero(),
+            Node::Newton(sys, index) => match self.loop_system(sys) {
+                Some(dsys) => Expr::solve(dsys, *index),
+                None => zero(),
+            },
             Node::Unary(op, a) => {
                 let da = self.run(a);
                 if da.is_const(0.0) {
@@ -185,6 +193,41 @@ impl<'a> Differentiator<'a> {
                 None => zero(),
             },
         }
+    }
+
+    /// The linear system whose solution is `dz` for the nonlinear loop `F(z, ·) = 0`: by
+    /// the implicit function theorem `J·dz = −∂F`, `∂F` holding the unknowns fixed and `J`
+    /// at the solution. `None` if `dz = 0`.
+    fn loop_system(&mut self, sys: &Arc<NonlinearSystem>) -> Option<Arc<LinearSystem>> {
+        let key = Arc::as_ptr(sys) as usize;
+        if let Some(done) = self.loops.get(&key) {
+            return done.clone();
+        }
+        let partials: Vec<Expr> = sys.residuals.iter().map(|r| self.run(r)).collect();
+        let out = if partials.iter().all(|d| d.is_const(0.0)) {
+            None
+        } else {
+            let at_solution = |e: &Expr| {
+                e.map_leaves(&mut |n| match n {
+                    Node::Unknown(k) => Some(Expr::newton(sys.clone(), *k)),
+                    _ => None,
+                })
+            };
+            Some(Arc::new(LinearSystem {
+                matrix: Arc::new(SparseMatrix {
+                    label: sys.label.clone(),
+                    n: sys.n(),
+                    entries: sys
+                        .jacobian
+                        .iter()
+                        .map(|(r, c, a)| (*r, *c, at_solution(a)))
+                        .collect(),
+                }),
+                rhs: partials.iter().map(|d| -at_solution(d)).collect(),
+            }))
+        };
+        self.loops.insert(key, out.clone());
+        out
     }
 
     /// The system whose solution is `dz` for `A z = b`: `A dz = db − dA z`

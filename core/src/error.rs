@@ -143,8 +143,8 @@ pub enum ModelError {
     },
     /// More unknowns than equations (in a mode).
     #[error(
-        "the model is under-determined in mode [{mode}]: no equation determines {}; components involved: {}",
-        list(.unknowns), list(.components)
+        "the model is under-determined in mode [{mode}]: no equation determines {}; components involved: {}{}",
+        list(.unknowns), list(.components), semicolons(.hints)
     )]
     UnderDetermined {
         /// The mode, printed.
@@ -153,6 +153,10 @@ pub enum ModelError {
         unknowns: Vec<String>,
         /// The components owning them.
         components: Vec<String>,
+        /// What looks missing or doubled: connectors left unconnected, a component connected
+        /// to itself, equations that say nothing (`0 = 0`) because a constraint is stated
+        /// twice.
+        hints: Vec<String>,
     },
     /// More equations than unknowns (in a mode), or equations that conflict.
     #[error(
@@ -203,19 +207,30 @@ pub enum ModelError {
         /// The largest residual left.
         residual: f64,
     },
-    /// An algebraic loop that is not linear in its unknowns.
+    /// An algebraic loop with no unique solution at the parameters' values (a signal fed
+    /// back into itself through a unit gain): its equations contradict each other, or leave
+    /// its unknowns free.
     #[error(
-        "mode [{mode}]: the algebraic loop in {} is nonlinear, which is not supported; equations:{}",
-        list(.unknowns), quoted(.equations)
+        "mode [{mode}]: the algebraic loop in {} is singular: {reason}; it is formed by {}; equations:{}",
+        list(.unknowns), list(.parts), quoted(.equations)
     )]
-    NonlinearLoop {
+    SingularLoop {
         /// The mode, printed.
         mode: String,
         /// The loop's unknowns.
         unknowns: Vec<String>,
+        /// Why it has no unique solution.
+        reason: &'static str,
+        /// The components whose equations form it, then the connections in it (`connected at
+        /// …`).
+        parts: Vec<String>,
         /// The loop's equations.
         equations: Vec<QuotedEquation>,
     },
+}
+
+fn semicolons(items: &[String]) -> String {
+    items.iter().map(|h| format!("; {h}")).collect()
 }
 
 fn suggestion(nearest: &Option<String>) -> String {

@@ -1,11 +1,28 @@
 //! Reference evaluation of an expression by walking the DAG (memoised). Slower than a
-//! [`crate::tape::Tape`]; used to check tapes and for one-off evaluations.
+//! [`crate::tape::Tape`]; used to check tapes and for one-off evaluations (a coefficient at
+//! the parameters' values, when a mode is compiled).
 
 use rustc_hash::FxHashMap as HashMap;
 
 use crate::expr::{Expr, Node};
 use crate::linalg::Lu;
 use crate::tape::{EvalError, InputLayout, TapeArgs};
+
+/// The value of a parametric expression (one of parameters and constants, modes resolved)
+/// at the parameter values `p`; `None` if it reads anything else or cannot be evaluated.
+pub fn parametric_value(e: &Expr, p: &[f64]) -> Option<f64> {
+    if !e.is_parametric() {
+        return None;
+    }
+    let args = TapeArgs {
+        t: 0.0,
+        x: &[],
+        dx: &[],
+        p,
+        d: &[],
+    };
+    eval(e, &InputLayout::default(), &args).ok()
+}
 
 /// Evaluates `e` with the inputs of `args` read through `layout`.
 pub fn eval(e: &Expr, layout: &InputLayout, args: &TapeArgs) -> Result<f64, EvalError> {
@@ -47,7 +64,17 @@ fn eval_rec(
     };
     let v = match e.node() {
         Node::Const(c) => *c,
-        Node::Invalid(_) => f64::NAN,
+        Node::Invalid(_) | Node::Unknown(_) => f64::NAN,
+        // A nonlinear loop is solved by the program the tapes use, so that both agree.
+        Node::Newton(..) => {
+            let tape = crate::tape::Tape::compile(std::slice::from_ref(e), layout, "a loop")
+                .map_err(|u| EvalError::Singular {
+                    label: u.to_string(),
+                })?;
+            let mut ws = tape.workspace();
+            tape.eval(a, &mut ws)?;
+            tape.output(&ws, 0)
+        }
         Node::Time => a.t,
         Node::Param(p) => read(a.p, p.index(), "parameters")?,
         Node::Var(v) => match layout.vars.get(v) {

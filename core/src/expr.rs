@@ -39,6 +39,11 @@ pub enum Node {
     Interp(Interp),
     /// Component `index` of the solution `z` of the linear system `A z = b`.
     Solve(Arc<LinearSystem>, usize),
+    /// Component `index` of the solution `z` of the nonlinear system `F(z) = 0`, found by
+    /// Newton's method when evaluated.
+    Newton(Arc<NonlinearSystem>, usize),
+    /// Unknown `k` of the nonlinear system whose residuals, Jacobian or start this is part of.
+    Unknown(usize),
     /// An expression that cannot be formed (e.g. a second derivative); rejected when an
     /// equation containing it is stated, with this reason.
     Invalid(Arc<str>),
@@ -107,6 +112,28 @@ pub struct LinearSystem {
     pub matrix: Arc<SparseMatrix>,
     /// The right-hand side, one entry per row.
     pub rhs: Vec<Expr>,
+}
+
+/// A square nonlinear system `F(z) = 0`: an algebraic loop that is not linear in its
+/// unknowns. Its residuals and their Jacobian read the unknowns as [`Node::Unknown`]; it is
+/// solved by damped Newton iterations from `start` (then from its last solution).
+#[derive(Debug)]
+pub struct NonlinearSystem {
+    /// What the unknowns are, for error messages.
+    pub label: Arc<str>,
+    /// `F`, one residual per unknown.
+    pub residuals: Vec<Expr>,
+    /// `∂F_r/∂z_c` as `(r, c, value)`, each position at most once.
+    pub jacobian: Vec<(usize, usize, Expr)>,
+    /// The first guess of each unknown (of parameters only).
+    pub start: Vec<Expr>,
+}
+
+impl NonlinearSystem {
+    /// The number of unknowns.
+    pub fn n(&self) -> usize {
+        self.residuals.len()
+    }
 }
 
 /// A square sparse matrix of expressions in triplet form.
@@ -228,6 +255,7 @@ impl Expr {
         match (self.node(), other.node()) {
             (Node::Var(a), Node::Var(b)) | (Node::Der(a), Node::Der(b)) => a == b,
             (Node::Param(a), Node::Param(b)) => a == b,
+            (Node::Unknown(a), Node::Unknown(b)) => a == b,
             (Node::Time, Node::Time) => true,
             (Node::Const(a), Node::Const(b)) => a.to_bits() == b.to_bits(),
             _ => false,
@@ -507,6 +535,16 @@ impl Expr {
         Expr::new(Node::Solve(system, index))
     }
 
+    /// Component `index` of the solution of the nonlinear `system`.
+    pub fn newton(system: Arc<NonlinearSystem>, index: usize) -> Expr {
+        Expr::new(Node::Newton(system, index))
+    }
+
+    /// Unknown `k` of the enclosing nonlinear system (see [`NonlinearSystem`]).
+    pub fn unknown(k: usize) -> Expr {
+        Expr::new(Node::Unknown(k))
+    }
+
     /// `sin(self)`.
     pub fn sin(&self) -> Expr {
         Expr::unary(UnaryOp::Sin, self.clone())
@@ -600,7 +638,13 @@ impl Expr {
         !self.depends_on(&|n| {
             matches!(
                 n,
-                Node::Var(_) | Node::Der(_) | Node::Time | Node::Interp(_) | Node::Solve(..)
+                Node::Var(_)
+                    | Node::Der(_)
+                    | Node::Time
+                    | Node::Interp(_)
+                    | Node::Solve(..)
+                    | Node::Newton(..)
+                    | Node::Unknown(_)
             )
         })
     }
@@ -624,7 +668,7 @@ fn visit_rec(
     if (in_system || e.is_shared()) && !seen.insert(e.id()) {
         return;
     }
-    let children_in_system = matches!(e.node(), Node::Solve(..));
+    let children_in_system = matches!(e.node(), Node::Solve(..) | Node::Newton(..));
     e.for_each_child(|child| visit_rec(child, children_in_system, seen, f));
     f(e);
 }
@@ -655,6 +699,7 @@ fn map_node(
         | Node::Param(_)
         | Node::Var(_)
         | Node::Der(_)
+        | Node::Unknown(_)
         | Node::Invalid(_) => f(e.node()).unwrap_or_else(|| e.clone()),
         Node::Unary(op, a) => {
             let na = map_rec(a, f, memo);
@@ -697,6 +742,14 @@ fn map_node(
                 Expr::solve(sys2, *index)
             }
         }
+        Node::Newton(sys, index) => {
+            let sys2 = map_nonlinear(sys, f, memo);
+            if Arc::ptr_eq(&sys2, sys) {
+                e.clone()
+            } else {
+                Expr::newton(sys2, *index)
+            }
+        }
     };
     if shared {
         memo.insert(e.id(), out.clone());
@@ -737,9 +790,44 @@ fn map_system(
     Arc::new(LinearSystem { matrix, rhs })
 }
 
+fn map_nonlinear(
+    sys: &Arc<NonlinearSystem>,
+    f: &mut dyn FnMut(&Node) -> Option<Expr>,
+    memo: &mut HashMap<usize, Expr>,
+) -> Arc<NonlinearSystem> {
+    // Every `Newton` node of the system reaches its expressions: they are remembered.
+    let mut map = |v: &Expr| map_node(v, true, f, memo);
+    let residuals: Vec<Expr> = sys.residuals.iter().map(&mut map).collect();
+    let jacobian: Vec<(usize, usize, Expr)> = sys
+        .jacobian
+        .iter()
+        .map(|(r, c, v)| (*r, *c, map(v)))
+        .collect();
+    let start: Vec<Expr> = sys.start.iter().map(&mut map).collect();
+    let same = residuals
+        .iter()
+        .zip(&sys.residuals)
+        .all(|(a, b)| a.ptr_eq(b))
+        && jacobian
+            .iter()
+            .zip(&sys.jacobian)
+            .all(|(a, b)| a.2.ptr_eq(&b.2))
+        && start.iter().zip(&sys.start).all(|(a, b)| a.ptr_eq(b));
+    if same {
+        return sys.clone();
+    }
+    Arc::new(NonlinearSystem {
+        label: sys.label.clone(),
+        residuals,
+        jacobian,
+        start,
+    })
+}
+
 impl Expr {
     /// Calls `f` on each direct child of this node (for a `Solve`, every matrix and
-    /// right-hand-side entry), without collecting them.
+    /// right-hand-side entry; for a `Newton`, every residual, Jacobian entry and start),
+    /// without collecting them.
     pub fn for_each_child(&self, mut f: impl FnMut(&Expr)) {
         match self.node() {
             Node::Const(_)
@@ -747,6 +835,7 @@ impl Expr {
             | Node::Param(_)
             | Node::Var(_)
             | Node::Der(_)
+            | Node::Unknown(_)
             | Node::Invalid(_) => {}
             Node::Unary(_, a) => f(a),
             Node::Binary(_, a, b) => {
@@ -755,6 +844,11 @@ impl Expr {
             }
             Node::Select(_, cases) => cases.iter().for_each(f),
             Node::Interp(i) => f(&i.arg),
+            Node::Newton(sys, _) => {
+                sys.residuals.iter().for_each(&mut f);
+                sys.jacobian.iter().for_each(|(_, _, e)| f(e));
+                sys.start.iter().for_each(f);
+            }
             Node::Solve(sys, _) => {
                 sys.matrix.entries.iter().for_each(|(_, _, e)| f(e));
                 sys.rhs.iter().for_each(f);
@@ -946,6 +1040,8 @@ impl fmt::Display for Printed<'_> {
             Node::Solve(sys, index) => {
                 write!(f, "solve{}[{index}]", sys.matrix.n)
             }
+            Node::Newton(sys, index) => write!(f, "newton{}[{index}]", sys.n()),
+            Node::Unknown(k) => write!(f, "z{k}"),
             Node::Invalid(why) => write!(f, "<invalid: {why}>"),
         }
     }

@@ -215,10 +215,11 @@ fn eliminate_all(
     differentiated: &BTreeSet<VarId>,
     model: &Model,
 ) -> Vec<(usize, LinearForm)> {
+    let params = model.param_values();
     loop {
         let before = candidates.len();
         candidates.retain(|(i, form)| {
-            let used = eliminate(aliases, form, origins[*i], differentiated, model);
+            let used = eliminate(aliases, form, origins[*i], differentiated, model, &params);
             consumed[*i] |= used;
             !used
         });
@@ -956,6 +957,7 @@ fn eliminate(
     origin: Origin,
     differentiated: &BTreeSet<VarId>,
     model: &Model,
+    params: &[f64],
 ) -> bool {
     // Rewrite every term in representatives: Σ a_i (f_i r_i + o_i) + c = 0.
     let mut reps: Vec<(VarId, Expr)> = Vec::new();
@@ -974,15 +976,25 @@ fn eliminate(
         }
     }
     reps.retain(|(_, k)| !k.is_const(0.0));
+    // A parametric coefficient that is zero at the parameters' values cannot be divided by:
+    // such an equation stays, and the mode's analysis reports the loop it makes singular.
+    let divisible = |k: &Expr| match k.as_const() {
+        Some(c) => c != 0.0,
+        None => crate::eval::parametric_value(k, params) != Some(0.0),
+    };
     // The root stays; the other is divided by its coefficient, best a non-zero constant.
     let prefer = |v: VarId, k_other: &Expr| {
         (
+            !divisible(k_other),
             !differentiated.contains(&v),
             model.vars()[v.index()].start.is_none(),
             k_other.as_const().is_none_or(|k| k == 0.0),
             v,
         )
     };
+    if reps.iter().all(|(_, k)| !divisible(k)) {
+        return false;
+    }
     match reps.as_slice() {
         // k·r + c = 0 ⇒ r = −c/k
         [(r, k)] => {

@@ -96,6 +96,7 @@ impl CompiledMode {
                     mode: model.describe_mode(d),
                     unknowns: vec![model.vars()[e.var.index()].path.clone()],
                     components: vec![model.instance_path(model.vars()[e.var.index()].owner)],
+                    hints: Vec::new(),
                 }
             })
         };

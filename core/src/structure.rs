@@ -11,9 +11,11 @@ use rustc_hash::FxHashMap as HashMap;
 
 use crate::connector::Domain;
 use crate::error::ModelError;
-use crate::flatten::{var_domain, FlatMode};
+use crate::eval::parametric_value;
+use crate::expr::Expr;
+use crate::flatten::{var_domain, FlatMode, Origin};
 use crate::ids::VarId;
-use crate::model::Model;
+use crate::model::{InstanceId, Model};
 
 /// An unknown of a mode's algebraic problem.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -241,6 +243,97 @@ fn is_potential(model: &Model, v: VarId) -> bool {
         && var_domain(model, v) == Some(Domain::Electrical)
 }
 
+/// Whether an equation without unknowns holds (`0 = 0`) at the parameters' values.
+fn holds_at_parameters(model: &Model, residual: &Expr) -> bool {
+    parametric_value(residual, &model.param_values()) == Some(0.0)
+}
+
+/// What an under-determined part suggests is missing or doubled: connections that join a
+/// component to itself, and the redundant equations, with the connectors left unconnected
+/// that made them say nothing (or, without such an equation, every unconnected connector of
+/// the part's components).
+fn missing_or_doubled(
+    model: &Model,
+    flat: &FlatMode,
+    owners: &BTreeSet<InstanceId>,
+    redundant: &[usize],
+) -> Vec<String> {
+    let mut open: BTreeSet<&str> = BTreeSet::new();
+    for &e in redundant {
+        for o in &flat.equations[e].origins {
+            if let Origin::Unconnected(c) = o {
+                open.insert(&model.connectors()[c.0 as usize].path);
+            }
+        }
+    }
+    if redundant.is_empty() {
+        let connected: BTreeSet<u32> = model
+            .connections()
+            .iter()
+            .flat_map(|(a, b)| [a.0, b.0])
+            .collect();
+        open.extend(
+            model
+                .connectors()
+                .iter()
+                .enumerate()
+                .filter(|(k, c)| {
+                    owners.contains(&c.owner)
+                        && c.through.is_some()
+                        && !connected.contains(&(*k as u32))
+                })
+                .map(|(_, c)| c.path.as_str()),
+        );
+    }
+    let mut hints = Vec::new();
+    if !open.is_empty() {
+        let open: Vec<&str> = open.into_iter().collect();
+        hints.push(format!("nothing is connected to {}", open.join(", ")));
+    }
+    for (a, b) in model.connections() {
+        let (ca, cb) = (
+            &model.connectors()[a.0 as usize],
+            &model.connectors()[b.0 as usize],
+        );
+        if ca.owner == cb.owner && owners.contains(&ca.owner) {
+            hints.push(format!(
+                "{} is connected to itself ({} to {})",
+                model.instance_path(ca.owner),
+                ca.path,
+                cb.path
+            ));
+        }
+    }
+    for &e in redundant {
+        let origins = &flat.equations[e].origins;
+        let stated_by: BTreeSet<String> = origins
+            .iter()
+            .filter_map(|o| match o {
+                Origin::Component(i) => Some(model.instance_path(*i)),
+                _ => None,
+            })
+            .collect();
+        let why = if origins.iter().any(|o| matches!(o, Origin::Unconnected(_))) {
+            "a torque or current is forced to zero on every side of a part that nothing else holds"
+                .to_string()
+        } else if stated_by.len() >= 2 {
+            let names: Vec<String> = stated_by.into_iter().collect();
+            format!(
+                "{} state the same constraint twice: keep one, or put something compliant between them",
+                names.join(" and ")
+            )
+        } else {
+            "it repeats what the others say".to_string()
+        };
+        let q = flat.quote(model, &flat.equations[e]);
+        hints.push(format!(
+            "the equation {} of {} says nothing: {why}",
+            q.text, q.origin
+        ));
+    }
+    hints
+}
+
 /// Proves the mode square and structurally non-singular and sorts it into blocks, or
 /// returns the error naming the under- or over-determined part.
 pub fn analyse(model: &Model, flat: &FlatMode) -> Result<Blt, ModelError> {
@@ -265,7 +358,16 @@ pub fn analyse(model: &Model, flat: &FlatMode) -> Result<Blt, ModelError> {
         && under_set
             .iter()
             .any(|&u| is_potential(model, unknowns[u].var()));
-    if !free_eqs.is_empty() && !floating_circuit {
+    // Equations left without unknowns that hold at the parameters' values (`0 = 0`) are
+    // redundant, not in conflict: a constraint stated twice, or torques forced to zero on
+    // both sides of a part nothing else holds. The unknowns they leave free are the fault.
+    let redundant: Vec<usize> = free_eqs
+        .iter()
+        .copied()
+        .filter(|&e| adj[e].is_empty() && holds_at_parameters(model, &flat.equations[e].residual))
+        .collect();
+    let conflicting = free_eqs.len() > redundant.len();
+    if conflicting && !floating_circuit {
         // Equations reachable from an unmatched one by alternating paths conflict.
         let mut seen = BTreeSet::new();
         let mut queue: VecDeque<usize> = free_eqs.iter().copied().collect();
@@ -305,14 +407,21 @@ pub fn analyse(model: &Model, flat: &FlatMode) -> Result<Blt, ModelError> {
         if floating_circuit {
             names.push("(an electrical circuit needs a Ground)".into());
         }
-        let components: BTreeSet<String> = free_unknowns
+        let owners: BTreeSet<InstanceId> = free_unknowns
             .iter()
-            .map(|&u| model.instance_path(model.vars()[unknowns[u].var().index()].owner))
+            .map(|&u| model.vars()[unknowns[u].var().index()].owner)
             .collect();
+        // A floating circuit's redundant current balance is its consequence, not a fault.
+        let hints = if floating_circuit {
+            Vec::new()
+        } else {
+            missing_or_doubled(model, flat, &owners, &redundant)
+        };
         return Err(ModelError::UnderDetermined {
             mode,
             unknowns: names,
-            components: components.into_iter().collect(),
+            components: owners.iter().map(|&o| model.instance_path(o)).collect(),
+            hints,
         });
     }
 

@@ -15,6 +15,7 @@ use crate::ids::VarId;
 use crate::linalg::Lu;
 use crate::table::Table1d;
 
+mod newton;
 mod series;
 pub use series::{
     constant as constant_series, side, Series, SeriesArgs, SeriesWorkspace, SERIES_LEN,
@@ -27,6 +28,8 @@ pub struct InputLayout {
     pub vars: HashMap<VarId, u32>,
     /// `Der(v)` is read from `args.dx[slot]`.
     pub ders: HashMap<VarId, u32>,
+    /// In the program of a nonlinear loop, the slot of its unknown 0 ([`Node::Unknown`]).
+    pub unknowns: Option<u32>,
 }
 
 impl InputLayout {
@@ -39,6 +42,7 @@ impl InputLayout {
                 .map(|(i, v)| (*v, i as u32))
                 .collect(),
             ders: HashMap::default(),
+            unknowns: None,
         }
     }
 }
@@ -109,6 +113,14 @@ pub enum EvalError {
         /// The program's label.
         label: String,
     },
+    /// Newton's method did not solve a nonlinear algebraic loop.
+    #[error("{label} did not converge (largest residual {residual:e})")]
+    NotConverged {
+        /// The loop, as the program names it.
+        label: String,
+        /// The largest residual left.
+        residual: f64,
+    },
 }
 
 #[derive(Debug, Clone, Copy)]
@@ -154,6 +166,13 @@ enum Op {
         plan: u32,
         index: u32,
     },
+    /// Solves a nonlinear loop; the register holds nothing useful.
+    Newton(u32),
+    /// Reads unknown `index` of a solved nonlinear loop.
+    NewtonOut {
+        plan: u32,
+        index: u32,
+    },
 }
 
 const NONE: u32 = u32::MAX;
@@ -182,6 +201,7 @@ pub struct Tape {
     /// One unfactorised LU per matrix (its pattern analysed once), copied into workspaces.
     lus: Vec<Lu>,
     solves: Vec<SolvePlan>,
+    newtons: Vec<newton::NewtonPlan>,
     outputs: Vec<u32>,
     label: String,
     /// How many parameters, inputs, derivative inputs and discrete values it reads.
@@ -194,6 +214,7 @@ pub struct TapeWorkspace {
     regs: Vec<f64>,
     lus: Vec<Lu>,
     solutions: Vec<Vec<f64>>,
+    newtons: Vec<newton::NewtonWorkspace>,
 }
 
 #[derive(Hash, PartialEq, Eq)]
@@ -208,6 +229,7 @@ enum Key {
     Select(u32, Vec<u32>),
     Interp(u32, u32, u32, bool),
     SolveOut(u32, u32),
+    NewtonOut(u32, u32),
 }
 
 /// A matrix's dimension and `(row, column, register)` entries.
@@ -223,6 +245,7 @@ struct Compiler<'a> {
     matrices: HashMap<MatrixKey, u32>,
     solves: HashMap<(u32, Vec<u32>), u32>,
     solve_ptrs: HashMap<usize, u32>,
+    newton_ptrs: HashMap<usize, u32>,
 }
 
 /// A variable or derivative the layout does not provide.
@@ -251,6 +274,7 @@ impl Tape {
                 matrices: Vec::new(),
                 lus: Vec::new(),
                 solves: Vec::new(),
+                newtons: Vec::new(),
                 outputs: Vec::new(),
                 label: label.into(),
                 needs: [0; 4],
@@ -261,6 +285,7 @@ impl Tape {
             matrices: HashMap::default(),
             solves: HashMap::default(),
             solve_ptrs: HashMap::default(),
+            newton_ptrs: HashMap::default(),
         };
         for e in outputs {
             let r = c.compile(e)?;
@@ -276,6 +301,11 @@ impl Tape {
                 Op::Select { disc, .. } => need(3, disc),
                 Op::Interp { seg, .. } if seg != NONE => need(3, seg),
                 _ => {}
+            }
+        }
+        for plan in &c.tape.newtons {
+            for (slot, inner) in plan.needs().into_iter().enumerate() {
+                needs[slot] = needs[slot].max(inner);
             }
         }
         c.tape.needs = needs;
@@ -303,6 +333,11 @@ impl Tape {
             regs: vec![0.0; self.ops.len()],
             lus: self.lus.clone(),
             solutions: self.solves.iter().map(|s| vec![0.0; s.rhs.len()]).collect(),
+            newtons: self
+                .newtons
+                .iter()
+                .map(newton::NewtonPlan::workspace)
+                .collect(),
         }
     }
 
@@ -328,6 +363,7 @@ impl Tape {
         if ws.regs.len() != self.ops.len()
             || ws.lus.len() != self.matrices.len()
             || ws.solutions.len() != self.solves.len()
+            || ws.newtons.len() != self.newtons.len()
         {
             return Err(EvalError::ForeignWorkspace {
                 label: self.label.clone(),
@@ -385,6 +421,12 @@ impl Tape {
                     0.0
                 }
                 Op::SolveOut { plan, index } => ws.solutions[plan as usize][index as usize],
+                Op::Newton(plan) => {
+                    let plan = plan as usize;
+                    self.newtons[plan].solve(a, &mut ws.newtons[plan])?;
+                    0.0
+                }
+                Op::NewtonOut { plan, index } => ws.newtons[plan as usize].z[index as usize],
             };
             r[i] = v;
         }
@@ -470,6 +512,14 @@ impl Compiler<'_> {
         let r = match e.node() {
             Node::Const(c) => self.push(Key::Const(c.to_bits()), Op::Const(*c)),
             Node::Invalid(_) => self.push(Key::Const(f64::NAN.to_bits()), Op::Const(f64::NAN)),
+            // Unknowns are inputs of a nonlinear loop's own program, nothing outside it.
+            Node::Unknown(k) => match self.layout.unknowns {
+                Some(base) => {
+                    let slot = base + *k as u32;
+                    self.push(Key::Input(slot), Op::Input(slot))
+                }
+                None => self.push(Key::Const(f64::NAN.to_bits()), Op::Const(f64::NAN)),
+            },
             Node::Time => self.push(Key::Time, Op::Time),
             Node::Param(p) => self.push(Key::Param(p.0), Op::Param(p.0)),
             Node::Var(v) => {
@@ -557,6 +607,16 @@ impl Compiler<'_> {
                         arg,
                         seg,
                         slope: i.slope,
+                    },
+                )
+            }
+            Node::Newton(sys, index) => {
+                let plan = self.newton_plan(sys)?;
+                self.push(
+                    Key::NewtonOut(plan, *index as u32),
+                    Op::NewtonOut {
+                        plan,
+                        index: *index as u32,
                     },
                 )
             }

@@ -67,6 +67,7 @@ fn layout() -> InputLayout {
     InputLayout {
         vars: [(VarId(0), 0), (VarId(1), 1)].into_iter().collect(),
         ders: [(VarId(0), 0), (VarId(1), 1)].into_iter().collect(),
+        unknowns: None,
     }
 }
 
@@ -406,6 +407,7 @@ fn a_scope_time_table_differentiates_through_its_segment() {
         let layout = InputLayout {
             vars: [(VarId(0), 0)].into_iter().collect(),
             ders: [(VarId(0), 0)].into_iter().collect(),
+            unknowns: None,
         };
         let at = |e: &Expr, t: f64, x0: f64| {
             let args = TapeArgs {

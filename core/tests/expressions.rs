@@ -214,6 +214,7 @@ fn time_derivative_uses_the_chain_rule() {
     let layout = InputLayout {
         vars: [(VarId(0), 0)].into_iter().collect(),
         ders: [(VarId(0), 0)].into_iter().collect(),
+        unknowns: None,
     };
     let args = TapeArgs {
         t: 1.0,

@@ -16,7 +16,7 @@ use diffsol::{
     OdeSolverState, OdeSolverStopReason, Op, RkState, Tableau, Vector, VectorRef,
 };
 
-use crate::equations::{Counters, EngineMatrix, ModeEquations};
+use crate::equations::{Counters, EngineMatrix, Failure, ModeEquations};
 use crate::error::SimError;
 use crate::events::{evaluate_all, event_iteration, gather, EventLimits, ZenoGuard};
 use crate::options::{LinearSolver, Method, OutputGrid, SimOptions};
@@ -364,12 +364,12 @@ impl<'s> Run<'s> {
         let failure = RefCell::new(None);
         let n = mode.n_states();
         let eqn = ModeEquations::<M>::new(mode, self.p, d, x0, &counters, &failure);
-        let fail = |e: DiffsolError, failure: &RefCell<Option<EvalError>>, t: f64| -> SimError {
+        let fail = |e: DiffsolError, failure: &RefCell<Option<Failure>>, t: f64| -> SimError {
             SimError::Integrator {
                 time: t,
                 mode: self.sys.model().describe_mode(d),
                 message: e.to_string(),
-                detail: failure.borrow().as_ref().map(|e| e.to_string()),
+                detail: self.describe_failure(mode, failure),
             }
         };
         let mut problem = OdeBuilder::<M>::new()
@@ -434,8 +434,27 @@ impl<'s> Run<'s> {
             }
         };
         result.map_err(|(e, t)| {
-            let detail = failure.borrow().as_ref().map(|e| e.to_string());
+            let detail = self.describe_failure(mode, &failure);
             self.step_failure(mode, e, t, detail)
+        })
+    }
+
+    /// What the evaluations noted before the integrator failed, in words.
+    fn describe_failure(
+        &self,
+        mode: &CompiledMode,
+        failure: &RefCell<Option<Failure>>,
+    ) -> Option<String> {
+        failure.borrow().as_ref().map(|f| match f {
+            Failure::Eval(e) => e.to_string(),
+            Failure::NonFinite { state, time } => {
+                let var = &self.sys.model().vars()[mode.states[*state].index()];
+                format!(
+                    "der({}) of {} was not a finite number at t = {time}",
+                    var.path,
+                    self.sys.model().instance_path(var.owner)
+                )
+            }
         })
     }
 
@@ -487,6 +506,9 @@ impl<'s> Run<'s> {
                 .map_err(|e| (StepFailure::Solver(e), solver.state().t))?;
             let t = solver.state().t;
             copy_out(solver.state().y, &mut x);
+            let states = mode.states.iter().copied().zip(x.iter().copied());
+            SimError::first_non_finite(self.sys, t, states)
+                .map_err(|e| (StepFailure::Run(Box::new(e)), t))?;
             let mut state_at = |s: f64, xs: &mut [f64]| -> Result<(), String> {
                 solver
                     .interpolate_inplace(s, &mut buf)
@@ -568,6 +590,14 @@ impl<'s> Run<'s> {
         while let Some(g) = self.rec.due(t, strict) {
             state_at(g, &mut probe.state).map_err(StepFailure::Trajectory)?;
             probe.record_state(g).map_err(StepFailure::Eval)?;
+            let recorded = self
+                .rec
+                .selected
+                .iter()
+                .copied()
+                .zip(probe.recorded.iter().copied());
+            SimError::first_non_finite(self.sys, g, recorded)
+                .map_err(|e| StepFailure::Run(Box::new(e)))?;
             self.rec.push_recorded(g, &probe.recorded);
             self.rec.next += 1;
         }
@@ -669,6 +699,7 @@ impl<'s> Run<'s> {
                 time: t,
                 transition: self.sys.describe_transition(transition),
             },
+            StepFailure::Run(e) => *e,
         }
     }
 }
@@ -680,6 +711,8 @@ enum StepFailure {
     Eval(EvalError),
     /// A guard of this transition returned to zero too fast to be resolved.
     Unresolved(usize),
+    /// The run itself failed (a value that is not finite).
+    Run(Box<SimError>),
 }
 
 impl From<WatchError> for StepFailure {

@@ -45,6 +45,21 @@ fn bump(c: &Cell<usize>) {
     c.set(c.get() + 1);
 }
 
+/// What went wrong inside an evaluation (the first such thing), reported if diffsol then
+/// fails: a step it recovers from by a shorter one is no failure.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Failure {
+    /// The mode could not be evaluated (a singular linear block).
+    Eval(EvalError),
+    /// The derivative of the state at this index in the mode's state order was not finite.
+    NonFinite {
+        /// The state's index.
+        state: usize,
+        /// When.
+        time: f64,
+    },
+}
+
 /// One mode's ODE, borrowing the compiled mode, the parameters and the discrete values.
 pub struct ModeEquations<'m, M: EngineMatrix> {
     mode: &'m CompiledMode,
@@ -61,8 +76,8 @@ pub struct ModeEquations<'m, M: EngineMatrix> {
     jac_vals: RefCell<M::V>,
     /// How often each operator ran.
     pub counters: &'m Counters,
-    /// The first evaluation error (a singular linear block), reported after diffsol fails.
-    pub failure: &'m RefCell<Option<EvalError>>,
+    /// The first evaluation failure, reported after diffsol fails.
+    pub failure: &'m RefCell<Option<Failure>>,
 }
 
 impl<'m, M: EngineMatrix> ModeEquations<'m, M> {
@@ -73,7 +88,7 @@ impl<'m, M: EngineMatrix> ModeEquations<'m, M> {
         d: &'m [u32],
         y0: &[f64],
         counters: &'m Counters,
-        failure: &'m RefCell<Option<EvalError>>,
+        failure: &'m RefCell<Option<Failure>>,
     ) -> Self {
         let ctx = M::C::default();
         let n = mode.n_states();
@@ -116,16 +131,18 @@ impl<'m, M: EngineMatrix> ModeEquations<'m, M> {
         }
     }
 
-    fn note(&self, e: EvalError) {
-        self.failure.borrow_mut().get_or_insert(e);
+    fn note(&self, f: Failure) {
+        self.failure.borrow_mut().get_or_insert(f);
     }
 
     fn rhs_into(&self, t: f64, x: &[f64], y: &mut [f64]) {
         bump(&self.counters.rhs);
         let mut ws = self.rhs_ws.borrow_mut();
         if let Err(e) = self.mode.rhs.eval_into(&self.args(t, x), &mut ws, y) {
-            self.note(e);
+            self.note(Failure::Eval(e));
             y.iter_mut().for_each(|v| *v = f64::NAN);
+        } else if let Some(state) = y.iter().position(|v| !v.is_finite()) {
+            self.note(Failure::NonFinite { state, time: t });
         }
     }
 
@@ -137,7 +154,7 @@ impl<'m, M: EngineMatrix> ModeEquations<'m, M> {
             .jacobian
             .eval_into(&self.args(t, x), &mut ws, vals)
         {
-            self.note(e);
+            self.note(Failure::Eval(e));
             vals.iter_mut().for_each(|v| *v = f64::NAN);
         }
     }

@@ -61,6 +61,19 @@ pub enum SimError {
         /// The components that kept switching.
         components: Vec<String>,
     },
+    /// A variable took a value that is not a finite number: the run stops rather than
+    /// write it.
+    #[error("at t = {time}: '{variable}' of {component} became {value}, which is not a finite number (a singular algebraic loop, a division by zero, or a solution that escapes: look at the equations of {component} and what drives them)")]
+    NonFinite {
+        /// When.
+        time: f64,
+        /// The variable.
+        variable: String,
+        /// The component that declares it.
+        component: String,
+        /// The value (inf, −inf or NaN).
+        value: f64,
+    },
     /// The run exceeded its event budget.
     #[error("at t = {time}: more than {limit} events (raise max_events if this is expected)")]
     TooManyEvents {
@@ -79,6 +92,26 @@ fn hint(detail: &Option<String>) -> String {
 }
 
 impl SimError {
+    /// An error for the first of `values` (variable, value) that is not finite, if any.
+    pub(crate) fn first_non_finite(
+        sys: &HybridSystem,
+        time: f64,
+        values: impl IntoIterator<Item = (clutchwork_core::VarId, f64)>,
+    ) -> Result<(), SimError> {
+        match values.into_iter().find(|(_, v)| !v.is_finite()) {
+            None => Ok(()),
+            Some((var, value)) => {
+                let info = &sys.model().vars()[var.index()];
+                Err(SimError::NonFinite {
+                    time,
+                    variable: info.path.clone(),
+                    component: sys.model().instance_path(info.owner),
+                    value,
+                })
+            }
+        }
+    }
+
     /// A mode that cannot be evaluated at `time` (a block singular there).
     pub(crate) fn unevaluable(
         sys: &HybridSystem,

@@ -6,7 +6,7 @@ use std::sync::Arc;
 
 use clutchwork_core::impulse::ImpulseReport;
 use clutchwork_core::mode::CompiledMode;
-use clutchwork_core::HybridSystem;
+use clutchwork_core::{HybridSystem, VarId};
 
 use crate::error::SimError;
 use crate::probe::Probe;
@@ -186,7 +186,8 @@ pub(crate) fn gather(mode: &CompiledMode, values: &[f64]) -> Vec<f64> {
     x
 }
 
-/// Every variable's value in `mode` at `(t, x)`, written into `values`.
+/// Every variable's value in `mode` at `(t, x)`, written into `values`; an error naming the
+/// first that is not finite.
 pub(crate) fn evaluate_all(
     sys: &HybridSystem,
     mode: &CompiledMode,
@@ -200,7 +201,14 @@ pub(crate) fn evaluate_all(
     let mut probe = Probe::new(mode, p, d, values.len(), &[]).map_err(fail)?;
     probe.values(t, x).map_err(fail)?;
     values.copy_from_slice(&probe.values[..values.len()]);
-    Ok(())
+    SimError::first_non_finite(
+        sys,
+        t,
+        values
+            .iter()
+            .enumerate()
+            .map(|(k, &v)| (VarId(k as u32), v)),
+    )
 }
 
 /// Adds the impulses of `report` to the event's, by variable.

@@ -174,14 +174,14 @@ impl Places {
             ModelError::UnconnectedInput { connector } => self.of(connector),
             ModelError::OutputsConnected { a, .. } => self.of(a),
             ModelError::UnderDetermined { components, .. }
-            | ModelError::OverDetermined { components, .. } => {
-                components.iter().find_map(|c| self.of(c))
-            }
+            | ModelError::OverDetermined { components, .. }
+            | ModelError::SingularLoop {
+                parts: components, ..
+            } => components.iter().find_map(|c| self.of(c)),
             ModelError::InvalidEquation { component, .. }
             | ModelError::InvalidMode { component, .. } => self.of(component),
             ModelError::InvalidTable { table, .. } => self.of(table),
-            ModelError::NonlinearLoop { unknowns, .. }
-            | ModelError::SingularImpulse { unknowns, .. } => {
+            ModelError::SingularImpulse { unknowns, .. } => {
                 unknowns.iter().find_map(|u| self.of(u))
             }
             _ => None,

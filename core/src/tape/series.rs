@@ -10,6 +10,7 @@
 //! moves into. A coefficient that cannot be formed (a square root of a series starting at
 //! zero, a division by one) is NaN, and every coefficient after it too.
 
+use super::newton::NewtonWorkspace;
 use super::{EvalError, Op, Tape, NONE};
 use crate::expr::pow;
 use crate::linalg::Lu;
@@ -49,6 +50,7 @@ pub struct SeriesWorkspace {
     lus: Vec<Lu>,
     solutions: Vec<Vec<Series>>,
     column: Vec<f64>,
+    newtons: Vec<NewtonWorkspace>,
 }
 
 /// What a series evaluation reads: the instant, the series of each input, parameters and
@@ -224,6 +226,11 @@ impl Tape {
                 .map(|s| vec![[0.0; SERIES_LEN]; s.rhs.len()])
                 .collect(),
             column: Vec::new(),
+            newtons: self
+                .newtons
+                .iter()
+                .map(super::newton::NewtonPlan::workspace)
+                .collect(),
         }
     }
 
@@ -266,6 +273,12 @@ impl Tape {
                     [0.0; SERIES_LEN]
                 }
                 Op::SolveOut { plan, index } => ws.solutions[plan as usize][index as usize],
+                Op::Newton(plan) => {
+                    let plan = plan as usize;
+                    self.newtons[plan].solve_series(a, n, &mut ws.newtons[plan])?;
+                    [0.0; SERIES_LEN]
+                }
+                Op::NewtonOut { plan, index } => ws.newtons[plan as usize].z_series[index as usize],
                 op => self.series_op(op, &ws.regs, a, n),
             };
             ws.regs[i] = v;
@@ -292,7 +305,11 @@ impl Tape {
             }
             Op::Param(k) => constant(a.p[k as usize]),
             Op::Input(k) => a.x[k as usize],
-            Op::DerInput(_) | Op::Solve(_) | Op::SolveOut { .. } => {
+            Op::DerInput(_)
+            | Op::Solve(_)
+            | Op::SolveOut { .. }
+            | Op::Newton(_)
+            | Op::NewtonOut { .. } => {
                 let mut s = [0.0; SERIES_LEN];
                 nan_from(&mut s, 0);
                 s
