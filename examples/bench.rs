@@ -61,6 +61,17 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     )?;
     case("vehicle_direct_start", &vehicle_case(Start::Direct)?, reps)?;
     case("coupled_clutches", &coupled_clutches_case()?, reps)?;
+    // What the energy ledger's quadrature costs.
+    for (name, mut c) in [
+        (
+            "vehicle_clutch_start_without_ledger",
+            vehicle_case(Start::Clutch { idle_rpm: 30.0 })?,
+        ),
+        ("coupled_clutches_without_ledger", coupled_clutches_case()?),
+    ] {
+        c.options.energy_ledger = false;
+        case(name, &c, reps)?;
+    }
     // The one-step methods restart without an order ramp; compare them where events are many.
     for method in [Method::Esdirk34, Method::TrBdf2] {
         let mut c = coupled_clutches_case()?;

@@ -90,6 +90,7 @@ impl Component for Resistor {
     fn build(&self, s: &mut Scope) -> Result<(), ModelError> {
         let r = s.param("R", self.r, "Ohm", Check::Positive)?;
         let port = one_port(s)?;
+        s.dissipation(&port.v * &port.i);
         s.eq(port.v, r * port.i)
     }
 }
@@ -172,6 +173,7 @@ impl Component for VoltageSource {
     fn build(&self, s: &mut Scope) -> Result<(), ModelError> {
         let v = s.input("v", Domain::Real)?;
         let i = s.var("i", "A")?;
+        s.supply(-(&v * &i));
         pins(s, "p", "n", v, i).map(drop)
     }
 }
@@ -188,6 +190,7 @@ impl Component for CurrentSource {
     fn build(&self, s: &mut Scope) -> Result<(), ModelError> {
         let i = s.input("i", Domain::Real)?;
         let v = s.var("v", "V")?;
+        s.supply(-(&v * &i));
         pins(s, "p", "n", v, i).map(drop)
     }
 }
@@ -227,6 +230,7 @@ impl Component for IdealSwitch {
         let g_off = s.param("G_off", self.g_off, "S", Check::Positive)?;
         let closed = s.input("closed", Domain::Boolean)?;
         let port = one_port(s)?;
+        s.dissipation(&port.v * &port.i);
         let on = &closed * (&port.v - r_on * &port.i);
         let off = (1.0 - &closed) * (&port.i - g_off * &port.v);
         s.eq(on + off, 0.0)

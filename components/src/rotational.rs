@@ -92,6 +92,7 @@ impl Component for TorqueSource {
     fn build(&self, s: &mut Scope) -> Result<(), ModelError> {
         let tau = s.input("tau", Domain::Real)?;
         let f = s.flange("flange")?;
+        s.supply(&tau * f.w());
         s.eq(f.tau(), -tau)
     }
 }
@@ -133,6 +134,7 @@ impl Component for TorqueStep {
         let f = s.flange("flange")?;
         let tau = s.var("tau", "N.m")?;
         s.eq(&tau, offset + step * unit)?;
+        s.supply(&tau * f.w());
         s.eq(f.tau(), -tau)
     }
 }
@@ -181,6 +183,7 @@ impl Component for QuadraticSpeedDependentTorque {
             &ratio * ratio.abs()
         };
         s.eq(&tau, tau_nominal * shape)?;
+        s.supply(&tau * f.w());
         s.eq(f.tau(), -tau)
     }
 }
@@ -197,6 +200,8 @@ impl Component for SpeedSource {
     fn build(&self, s: &mut Scope) -> Result<(), ModelError> {
         let w_ref = s.input("w_ref", Domain::Real)?;
         let f = s.flange("flange")?;
+        // What holds the speed takes the flange's torque from the support.
+        s.supply(-(f.tau() * f.w()));
         s.constraint(f.w() - w_ref)
     }
 }
@@ -371,6 +376,7 @@ impl Component for Damper {
     fn build(&self, s: &mut Scope) -> Result<(), ModelError> {
         let d = s.param("d", self.d, "N.m.s/rad", Check::Positive)?;
         let rel = compliant(s)?;
+        s.dissipation(&rel.tau * &rel.w_rel);
         s.eq(&rel.tau, d * &rel.w_rel)
     }
 }
@@ -409,6 +415,7 @@ impl Component for SpringDamper {
         let d = s.param("d", self.d, "N.m.s/rad", Check::Positive)?;
         let rel = compliant(s)?;
         let spring = spring_torque(s, &rel, self.c, self.phi_rel0)?;
+        s.dissipation(&d * &rel.w_rel * &rel.w_rel);
         s.eq(&rel.tau, spring + d * &rel.w_rel)
     }
 }

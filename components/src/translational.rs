@@ -94,6 +94,7 @@ impl Component for ForceSource {
     fn build(&self, s: &mut Scope) -> Result<(), ModelError> {
         let force = s.input("f", Domain::Real)?;
         let f = s.port("flange", Domain::Translational)?;
+        s.supply(&force * f.v());
         s.eq(f.f(), -force)
     }
 }
@@ -175,6 +176,8 @@ impl Component for GradeForce {
         let theta = s.param("grade", self.grade, "rad", Check::Within(-half_pi, half_pi))?;
         let g = s.param("g", self.g, "m/s2", Check::Positive)?;
         let f = s.port("flange", Domain::Translational)?;
+        // Gravity's work: the vehicle's potential energy is not a state of the model.
+        s.supply(-(f.f() * f.v()));
         s.eq(f.f(), m * g * theta.sin())
     }
 }
@@ -213,6 +216,7 @@ impl Component for AerodynamicDrag {
         let area = s.param("area", self.area, "m2", Check::Positive)?;
         let f = s.port("flange", Domain::Translational)?;
         let v = f.v();
+        s.dissipation(f.f() * v);
         s.eq(f.f(), 0.5 * rho * cd * area * v * v.abs())
     }
 }

@@ -16,6 +16,7 @@ use rustc_hash::FxHashMap as HashMap;
 use std::sync::{Mutex, OnceLock};
 
 use crate::blocks::BlockSolver;
+use crate::ledger::LedgerSpec;
 use crate::model::{Model, VarKind};
 use crate::tape::{InputLayout, Instant, Tape, TapeWorkspace};
 
@@ -306,17 +307,14 @@ impl ImpulseSystem {
     pub fn apply(
         &self,
         model: &Model,
-        energy: &Tape,
+        ledger: &LedgerSpec,
         ws: &mut ImpulseWorkspace,
         at: Instant,
         values: &mut [f64],
     ) -> Result<ImpulseReport, ModelError> {
         let pre = values.to_vec();
-        let mut energy_ws = energy.workspace();
-        energy
-            .eval(&at.args(&pre), &mut energy_ws)
-            .map_err(|_| self.singular(model))?;
-        let energy_before = energy.output(&energy_ws, 0);
+        let mut energy_ws = ledger.workspace();
+        let energy_before = ledger.total_stored(at, &pre, &mut energy_ws);
         let mut u: Vec<f64> = self
             .unknowns
             .iter()
@@ -359,9 +357,7 @@ impl ImpulseSystem {
         } else {
             self.impulses(model, ws, at, &u, values.len())?
         };
-        energy
-            .eval(&at.args(values), &mut energy_ws)
-            .map_err(|_| self.singular(model))?;
+        let energy_after = ledger.total_stored(at, values, &mut energy_ws);
         // Holding constraints the jump left violated give way.
         self.releases
             .eval(&at.args(values), &mut ws.releases)
@@ -385,7 +381,7 @@ impl ImpulseSystem {
         Ok(ImpulseReport {
             impulses,
             energy_before,
-            energy_after: energy.output(&energy_ws, 0),
+            energy_after,
             violation,
             releases,
         })

@@ -21,6 +21,7 @@ pub mod flatten;
 pub mod hybrid;
 pub mod ids;
 pub mod impulse;
+pub mod ledger;
 pub mod linalg;
 pub mod mode;
 pub mod model;

@@ -2,7 +2,7 @@
 //! variable, and the transition conditions it monitors, as tapes.
 
 use rustc_hash::FxHashMap as HashMap;
-use std::sync::{Arc, Mutex};
+use std::sync::{Arc, Mutex, OnceLock};
 
 use crate::causal::{solve, Solution};
 use crate::diff::jacobian;
@@ -15,6 +15,7 @@ use crate::model::Model;
 use crate::structure::{analyse, Blt};
 use crate::tape::{
     constant_series, EvalError, InputLayout, Instant, Series, SeriesArgs, SeriesWorkspace, Tape,
+    UnboundInput,
 };
 
 /// A transition condition leaf monitored as a zero crossing.
@@ -66,10 +67,12 @@ pub struct CompiledMode {
     pub jacobian: Tape,
     /// Every model variable's value, then the derivative of each state.
     pub values: Tape,
-    /// The expressions behind `values`, for recording tapes of a few variables.
-    value_exprs: Vec<Expr>,
+    /// Every unknown in the states, for recording tapes of a few variables and the powers.
+    solution: Solution,
     /// Recording tapes by the variables they evaluate (compiled on first use).
     recorders: Mutex<HashMap<Vec<VarId>, Arc<Tape>>>,
+    /// The energy ledger's powers in this mode (compiled on first use).
+    powers: OnceLock<Result<Arc<Tape>, UnboundInput>>,
     /// The values of the condition leaves of every transition that can fire from here.
     pub leaves: Tape,
     /// The transitions that can fire from this mode.
@@ -109,6 +112,7 @@ impl CompiledMode {
         let mut value_exprs = sol.values.clone();
         value_exprs.extend(sol.derivatives.iter().cloned());
         let values = tape(&value_exprs, "values")?;
+        drop(value_exprs);
 
         // Transitions that can leave this mode, and their condition leaves.
         let mut leaf_exprs = Vec::new();
@@ -145,8 +149,9 @@ impl CompiledMode {
             jacobian_pattern,
             jacobian,
             values,
-            value_exprs,
+            solution: sol,
             recorders: Mutex::new(HashMap::default()),
+            powers: OnceLock::new(),
             leaves,
             active,
             guards,
@@ -167,12 +172,32 @@ impl CompiledMode {
         }
         let exprs: Vec<Expr> = vars
             .iter()
-            .map(|v| self.value_exprs[v.index()].clone())
+            .map(|v| self.solution.values[v.index()].clone())
             .collect();
         let layout = InputLayout::from_vars(&self.states);
         let tape = Arc::new(Tape::compile(&exprs, &layout, "recorder")?);
         cache.insert(vars.to_vec(), tape.clone());
         Ok(tape)
+    }
+
+    /// A tape evaluating `powers` (expressions of the model's variables, such as the energy
+    /// ledger's [`LedgerSpec::powers`](crate::ledger::LedgerSpec::powers)) from the states,
+    /// compiled on the first call: later calls return it whatever they pass.
+    pub fn power_tape(&self, model: &Model, powers: &[Expr]) -> Result<Arc<Tape>, UnboundInput> {
+        self.powers
+            .get_or_init(|| {
+                let d = &self.flat.discretes;
+                let exprs: Vec<Expr> = powers
+                    .iter()
+                    .map(|e| {
+                        let resolved = crate::flatten::resolve_modes(e, model, d);
+                        self.solution.in_states(&resolved)
+                    })
+                    .collect();
+                let layout = InputLayout::from_vars(&self.states);
+                Tape::compile(&exprs, &layout, "powers").map(Arc::new)
+            })
+            .clone()
     }
 
     /// Buffers for [`CompiledMode::leaf_series`].

@@ -16,6 +16,7 @@ use crate::error::{nearest, ModelError};
 use crate::expr::{Expr, Names};
 use crate::hybrid::{Condition, Transition};
 use crate::ids::{DiscreteId, ParamId, VarId};
+use crate::ledger::{PowerKind, PowerTerm};
 use crate::table::Table1d;
 
 /// A reusable model element: a function of its parameters that states equations on its
@@ -252,6 +253,7 @@ pub struct Model {
     pub(crate) equations: Vec<Equation>,
     pub(crate) transitions: Vec<(InstanceId, Transition)>,
     pub(crate) energies: Vec<EnergyTerm>,
+    pub(crate) powers: Vec<PowerTerm>,
     pub(crate) instances: Vec<InstanceInfo>,
     pub(crate) connectors: Vec<ConnectorInfo>,
     pub(crate) connections: Vec<(ConnectorId, ConnectorId)>,
@@ -273,6 +275,7 @@ impl Model {
             equations: Vec::new(),
             transitions: Vec::new(),
             energies: Vec::new(),
+            powers: Vec::new(),
             instances: vec![InstanceInfo {
                 path: String::new(),
                 type_name: "Model",
@@ -348,6 +351,11 @@ impl Model {
     /// The stored-energy terms.
     pub fn energies(&self) -> &[EnergyTerm] {
         &self.energies
+    }
+
+    /// The supplied and dissipated powers the components declared.
+    pub fn powers(&self) -> &[PowerTerm] {
+        &self.powers
     }
 
     /// The connections made.
@@ -1107,11 +1115,32 @@ impl<'m> Scope<'m> {
         Ok(())
     }
 
-    /// Declares energy stored by the component (for impulse energy accounting).
+    /// Declares energy stored by the component (J): kinetic, magnetic, elastic. The
+    /// impulses' energy loss and the run's energy ledger read it.
     pub fn energy(&mut self, e: impl Into<Expr>) {
         self.model.energies.push(EnergyTerm {
             owner: self.instance,
             energy: e.into(),
+        });
+    }
+
+    /// Declares power (W) the component delivers into the model from outside it: a
+    /// source's `tau·w` or `v·i` (negative while it absorbs), gravity's work.
+    pub fn supply(&mut self, power: impl Into<Expr>) {
+        self.power(PowerKind::Supplied, power.into());
+    }
+
+    /// Declares power (W) the component turns into heat: `R·i²`, `d·w_rel²`, a friction
+    /// element's `tau·w_rel`.
+    pub fn dissipation(&mut self, power: impl Into<Expr>) {
+        self.power(PowerKind::Dissipated, power.into());
+    }
+
+    fn power(&mut self, kind: PowerKind, power: Expr) {
+        self.model.powers.push(PowerTerm {
+            owner: self.instance,
+            kind,
+            power,
         });
     }
 

@@ -14,6 +14,7 @@ use crate::flatten::Equations;
 use crate::hybrid::LeafKind;
 use crate::ids::{DiscreteId, VarId};
 use crate::impulse::{ImpulseReport, ImpulseSystem};
+use crate::ledger::LedgerSpec;
 use crate::mode::CompiledMode;
 use crate::model::{DiscreteKind, Model};
 use crate::table::Table1d;
@@ -61,7 +62,7 @@ pub struct HybridSystem {
     equations: Equations,
     modes: Cache<CompiledMode>,
     impulses: Cache<ImpulseSystem>,
-    energy: Tape,
+    ledger: LedgerSpec,
     starts: Tape,
     reinits: Vec<Option<Tape>>,
 }
@@ -72,20 +73,8 @@ impl HybridSystem {
         let equations = Equations::new(&model)?;
         let all: Vec<VarId> = (0..model.vars().len() as u32).map(VarId).collect();
         let layout = InputLayout::from_vars(&all);
-        let total_energy = model
-            .energies()
-            .iter()
-            .fold(Expr::zero(), |acc, e| acc + &e.energy);
-        let energy = Tape::compile(&[total_energy], &layout, "stored energy").map_err(|e| {
-            let owner = model.energies().iter().find(|term| {
-                term.energy.vars().contains(&e.var) || term.energy.ders().contains(&e.var)
-            });
-            unbound(
-                &model,
-                owner.map(|term| term.owner),
-                "its stored energy",
-                &e,
-            )
+        let ledger = LedgerSpec::new(&model, |owner, e| {
+            unbound(&model, Some(owner), "its stored energy", e)
         })?;
         let start_exprs: Vec<Expr> = model
             .vars()
@@ -119,7 +108,7 @@ impl HybridSystem {
             equations,
             modes: Mutex::new(HashMap::default()),
             impulses: Mutex::new(HashMap::default()),
-            energy,
+            ledger,
             starts,
             reinits,
         })
@@ -356,24 +345,20 @@ impl HybridSystem {
     ) -> Result<ImpulseReport, ModelError> {
         let system = self.impulse_system(d)?;
         system.with_workspace(|ws| {
-            system.apply(&self.model, &self.energy, ws, Instant { t, p, d }, values)
+            system.apply(&self.model, &self.ledger, ws, Instant { t, p, d }, values)
         })
     }
 
     /// The total stored energy for `values`.
     pub fn stored_energy(&self, t: f64, p: &[f64], d: &[u32], values: &[f64]) -> f64 {
-        let mut ws = self.energy.workspace();
-        let args = TapeArgs {
-            t,
-            x: values,
-            dx: &[],
-            p,
-            d,
-        };
-        match self.energy.eval(&args, &mut ws) {
-            Ok(()) => self.energy.output(&ws, 0),
-            Err(_) => f64::NAN,
-        }
+        let mut ws = self.ledger.workspace();
+        self.ledger
+            .total_stored(Instant { t, p, d }, values, &mut ws)
+    }
+
+    /// The components of the energy ledger, their powers and stored energies.
+    pub fn ledger(&self) -> &LedgerSpec {
+        &self.ledger
     }
 
     /// A printable name of a transition: `component: label`.

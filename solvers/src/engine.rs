@@ -4,7 +4,7 @@
 use std::cell::RefCell;
 
 use clutchwork_core::mode::CompiledMode;
-use clutchwork_core::tape::EvalError;
+use clutchwork_core::tape::{EvalError, Instant};
 use clutchwork_core::{HybridSystem, VarId};
 use diffsol::error::DiffsolError;
 use diffsol::matrix::MatrixRef;
@@ -19,6 +19,7 @@ use diffsol::{
 use crate::equations::{Counters, EngineMatrix, Failure, ModeEquations};
 use crate::error::SimError;
 use crate::events::{evaluate_all, event_iteration, gather, EventLimits, ZenoGuard};
+use crate::ledger::{LedgerRun, PowerProbe};
 use crate::options::{LinearSolver, Method, OutputGrid, SimOptions};
 use crate::probe::Probe;
 use crate::results::{EventKind, SimResult, Stats};
@@ -162,6 +163,7 @@ struct Run<'s> {
     stats: Stats,
     zeno: ZenoGuard,
     n_vars: usize,
+    ledger: LedgerRun<'s>,
 }
 
 impl<'s> Run<'s> {
@@ -201,6 +203,7 @@ impl<'s> Run<'s> {
             stats: Stats::default(),
             zeno: ZenoGuard::new(opts.zeno_events, opts.zeno_window),
             n_vars: model.vars().len(),
+            ledger: LedgerRun::new(sys.ledger(), opts.energy_ledger),
         })
     }
 
@@ -226,6 +229,7 @@ impl<'s> Run<'s> {
             EventKind::Initial,
             Vec::new(),
             &limits,
+            &mut self.ledger,
         )?;
         self.rec.result.events.push(initial);
         let mut mode = sys
@@ -292,6 +296,7 @@ impl<'s> Run<'s> {
                 kind,
                 causes,
                 &limits,
+                &mut self.ledger,
             )?;
             self.zeno.record(&record)?;
             self.rec.result.events.push(record);
@@ -312,6 +317,10 @@ impl<'s> Run<'s> {
             }
         }
         self.rec.result.stats = self.stats;
+        self.rec.result.energy = self
+            .ledger
+            .finish(Instant { t, p, d: &d }, &values)
+            .map_err(|e| SimError::unevaluable(sys, &mode, t, e))?;
         Ok(self.rec.result)
     }
 
@@ -483,6 +492,8 @@ impl<'s> Run<'s> {
         let n = mode.n_states();
         let mut probe = Probe::new(mode, self.p, d, self.n_vars, &self.rec.selected)
             .map_err(|e| (StepFailure::Eval(e), t0))?;
+        let mut powers = self.power_probe(mode).map_err(|e| (e, t0))?;
+        let mut at_node = vec![0.0; n];
         let mut buf = Eqn::V::zeros(n, solver.state().y.context().clone());
         let mut x = vec![0.0; n];
         copy_out(solver.state().y, &mut x);
@@ -516,10 +527,21 @@ impl<'s> Run<'s> {
                 copy_out(&buf, xs);
                 Ok(())
             };
-            if let Some(c) = self
+            let firing = self
                 .first_firing(&mut watcher, &mut probe, d, t_prev, t, &x, &mut state_at)
-                .map_err(|e| (e, t))?
-            {
+                .map_err(|e| (e, t))?;
+            let upto = firing.as_ref().map_or(t, |c| c.t);
+            self.ledger
+                .integrate(t_prev, upto, |s, out| {
+                    let Some(powers) = powers.as_mut() else {
+                        return Ok(());
+                    };
+                    state_at(s, &mut at_node).map_err(StepFailure::Trajectory)?;
+                    let at = Instant { t: s, p: self.p, d };
+                    powers.eval(at, &at_node, out).map_err(StepFailure::Eval)
+                })
+                .map_err(|e| (e, t))?;
+            if let Some(c) = firing {
                 return Ok(PhaseEnd::Crossing {
                     t: c.t,
                     x: c.x,
@@ -625,15 +647,24 @@ impl<'s> Run<'s> {
                 crossed: immediate,
             });
         }
+        let mut powers = self.power_probe(mode).map_err(|e| fail(e, t0))?;
         let h = self.opts.max_step.unwrap_or((stop - t0) / 100.0);
         let mut state_at = |_: f64, _: &mut [f64]| -> Result<(), String> { Ok(()) };
         let mut t_prev = t0;
         while t_prev < stop {
             let t = self.chunk_end(t_prev, h, stop);
-            if let Some(c) = self
+            let firing = self
                 .first_firing(&mut watcher, &mut probe, d, t_prev, t, &[], &mut state_at)
-                .map_err(|e| self.step_failure(mode, e, t, None))?
-            {
+                .map_err(|e| self.step_failure(mode, e, t, None))?;
+            let upto = firing.as_ref().map_or(t, |c| c.t);
+            let p = self.p;
+            self.ledger
+                .integrate(t_prev, upto, |s, out| match powers.as_mut() {
+                    Some(powers) => powers.eval(Instant { t: s, p, d }, &[], out),
+                    None => Ok(()),
+                })
+                .map_err(|e| SimError::unevaluable(self.sys, mode, t, e))?;
+            if let Some(c) = firing {
                 return Ok(PhaseEnd::Crossing {
                     t: c.t,
                     x: Vec::new(),
@@ -653,6 +684,21 @@ impl<'s> Run<'s> {
             t: stop,
             x: Vec::new(),
         })
+    }
+
+    /// Evaluates the energy ledger's powers in `mode`, if the run keeps the ledger.
+    fn power_probe(&self, mode: &CompiledMode) -> Result<Option<PowerProbe>, StepFailure> {
+        if !self.opts.energy_ledger {
+            return Ok(None);
+        }
+        let tape = mode
+            .power_tape(self.sys.model(), &self.sys.ledger().powers)
+            .map_err(|e| {
+                StepFailure::Eval(EvalError::Singular {
+                    label: format!("the energy ledger's powers: {e}"),
+                })
+            })?;
+        Ok(Some(PowerProbe::new(tape)))
     }
 
     /// Whether crossing the leaves `crossed` (with the probe's sides evaluated there) fires

@@ -6,9 +6,11 @@ use std::sync::Arc;
 
 use clutchwork_core::impulse::ImpulseReport;
 use clutchwork_core::mode::CompiledMode;
+use clutchwork_core::tape::Instant;
 use clutchwork_core::{HybridSystem, VarId};
 
 use crate::error::SimError;
+use crate::ledger::LedgerRun;
 use crate::probe::Probe;
 use crate::results::{EventKind, EventRecord, TransitionRecord};
 
@@ -26,7 +28,8 @@ fn model_error(time: f64, source: clutchwork_core::ModelError) -> SimError {
 /// updated in place; `crossed(k)` tells whether leaf `k` of the mode in force before the
 /// event crossed its guard; `segments_changed` whether `d` was moved to new time-table
 /// segments before the call, so that the mode is entered (its constraints may have jumped)
-/// even if no transition fires. Returns the event's record.
+/// even if no transition fires. The energy `ledger` accounts the event's impulses and
+/// stored-energy jumps. Returns the event's record.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn event_iteration(
     sys: &HybridSystem,
@@ -39,6 +42,7 @@ pub(crate) fn event_iteration(
     kind: EventKind,
     causes: Vec<String>,
     limits: &EventLimits,
+    ledger: &mut LedgerRun,
 ) -> Result<EventRecord, SimError> {
     let n_vars = sys.model().vars().len();
     let mut record = EventRecord {
@@ -55,14 +59,18 @@ pub(crate) fn event_iteration(
     // consistent, not a collision, so no impulse or energy is reported for it.
     if record.kind == EventKind::Initial {
         let mut projection = record.clone();
-        mode = enter(sys, t, p, d, values, &mut projection)?;
+        mode = enter(sys, t, p, d, values, &mut projection, None)?;
         record.transitions = projection.transitions;
     }
     let energy_before = sys.stored_energy(t, p, d, values);
+    let stored = |e| SimError::unevaluable(sys, &mode, t, e);
+    ledger
+        .event_begins(Instant { t, p, d }, values)
+        .map_err(stored)?;
     if segments_changed {
         // A prescribed signal jumped: a constraint it feeds may now be violated, which the
         // impulse of entering the mode resolves.
-        mode = enter(sys, t, p, d, values, &mut record)?;
+        mode = enter(sys, t, p, d, values, &mut record, Some(ledger))?;
     }
     let mut pass = 0;
     loop {
@@ -112,8 +120,12 @@ pub(crate) fn event_iteration(
             sys.reinit(f.transition, t, p, d, &pre, values)
                 .map_err(|e| model_error(t, e))?;
         }
-        mode = enter(sys, t, p, d, values, &mut record)?;
+        mode = enter(sys, t, p, d, values, &mut record, Some(ledger))?;
     }
+    let stored = |e| SimError::unevaluable(sys, &mode, t, e);
+    ledger
+        .event_ends(Instant { t, p, d }, values)
+        .map_err(stored)?;
     let lost = energy_before - sys.stored_energy(t, p, d, values);
     // Round-off of an event that changed no energy is not a loss worth reporting.
     if lost.abs() > 1e-12 * energy_before.abs() {
@@ -124,7 +136,8 @@ pub(crate) fn event_iteration(
 
 /// Enters the mode `d`: applies its impulse, lets holding constraints the impulse left
 /// violated give way (their elements break away under the impact, recorded as transitions),
-/// and makes every variable consistent. Returns the mode entered.
+/// and makes every variable consistent. The `ledger`, if given, accounts the impulses' work.
+/// Returns the mode entered.
 fn enter(
     sys: &HybridSystem,
     t: f64,
@@ -132,14 +145,19 @@ fn enter(
     d: &mut [u32],
     values: &mut [f64],
     record: &mut EventRecord,
+    mut ledger: Option<&mut LedgerRun>,
 ) -> Result<Arc<CompiledMode>, SimError> {
     // Each release leaves a holding mode for good, so there are at most as many rounds as
     // discrete variables.
     let mut rounds = 0;
     loop {
+        let before = ledger.as_ref().map(|_| values.to_vec());
         let report = sys
             .impulse(t, p, d, values)
             .map_err(|e| model_error(t, e))?;
+        if let (Some(ledger), Some(before)) = (ledger.as_deref_mut(), before) {
+            ledger.impulse(&before, values, &report.impulses);
+        }
         add_impulse(sys, record, &report);
         if report.releases.is_empty() {
             break;

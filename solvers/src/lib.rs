@@ -10,6 +10,7 @@ pub mod engine;
 pub mod equations;
 pub mod error;
 pub mod events;
+pub mod ledger;
 pub mod options;
 mod probe;
 pub mod results;
@@ -17,5 +18,6 @@ mod watch;
 
 pub use engine::{simulate, simulate_with};
 pub use error::SimError;
+pub use ledger::{ComponentEnergy, EnergyLedger};
 pub use options::{LinearSolver, Method, OutputGrid, SimOptions};
 pub use results::{interpolate, EventKind, EventRecord, SimResult, Stats, TransitionRecord};

@@ -73,6 +73,14 @@ pub struct SimOptions {
     pub zeno_window: f64,
     /// Largest number of integration steps in a run.
     pub max_steps: usize,
+    /// Whether to keep the energy ledger ([`SimResult::energy`](crate::SimResult::energy)):
+    /// its quadrature costs a few evaluations per step.
+    #[serde(default = "keep_ledger")]
+    pub energy_ledger: bool,
+}
+
+fn keep_ledger() -> bool {
+    true
 }
 
 impl Default for SimOptions {
@@ -94,6 +102,7 @@ impl Default for SimOptions {
             zeno_events: 20,
             zeno_window: 1e-6,
             max_steps: 5_000_000,
+            energy_ledger: true,
         }
     }
 }

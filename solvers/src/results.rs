@@ -5,6 +5,8 @@ use std::io::{self, Write};
 
 use serde::{Deserialize, Serialize};
 
+use crate::ledger::EnergyLedger;
+
 /// What caused an event.
 #[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub enum EventKind {
@@ -84,6 +86,9 @@ pub struct SimResult {
     pub events: Vec<EventRecord>,
     /// Integrator statistics.
     pub stats: Stats,
+    /// The energy ledger: each component's stored, supplied, dissipated and lost energy.
+    #[serde(default)]
+    pub energy: EnergyLedger,
 }
 
 impl SimResult {

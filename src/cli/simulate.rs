@@ -112,6 +112,7 @@ pub(crate) fn simulate(
         "samples": result.time.len(),
         "stats": result.stats,
         "events": result.events,
+        "energy": result.energy,
         "final": finals,
         "elapsed_seconds": elapsed,
     });
@@ -138,6 +139,12 @@ pub(crate) fn simulate(
         result.variables.len(),
         result.events.len(),
         result.stats.steps
+    )?;
+    say!(
+        out,
+        "  energy: {:.4e} J flowed through the model; its balance closes to {:.1e} of it",
+        result.energy.throughput,
+        result.energy.relative_residual()
     )?;
     for p in written {
         say!(out, "  wrote {}", p.display())?;

@@ -31,6 +31,7 @@ pub(crate) fn relative_flanges(s: &mut Scope) -> Result<Relative, ModelError> {
     s.eq(der(&phi_rel), &w_rel)?;
     s.eq(b.tau(), &tau)?;
     s.eq(a.tau(), -&tau)?;
+    s.dissipation(&tau * &w_rel);
     Ok(Relative { slip, w_rel, tau })
 }
 
@@ -48,6 +49,7 @@ fn supported_shaft(s: &mut Scope) -> Result<Relative, ModelError> {
     s.eq(&w_rel, &slip)?;
     s.eq(a.tau() + b.tau(), &tau)?;
     s.eq(support.tau(), -&tau)?;
+    s.dissipation(&tau * &w_rel);
     Ok(Relative { slip, w_rel, tau })
 }
 

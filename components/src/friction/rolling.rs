@@ -88,6 +88,7 @@ impl Component for RollingResistance {
         let normal = s.var("normal", "N")?;
         s.eq(&normal, mass * g * grade.cos())?;
         s.eq(flange.f(), &f)?;
+        s.dissipation(&f * flange.v());
         StickSlip::friction(
             flange.v().clone(),
             f,

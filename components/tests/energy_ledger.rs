@@ -1,0 +1,238 @@
+//! The energy ledger against closed forms: what an impulsive lock-up loses and where, what a
+//! damper dissipates, what a motor's supply becomes; and a component whose declarations
+//! break its balance shows a residual.
+
+use std::error::Error;
+
+use clutchwork_components::electrical::{DcPmMachine, Ground, VoltageSource};
+use clutchwork_components::friction::{Clutch, FrictionLaw, IdealClutch};
+use clutchwork_components::rotational::{Damper, Fixed, Inertia, SpringDamper, TorqueSource};
+use clutchwork_components::signals::{BooleanSchedule, Constant, Ramp};
+use clutchwork_core::{Component, Domain, HybridSystem, Model, ModelError, Scope};
+use clutchwork_solvers::{simulate, EnergyLedger, SimOptions, SimResult};
+
+type TestResult = Result<(), Box<dyn Error>>;
+
+fn run(m: Model, stop: f64) -> Result<SimResult, Box<dyn Error>> {
+    let sys = HybridSystem::new(m)?;
+    Ok(simulate(
+        &sys,
+        &SimOptions::until(stop).every(0.01).tolerances(1e-10, 1e-12),
+    )?)
+}
+
+fn close(a: f64, b: f64, tol: f64) -> bool {
+    (a - b).abs() <= tol * b.abs().max(1.0)
+}
+
+/// Every component's balance and the whole's close to `tol` of the throughput.
+fn assert_closes(ledger: &EnergyLedger, tol: f64) {
+    assert!(
+        ledger.relative_residual() <= tol,
+        "residual {:e} of {} J: {:#?}",
+        ledger.relative_residual(),
+        ledger.throughput,
+        ledger.components
+    );
+}
+
+/// Two inertias locked by an ideal clutch at t = 1: the clutch absorbs
+/// `½·J1·J2/(J1 + J2)·Δω²`, the inertias' stored energy changes by exactly what their
+/// flanges' impulses did, and the loss equals the event's `energy_lost`.
+#[test]
+fn an_ideal_lock_up_loses_its_energy_in_the_clutch() -> TestResult {
+    let (j1, j2, w1, w2) = (0.5, 2.0, 30.0, 5.0);
+    let mut m = Model::new("lockup");
+    m.add("motor", Inertia::spinning(j1, w1))?;
+    m.add("clutch", IdealClutch::default())?;
+    m.add("command", BooleanSchedule::on_at(1.0))?;
+    m.add("wheel", Inertia::spinning(j2, w2))?;
+    m.connect("motor.flange_b", "clutch.flange_a")?;
+    m.connect("clutch.flange_b", "wheel.flange_a")?;
+    m.connect("command.y", "clutch.engaged")?;
+    let res = run(m, 2.0)?;
+    let ledger = &res.energy;
+    let loss = 0.5 * j1 * j2 / (j1 + j2) * (w1 - w2).powi(2);
+    let clutch = ledger.component("clutch").ok_or("no clutch entry")?;
+    assert!(close(clutch.lost_at_events, loss, 1e-12), "{clutch:?}");
+    assert!(clutch.dissipated.abs() < 1e-12, "{clutch:?}");
+    for name in ["motor", "wheel"] {
+        let inertia = ledger.component(name).ok_or("no inertia entry")?;
+        assert!(inertia.lost_at_events.abs() < 1e-9, "{inertia:?}");
+    }
+    let event_loss: f64 = res.events.iter().map(|e| e.energy_lost).sum();
+    assert!(close(ledger.lost_at_events(), event_loss, 1e-12));
+    let start = 0.5 * j1 * w1 * w1 + 0.5 * j2 * w2 * w2;
+    assert!(close(ledger.throughput, start, 1e-12));
+    assert_closes(ledger, 1e-9);
+    Ok(())
+}
+
+/// An inertia spinning down through a damper to a fixed flange dissipates
+/// `½·J·ω0²·(1 − e^{−2·d·t/J})` in the damper.
+#[test]
+fn a_damper_dissipates_what_the_inertia_loses() -> TestResult {
+    let (j, w0, d, stop) = (2.0, 10.0, 0.5, 3.0);
+    let mut m = Model::new("spin_down");
+    m.add("rotor", Inertia::spinning(j, w0))?;
+    m.add("damper", Damper { d })?;
+    m.add("ground", Fixed)?;
+    m.connect("rotor.flange_b", "damper.flange_a")?;
+    m.connect("damper.flange_b", "ground.flange")?;
+    let res = run(m, stop)?;
+    let damper = res.energy.component("damper").ok_or("no damper entry")?;
+    let expected = 0.5 * j * w0 * w0 * (1.0 - (-2.0 * d * stop / j).exp());
+    assert!(close(damper.dissipated, expected, 1e-8), "{damper:?}");
+    assert!(close(damper.port_work, expected, 1e-8), "{damper:?}");
+    let ground = res.energy.component("ground").ok_or("no ground entry")?;
+    assert!(ground.port_work.abs() < 1e-12, "{ground:?}");
+    assert_closes(&res.energy, 1e-9);
+    Ok(())
+}
+
+/// A DC motor on a voltage step spins up an inertia through a spring-damper: the source's
+/// supply is what the armature resistance and the damper dissipated plus what the rotor,
+/// the load, the spring and the inductance store at the end.
+#[test]
+fn a_motors_supply_is_stored_and_dissipated() -> TestResult {
+    let mut m = Model::new("motor");
+    m.add("supply", VoltageSource)?;
+    m.add("voltage", Constant { k: 100.0 })?;
+    m.add("ground", Ground)?;
+    m.add("motor", DcPmMachine::default())?;
+    m.add(
+        "shaft",
+        SpringDamper {
+            c: 1e3,
+            d: 5.0,
+            phi_rel0: 0.0,
+        },
+    )?;
+    m.add("load", Inertia::new(1.0))?;
+    m.connect("voltage.y", "supply.v")?;
+    m.connect("supply.p", "motor.p")?;
+    m.connect("supply.n", "motor.n")?;
+    m.connect("supply.n", "ground.p")?;
+    m.connect("motor.flange", "shaft.flange_a")?;
+    m.connect("shaft.flange_b", "load.flange_a")?;
+    let res = run(m, 1.0)?;
+    let e = &res.energy;
+    let supplied = e.component("supply").ok_or("no supply entry")?.supplied;
+    assert!(supplied > 100.0, "the source delivered {supplied} J");
+    let stored: f64 = e.components.iter().map(|c| c.stored_end).sum();
+    let lost = e.dissipated();
+    assert!(close(supplied, stored + lost, 1e-8), "{e:#?}");
+    for (name, lossless) in [("motor.emf", true), ("motor.ra", false), ("shaft", false)] {
+        let c = e.component(name).ok_or("missing entry")?;
+        assert_eq!(c.dissipated == 0.0, lossless, "{c:?}");
+    }
+    assert_closes(e, 1e-8);
+    Ok(())
+}
+
+/// A friction clutch pressed by a ramp from zero, a torque source driving one side: the
+/// source's work is what the clutch's slip dissipated plus the gain in kinetic energy.
+#[test]
+fn a_slipping_clutch_dissipates_the_difference() -> TestResult {
+    let mut m = Model::new("engage");
+    m.add("drive", TorqueSource)?;
+    m.add("torque", Constant { k: 20.0 })?;
+    m.add("motor", Inertia::spinning(1.0, 50.0))?;
+    m.add(
+        "clutch",
+        Clutch::new(100.0, FrictionLaw::Coulomb { mu: 0.5 }),
+    )?;
+    m.add("wheel", Inertia::new(4.0))?;
+    m.add(
+        "press",
+        Ramp {
+            height: 1.0,
+            duration: 0.5,
+            offset: 0.0,
+            start: 0.2,
+        },
+    )?;
+    m.connect("torque.y", "drive.tau")?;
+    m.connect("drive.flange", "motor.flange_a")?;
+    m.connect("motor.flange_b", "clutch.flange_a")?;
+    m.connect("clutch.flange_b", "wheel.flange_a")?;
+    m.connect("press.y", "clutch.f_normalized")?;
+    let res = run(m, 4.0)?;
+    let e = &res.energy;
+    let clutch = e.component("clutch").ok_or("no clutch entry")?;
+    assert!(clutch.dissipated > 100.0, "{clutch:?}");
+    let drive = e.component("drive").ok_or("no drive entry")?;
+    let gained: f64 = e
+        .components
+        .iter()
+        .map(|c| c.stored_end - c.stored_start)
+        .sum();
+    assert!(
+        close(drive.supplied, gained + clutch.dissipated, 1e-8),
+        "{e:#?}"
+    );
+    assert_closes(e, 1e-8);
+    Ok(())
+}
+
+/// A damper that forgets to declare what it dissipates.
+struct SilentDamper;
+
+impl Component for SilentDamper {
+    fn type_name(&self) -> &'static str {
+        "SilentDamper"
+    }
+    fn build(&self, s: &mut Scope) -> Result<(), ModelError> {
+        let a = s.port("flange_a", Domain::Rotational)?;
+        let b = s.port("flange_b", Domain::Rotational)?;
+        s.eq(b.tau(), b.w() - a.w())?;
+        s.eq(a.tau() + b.tau(), 0.0)
+    }
+}
+
+/// The ledger finds a component whose declarations do not match its equations: the damper
+/// that does not declare its dissipation shows what it took in as its residual, and the
+/// rest balance.
+#[test]
+fn an_undeclared_dissipation_shows_as_its_residual() -> TestResult {
+    let mut m = Model::new("silent");
+    m.add("rotor", Inertia::spinning(1.0, 10.0))?;
+    m.add("damper", SilentDamper)?;
+    m.add("ground", Fixed)?;
+    m.connect("rotor.flange_b", "damper.flange_a")?;
+    m.connect("damper.flange_b", "ground.flange")?;
+    let res = run(m, 2.0)?;
+    let e = &res.energy;
+    let damper = e.component("damper").ok_or("no damper entry")?;
+    let rotor = e.component("rotor").ok_or("no rotor entry")?;
+    let lost = rotor.stored_start - rotor.stored_end;
+    assert!(lost > 40.0, "{rotor:?}");
+    assert!(close(damper.residual, -lost, 1e-8), "{damper:?}");
+    assert!(rotor.residual.abs() < 1e-8 * lost, "{rotor:?}");
+    assert!(e.relative_residual() > 0.8);
+    Ok(())
+}
+
+/// A torque source and a signal with nothing to store: signal components have no entry.
+#[test]
+fn signal_components_have_no_entry() -> TestResult {
+    let mut m = Model::new("spin_up");
+    m.add("drive", TorqueSource)?;
+    m.add("torque", Constant { k: 2.0 })?;
+    m.add("rotor", Inertia::new(1.0))?;
+    m.connect("torque.y", "drive.tau")?;
+    m.connect("drive.flange", "rotor.flange_a")?;
+    let res = run(m, 1.0)?;
+    let names: Vec<&str> = res
+        .energy
+        .components
+        .iter()
+        .map(|c| c.component.as_str())
+        .collect();
+    assert_eq!(names, ["drive", "rotor"]);
+    // ½·J·(τ·t/J)² = 2 J.
+    let drive = res.energy.component("drive").ok_or("no drive entry")?;
+    assert!(close(drive.supplied, 2.0, 1e-10), "{drive:?}");
+    assert_closes(&res.energy, 1e-10);
+    Ok(())
+}
