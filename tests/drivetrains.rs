@@ -361,6 +361,27 @@ fn every_closed_form_is_of_a_file_in_the_corpus() {
     }
 }
 
+/// The files in `tests/data/drivetrains-failing` still fail (`--ignored`): one that runs now
+/// belongs in the corpus (with its snapshot and closed form), its header's finding resolved.
+#[test]
+#[ignore = "the known failures; run with --ignored to see which still fail"]
+fn the_failing_cases_still_fail() {
+    let mut files: Vec<PathBuf> = std::fs::read_dir("tests/data/drivetrains-failing")
+        .expect("the directory of failing cases")
+        .map(|e| e.expect("a directory entry").path())
+        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+        .collect();
+    files.sort();
+    let mut running = Vec::new();
+    for path in &files {
+        match run_file(path) {
+            Err(message) => println!("fails as recorded: {message}"),
+            Ok(_) => running.push(path.display().to_string()),
+        }
+    }
+    assert!(running.is_empty(), "these run now: {running:?}");
+}
+
 #[test]
 fn six_significant_digits() {
     assert_eq!(sig6(0.0), "0");
@@ -399,6 +420,8 @@ const CLOSED_FORMS: &[Check] = &[
     ("clutch_pi_launch", clutch_pi_launch),
     ("clutch_table_law", clutch_table_law),
     ("clutch_launch_from_rest", clutch_launch_from_rest),
+    ("clutch_judder", clutch_judder),
+    ("clutch_released_by_step", clutch_released_by_step),
     ("normal_force_falls_to_zero", normal_force_falls_to_zero),
     ("normal_force_touches_zero", normal_force_touches_zero),
     ("normal_force_negative", normal_force_negative),
@@ -1819,6 +1842,68 @@ fn planetary_ring_brake_release(run: &Run) {
         "sum(J*w) at the stop",
         l(2.0),
         l(1.5) + torque * 0.5,
+        INTEGRATED,
+    );
+}
+
+fn clutch_judder(run: &Run) {
+    let (j, c, d) = (
+        run.param("vehicle.J"),
+        run.param("shaft.c"),
+        run.param("shaft.d"),
+    );
+    let w_engine = run.param("governor.k");
+    let sticks: Vec<f64> = run.entries("clutch", "stuck").map(|e| e.time).collect();
+    assert!(sticks.len() > 2, "it judders: {sticks:?}");
+    let last = *sticks.last().unwrap();
+    let breakaways = run
+        .entries("clutch", "backward")
+        .filter(|e| e.time > last)
+        .count();
+    assert_eq!(breakaways, 0, "it stays locked after {last} s");
+    // The vehicle's speed crosses the engine's every half period of the damped oscillator.
+    let crossings: Vec<f64> = run
+        .samples("vehicle.w")
+        .zip(run.samples("vehicle.w").skip(1))
+        .filter(|&((t, _), _)| t > last)
+        .filter(|&((_, a), (_, b))| (a - w_engine) * (b - w_engine) < 0.0)
+        .map(|((t0, a), (t1, b))| t0 + (t1 - t0) * (w_engine - a) / (b - a))
+        .collect();
+    assert!(crossings.len() >= 4, "{crossings:?}");
+    let w_d = (c / j - (d / (2.0 * j)).powi(2)).sqrt();
+    let half = (crossings[crossings.len() - 1] - crossings[0]) / (crossings.len() - 1) as f64;
+    run.expect("half period of the ringing (s)", half, PI / w_d, rel(1e-4));
+    run.expect(
+        "disc.w at the stop (locked)",
+        run.last("disc.w"),
+        w_engine,
+        EXACT,
+    );
+}
+
+fn clutch_released_by_step(run: &Run) {
+    let ((j1, w0), (j2, _)) = (inertia(run, "motor"), inertia(run, "load"));
+    let torque = run.param("drive.k");
+    let release = run.entering("clutch", "free");
+    run.expect("released (s)", release.time, 1.0, EXACTLY);
+    assert!(release.impulses.is_empty(), "nothing jumps");
+    let w1 = w0 + torque / (j1 + j2);
+    run.expect(
+        "load.w at the release",
+        run.at("load.w", 1.0),
+        w1,
+        INTEGRATED,
+    );
+    run.expect(
+        "load.w at the stop (coasting)",
+        run.last("load.w"),
+        w1,
+        INTEGRATED,
+    );
+    run.expect(
+        "motor.w at the stop",
+        run.last("motor.w"),
+        w1 + torque / j1,
         INTEGRATED,
     );
 }
