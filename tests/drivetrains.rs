@@ -1035,6 +1035,25 @@ fn elastic_rings_out(run: &Run) {
 }
 
 fn elastic_lockup(run: &Run) {
+    let ((je, we), (jd, _), (jv, _)) = (
+        inertia(run, "engine"),
+        inertia(run, "disc"),
+        inertia(run, "vehicle"),
+    );
+    // Once the spring has wound up to the clutch torque, the disc follows the vehicle.
+    let torque = full_torque(run, "clutch");
+    let t_lock = 0.1 + we / (torque / je + torque / (jd + jv));
+    run.expect(
+        "lock-up time (s)",
+        run.entering("clutch", "stuck").time,
+        t_lock,
+        EVENT_TIME,
+    );
+    assert_eq!(
+        run.entries("clutch", "backward").count(),
+        1,
+        "the clutch holds once locked"
+    );
     elastic_rings_out(run);
 }
 
