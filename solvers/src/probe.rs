@@ -5,7 +5,7 @@
 use std::sync::Arc;
 
 use clutchwork_core::mode::{CompiledMode, SeriesBuffers};
-use clutchwork_core::tape::{side, EvalError, Instant, Tape, TapeWorkspace, SERIES_LEN};
+use clutchwork_core::tape::{EvalError, Instant, Series, Tape, TapeWorkspace, SERIES_LEN};
 use clutchwork_core::VarId;
 
 /// Evaluates a mode at `(t, x)` for fixed parameters and discrete values.
@@ -97,33 +97,77 @@ impl<'m> Probe<'m> {
 
     /// The leaves at `(t, x)` into `self.leaves`, and the side of zero each takes just after
     /// `t` into `self.sides`. A leaf within what its rate covers in `1e-12·max(|t|, 1)` of
-    /// zero sits on zero; its side is then the sign of its first non-zero Taylor coefficient
-    /// along the mode's trajectory (its rate, or where that is zero too, a higher one), so
-    /// that a normal force a ramp starts raising from zero counts as positive, and one that
-    /// stays at zero as zero.
+    /// zero sits on zero; its side is then the sign its Taylor series along the mode's
+    /// trajectory takes [`AHEAD`]`·max(|t|, 1)` later, so that a normal force a ramp starts
+    /// raising from zero counts as positive, one that stays at zero as zero, and a rate that
+    /// is zero but for round-off (a Coulomb element's slip acceleration at its breakaway,
+    /// where the sliding torque equals the holding torque) gives way to the next order.
     pub fn sides(&mut self, t: f64, x: &[f64]) -> Result<(), EvalError> {
         self.leaves(t, x)?;
         let at = self.at(t);
         self.mode.leaf_series(at, x, 2, &mut self.series)?;
         let near = 1e-12 * t.abs().max(1.0);
-        let mut flat = false;
+        let mut any = false;
         for (j, &v) in self.leaves.iter().enumerate() {
             let rate = self.series.out[j][1];
             self.on_zero[j] = v == 0.0 || v.abs() <= rate.abs() * near;
-            flat |= self.on_zero[j] && rate == 0.0;
+            any |= self.on_zero[j];
         }
-        if flat {
+        if any {
             self.mode.leaf_series(at, x, SERIES_LEN, &mut self.series)?;
         }
+        let ahead = AHEAD * t.abs().max(1.0);
         for (j, &v) in self.leaves.iter().enumerate() {
             self.sides[j] = if self.on_zero[j] {
-                let mut ahead = self.series.out[j];
-                ahead[0] = 0.0;
-                side(&ahead)
+                side_ahead(&self.series.out[j], ahead)
             } else {
                 v.signum()
             };
         }
         Ok(())
+    }
+}
+
+/// How far after an instant (relative to `max(|t|, 1)`) a leaf on zero is judged: far below
+/// what event location resolves, far above what a rate's round-off decides.
+pub(crate) const AHEAD: f64 = 1e-9;
+
+/// The sign of `s` without its constant term, `dt` after its instant: `Σ s[k]·dtᵏ` for
+/// `k ≥ 1`, up to the first coefficient that cannot be formed (NaN); 0 if that is zero.
+fn side_ahead(s: &Series, dt: f64) -> f64 {
+    let formed = s.iter().skip(1).take_while(|c| !c.is_nan());
+    let (mut sum, mut power) = (0.0, 1.0);
+    for c in formed {
+        power *= dt;
+        sum += c * power;
+    }
+    if sum == 0.0 {
+        0.0
+    } else {
+        sum.signum()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_rate_of_round_off_gives_way_to_the_next_order() {
+        assert_eq!(side_ahead(&[0.0, -1e-16, 1.0, 0.0, 0.0], 1e-9), 1.0);
+        assert_eq!(side_ahead(&[0.0, 1e-16, -1.0, 0.0, 0.0], 1e-9), -1.0);
+    }
+
+    #[test]
+    fn a_real_rate_decides() {
+        assert_eq!(side_ahead(&[0.0, -1e-3, 1.0, 0.0, 0.0], 1e-9), -1.0);
+        assert_eq!(side_ahead(&[5.0, 0.0, 0.0, 2.0, -1.0], 1e-9), 1.0);
+    }
+
+    #[test]
+    fn zero_and_unformed_series_have_no_side() {
+        assert_eq!(side_ahead(&[0.0; SERIES_LEN], 1e-9), 0.0);
+        assert_eq!(side_ahead(&[0.0, f64::NAN, 1.0, 0.0, 0.0], 1e-9), 0.0);
+        assert_eq!(side_ahead(&[0.0, 2.0, f64::NAN, 0.0, 0.0], 1e-9), 1.0);
     }
 }

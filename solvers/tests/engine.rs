@@ -176,31 +176,55 @@ fn bouncing_ball_impacts_match_the_closed_form() {
     }
 }
 
+/// With the Zeno window widened to 50 ms, the accumulating bounces are too many in it: the
+/// run stops near the accumulation point, naming the ball.
 #[test]
 fn bouncing_ball_accumulation_is_detected_and_named() {
     let (g, e, h0) = (9.81f64, 0.8f64, 1.0f64);
     let t_inf = (2.0 * h0 / g).sqrt() * (1.0 + e) / (1.0 - e);
     let sys = ball(e, 0.0);
-    let err = simulate(&sys, &SimOptions::until(10.0).tolerances(1e-10, 1e-12)).unwrap_err();
-    // Either the event count in a short window or a guard that returns to zero within one
-    // step ends the run, at the accumulation point, naming the ball.
-    let time = match &err {
-        SimError::Zeno {
-            time, components, ..
-        } => {
-            assert_eq!(components, &vec!["ball".to_string()]);
-            *time
-        }
-        SimError::Unresolved { time, transition } => {
-            assert!(transition.starts_with("ball: "), "{err}");
-            *time
-        }
-        other => panic!("expected the accumulation to be detected, got {other}"),
+    let mut opts = SimOptions::until(10.0).tolerances(1e-10, 1e-12);
+    opts.zeno_window = 0.05;
+    let err = simulate(&sys, &opts).unwrap_err();
+    let SimError::Zeno {
+        time, components, ..
+    } = &err
+    else {
+        panic!("expected the accumulation to be detected, got {err}");
     };
+    assert_eq!(components, &vec!["ball".to_string()]);
     assert!(
-        (time - t_inf).abs() < 1e-6 * t_inf,
+        *time < t_inf && *time > t_inf - 0.05,
         "{err} (t_inf = {t_inf})"
     );
+}
+
+/// Without a rest speed the bounces accumulate at `t∞ = √(2h₀/g)·(1 + e)/(1 − e)`: once a
+/// bounce's rise is lost in the absolute tolerance (1e-12 m), the height is judged falling at
+/// once and the ball comes to rest, within a few microseconds of `t∞` (what the bounces left
+/// would have taken), having lost all its energy at the impacts.
+#[test]
+fn bouncing_ball_comes_to_rest_at_its_accumulation_point() {
+    let (g, e, h0) = (9.81f64, 0.8f64, 1.0f64);
+    let t_inf = (2.0 * h0 / g).sqrt() * (1.0 + e) / (1.0 - e);
+    let res = simulate(
+        &ball(e, 0.0),
+        &SimOptions::until(10.0).tolerances(1e-12, 1e-12),
+    )
+    .unwrap();
+    let rest = res
+        .events
+        .iter()
+        .find(|ev| ev.transitions.iter().any(|t| t.to == "resting"))
+        .expect("the ball comes to rest");
+    assert!(
+        rest.time < t_inf && t_inf - rest.time < 1e-6 * t_inf,
+        "{} (t_inf = {t_inf})",
+        rest.time
+    );
+    let ball = res.energy.component("ball").unwrap();
+    assert!((ball.lost_at_events - g * h0).abs() < 1e-9, "{ball:?}");
+    assert!(ball.stored_end.abs() < 1e-12, "{ball:?}");
 }
 
 #[test]
