@@ -249,7 +249,38 @@ const EVERY_FILE: &[Check] = &[
         "has the event log of its snapshot",
         has_the_event_log_of_its_snapshot,
     ),
+    ("closes its energy ledger", closes_its_energy_ledger),
 ];
+
+/// Every component's energy balance, and the whole's, close to 1e-6 of the energy that
+/// flowed through the model, and the ledger's losses at events are the event log's. A
+/// balance's residual is the integration's global error in energy, which the tolerances
+/// bound only step by step (at the corpus's rtol 1e-6 it reaches 1e-5 of the throughput on
+/// long braking runs), so the balance is checked on a second run 100 times tighter.
+fn closes_its_energy_ledger(run: &Run) {
+    let mut tight = run.built.options.clone();
+    tight.rtol *= 1e-2;
+    tight.atol *= 1e-2;
+    let result = simulate(&run.built.system, &tight).expect("the tighter run");
+    let ledger = &result.energy;
+    assert!(ledger.throughput > 0.0, "no energy flowed");
+    let worst = ledger
+        .components
+        .iter()
+        .max_by(|a, b| a.residual.abs().total_cmp(&b.residual.abs()));
+    assert!(
+        ledger.relative_residual() <= 1e-6,
+        "the balance closes to {:.2e} of {:.6e} J only; the worst component: {worst:?}",
+        ledger.relative_residual(),
+        ledger.throughput
+    );
+    let logged: f64 = result.events.iter().map(|e| e.energy_lost).sum();
+    assert!(
+        (ledger.lost_at_events() - logged).abs() <= 1e-9 * ledger.throughput,
+        "the ledger loses {} J at events, the event log {logged} J",
+        ledger.lost_at_events()
+    );
+}
 
 fn runs_to_its_stop_time(run: &Run) {
     let stop = run.built.options.stop;
@@ -400,6 +431,11 @@ fn six_significant_digits() {
 /// The closed-form check of each file that has one, by file stem (its header derives the
 /// numbers).
 const CLOSED_FORMS: &[Check] = &[
+    ("clutch_release_table", clutch_release_table),
+    (
+        "clutch_pulsed_while_transmitting",
+        clutch_pulsed_while_transmitting,
+    ),
     ("ideal_lockup", ideal_lockup),
     ("ideal_lockup_through_gear", ideal_lockup_through_gear),
     ("ideal_lock_and_release", ideal_lock_and_release),
@@ -970,6 +1006,44 @@ fn one_way_clutch_pressed(run: &Run) {
         &[("driver.w", j1), ("load.w", j2)],
         |_| j1 * w1 + j2 * w2,
         EXACT,
+    );
+}
+
+/// The torque a locked clutch between `motor` (driven by `drive.k`) and `load` holds.
+fn holding_torque(run: &Run) -> f64 {
+    let ((j1, _), (j2, _)) = (inertia(run, "motor"), inertia(run, "load"));
+    j2 * run.param("drive.k") / (j1 + j2)
+}
+
+/// Locked, the clutch holds `J2·τ/(J1 + J2)`; the table eases `f` from 1 to 0.2 over the
+/// first second, so it breaks away where `cap·f(t)` falls to that, with momentum kept.
+fn clutch_release_table(run: &Run) {
+    let ratio = holding_torque(run) / full_torque(run, "clutch");
+    run.expect(
+        "breakaway (s)",
+        run.entering("clutch", "backward").time,
+        (1.0 - ratio) / 0.8,
+        EVENT_TIME,
+    );
+    let ((j1, w0), (j2, _)) = (inertia(run, "motor"), inertia(run, "load"));
+    let torque = run.param("drive.k");
+    momentum(
+        run,
+        &[("motor.w", j1), ("load.w", j2)],
+        |t| (j1 + j2) * w0 + torque * t,
+        INTEGRATED,
+    );
+}
+
+/// `f = 0.5 + 0.5·cos(2πt)`: the first breakaway where `cap·f` falls to the holding torque.
+fn clutch_pulsed_while_transmitting(run: &Run) {
+    let ratio = holding_torque(run) / full_torque(run, "clutch");
+    let t_b = (2.0 * ratio - 1.0).acos() / (2.0 * PI);
+    run.expect(
+        "first breakaway (s)",
+        run.entering("clutch", "backward").time,
+        t_b,
+        EVENT_TIME,
     );
 }
 

@@ -57,7 +57,7 @@ fn supported_shaft(s: &mut Scope) -> Result<Relative, ModelError> {
 /// returns `(fn, cgeo)`.
 fn normal_force(s: &mut Scope, fn_max: f64, cgeo: f64) -> Result<(Expr, Expr), ModelError> {
     let fn_max = s.param("fn_max", fn_max, "N", Check::Positive)?;
-    let cgeo = s.param("cgeo", cgeo, "1", Check::Positive)?;
+    let cgeo = s.param("cgeo", cgeo, "m", Check::Positive)?;
     let f_normalized = s.input("f_normalized", Domain::Real)?;
     let fnv = s.var("fn", "N")?;
     s.eq(&fnv, fn_max * f_normalized)?;
@@ -81,7 +81,8 @@ fn normal_force(s: &mut Scope, fn_max: f64, cgeo: f64) -> Result<(Expr, Expr), M
 /// free → forward / backward / stuck by the sign of `w_rel` when `fn > 0`. See the module
 /// documentation for the semantics shared by every friction element.
 ///
-/// Parameters: `fn_max > 0` (N), `cgeo > 0`, `peak ≥ 1` (`μ_s = peak·μ(0)` for the Coulomb
+/// Parameters: `fn_max > 0` (N), `cgeo > 0` (m: the effective radius times the number of
+/// surfaces), `peak ≥ 1` (`μ_s = peak·μ(0)` for the Coulomb
 /// and table laws; must be 1 for laws with their own static coefficient), and the law's
 /// coefficients (see [`FrictionLaw`]). Bad values are an
 /// [`InvalidParameter`](ModelError::InvalidParameter) error naming the clutch and parameter.
