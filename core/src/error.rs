@@ -17,6 +17,19 @@ impl fmt::Display for QuotedEquation {
     }
 }
 
+/// A number as messages print it: the shortest digits that read back to it, in e-notation
+/// where the decimal would be long (`1e308`, `2.5e-12`; not 300 digits), and integral
+/// values as integers ([`crate::expr::format_number`]) otherwise. Every error message of
+/// the workspace prints its numbers through this.
+pub fn number(x: f64) -> String {
+    let magnitude = x.abs();
+    if magnitude.is_finite() && magnitude != 0.0 && !(1e-5..1e16).contains(&magnitude) {
+        format!("{x:e}")
+    } else {
+        crate::expr::format_number(x)
+    }
+}
+
 fn list(items: &[String]) -> String {
     items.join(", ")
 }
@@ -32,7 +45,7 @@ fn quoted(items: &[QuotedEquation]) -> String {
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum ModelError {
     /// A parameter value is out of its range.
-    #[error("{component}: parameter '{parameter}' = {value} is invalid: {reason}")]
+    #[error("{component}: parameter '{parameter}' = {} is invalid: {reason}", number(*.value))]
     InvalidParameter {
         /// The component.
         component: String,
@@ -181,7 +194,8 @@ pub enum ModelError {
     },
     /// Two variables that are rigidly tied were given start values that disagree.
     #[error(
-        "'{var}' starts at {start}, but it is tied to '{with}', whose start makes it {implied}: give them agreeing start values"
+        "'{var}' starts at {}, but it is tied to '{with}', whose start makes it {}: give them agreeing start values",
+        number(*.start), number(*.implied)
     )]
     ConflictingStart {
         /// The variable whose start value would be dropped.
@@ -271,6 +285,29 @@ fn edit_distance(a: &str, b: &str) -> usize {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn numbers_read_back_and_stay_short() {
+        assert_eq!(number(1e308), "1e308");
+        assert_eq!(number(-2.5e-12), "-2.5e-12");
+        assert_eq!(number(0.1), "0.1");
+        assert_eq!(number(3.0), "3");
+        assert_eq!(number(-0.0), "0");
+        assert_eq!(number(123456.75), "123456.75");
+        assert_eq!(number(f64::INFINITY), "inf");
+        for x in [
+            1e308,
+            5e-324,
+            0.1 + 0.2,
+            1e16,
+            9.999e15,
+            1e-5,
+            123456789.125,
+        ] {
+            assert_eq!(number(x).parse::<f64>(), Ok(x));
+            assert!(number(x).len() <= 24, "{}", number(x));
+        }
+    }
 
     #[test]
     fn nearest_name() {

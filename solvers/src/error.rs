@@ -1,5 +1,6 @@
 //! Errors of a simulation run. Each names the time and the components involved.
 
+use clutchwork_core::error::number;
 use clutchwork_core::mode::CompiledMode;
 use clutchwork_core::tape::EvalError;
 use clutchwork_core::{HybridSystem, ModelError};
@@ -11,7 +12,7 @@ pub enum SimError {
     #[error("invalid simulation options: {0}")]
     Options(String),
     /// The model is ill-posed in a mode the run reached.
-    #[error("at t = {time}: {source}")]
+    #[error("at t = {}: {source}", number(*.time))]
     Model {
         /// When the mode was entered.
         time: f64,
@@ -19,7 +20,7 @@ pub enum SimError {
         source: ModelError,
     },
     /// The integrator failed.
-    #[error("at t = {time}, in mode [{mode}]: the integrator failed: {message}{}", hint(.detail))]
+    #[error("at t = {}, in mode [{mode}]: the integrator failed: {message}{}{}", number(*.time), hint(.detail), step_limit(.message))]
     Integrator {
         /// When.
         time: f64,
@@ -31,7 +32,7 @@ pub enum SimError {
         detail: Option<String>,
     },
     /// Too many events in too short a time: chattering or an accumulation (Zeno) point.
-    #[error("at t = {time}: {count} events within {window} s (chattering or a Zeno point); components switching: {}", .components.join(", "))]
+    #[error("at t = {}: {count} events within {} s (chattering or a Zeno point); components switching: {} (if the switching is genuine, raise zeno_events or lower zeno_window: [simulation] keys, or --zeno-events and --zeno-window)", number(*.time), number(*.window), .components.join(", "))]
     Zeno {
         /// When it was detected.
         time: f64,
@@ -44,7 +45,7 @@ pub enum SimError {
     },
     /// A guard left zero after an event and came back within one step, too briefly to be
     /// resolved: events accumulating (a Zeno point).
-    #[error("at t = {time}: the guard of '{transition}' crossed back within one step of an event, faster than it can be resolved (the events accumulate: a Zeno point)")]
+    #[error("at t = {}: the guard of '{transition}' crossed back within one step of an event, faster than it can be resolved (the events accumulate: a Zeno point)", number(*.time))]
     Unresolved {
         /// When.
         time: f64,
@@ -52,7 +53,7 @@ pub enum SimError {
         transition: String,
     },
     /// The event iteration at one instant did not settle.
-    #[error("at t = {time}: the event iteration did not settle after {passes} passes; components still switching: {}", .components.join(", "))]
+    #[error("at t = {}: the event iteration did not settle after {passes} passes; components still switching: {} (if they settle after more, raise max_event_iterations: the [simulation] key, or --max-event-iterations)", number(*.time), .components.join(", "))]
     EventIteration {
         /// When.
         time: f64,
@@ -62,7 +63,7 @@ pub enum SimError {
         components: Vec<String>,
     },
     /// The run exceeded its event budget.
-    #[error("at t = {time}: more than {limit} events (raise max_events if this is expected)")]
+    #[error("at t = {}: more than {limit} events (if this is expected, raise max_events: the [simulation] key, or --max-events)", number(*.time))]
     TooManyEvents {
         /// When.
         time: f64,
@@ -76,6 +77,17 @@ fn hint(detail: &Option<String>) -> String {
         .as_ref()
         .map(|d| format!(" ({d})"))
         .unwrap_or_default()
+}
+
+/// What to do when diffsol's step budget (`SimOptions::max_steps`, less the steps already
+/// taken) ran out: its message says only that it did.
+fn step_limit(message: &str) -> &'static str {
+    if message.starts_with("Reached maximum number of timesteps") {
+        " (the run used up its integration steps: if it needs more, raise max_steps: the \
+         [simulation] key, or --max-steps)"
+    } else {
+        ""
+    }
 }
 
 impl SimError {
