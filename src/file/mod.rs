@@ -45,6 +45,7 @@ pub mod error;
 pub mod library;
 pub mod node;
 pub mod read;
+pub mod source;
 pub mod units;
 
 pub use build::{build, Built};

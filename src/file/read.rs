@@ -14,6 +14,7 @@ use super::de::{from_node, unknown_key, DeError, Reading};
 use super::error::{did_you_mean, Diagnostic};
 use super::library::{find, library, LibraryComponent};
 use super::node::{parse, parse_toml_value, Format, Key, Node, Origin, Source, Span, Value};
+use super::source::{read_text, TextError, MAX_TEXT_BYTES};
 use super::units::{angle_power, parse_quantity, parse_unit};
 
 /// The keys a model file may have at its top level.
@@ -26,6 +27,13 @@ pub const TOP_KEYS: [&str; 7] = [
     "initial",
     "simulation",
 ];
+
+/// The most components and includes a model may expand to, each included file's counted
+/// every time it is included.
+pub const MAX_PARTS: usize = 50_000;
+
+/// The deepest chain of includes below the file a run starts from.
+pub const MAX_INCLUDE_DEPTH: usize = 32;
 
 /// The integration methods, as a file names them.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize)]
@@ -224,9 +232,21 @@ pub struct Loaded {
 
 /// Reads `path` and everything it includes, applying `overrides`.
 pub fn load(path: &Path, overrides: Vec<Override>) -> Result<Loaded, Diagnostic> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| Diagnostic::file(path, format!("cannot read the model file: {e}")))?;
+    let text = read_text(path, MAX_TEXT_BYTES).map_err(|e| {
+        let why = match e {
+            TextError::TooLarge => too_much_text(),
+            e => e.to_string(),
+        };
+        Diagnostic::file(path, format!("cannot read the model file: {why}"))
+    })?;
     load_str(path, text, overrides)
+}
+
+fn too_much_text() -> String {
+    format!(
+        "it is larger than {} MiB, the most text a model file and its includes may total",
+        MAX_TEXT_BYTES >> 20
+    )
 }
 
 /// Reads a model from text (as if from `path`, which names it in messages and anchors its
@@ -244,8 +264,16 @@ pub fn load_str(path: &Path, text: String, overrides: Vec<Override>) -> Result<L
             ),
         ));
     }
+    if text.len() as u64 > MAX_TEXT_BYTES {
+        return Err(Diagnostic::file(
+            path,
+            format!("cannot read the model file: {}", too_much_text()),
+        ));
+    }
     let mut reader = Reader {
-        stack: Vec::new(),
+        stack: vec![std::fs::canonicalize(path).unwrap_or_else(|_| path.to_path_buf())],
+        text_read: text.len() as u64,
+        parts: 0,
         parameter_overrides: Vec::new(),
         warnings: Vec::new(),
     };
@@ -258,8 +286,13 @@ pub fn load_str(path: &Path, text: String, overrides: Vec<Override>) -> Result<L
 }
 
 struct Reader {
-    /// The files being read, outermost first (for cyclic includes).
+    /// The files being read, outermost first (for cyclic includes and the include chain of
+    /// messages).
     stack: Vec<PathBuf>,
+    /// The bytes of text read so far, an included file's every time it is included.
+    text_read: u64,
+    /// The components and includes read so far, an included file's every time.
+    parts: usize,
     parameter_overrides: Vec<Override>,
     warnings: Vec<Diagnostic>,
 }
@@ -417,6 +450,22 @@ fn set_key(node: &mut Node, path: &[String], value: &Node, span: &Span) -> Resul
 }
 
 impl Reader {
+    /// Counts a component or include, refusing more than [`MAX_PARTS`].
+    fn count_part(&mut self, key: &Key) -> Result<(), Diagnostic> {
+        self.parts += 1;
+        if self.parts <= MAX_PARTS {
+            return Ok(());
+        }
+        Err(Diagnostic::at(
+            &key.span,
+            format!(
+                "the model expands to more than {MAX_PARTS} components and includes, the limit \
+                 (each included file's parts counted every time it is included): {}",
+                include_chain(&self.stack)
+            ),
+        ))
+    }
+
     /// An override that names no key of a component: from the command line it may name a
     /// parameter of the built model (checked when built); from a file it is an error.
     fn unaddressed(&mut self, o: Override, prefix: &str) -> Result<(), Diagnostic> {
@@ -472,6 +521,7 @@ impl Reader {
         let mut overrides = overrides;
         if let Some(inc) = root.get("include") {
             for (key, spec) in table(inc, "'include'")? {
+                self.count_part(key)?;
                 // Addressed to the included file: drop the include's name from the path.
                 let mut mine = Vec::new();
                 for o in take_overrides(&mut overrides, &key.name) {
@@ -489,6 +539,7 @@ impl Reader {
         }
         if let Some(comps) = root.get("components") {
             for (key, spec) in table(comps, "'components'")? {
+                self.count_part(key)?;
                 if doc.items.iter().any(|i| i.name.name == key.name) {
                     return Err(Diagnostic::at(
                         &key.span,
@@ -628,30 +679,44 @@ impl Reader {
                 format!("cannot read the included file '{}': {e}", target.display()),
             )
         })?;
-        let outer = std::fs::canonicalize(including).unwrap_or_else(|_| including.to_path_buf());
-        if self.stack.is_empty() {
-            self.stack.push(outer);
-        }
         if let Some(i) = self.stack.iter().position(|p| *p == canonical) {
-            let chain: Vec<String> = self.stack[i..]
-                .iter()
-                .chain([&canonical])
-                .map(|p| {
-                    p.file_name()
-                        .map_or_else(String::new, |n| n.to_string_lossy().into())
-                })
-                .collect();
+            let mut chain = self.stack[i..].to_vec();
+            chain.push(canonical);
             return Err(Diagnostic::at(
                 &file.span,
-                format!("cyclic include: {}", chain.join(" includes ")),
+                format!("cyclic include: {}", include_chain(&chain)),
             ));
         }
-        let text = std::fs::read_to_string(&target).map_err(|e| {
+        let mut chain = self.stack.clone();
+        chain.push(canonical.clone());
+        if chain.len() > MAX_INCLUDE_DEPTH + 1 {
+            return Err(Diagnostic::at(
+                &file.span,
+                format!(
+                    "includes nest more than {MAX_INCLUDE_DEPTH} files deep, the limit: {}",
+                    include_chain(&chain)
+                ),
+            ));
+        }
+        let text = read_text(&target, MAX_TEXT_BYTES - self.text_read).map_err(|e| {
+            let why = match e {
+                TextError::TooLarge => format!(
+                    "the model's text would pass {} MiB, the most a model file and its includes \
+                     may total (each included file counted every time it is included): {}",
+                    MAX_TEXT_BYTES >> 20,
+                    include_chain(&chain)
+                ),
+                e => e.to_string(),
+            };
             Diagnostic::at(
                 &file.span,
-                format!("cannot read the included file '{}': {e}", target.display()),
+                format!(
+                    "cannot read the included file '{}': {why}",
+                    target.display()
+                ),
             )
         })?;
+        self.text_read += text.len() as u64;
         self.stack.push(canonical);
         let inner_prefix = prefixed_path(prefix, std::slice::from_ref(&key.name)).join(".");
         let doc = self.document(&target, text, overrides, &inner_prefix);
@@ -761,6 +826,28 @@ impl Reader {
             kind: ItemKind::Component(value),
         })
     }
+}
+
+/// A chain of files, each including the next, by their names (the middle left out of a
+/// long one): `a.toml includes b.toml includes c.toml`.
+fn include_chain(files: &[PathBuf]) -> String {
+    const ENDS: usize = 3;
+    let name = |p: &PathBuf| {
+        p.file_name()
+            .map_or_else(|| p.display().to_string(), |n| n.to_string_lossy().into())
+    };
+    let names: Vec<String> = if files.len() > 2 * ENDS + 1 {
+        let skipped = format!("… ({} more)", files.len() - 2 * ENDS);
+        files[..ENDS]
+            .iter()
+            .map(name)
+            .chain([skipped])
+            .chain(files[files.len() - ENDS..].iter().map(name))
+            .collect()
+    } else {
+        files.iter().map(name).collect()
+    };
+    names.join(" includes ")
 }
 
 fn invalid_name(key: &Key) -> Diagnostic {
