@@ -1,5 +1,6 @@
 //! The error of reading or building a model file: a message and the place at fault.
 
+use std::borrow::Cow;
 use std::fmt;
 use std::path::Path;
 
@@ -11,6 +12,38 @@ pub fn did_you_mean<'a>(
     candidates: impl IntoIterator<Item = &'a str>,
 ) -> Option<String> {
     clutchwork_core::error::nearest(name, candidates).map(|n| format!(" (did you mean '{n}'?)"))
+}
+
+/// Whether `c` must not reach a terminal as it is: a control character (an ANSI escape
+/// sequence starts with one) or a character that reorders text (bidirectional overrides).
+fn unprintable(c: char) -> bool {
+    c.is_control()
+        || matches!(c, '\u{200e}' | '\u{200f}' | '\u{202a}'..='\u{202e}' | '\u{2066}'..='\u{2069}')
+}
+
+/// How an unprintable character is shown: `\t`, `\r`, `\u{1b}`.
+pub fn escaped(c: char) -> Option<String> {
+    unprintable(c).then(|| match c {
+        '\t' => "\\t".to_string(),
+        '\r' => "\\r".to_string(),
+        c => format!("\\u{{{:x}}}", c as u32),
+    })
+}
+
+/// `text` safe to print: each unprintable character but a line break written as an
+/// escape, so that a name in a file cannot move the cursor, recolour or clear a terminal.
+pub fn printable(text: &str) -> Cow<'_, str> {
+    if !text.chars().any(|c| c != '\n' && unprintable(c)) {
+        return Cow::Borrowed(text);
+    }
+    let mut out = String::with_capacity(text.len() + 8);
+    for c in text.chars() {
+        match escaped(c).filter(|_| c != '\n') {
+            Some(e) => out.push_str(&e),
+            None => out.push(c),
+        }
+    }
+    Cow::Owned(out)
 }
 
 /// What is wrong with a model file, and where (`file:line:column`).
@@ -98,13 +131,34 @@ impl Diagnostic {
 
 impl fmt::Display for Diagnostic {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let message = printable(&self.message);
         match (&self.origin, self.position) {
             (Some(Origin::File(p)), Some((l, c))) => {
-                write!(f, "{}:{l}:{c}: {}", p.display(), self.message)
+                write!(
+                    f,
+                    "{}:{l}:{c}: {message}",
+                    printable(&p.display().to_string())
+                )
             }
-            (Some(Origin::File(p)), None) => write!(f, "{}: {}", p.display(), self.message),
-            (Some(Origin::Argument(a)), _) => write!(f, "{a}: {}", self.message),
-            (None, _) => f.write_str(&self.message),
+            (Some(Origin::File(p)), None) => {
+                write!(f, "{}: {message}", printable(&p.display().to_string()))
+            }
+            (Some(Origin::Argument(a)), _) => write!(f, "{}: {message}", printable(a)),
+            (None, _) => f.write_str(&message),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn control_characters_are_escaped_but_line_breaks_kept() {
+        assert_eq!(printable("motor.J"), "motor.J");
+        assert_eq!(
+            printable("'\u{1b}[31mred'\tand\r\u{202e}\nnext"),
+            "'\\u{1b}[31mred'\\tand\\r\\u{202e}\nnext"
+        );
     }
 }

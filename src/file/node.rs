@@ -59,7 +59,8 @@ impl Span {
     }
 
     /// The source line of the start (a window of it, if long), with a caret line under the
-    /// span.
+    /// span. Unprintable characters are shown escaped, with the carets under their escapes,
+    /// and a tab stays a tab in the caret line, so that the carets line up at any tab width.
     pub fn excerpt(&self) -> String {
         const BEFORE: usize = 40;
         const WIDTH: usize = 100;
@@ -67,6 +68,12 @@ impl Span {
         let start = floor_char_boundary(text, self.start.min(text.len()));
         let line_start = text[..start].rfind('\n').map_or(0, |i| i + 1);
         let line_end = text[start..].find('\n').map_or(text.len(), |i| start + i);
+        // A CRLF file's line ends before its '\r'.
+        let line_end = if text[..line_end].ends_with('\r') && line_end > start {
+            line_end - 1
+        } else {
+            line_end
+        };
         let end = floor_char_boundary(text, self.end.clamp(start, line_end));
         let before: Vec<char> = text[line_start..start].chars().collect();
         let long = text[line_start..line_end].chars().count() > WIDTH + BEFORE;
@@ -75,24 +82,46 @@ impl Span {
         } else {
             0
         };
-        let shown_before: String = before[skip..].iter().collect();
         let room = if long { WIDTH } else { usize::MAX };
-        let rest: String = text[start..line_end]
-            .chars()
-            .take(room.saturating_sub(shown_before.chars().count()))
-            .collect();
-        let cut_end = rest.len() < line_end - start;
-        let width = text[start..end]
-            .chars()
-            .count()
-            .clamp(1, rest.chars().count().max(1));
-        let (lead, pad) = if skip > 0 { ("…", 1) } else { ("", 0) };
-        format!(
-            "{lead}{shown_before}{rest}{}\n{}{}",
-            if cut_end { "…" } else { "" },
-            " ".repeat(pad + shown_before.chars().count()),
-            "^".repeat(width)
-        )
+        let shown = room.saturating_sub(before.len() - skip);
+        let rest: Vec<char> = text[start..line_end].chars().take(shown).collect();
+        let cut_end = rest.len() < text[start..line_end].chars().count();
+        let spanned = text[start..end].chars().count().clamp(1, rest.len().max(1));
+        let mut line = String::from(if skip > 0 { "…" } else { "" });
+        let mut carets = String::from(if skip > 0 { " " } else { "" });
+        for &c in &before[skip..] {
+            let (shown, under) = cell(c);
+            line.push_str(&shown);
+            carets.push_str(&under);
+        }
+        for (k, &c) in rest.iter().enumerate() {
+            let (shown, _) = cell(c);
+            line.push_str(&shown);
+            if k < spanned {
+                carets.push_str(&"^".repeat(shown.chars().count()));
+            }
+        }
+        if rest.is_empty() {
+            carets.push('^');
+        }
+        if cut_end {
+            line.push('…');
+        }
+        format!("{line}\n{carets}")
+    }
+}
+
+/// A character of an excerpt as shown, and what goes under it in the caret line.
+fn cell(c: char) -> (String, String) {
+    match c {
+        '\t' => ("\t".into(), "\t".into()),
+        c => match super::error::escaped(c) {
+            Some(e) => {
+                let under = " ".repeat(e.chars().count());
+                (e, under)
+            }
+            None => (c.to_string(), " ".into()),
+        },
     }
 }
 
@@ -712,6 +741,21 @@ mod tests {
         let (line, caret) = excerpt.split_once('\n').unwrap();
         assert!(line.starts_with('…') && line.ends_with('!'), "{line}");
         assert_eq!(caret.find('^'), line.chars().position(|c| c == '!'));
+    }
+
+    #[test]
+    fn carets_line_up_under_tabs_and_escapes() {
+        let text = "\ta =\t\u{1b}[2J \"bad\"\r\nnext";
+        let at = text.find('"').unwrap();
+        let span = Span {
+            source: source(text),
+            start: at,
+            end: at + 5,
+        };
+        assert_eq!(
+            span.excerpt(),
+            "\ta =\t\\u{1b}[2J \"bad\"\n\t   \t          ^^^^^"
+        );
     }
 
     #[test]
