@@ -13,18 +13,22 @@
 //! | `initial(s)`, `final(s)` | the first / last sample |
 //! | `mean(s)` | the time average (trapezoidal) |
 //! | `integral(s)` | the time integral (trapezoidal) |
-//! | `at(s, t)` | the value at time `t` (the value after an event at an event instant) |
+//! | `at(s, t)` | the value at time `t` within the samples (the value after an event at an event instant) |
 //! | `time_above(s, x)` | the total time during which `s > x` |
-//! | `first_above(s, x)` | the first time `s > x` (NaN if never) |
+//! | `first_above(s, x)` | the first time `s > x` |
 //!
-//! A metric must reduce to a number: `max(abs(der(wheel.flange_a.w)))` is one, `abs(x)` is not.
-//! It has at most [`MAX_NODES`] numbers, variables, operators and calls, nested at most
-//! [`MAX_NESTING`] parentheses, calls or signs deep (which bounds the stack its parsing and
-//! evaluation use).
+//! A metric must reduce to a number: `max(abs(der(wheel.flange_a.w)))` is one, `abs(x)` is
+//! not, and [`Metric::parse`] says so before any run. It has at most [`MAX_NODES`] numbers,
+//! variables, operators and calls, nested at most [`MAX_NESTING`] parentheses, calls or
+//! signs deep (which bounds the stack its parsing and evaluation use). Its value is a
+//! finite number or an error that says why not (a division by zero, an overflow, `at`
+//! outside the samples, `first_above` of a series that never rises above): never `inf` or
+//! NaN.
 
 use std::fmt;
 use std::sync::Arc;
 
+use clutchwork_core::error::number;
 use clutchwork_solvers::SimResult;
 
 /// The most numbers, variables, operators and function calls in one metric.
@@ -94,6 +98,24 @@ const FUNCTIONS: [(&str, Function, usize); 13] = [
     ("first_above", Function::FirstAbove, 2),
 ];
 
+impl Function {
+    fn name(self) -> &'static str {
+        FUNCTIONS
+            .iter()
+            .find(|(_, g, _)| *g == self)
+            .map_or("?", |(n, _, _)| *n)
+    }
+}
+
+/// What an expression is, known before any run: a number, or a series sampled at the
+/// output times with `der` applied `ders` times (each drops a sample and the event
+/// instants, so series of different `ders` are sampled at different times).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Kind {
+    Number,
+    Series { ders: usize },
+}
+
 /// Samples over time.
 #[derive(Clone, Debug)]
 struct Series {
@@ -113,8 +135,71 @@ impl fmt::Display for Metric {
     }
 }
 
+/// An expression as text, parenthesised where its precedence needs it.
+impl fmt::Display for Expr {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        fn precedence(e: &Expr) -> u8 {
+            match e {
+                Expr::Binary('+' | '-', ..) => 1,
+                Expr::Binary('*' | '/', ..) => 2,
+                Expr::Neg(_) => 3,
+                Expr::Binary(..) => 4,
+                _ => 5,
+            }
+        }
+        let operand = |e: &Expr, least: u8, f: &mut fmt::Formatter<'_>| {
+            if precedence(e) < least {
+                write!(f, "({e})")
+            } else {
+                write!(f, "{e}")
+            }
+        };
+        match self {
+            Expr::Number(x) => f.write_str(&number(*x)),
+            Expr::Var(v) => f.write_str(v),
+            Expr::Neg(a) => {
+                f.write_str("-")?;
+                operand(a, 3, f)
+            }
+            Expr::Binary(op, a, b) => {
+                let p = precedence(self);
+                // Left-associative but for '^': the other side needs the stricter bound.
+                let (left, right) = if *op == '^' { (p + 1, p) } else { (p, p + 1) };
+                operand(a, left, f)?;
+                write!(f, " {op} ")?;
+                operand(b, right, f)
+            }
+            Expr::Call(g, args) => {
+                write!(f, "{}(", g.name())?;
+                for (k, a) in args.iter().enumerate() {
+                    if k > 0 {
+                        f.write_str(", ")?;
+                    }
+                    write!(f, "{a}")?;
+                }
+                f.write_str(")")
+            }
+        }
+    }
+}
+
+impl Expr {
+    /// Whether it reads no variable (its value is known before any run).
+    fn is_constant(&self) -> bool {
+        match self {
+            Expr::Number(_) => true,
+            Expr::Var(_) => false,
+            Expr::Neg(a) => a.is_constant(),
+            Expr::Binary(_, a, b) => a.is_constant() && b.is_constant(),
+            Expr::Call(_, args) => args.iter().all(Expr::is_constant),
+        }
+    }
+}
+
 impl Metric {
-    /// Parses a metric.
+    /// Parses a metric and checks that it reduces to a number (each function given what
+    /// it takes, series combined only where sampled alike), and that its constant parts
+    /// are finite.
     pub fn parse(text: &str) -> Result<Metric, MetricError> {
         let mut p = Parser {
             chars: text.char_indices().collect(),
@@ -128,10 +213,63 @@ impl Metric {
         if p.pos < p.chars.len() {
             return Err(p.error("unexpected text"));
         }
-        Ok(Metric {
+        let metric = Metric {
             text: text.to_string(),
             expr,
-        })
+        };
+        if metric.kind(&metric.expr)? != Kind::Number {
+            return Err(metric.error(
+                "it is a series, not a number: reduce it with max, min, final, mean, integral, …",
+            ));
+        }
+        Ok(metric)
+    }
+
+    /// What `e` is, or why it is not well formed.
+    fn kind(&self, e: &Expr) -> Result<Kind, MetricError> {
+        let kind = match e {
+            Expr::Number(_) => Kind::Number,
+            Expr::Var(_) => Kind::Series { ders: 0 },
+            Expr::Neg(a) => self.kind(a)?,
+            Expr::Binary(_, a, b) => match (self.kind(a)?, self.kind(b)?) {
+                (Kind::Number, k) | (k, Kind::Number) => k,
+                (x, y) if x == y => x,
+                _ => {
+                    return Err(self.error(format!(
+                        "{e}: the two series are sampled at different times (one went through \
+                         der more often)"
+                    )))
+                }
+            },
+            Expr::Call(f, args) => {
+                let kinds = args
+                    .iter()
+                    .map(|a| self.kind(a))
+                    .collect::<Result<Vec<_>, _>>()?;
+                if kinds.get(1).is_some_and(|k| *k != Kind::Number) {
+                    return Err(self.error(format!(
+                        "{e}: the second argument of {} must be a number, not a series",
+                        f.name()
+                    )));
+                }
+                match (f, kinds[0]) {
+                    (Function::Abs, k) => k,
+                    (Function::Der, Kind::Series { ders }) => Kind::Series { ders: ders + 1 },
+                    (_, Kind::Series { .. }) => Kind::Number,
+                    (_, Kind::Number) => {
+                        return Err(self.error(format!(
+                            "{e}: {} needs a variable's series, not a number",
+                            f.name()
+                        )))
+                    }
+                }
+            }
+        };
+        if kind == Kind::Number && e.is_constant() {
+            // Known now: a division by zero or an overflow is an error before any run.
+            self.eval(e, &SimResult::default(), &Arc::new(Vec::new()))?;
+        }
+        Ok(kind)
     }
 
     /// The variables it reads.
@@ -157,11 +295,45 @@ impl Metric {
         out
     }
 
-    /// Its value for a run (which must have recorded its variables).
+    /// Checks that each `at(s, t)` whose time is a constant asks for a time within a run
+    /// from `start` to `stop`, so that a time outside is an error before any run.
+    pub fn check_times(&self, start: f64, stop: f64) -> Result<(), MetricError> {
+        fn walk(m: &Metric, e: &Expr, range: (f64, f64)) -> Result<(), MetricError> {
+            match e {
+                Expr::Number(_) | Expr::Var(_) => Ok(()),
+                Expr::Neg(a) => walk(m, a, range),
+                Expr::Binary(_, a, b) => walk(m, a, range).and_then(|()| walk(m, b, range)),
+                Expr::Call(f, args) => {
+                    if let (Function::At, [_, t]) = (f, &args[..]) {
+                        if t.is_constant() {
+                            if let Val::Num(t) =
+                                m.eval(t, &SimResult::default(), &Arc::default())?
+                            {
+                                if !(range.0..=range.1).contains(&t) {
+                                    return Err(m.error(format!(
+                                        "{e}: t = {} s is outside the run, from {} s to {} s",
+                                        number(t),
+                                        number(range.0),
+                                        number(range.1)
+                                    )));
+                                }
+                            }
+                        }
+                    }
+                    args.iter().try_for_each(|a| walk(m, a, range))
+                }
+            }
+        }
+        walk(self, &self.expr, (start, stop))
+    }
+
+    /// Its value for a run (which must have recorded its variables): a finite number, or
+    /// why there is none.
     pub fn evaluate(&self, result: &SimResult) -> Result<f64, MetricError> {
         let time = Arc::new(result.time.clone());
         match self.eval(&self.expr, result, &time)? {
-            Val::Num(x) => Ok(x),
+            Val::Num(x) if x.is_finite() => Ok(x),
+            Val::Num(x) => Err(self.error(format!("its value is {x}, not a finite number"))),
             Val::Series(_) => Err(self.error(
                 "it is a series, not a number: reduce it with max, min, final, mean, integral, …",
             )),
@@ -182,37 +354,58 @@ impl Metric {
                 let y = r
                     .column(v)
                     .ok_or_else(|| self.error(format!("the run did not record '{v}'")))?;
+                if let Some(k) = y.iter().position(|x| !x.is_finite()) {
+                    return Err(self.error(format!(
+                        "the run recorded {} for '{v}' at t = {} s",
+                        y[k],
+                        number(time[k])
+                    )));
+                }
                 Val::Series(Series {
                     t: time.clone(),
                     y: y.to_vec(),
                 })
             }
-            Expr::Neg(a) => self.map(self.eval(a, r, time)?, |x| -x),
+            Expr::Neg(a) => match self.eval(a, r, time)? {
+                Val::Num(x) => Val::Num(-x),
+                Val::Series(s) => Val::Series(Series {
+                    y: s.y.iter().map(|x| -x).collect(),
+                    t: s.t,
+                }),
+            },
             Expr::Binary(op, a, b) => {
                 let (a, b) = (self.eval(a, r, time)?, self.eval(b, r, time)?);
-                self.binary(*op, a, b)?
+                self.binary(e, *op, a, b)?
             }
             Expr::Call(f, args) => {
                 let vals = args
                     .iter()
                     .map(|a| self.eval(a, r, time))
                     .collect::<Result<Vec<_>, _>>()?;
-                self.call(*f, vals)?
+                self.call(e, *f, vals)?
             }
         })
     }
 
-    fn map(&self, v: Val, f: impl Fn(f64) -> f64) -> Val {
-        match v {
-            Val::Num(x) => Val::Num(f(x)),
-            Val::Series(s) => Val::Series(Series {
-                y: s.y.iter().map(|&x| f(x)).collect(),
-                t: s.t,
-            }),
-        }
+    /// Why `x op y` of finite operands is not finite.
+    fn not_finite(&self, e: &Expr, op: char, x: f64, y: f64, at: Option<f64>) -> MetricError {
+        let why = match op {
+            '/' if y == 0.0 => "divides by zero",
+            '^' if x == 0.0 && y < 0.0 => "divides by zero (zero to a negative power)",
+            '^' if x < 0.0 && y.fract() != 0.0 => {
+                "is not a number (a negative number to a fractional power)"
+            }
+            _ => "overflows",
+        };
+        let when = at.map_or(String::new(), |t| format!(" at t = {} s", number(t)));
+        self.error(format!(
+            "{e} {why}{when} ({} {op} {})",
+            number(x),
+            number(y)
+        ))
     }
 
-    fn binary(&self, op: char, a: Val, b: Val) -> Result<Val, MetricError> {
+    fn binary(&self, e: &Expr, op: char, a: Val, b: Val) -> Result<Val, MetricError> {
         let f = |x: f64, y: f64| match op {
             '+' => x + y,
             '-' => x - y,
@@ -220,29 +413,38 @@ impl Metric {
             '/' => x / y,
             _ => x.powf(y),
         };
-        Ok(match (a, b) {
-            (Val::Num(x), Val::Num(y)) => Val::Num(f(x, y)),
-            (Val::Series(s), Val::Num(y)) => self.map(Val::Series(s), |x| f(x, y)),
-            (Val::Num(x), Val::Series(s)) => self.map(Val::Series(s), |y| f(x, y)),
+        let series = |t: Arc<Vec<f64>>, pairs: &mut dyn Iterator<Item = (f64, f64)>| {
+            let mut y = Vec::with_capacity(t.len());
+            for (k, (a, b)) in pairs.enumerate() {
+                let v = f(a, b);
+                if !v.is_finite() {
+                    return Err(self.not_finite(e, op, a, b, Some(t[k])));
+                }
+                y.push(v);
+            }
+            Ok(Val::Series(Series { t, y }))
+        };
+        match (a, b) {
+            (Val::Num(x), Val::Num(y)) => match f(x, y) {
+                v if v.is_finite() => Ok(Val::Num(v)),
+                _ => Err(self.not_finite(e, op, x, y, None)),
+            },
+            (Val::Series(s), Val::Num(y)) => series(s.t, &mut s.y.iter().map(|&x| (x, y))),
+            (Val::Num(x), Val::Series(s)) => series(s.t, &mut s.y.iter().map(|&y| (x, y))),
             (Val::Series(s), Val::Series(u)) => {
                 if s.t.len() != u.t.len() || s.t.iter().zip(u.t.iter()).any(|(a, b)| a != b) {
-                    return Err(self.error(
-                        "the two series are sampled at different times (one went through der)",
-                    ));
+                    return Err(self.error(format!(
+                        "{e}: the two series are sampled at different times (one went through \
+                         der more often)"
+                    )));
                 }
-                Val::Series(Series {
-                    y: s.y.iter().zip(&u.y).map(|(&x, &y)| f(x, y)).collect(),
-                    t: s.t,
-                })
+                series(s.t, &mut s.y.iter().copied().zip(u.y.iter().copied()))
             }
-        })
+        }
     }
 
-    fn call(&self, f: Function, mut args: Vec<Val>) -> Result<Val, MetricError> {
-        let name = FUNCTIONS
-            .iter()
-            .find(|(_, g, _)| *g == f)
-            .map_or("?", |(n, _, _)| *n);
+    fn call(&self, e: &Expr, f: Function, mut args: Vec<Val>) -> Result<Val, MetricError> {
+        let name = f.name();
         let second = match args.len() {
             2 => match args.pop() {
                 Some(Val::Num(x)) => Some(x),
@@ -263,7 +465,7 @@ impl Metric {
             }
         };
         if s.y.is_empty() {
-            return Err(self.error("the run recorded no samples"));
+            return Err(self.error(format!("{e}: there are no samples")));
         }
         let x = second.unwrap_or(0.0);
         let fold = |better: fn(f64, f64) -> bool| {
@@ -275,14 +477,28 @@ impl Metric {
             }
             k
         };
+        let finite = |v: f64| {
+            if v.is_finite() {
+                Ok(Val::Num(v))
+            } else {
+                Err(self.error(format!("{e} overflows")))
+            }
+        };
+        let (first, last) = (s.t[0], s.t[s.t.len() - 1]);
         Ok(match f {
             Function::Der => {
                 let (mut t, mut y) = (Vec::new(), Vec::new());
                 for k in 1..s.t.len() {
                     let dt = s.t[k] - s.t[k - 1];
                     if dt > 0.0 {
+                        let slope = (s.y[k] - s.y[k - 1]) / dt;
+                        if !slope.is_finite() {
+                            return Err(
+                                self.error(format!("{e} overflows at t = {} s", number(s.t[k])))
+                            );
+                        }
                         t.push(s.t[k]);
-                        y.push((s.y[k] - s.y[k - 1]) / dt);
+                        y.push(slope);
                     }
                 }
                 Val::Series(Series { t: Arc::new(t), y })
@@ -293,19 +509,39 @@ impl Metric {
             Function::ArgMin => Val::Num(s.t[fold(|a, b| a < b)]),
             Function::Initial => Val::Num(s.y[0]),
             Function::Final => Val::Num(s.y[s.y.len() - 1]),
-            Function::Integral => Val::Num(integral(&s)),
+            Function::Integral => finite(integral(&s))?,
             Function::Mean => {
-                let span = s.t[s.t.len() - 1] - s.t[0];
-                Val::Num(if span > 0.0 {
+                let span = last - first;
+                finite(if span > 0.0 {
                     integral(&s) / span
                 } else {
                     s.y[0]
-                })
+                })?
             }
-            Function::At => Val::Num(at(&s, x)),
+            Function::At => {
+                if !(first..=last).contains(&x) {
+                    return Err(self.error(format!(
+                        "{e}: t = {} s is outside the samples, from {} s to {} s",
+                        number(x),
+                        number(first),
+                        number(last)
+                    )));
+                }
+                finite(at(&s, x))?
+            }
             Function::TimeAbove => Val::Num(time_above(&s, x)),
-            Function::FirstAbove => Val::Num(first_above(&s, x)),
-            Function::Abs => self.map(Val::Series(s), f64::abs),
+            Function::FirstAbove => match first_above(&s, x) {
+                Some(t) => Val::Num(t),
+                None => {
+                    return Err(
+                        self.error(format!("{e}: the series never rises above {}", number(x)))
+                    )
+                }
+            },
+            Function::Abs => Val::Series(Series {
+                y: s.y.iter().map(|y| y.abs()).collect(),
+                t: s.t,
+            }),
         })
     }
 }
@@ -316,6 +552,7 @@ fn integral(s: &Series) -> f64 {
         .sum()
 }
 
+/// The value at `t`, which is within the samples.
 fn at(s: &Series, t: f64) -> f64 {
     let k = s.t.partition_point(|&x| x <= t);
     if k == 0 {
@@ -340,25 +577,26 @@ fn time_above(s: &Series, x: f64) -> f64 {
         total += match (a > 0.0, b > 0.0) {
             (true, true) => dt,
             (false, false) => 0.0,
-            (true, false) => dt * a / (a - b),
-            (false, true) => dt * b / (b - a),
+            (true, false) => dt * (a / (a - b)),
+            (false, true) => dt * (b / (b - a)),
         };
     }
     total
 }
 
-fn first_above(s: &Series, x: f64) -> f64 {
+/// The first time the linear interpolant rises above `x`, if it does.
+fn first_above(s: &Series, x: f64) -> Option<f64> {
     if s.y[0] > x {
-        return s.t[0];
+        return Some(s.t[0]);
     }
     for k in 1..s.t.len() {
         let (a, b) = (s.y[k - 1] - x, s.y[k] - x);
         if b > 0.0 {
             let dt = s.t[k] - s.t[k - 1];
-            return s.t[k - 1] + if dt > 0.0 { dt * -a / (b - a) } else { 0.0 };
+            return Some(s.t[k - 1] + if dt > 0.0 { dt * (-a / (b - a)) } else { 0.0 });
         }
     }
-    f64::NAN
+    None
 }
 
 struct Parser<'a> {
@@ -592,10 +830,74 @@ mod tests {
         assert_eq!(eval("mean(a.x)"), 2.0);
         assert_eq!(eval("time_above(a.x, 0.5)"), 1.5);
         assert_eq!(eval("first_above(a.x, 0.75)"), 0.75);
-        assert!(eval("first_above(a.x, 10)").is_nan());
         // The slope is 1 everywhere but at the event, which der drops.
         assert_eq!(eval("max(der(a.x))"), 1.0);
         assert_eq!(eval("-max(abs(-2 * a.x)) / 2 ^ 2 + 1"), -1.0);
+    }
+
+    #[test]
+    fn a_value_that_is_not_a_finite_number_is_an_error_with_its_reason() {
+        let err = |t: &str| match Metric::parse(t) {
+            Err(e) => format!("parse: {}", e.message),
+            Ok(m) => m.evaluate(&run()).unwrap_err().message,
+        };
+        assert_eq!(
+            err("max(1 / (a.x - 0.5))"),
+            "1 / (a.x - 0.5) divides by zero at t = 0.5 s (1 / 0)"
+        );
+        assert_eq!(
+            err("max(a.x * 1e308)"),
+            "a.x * 1e308 overflows at t = 1 s (3 * 1e308)"
+        );
+        assert_eq!(
+            err("max((a.x - 2) ^ 0.5)"),
+            "(a.x - 2) ^ 0.5 is not a number (a negative number to a fractional power) at t = 0 s \
+             (-2 ^ 0.5)"
+        );
+        let long = SimResult {
+            variables: vec!["a.x".into()],
+            time: vec![0.0, 1e300],
+            columns: vec![vec![1e300, 1e300]],
+            ..SimResult::default()
+        };
+        let integral = Metric::parse("integral(a.x)").unwrap();
+        assert_eq!(
+            integral.evaluate(&long).unwrap_err().message,
+            "integral(a.x) overflows"
+        );
+        assert_eq!(
+            err("first_above(a.x, 10)"),
+            "first_above(a.x, 10): the series never rises above 10"
+        );
+        assert_eq!(
+            err("at(a.x, 2.5)"),
+            "at(a.x, 2.5): t = 2.5 s is outside the samples, from 0 s to 2 s"
+        );
+        // Known before any run.
+        assert_eq!(
+            err("1 / 0 + max(a.x)"),
+            "parse: 1 / 0 divides by zero (1 / 0)"
+        );
+        assert_eq!(
+            err("final(a.x) + 2 ^ 2000"),
+            "parse: 2 ^ 2000 overflows (2 ^ 2000)"
+        );
+        let at = Metric::parse("at(a.x, 30) + at(a.x, max(a.x))").unwrap();
+        assert_eq!(
+            at.check_times(0.0, 20.0).unwrap_err().message,
+            "at(a.x, 30): t = 30 s is outside the run, from 0 s to 20 s"
+        );
+        assert!(at.check_times(0.0, 30.0).is_ok());
+        let mut nan = run();
+        nan.columns[0][2] = f64::NAN;
+        assert_eq!(
+            Metric::parse("max(a.x)")
+                .unwrap()
+                .evaluate(&nan)
+                .unwrap_err()
+                .message,
+            "the run recorded NaN for 'a.x' at t = 1 s"
+        );
     }
 
     #[test]
@@ -632,7 +934,16 @@ mod tests {
         assert_eq!(err("at(a.x)"), "at takes 2 arguments, not 1 at column 8");
         assert_eq!(
             err("max(der(a.x) + a.x)"),
-            "the two series are sampled at different times (one went through der)"
+            "der(a.x) + a.x: the two series are sampled at different times (one went through der \
+             more often)"
+        );
+        assert_eq!(
+            err("max(3)"),
+            "max(3): max needs a variable's series, not a number"
+        );
+        assert_eq!(
+            err("at(a.x, a.x)"),
+            "at(a.x, a.x): the second argument of at must be a number, not a series"
         );
         let long = |op: &str, n: usize| format!("max({}a.x)", format!("1 {op} ").repeat(n));
         for op in ["+", "-", "*", "/", "^"] {
