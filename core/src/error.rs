@@ -18,12 +18,12 @@ impl fmt::Display for QuotedEquation {
 }
 
 /// A number as messages print it: the shortest digits that read back to it, in e-notation
-/// where the decimal would be long (`1e308`, `2.5e-12`; not 300 digits), and integral
+/// from a billion up and below 1e-5 (`1e12`, `2.5e-12`; never 300 digits), and integral
 /// values as integers ([`crate::expr::format_number`]) otherwise. Every error message of
 /// the workspace prints its numbers through this.
 pub fn number(x: f64) -> String {
     let magnitude = x.abs();
-    if magnitude.is_finite() && magnitude != 0.0 && !(1e-5..1e16).contains(&magnitude) {
+    if magnitude.is_finite() && magnitude != 0.0 && !(1e-5..1e9).contains(&magnitude) {
         format!("{x:e}")
     } else {
         crate::expr::format_number(x)

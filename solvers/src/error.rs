@@ -79,10 +79,15 @@ fn hint(detail: &Option<String>) -> String {
         .unwrap_or_default()
 }
 
-/// What to do when diffsol's step budget (`SimOptions::max_steps`, less the steps already
-/// taken) ran out: its message says only that it did.
+/// Whether diffsol's message says that its step budget (`SimOptions::max_steps`, less the
+/// steps already taken) ran out.
+fn out_of_steps(message: &str) -> bool {
+    message.contains("Reached maximum number of timesteps")
+}
+
+/// What to do when the step budget ran out: diffsol's message says only that it did.
 fn step_limit(message: &str) -> &'static str {
-    if message.starts_with("Reached maximum number of timesteps") {
+    if out_of_steps(message) {
         " (the run used up its integration steps: if it needs more, raise max_steps: the \
          [simulation] key, or --max-steps)"
     } else {
@@ -91,6 +96,18 @@ fn step_limit(message: &str) -> &'static str {
 }
 
 impl SimError {
+    /// The limit of [`crate::SimOptions`] that stopped the run, by its field's name (also
+    /// the key of a model file's `[simulation]`), if a limit did.
+    pub fn limit(&self) -> Option<&'static str> {
+        match self {
+            SimError::TooManyEvents { .. } => Some("max_events"),
+            SimError::EventIteration { .. } => Some("max_event_iterations"),
+            SimError::Zeno { .. } => Some("zeno_events"),
+            SimError::Integrator { message, .. } if out_of_steps(message) => Some("max_steps"),
+            _ => None,
+        }
+    }
+
     /// A mode that cannot be evaluated at `time` (a block singular there).
     pub(crate) fn unevaluable(
         sys: &HybridSystem,

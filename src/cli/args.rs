@@ -43,7 +43,6 @@ const COMMANDS: [(&str, &str, &str, &str); 5] = [
                      repeatable (default: final() of each recorded variable)
   --set PATH=VALUE   change a key or a parameter first (see `clutchwork help simulate`)
   --out DIR          the output directory (default: out)
-  --threads N        worker threads (default: one per core)
 ",
     ),
     (
@@ -54,6 +53,85 @@ const COMMANDS: [(&str, &str, &str, &str); 5] = [
 ",
     ),
 ];
+
+/// The options that set a limit of the run, each the `[simulation]` key of its name over
+/// the file's: (option, key, what it limits). `--threads` is `sweep`'s only.
+pub const LIMIT_OPTIONS: [(&str, &str, &str); 7] = [
+    (
+        "--max-values",
+        "max_values",
+        "the output budget: the most values (samples x variables) a run records",
+    ),
+    (
+        "--max-steps",
+        "max_steps",
+        "the most integration steps of a run",
+    ),
+    ("--max-events", "max_events", "the most events of a run"),
+    (
+        "--max-event-iterations",
+        "max_event_iterations",
+        "the most event-iteration passes at one instant",
+    ),
+    (
+        "--zeno-events",
+        "zeno_events",
+        "more events than this within the Zeno window stop a run",
+    ),
+    ("--zeno-window", "zeno_window", "that window (s)"),
+    (
+        "--threads",
+        "threads",
+        "worker threads (default: one per core)",
+    ),
+];
+
+/// The help of the limit options, with their defaults.
+fn limits_help(command: &str) -> String {
+    let defaults = crate::file::read::Simulation::default();
+    let mut text = String::new();
+    for (option, key, what) in LIMIT_OPTIONS {
+        if !takes_limit(command, option) {
+            continue;
+        }
+        let default = match key {
+            "max_values" => Some(defaults.max_values),
+            "max_steps" => Some(defaults.max_steps),
+            "max_events" => Some(defaults.max_events),
+            "max_event_iterations" => Some(defaults.max_event_iterations),
+            "zeno_events" => Some(defaults.zeno_events),
+            "zeno_window" => Some(defaults.zeno_window),
+            _ => None,
+        };
+        let default = default.map_or(String::new(), |d| {
+            format!(" (default {})", clutchwork_core::error::number(d))
+        });
+        let value = if key == "zeno_window" { "T" } else { "N" };
+        text.push_str(&format!(
+            "  {option} {value}\n                     {what}{default}\n"
+        ));
+    }
+    text.push_str(
+        "each sets the [simulation] key of its name (--max-values: max_values), over the file's\n",
+    );
+    text
+}
+
+/// The limits' help if `command` takes them.
+fn limits_help_of(command: &str) -> String {
+    if takes_limit(command, "--max-steps") {
+        limits_help(command)
+    } else {
+        String::new()
+    }
+}
+
+/// Whether `command` takes the limit option `option`.
+fn takes_limit(command: &str, option: &str) -> bool {
+    matches!(command, "check" | "simulate" | "sweep")
+        && LIMIT_OPTIONS.iter().any(|(o, ..)| *o == option)
+        && (option != "--threads" || command == "sweep")
+}
 
 /// The usage text of every command.
 pub fn usage() -> String {
@@ -75,6 +153,7 @@ wrong (also an argument that names nothing in the model, or a value the model re
 /// The help of one command (`None`: not a command).
 pub fn command_help(command: &str) -> Option<String> {
     let (_, synopsis, what, options) = COMMANDS.iter().find(|(n, ..)| *n == command)?;
+    let options = format!("{options}{}", limits_help_of(command));
     let options = if options.is_empty() {
         String::new()
     } else {
@@ -105,6 +184,8 @@ pub enum Command {
         until: Option<f64>,
         /// Overrides.
         set: Vec<String>,
+        /// Limits of the run: (option, value).
+        limits: Vec<(String, String)>,
     },
     /// Simulate a file.
     Simulate {
@@ -118,6 +199,8 @@ pub enum Command {
         format: ResultFormat,
         /// Variables to plot.
         plot: Vec<String>,
+        /// Limits of the run: (option, value).
+        limits: Vec<(String, String)>,
     },
     /// Sweep a parameter.
     Sweep {
@@ -131,8 +214,8 @@ pub enum Command {
         set: Vec<String>,
         /// The output directory.
         out: PathBuf,
-        /// Worker threads (default: every core).
-        threads: Option<usize>,
+        /// Limits of the runs, `--threads` among them: (option, value).
+        limits: Vec<(String, String)>,
     },
     /// The paper's figures.
     Figures {
@@ -183,12 +266,14 @@ pub fn parse(args: &[String]) -> Result<Command, String> {
         }
         "check" => {
             let file = it.file()?;
-            let (mut equations, mut until, mut set) = (false, None, Vec::new());
+            let (mut equations, mut until, mut set, mut limits) =
+                (false, None, Vec::new(), Vec::new());
             while let Some(opt) = it.next_option()? {
                 match opt {
                     "--equations" => equations = true,
                     "--until" => until = Some(it.number(opt)?),
                     "--set" => set.push(it.value(opt)?),
+                    _ if takes_limit("check", opt) => limits.push((opt.into(), it.value(opt)?)),
                     _ => return Err(it.unknown(opt)),
                 }
             }
@@ -197,16 +282,22 @@ pub fn parse(args: &[String]) -> Result<Command, String> {
                 equations,
                 until,
                 set,
+                limits,
             }
         }
         "simulate" => {
             let file = it.file()?;
-            let (mut set, mut out, mut format, mut plot) =
-                (Vec::new(), out_default(), ResultFormat::Csv, Vec::new());
+            let (mut set, mut out, mut format, mut plot, mut limits) = (
+                Vec::new(),
+                out_default(),
+                ResultFormat::Csv,
+                Vec::new(),
+                Vec::new(),
+            );
             while let Some(opt) = it.next_option()? {
                 match opt {
                     "--set" => set.push(it.value(opt)?),
-                    "--out" => out = PathBuf::from(it.value(opt)?),
+                    "--out" => out = it.directory(opt)?,
                     "--format" => {
                         format = match it.value(opt)?.as_str() {
                             "csv" => ResultFormat::Csv,
@@ -221,6 +312,7 @@ pub fn parse(args: &[String]) -> Result<Command, String> {
                             .filter(|s| !s.is_empty())
                             .map(String::from),
                     ),
+                    _ if takes_limit("simulate", opt) => limits.push((opt.into(), it.value(opt)?)),
                     _ => return Err(it.unknown(opt)),
                 }
             }
@@ -230,12 +322,13 @@ pub fn parse(args: &[String]) -> Result<Command, String> {
                 out,
                 format,
                 plot,
+                limits,
             }
         }
         "sweep" => {
             let file = it.file()?;
-            let (mut vary, mut metrics, mut set, mut out, mut threads) =
-                (None, Vec::new(), Vec::new(), out_default(), None);
+            let (mut vary, mut metrics, mut set, mut out, mut limits) =
+                (None, Vec::new(), Vec::new(), out_default(), Vec::new());
             while let Some(opt) = it.next_option()? {
                 match opt {
                     "--vary" if vary.is_some() => {
@@ -244,14 +337,8 @@ pub fn parse(args: &[String]) -> Result<Command, String> {
                     "--vary" => vary = Some(it.value(opt)?),
                     "--metric" => metrics.push(it.value(opt)?),
                     "--set" => set.push(it.value(opt)?),
-                    "--out" => out = PathBuf::from(it.value(opt)?),
-                    "--threads" => {
-                        let n = it.number(opt)?;
-                        if !(n >= 1.0 && n.fract() == 0.0 && n <= 1024.0) {
-                            return Err(format!("--threads {n}: give a whole number from 1"));
-                        }
-                        threads = Some(n as usize);
-                    }
+                    "--out" => out = it.directory(opt)?,
+                    _ if takes_limit("sweep", opt) => limits.push((opt.into(), it.value(opt)?)),
                     _ => return Err(it.unknown(opt)),
                 }
             }
@@ -261,14 +348,14 @@ pub fn parse(args: &[String]) -> Result<Command, String> {
                 metrics,
                 set,
                 out,
-                threads,
+                limits,
             }
         }
         "figures" => {
             let mut out = out_default();
             while let Some(opt) = it.next_option()? {
                 match opt {
-                    "--out" => out = PathBuf::from(it.value(opt)?),
+                    "--out" => out = it.directory(opt)?,
                     _ => return Err(it.unknown(opt)),
                 }
             }
@@ -325,6 +412,17 @@ impl<'a> Options<'a> {
         Ok(v.clone())
     }
 
+    /// A directory's name: not empty (which would write into the current directory).
+    fn directory(&mut self, opt: &str) -> Result<PathBuf, String> {
+        let v = self.value(opt)?;
+        if v.trim().is_empty() {
+            return Err(format!(
+                "{opt} '{v}': give a directory's name (`--out .` for the current directory)"
+            ));
+        }
+        Ok(PathBuf::from(v))
+    }
+
     fn number(&mut self, opt: &str) -> Result<f64, String> {
         let v = self.value(opt)?;
         v.parse::<f64>()
@@ -366,7 +464,39 @@ mod tests {
                 out: "out".into(),
                 format: ResultFormat::Json,
                 plot: vec!["a.w".into(), "b.w".into()],
+                limits: Vec::new(),
             }
+        );
+        assert_eq!(
+            parse(&args(
+                "sweep m.toml --vary a.J=1:2:1 --threads 3 --max-steps 1e7"
+            ))
+            .unwrap(),
+            Command::Sweep {
+                file: "m.toml".into(),
+                vary: "a.J=1:2:1".into(),
+                metrics: Vec::new(),
+                set: Vec::new(),
+                out: "out".into(),
+                limits: vec![
+                    ("--threads".into(), "3".into()),
+                    ("--max-steps".into(), "1e7".into())
+                ],
+            }
+        );
+        assert_eq!(
+            parse(&args("simulate m.toml --threads 3")).unwrap_err(),
+            "simulate: unknown option '--threads'"
+        );
+        assert_eq!(
+            parse(&[
+                "simulate".into(),
+                "m.toml".into(),
+                "--out".into(),
+                String::new()
+            ])
+            .unwrap_err(),
+            "--out '': give a directory's name (`--out .` for the current directory)"
         );
         assert_eq!(parse(&[]).unwrap(), Command::Help(None));
         assert_eq!(

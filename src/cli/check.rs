@@ -14,8 +14,10 @@ use clutchwork_core::dump::dump;
 use clutchwork_core::HybridSystem;
 use clutchwork_solvers::{simulate, OutputGrid, SimResult};
 
-use super::{open_model, run_failed, say, CliError};
-use crate::file::Override;
+use clutchwork_core::error::number;
+
+use super::{preflight, run_failed, say, CliError};
+use crate::file::Built;
 
 /// The modes a run passed through: the initial one, then each mode the events led to, with
 /// the time first reached.
@@ -65,15 +67,21 @@ pub(crate) fn reached_modes(
     seen
 }
 
-/// Runs `check`.
+/// Runs `check` of the model built from `file`.
 pub(crate) fn check(
     file: &Path,
+    built: &Built,
     equations: bool,
     until: Option<f64>,
-    overrides: &[Override],
     out: &mut dyn Write,
 ) -> Result<(), CliError> {
-    let built = open_model(file, overrides)?;
+    // What a run of the file's [simulation] would meet before it starts.
+    preflight(
+        built,
+        file,
+        &built.options,
+        &built.system.model().param_values(),
+    )?;
     let sys = &built.system;
     let model = sys.model();
     // Printed only once everything is checked, so that a failure prints only its error.
@@ -92,21 +100,22 @@ pub(crate) fn check(
     if let Some(t) = until {
         if t <= opts.start {
             return Err(CliError::Usage(format!(
-                "--until {t}: the run starts at {} s; give a later time",
-                opts.start
+                "--until {}: the run starts at {} s; give a later time",
+                number(t),
+                number(opts.start)
             )));
         }
         opts.stop = t;
     }
     let locate = |e: &clutchwork_core::ModelError| built.places.diagnose(e, file, None);
-    let result = simulate(sys, &opts).map_err(|e| run_failed(&e, &built.places, file))?;
+    let result = simulate(sys, &opts).map_err(|e| run_failed(&e, built, file))?;
     let modes = reached_modes(sys, opts.start, &result);
     for (k, (d, t)) in modes.iter().enumerate() {
         let mode = sys.mode(d).map_err(|e| locate(&e))?;
         let when = if k == 0 {
             "initial".to_string()
         } else {
-            format!("from t = {t} s")
+            format!("from t = {} s", number(*t))
         };
         report.push(format!(
             "  mode [{}] ({when}): {} states, {} algebraic variables, {} equations: ok",
@@ -126,7 +135,7 @@ pub(crate) fn check(
          through its {} event{})",
         modes.len(),
         if modes.len() == 1 { "" } else { "s" },
-        opts.stop,
+        number(opts.stop),
         result.events.len(),
         if result.events.len() == 1 { "" } else { "s" },
     ));

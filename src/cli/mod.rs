@@ -8,6 +8,7 @@ mod check;
 mod figures;
 mod list;
 pub mod metric;
+mod output;
 mod simulate;
 mod sweep;
 
@@ -16,21 +17,23 @@ use std::path::{Path, PathBuf};
 
 use clutchwork_solvers::SimError;
 
-use crate::file::build::Places;
-use crate::file::{compile_initial, open, Built, Diagnostic, Override};
-use args::Command;
+use crate::file::error::printable;
+use crate::file::node::Origin;
+use crate::file::read::{load, Setting};
+use crate::file::{build, compile_initial, Built, Diagnostic, Override};
+use args::{Command, LIMIT_OPTIONS};
 
 /// What stopped a command.
 #[derive(Debug, thiserror::Error)]
 pub enum CliError {
     /// The arguments are wrong.
-    #[error("{0}\n(`clutchwork help` prints the usage)")]
+    #[error("{}\n(`clutchwork help` prints the usage)", printable(.0))]
     Usage(String),
     /// The model file is wrong, or its run failed.
     #[error("{}", .0.report())]
     Model(#[from] Diagnostic),
     /// An output could not be written.
-    #[error("cannot write '{path}': {message}")]
+    #[error("cannot write '{}': {}", printable(&.path.display().to_string()), printable(.message))]
     Write {
         /// The file or directory.
         path: PathBuf,
@@ -83,33 +86,39 @@ pub fn run(args: &[String], out: &mut dyn Write, terminal: Terminal) -> Result<(
             equations,
             until,
             set,
-        } => check::check(&file, equations, until, &overrides(&set)?, out),
+            limits,
+        } => {
+            let built = open_model(&file, &overrides(&set)?, &settings(&limits))?;
+            check::check(&file, &built, equations, until, out)
+        }
         Command::Simulate {
             file,
             set,
             out: dir,
             format,
             plot,
-        } => simulate::simulate(&file, &overrides(&set)?, &dir, format, &plot, out),
+            limits,
+        } => {
+            let built = open_model(&file, &overrides(&set)?, &settings(&limits))?;
+            simulate::simulate(&file, &built, &dir, format, &plot, out)
+        }
         Command::Sweep {
             file,
             vary,
             metrics,
             set,
             out: dir,
-            threads,
-        } => sweep::sweep(
-            &sweep::Request {
+            limits,
+        } => {
+            let built = open_model(&file, &overrides(&set)?, &settings(&limits))?;
+            let request = sweep::Request {
                 file: &file,
                 vary: &vary,
                 metrics: &metrics,
-                overrides: overrides(&set)?,
                 dir: &dir,
-                threads,
-            },
-            out,
-            terminal,
-        ),
+            };
+            sweep::sweep(&request, &built, out, terminal)
+        }
         Command::Figures { out: dir } => figures::figures(&dir, out),
     }
 }
@@ -118,10 +127,12 @@ fn print(out: &mut dyn Write, text: &str) -> Result<(), CliError> {
     out.write_all(text.as_bytes()).map_err(CliError::Output)
 }
 
-/// `writeln!` to the command's output, as a [`CliError`].
+/// `writeln!` to the command's output, as a [`CliError`], with unprintable characters (of a
+/// model's name, a file's) escaped.
 macro_rules! say {
     ($out:expr, $($arg:tt)*) => {
-        writeln!($out, $($arg)*).map_err($crate::cli::CliError::Output)
+        writeln!($out, "{}", $crate::file::error::printable(&format!($($arg)*)))
+            .map_err($crate::cli::CliError::Output)
     };
 }
 pub(crate) use say;
@@ -141,38 +152,63 @@ pub(crate) fn json_bytes(value: &impl serde::Serialize) -> Vec<u8> {
     text
 }
 
-/// Reads and builds a model file and compiles its initial mode (so that a fault of the file
-/// is reported before one of the other arguments), printing its warnings on stderr.
-fn open_model(file: &Path, overrides: &[Override]) -> Result<Built, CliError> {
-    let built = open(file, overrides.to_vec())?;
-    for w in &built.warnings {
-        eprintln!("warning: {}", w.report());
-    }
+/// The limit options as `[simulation]` settings.
+fn settings(limits: &[(String, String)]) -> Vec<Setting> {
+    limits
+        .iter()
+        .filter_map(|(option, value)| {
+            let (_, key, _) = LIMIT_OPTIONS.iter().find(|(o, ..)| o == option)?;
+            Some(Setting::from_option(option, key, value))
+        })
+        .collect()
+}
+
+/// Reads and builds a model file with the command line's overrides and settings, and
+/// compiles its initial mode (so that a fault of the file is reported before one of the
+/// other arguments), printing its warnings on stderr.
+fn open_model(
+    file: &Path,
+    overrides: &[Override],
+    settings: &[Setting],
+) -> Result<Built, CliError> {
+    let mut loaded = load(file, overrides.to_vec())?;
+    loaded.document.set_simulation(settings)?;
+    let built = build(&loaded)?;
+    warn(&built.warnings);
     compile_initial(&built, file)?;
     Ok(built)
 }
 
-/// A failed run as a diagnostic: at the part of the file it names, if any.
-fn run_failed(e: &SimError, places: &Places, file: &Path) -> Diagnostic {
+/// Prints warnings on stderr.
+fn warn(warnings: &[Diagnostic]) {
+    for w in warnings {
+        eprintln!("warning: {}", w.report());
+    }
+}
+
+/// Checks a run with `opts` and the parameter values `params` before it starts
+/// ([`Built::preflight`]), printing its warnings.
+fn preflight(
+    built: &Built,
+    file: &Path,
+    opts: &clutchwork_solvers::SimOptions,
+    params: &[f64],
+) -> Result<(), CliError> {
+    warn(&built.preflight(file, opts, params)?);
+    Ok(())
+}
+
+/// A failed run as a diagnostic: at the part of the file it names, or at the limit of its
+/// `[simulation]` that stopped it, if any.
+fn run_failed(e: &SimError, built: &Built, file: &Path) -> Diagnostic {
     let span = match e {
-        SimError::Model { source, .. } => places.locate(source),
-        _ => None,
+        SimError::Model { source, .. } => built.places.locate(source),
+        // A limit given on the command line is named by the message: the fault is the run's.
+        _ => e
+            .limit()
+            .and_then(|key| built.simulation.as_ref()?.key(key))
+            .map(|k| &k.span)
+            .filter(|s| matches!(s.source.origin, Origin::File(_))),
     };
     Diagnostic::at_or_file(span, file, format!("the simulation failed: {e}"))
-}
-
-/// Creates the output directory.
-fn create_dir(dir: &Path) -> Result<(), CliError> {
-    std::fs::create_dir_all(dir).map_err(|e| CliError::Write {
-        path: dir.to_path_buf(),
-        message: e.to_string(),
-    })
-}
-
-/// Writes a file into the output directory.
-fn write_file(path: &Path, contents: &[u8]) -> Result<(), CliError> {
-    std::fs::write(path, contents).map_err(|e| CliError::Write {
-        path: path.to_path_buf(),
-        message: e.to_string(),
-    })
 }

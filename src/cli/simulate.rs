@@ -13,9 +13,12 @@ use std::time::Instant;
 use clutchwork_models::plot::{Figure, Panel, Series};
 use clutchwork_solvers::{simulate_with, SimResult};
 
+use clutchwork_core::error::number;
+
 use super::args::ResultFormat;
-use super::{create_dir, json_bytes, open_model, run_failed, say, write_file, CliError};
-use crate::file::{Diagnostic, Override};
+use super::output::{check_dir, Staged};
+use super::{json_bytes, preflight, run_failed, say, CliError};
+use crate::file::{Built, Diagnostic};
 
 /// A figure of `vars` against time, one panel each.
 pub(crate) fn plot(
@@ -52,16 +55,15 @@ pub(crate) fn plot(
     }
 }
 
-/// Runs `simulate`.
+/// Runs `simulate` of the model built from `file`.
 pub(crate) fn simulate(
     file: &Path,
-    overrides: &[Override],
+    built: &Built,
     dir: &Path,
     format: ResultFormat,
     plot_vars: &[String],
     out: &mut dyn Write,
 ) -> Result<(), CliError> {
-    let built = open_model(file, overrides)?;
     let sys = &built.system;
     let model = sys.model();
     let mut opts = built.options.clone();
@@ -75,28 +77,25 @@ pub(crate) fn simulate(
             opts.record.push(v.clone());
         }
     }
+    let params = model.param_values();
+    preflight(built, file, &opts, &params)?;
+    check_dir(dir)?;
     let clock = Instant::now();
-    let result = simulate_with(sys, &model.param_values(), &opts)
-        .map_err(|e| run_failed(&e, &built.places, file))?;
+    let result = simulate_with(sys, &params, &opts).map_err(|e| run_failed(&e, built, file))?;
     let elapsed = clock.elapsed().as_secs_f64();
 
-    create_dir(dir)?;
-    let mut written = Vec::new();
+    let mut staged = Staged::new(dir)?;
     match format {
         ResultFormat::Csv => {
-            let mut csv = Vec::new();
-            result.write_csv(&mut csv).map_err(|e| CliError::Write {
-                path: dir.join("results.csv"),
-                message: e.to_string(),
-            })?;
-            let path = dir.join("results.csv");
-            write_file(&path, &csv)?;
-            written.push(path);
+            let mut csv = staged.create("results.csv")?;
+            result.write_csv(csv.writer()).map_err(|e| csv.error(e))?;
+            csv.finish()?;
         }
         ResultFormat::Json => {
-            let path = dir.join("results.json");
-            write_file(&path, &json_bytes(&result))?;
-            written.push(path);
+            let mut json = staged.create("results.json")?;
+            serde_json::to_writer_pretty(json.writer(), &result).map_err(|e| json.error(e))?;
+            json.write_all(b"\n")?;
+            json.finish()?;
         }
     }
     let finals: serde_json::Map<String, serde_json::Value> = result
@@ -115,24 +114,19 @@ pub(crate) fn simulate(
         "final": finals,
         "elapsed_seconds": elapsed,
     });
-    let path = dir.join("summary.json");
-    write_file(&path, &json_bytes(&summary))?;
-    written.push(path);
+    staged.write("summary.json", &json_bytes(&summary))?;
     if !plot_vars.is_empty() {
-        let fig = plot("plot", model.name(), &result, plot_vars, &units);
-        let paths = fig.write(dir).map_err(|e| CliError::Write {
-            path: e.path.into(),
-            message: e.message,
-        })?;
-        written.extend(paths);
+        let figure = plot("plot", model.name(), &result, plot_vars, &units);
+        staged.figure(&figure)?;
     }
+    let written = staged.commit()?;
     say!(
         out,
         "{}: simulated '{}' from t = {} s to {} s in {:.3} s: {} samples of {} variables, {} events, {} steps",
         file.display(),
         model.name(),
-        opts.start,
-        opts.stop,
+        number(opts.start),
+        number(opts.stop),
         elapsed,
         result.time.len(),
         result.variables.len(),

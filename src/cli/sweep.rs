@@ -15,6 +15,7 @@ use std::path::Path;
 use std::sync::Arc;
 use std::time::Instant;
 
+use clutchwork_core::error::number;
 use clutchwork_core::expr::Node as ExprNode;
 use clutchwork_core::{Model, ParamId};
 use clutchwork_models::plot::{Figure, Panel, Series};
@@ -23,12 +24,13 @@ use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 
 use super::metric::Metric;
-use super::{create_dir, json_bytes, open_model, run_failed, say, write_file, CliError, Terminal};
+use super::output::{check_dir, Staged};
+use super::{json_bytes, run_failed, say, warn, CliError, Terminal};
 use crate::file::de::Reading;
 use crate::file::node::{Origin, Source, Span};
 use crate::file::read::check_unit;
 use crate::file::units::{parse_quantity, Quantity};
-use crate::file::{Diagnostic, Override};
+use crate::file::{Built, Diagnostic};
 
 /// What `sweep` was asked to do.
 pub(crate) struct Request<'a> {
@@ -38,12 +40,8 @@ pub(crate) struct Request<'a> {
     pub vary: &'a str,
     /// The metrics' texts.
     pub metrics: &'a [String],
-    /// `--set` overrides.
-    pub overrides: Vec<Override>,
     /// The output directory.
     pub dir: &'a Path,
-    /// Worker threads (default: every core).
-    pub threads: Option<usize>,
 }
 
 /// The largest number of runs in one sweep.
@@ -104,7 +102,8 @@ fn grid(vary: &str, path: &str, range: &str, unit: &str) -> Result<Vec<f64>, Cli
     let n = ((b.si - a.si) / h.si + 1e-9).floor() + 1.0;
     if n > MAX_POINTS as f64 {
         return Err(usage(format!(
-            "--vary {vary}: {n} runs; a sweep makes at most {MAX_POINTS}"
+            "--vary {vary}: {} runs; a sweep makes at most {MAX_POINTS}",
+            number(n)
         )));
     }
     let written = |q: &Quantity| q.unit.as_ref().map(|(text, _)| text.clone());
@@ -148,21 +147,13 @@ fn varied_param(model: &Model, path: &str, vary: &str) -> Result<ParamId, Diagno
     })
 }
 
-fn csv_number(x: f64) -> String {
-    if x.is_nan() {
-        String::new()
-    } else {
-        x.to_string()
-    }
-}
-
-/// Runs `sweep`.
+/// Runs `sweep` of the model built from `req.file`.
 pub(crate) fn sweep(
     req: &Request,
+    built: &Built,
     out: &mut dyn Write,
     terminal: Terminal,
 ) -> Result<(), CliError> {
-    let built = open_model(req.file, &req.overrides)?;
     let sys = &built.system;
     let model = sys.model();
     let (path, range) = req
@@ -191,7 +182,11 @@ pub(crate) fn sweep(
     }
     let metrics = texts
         .iter()
-        .map(|t| Metric::parse(t).map_err(|e| usage(format!("--metric {t}: {}", e.message))))
+        .map(|t| {
+            Metric::parse(t)
+                .and_then(|m| m.check_times(opts.start, opts.stop).map(|()| m))
+                .map_err(|e| usage(format!("--metric {t}: {}", e.message)))
+        })
         .collect::<Result<Vec<_>, CliError>>()?;
     opts.record.clear();
     for m in &metrics {
@@ -210,8 +205,22 @@ pub(crate) fn sweep(
             .extend(model.vars().first().map(|v| v.path.clone()));
     }
 
+    // Checked with the largest value of the parameter, which a frequency is worst at.
+    let base = model.param_values();
+    let mut largest = base.clone();
+    largest[id.index()] = values.iter().copied().fold(f64::MIN, f64::max);
+    built.output_budget(req.file, &opts)?;
+    let warnings = built.signals(req.file, &opts, &largest).map_err(|e| {
+        if param.unit == "Hz" {
+            Diagnostic::argument(format!("--vary {}", req.vary), e.message)
+        } else {
+            e
+        }
+    })?;
+    warn(&warnings);
+    check_dir(req.dir)?;
     let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(req.threads.unwrap_or(0))
+        .num_threads(built.limits.threads.unwrap_or(0))
         .build()
         .map_err(|e| usage(format!("--threads: {e}")))?;
     let bar = if terminal.progress {
@@ -226,7 +235,6 @@ pub(crate) fn sweep(
     } else {
         ProgressBar::hidden()
     };
-    let base = model.param_values();
     let clock = Instant::now();
     let points: Vec<Point> = pool.install(|| {
         values
@@ -239,7 +247,7 @@ pub(crate) fn sweep(
                         .iter()
                         .map(|m| m.evaluate(&result).map_err(|e| e.to_string()))
                         .collect(),
-                    Err(e) => Err(run_failed(&e, &built.places, req.file).message),
+                    Err(e) => Err(run_failed(&e, built, req.file).message),
                 };
                 bar.inc(1);
                 Point {
@@ -267,7 +275,7 @@ pub(crate) fn sweep(
     }
     let threads: BTreeSet<usize> = points.iter().filter_map(|p| p.thread).collect();
 
-    create_dir(req.dir)?;
+    let mut staged = Staged::new(req.dir)?;
     let mut csv = format!("\"{path}\"");
     for m in &metrics {
         csv.push_str(&format!(",\"{}\"", m.text.replace('"', "'")));
@@ -279,7 +287,7 @@ pub(crate) fn sweep(
             Ok(ms) => {
                 for x in ms {
                     csv.push(',');
-                    csv.push_str(&csv_number(*x));
+                    csv.push_str(&x.to_string());
                 }
                 csv.push_str(",\n");
             }
@@ -289,8 +297,7 @@ pub(crate) fn sweep(
             }
         }
     }
-    let csv_path = req.dir.join("sweep.csv");
-    write_file(&csv_path, csv.as_bytes())?;
+    staged.write("sweep.csv", csv.as_bytes())?;
     let rows: Vec<serde_json::Value> = points
         .iter()
         .map(|p| match &p.outcome {
@@ -311,8 +318,7 @@ pub(crate) fn sweep(
         "elapsed_seconds": elapsed,
         "points": rows,
     });
-    let json_path = req.dir.join("sweep.json");
-    write_file(&json_path, &json_bytes(&summary))?;
+    staged.write("sweep.json", &json_bytes(&summary))?;
     let x_label = if param.unit.is_empty() {
         path.to_string()
     } else {
@@ -325,7 +331,6 @@ pub(crate) fn sweep(
             let (xs, ys): (Vec<f64>, Vec<f64>) = points
                 .iter()
                 .filter_map(|p| p.outcome.as_ref().ok().map(|ms| (p.value, ms[k])))
-                .filter(|(_, y)| y.is_finite())
                 .unzip();
             Panel {
                 title: m.text.clone(),
@@ -342,10 +347,8 @@ pub(crate) fn sweep(
         columns: if panels.len() > 1 { 2 } else { 1 },
         panels,
     };
-    let plots = fig.write(req.dir).map_err(|e| CliError::Write {
-        path: e.path.into(),
-        message: e.message,
-    })?;
+    staged.figure(&fig)?;
+    let written = staged.commit()?;
     say!(
         out,
         "{}: swept {path} over {} values on {} thread{} in {elapsed:.2} s; {failed} run{} failed",
@@ -355,7 +358,7 @@ pub(crate) fn sweep(
         if threads.len() == 1 { "" } else { "s" },
         if failed == 1 { "" } else { "s" },
     )?;
-    for p in [csv_path, json_path].iter().chain(&plots) {
+    for p in written {
         say!(out, "  wrote {}", p.display())?;
     }
     Ok(())

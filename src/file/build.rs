@@ -9,6 +9,7 @@ use std::collections::HashMap;
 use std::path::Path;
 use std::rc::Rc;
 
+use clutchwork_core::error::number;
 use clutchwork_core::expr::Node as ExprNode;
 use clutchwork_core::{Component, HybridSystem, Model, ModelError, Scope};
 use clutchwork_solvers::{Method, OutputGrid, SimOptions};
@@ -16,7 +17,8 @@ use clutchwork_solvers::{Method, OutputGrid, SimOptions};
 use super::de::{from_node, Reading};
 use super::error::Diagnostic;
 use super::node::Span;
-use super::read::{check_unit, Connection, Document, ItemKind, Loaded, Named, Solver};
+use super::node::{Node, Origin};
+use super::read::{check_unit, Connection, Document, ItemKind, Loaded, Named, Simulation, Solver};
 
 /// A model built from a file: the system, the run options of its `[simulation]` table, and
 /// the places of its parts.
@@ -25,6 +27,10 @@ pub struct Built {
     pub system: HybridSystem,
     /// The options of the file's `[simulation]` table (defaults if it has none).
     pub options: SimOptions,
+    /// The limits of its `[simulation]` table that the command line enforces.
+    pub limits: RunLimits,
+    /// The `[simulation]` table, if the file has one (for the places of its keys).
+    pub simulation: Option<Node>,
     /// Where each instance (by hierarchical path) is defined.
     pub places: Places,
     /// What the file gives but the model does not use ([`Loaded::warnings`]).
@@ -67,7 +73,7 @@ impl Places {
 
     /// The place of key `key` of instance `component` (an element `times[2]` is at its key
     /// `times`), else of the instance.
-    fn key(&self, component: &str, key: &str) -> Option<&Span> {
+    pub fn key(&self, component: &str, key: &str) -> Option<&Span> {
         let (_, place) = self.owner(component)?;
         let key = key.split_once('[').map_or(key, |(k, _)| k);
         Some(
@@ -298,11 +304,14 @@ fn connection_fault(e: &ModelError, c: &Connection, prefix: &str) -> Span {
 /// Builds a loaded file into a system ready to simulate.
 pub fn build(loaded: &Loaded) -> Result<Built, Diagnostic> {
     let (model, options, places) = build_model(loaded)?;
+    let limits = limits(&loaded.document)?;
     let system =
         HybridSystem::new(model).map_err(|e| places.diagnose(&e, &loaded.document.path, None))?;
     Ok(Built {
         system,
         options,
+        limits,
+        simulation: loaded.document.simulation.as_ref().map(|(_, n)| n.clone()),
         places,
         warnings: loaded.warnings.clone(),
     })
@@ -403,29 +412,106 @@ fn apply_initial(model: &mut Model, doc: &Document, prefix: &str) -> Result<(), 
 /// The most samples a run records on its interval (the engine's limit).
 const MAX_SAMPLES: f64 = 1e8;
 
-/// The run options of a file's `[simulation]` table.
+/// The most worker threads of a sweep.
+pub const MAX_THREADS: usize = 1024;
+
+/// The limits of a run that the command line enforces, beyond its [`SimOptions`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct RunLimits {
+    /// The output budget: the most values (samples times recorded variables) a run records.
+    pub max_values: usize,
+    /// The worker threads of a sweep (default: one per core).
+    pub threads: Option<usize>,
+}
+
+/// A file's `[simulation]` table (its defaults if it has none), for finding its keys.
+struct SimulationTable<'d> {
+    simulation: std::borrow::Cow<'d, Simulation>,
+    node: Option<&'d Node>,
+    path: &'d Path,
+}
+
+impl<'d> SimulationTable<'d> {
+    fn of(doc: &'d Document) -> SimulationTable<'d> {
+        let (simulation, node) = match &doc.simulation {
+            Some((sim, node)) => (std::borrow::Cow::Borrowed(sim), Some(node)),
+            None => (std::borrow::Cow::Owned(Simulation::default()), None),
+        };
+        SimulationTable {
+            simulation,
+            node,
+            path: &doc.path,
+        }
+    }
+
+    /// Where `key` is written, if it is.
+    fn at(&self, key: &str) -> Option<&'d Span> {
+        self.node.and_then(|n| n.key(key)).map(|k| &k.span)
+    }
+
+    /// An error of `key`: at its place, else at the table's, else about the file.
+    fn fault(&self, key: &str, message: String) -> Diagnostic {
+        let span = self.at(key).or(self.node.map(|n| &n.span));
+        Diagnostic::at_or_file(span, self.path, message)
+    }
+
+    /// The whole number `value` of `key`, from 1 to `most`.
+    fn count(&self, key: &str, value: f64, most: usize) -> Result<usize, Diagnostic> {
+        if value >= 1.0 && value.fract() == 0.0 && value <= most as f64 {
+            return Ok(value as usize);
+        }
+        let range = if most == usize::MAX {
+            String::new()
+        } else {
+            format!(" to {most}")
+        };
+        Err(self.fault(
+            key,
+            format!(
+                "'{key}' = {} must be a whole number from 1{range}",
+                number(value)
+            ),
+        ))
+    }
+}
+
+/// The limits of a file's `[simulation]` table that the command line enforces.
+fn limits(doc: &Document) -> Result<RunLimits, Diagnostic> {
+    let table = SimulationTable::of(doc);
+    let sim = &table.simulation;
+    Ok(RunLimits {
+        max_values: table.count("max_values", sim.max_values, usize::MAX)?,
+        threads: sim
+            .threads
+            .map(|n| table.count("threads", n, MAX_THREADS))
+            .transpose()?,
+    })
+}
+
+/// The run options of a file's `[simulation]` table, each key at fault named at its place.
 fn options(model: &Model, doc: &Document) -> Result<SimOptions, Diagnostic> {
-    let Some((sim, node)) = &doc.simulation else {
-        return Ok(SimOptions::default());
-    };
+    let table = SimulationTable::of(doc);
+    let (sim, node) = (&table.simulation, table.node);
+    let at = |key: &str| table.at(key);
+    let fault = |key: &str, message: String| table.fault(key, message);
     for (k, name) in sim.record.iter().enumerate() {
         if let Err(e) = model.var_id(name) {
             let span = node
-                .get("record")
+                .and_then(|n| n.get("record"))
                 .and_then(|r| match &r.value {
                     super::node::Value::Array(items) => items.get(k),
                     _ => None,
                 })
-                .map_or(&node.span, |n| &n.span);
-            return Err(Diagnostic::at(span, e.to_string()));
+                .map(|n| &n.span);
+            return Err(Diagnostic::at_or_file(span, &doc.path, e.to_string()));
         }
     }
-    let at = |key: &str| node.key(key).map_or(&node.span, |k| &k.span);
     let positive = [
         ("rtol", Some(sim.rtol)),
         ("atol", Some(sim.atol)),
         ("interval", sim.interval),
         ("max_step", sim.max_step),
+        ("zeno_window", Some(sim.zeno_window)),
     ];
     for (key, value) in positive {
         if let Some(v) = value {
@@ -435,31 +521,43 @@ fn options(model: &Model, doc: &Document) -> Result<SimOptions, Diagnostic> {
                 } else {
                     "positive"
                 };
-                return Err(Diagnostic::at(
-                    at(key),
-                    format!("'{key}' = {v} must be {range}"),
+                return Err(fault(
+                    key,
+                    format!("'{key}' = {} must be {range}", number(v)),
                 ));
             }
         }
     }
     if !(sim.start.is_finite() && sim.stop.is_finite() && sim.stop > sim.start) {
-        return Err(Diagnostic::at(
-            at("stop"),
+        // At the stop time, unless only the start is written.
+        let key = if at("stop").is_none() && at("start").is_some() {
+            "start"
+        } else {
+            "stop"
+        };
+        return Err(fault(
+            key,
             format!(
                 "the stop time {} s must come after the start time {} s",
-                sim.stop, sim.start
+                number(sim.stop),
+                number(sim.start)
             ),
         ));
     }
     if let Some(times) = &sim.times {
-        check_times(times, sim.start, sim.stop).map_err(|m| Diagnostic::at(at("times"), m))?;
+        check_times(times, sim.start, sim.stop).map_err(|m| fault("times", m))?;
     }
     if let Some(dt) = sim.interval {
         let samples = (sim.stop - sim.start) / dt;
         if samples > MAX_SAMPLES {
-            return Err(Diagnostic::at(
-                at("interval"),
-                format!("an interval of {dt} s gives {samples:.0} samples; at most {MAX_SAMPLES:.0} are recorded"),
+            return Err(fault(
+                "interval",
+                format!(
+                    "an interval of {} s gives {} samples; at most {} are recorded",
+                    number(dt),
+                    number(samples.floor()),
+                    number(MAX_SAMPLES)
+                ),
             ));
         }
     }
@@ -468,12 +566,20 @@ fn options(model: &Model, doc: &Document) -> Result<SimOptions, Diagnostic> {
         (None, i, false) => OutputGrid::Interval(i.unwrap_or(0.01)),
         (None, None, true) => OutputGrid::EventsOnly,
         _ => {
-            return Err(Diagnostic::at(
-                &node.span,
+            // At the second of the keys written.
+            let mut written: Vec<&Span> = ["interval", "times", "events_only"]
+                .iter()
+                .filter_map(|k| at(k))
+                .collect();
+            written.sort_by_key(|s| (s.source.origin != Origin::File(doc.path.clone()), s.start));
+            return Err(Diagnostic::at_or_file(
+                written.get(1).copied(),
+                &doc.path,
                 "give at most one of 'interval', 'times' and 'events_only'",
-            ))
+            ));
         }
     };
+    let count = |key: &str, value: f64| table.count(key, value, usize::MAX);
     Ok(SimOptions {
         start: sim.start,
         stop: sim.stop,
@@ -487,6 +593,11 @@ fn options(model: &Model, doc: &Document) -> Result<SimOptions, Diagnostic> {
             Solver::TrBdf2 => Method::TrBdf2,
         },
         record: sim.record.clone(),
+        max_events: count("max_events", sim.max_events)?,
+        max_event_iterations: count("max_event_iterations", sim.max_event_iterations)?,
+        zeno_events: count("zeno_events", sim.zeno_events)?,
+        zeno_window: sim.zeno_window,
+        max_steps: count("max_steps", sim.max_steps)?,
         ..SimOptions::default()
     })
 }

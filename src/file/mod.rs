@@ -44,6 +44,7 @@ pub mod de;
 pub mod error;
 pub mod library;
 pub mod node;
+pub mod preflight;
 pub mod read;
 pub mod source;
 pub mod units;
@@ -60,10 +61,15 @@ pub fn open(path: &Path, overrides: Vec<Override>) -> Result<Built, Diagnostic> 
 }
 
 /// Reads and builds a model given as text (as if from `path`, which picks the format and
-/// anchors includes), and compiles its initial mode: every check short of a run.
+/// anchors includes), compiles its initial mode and checks its run before it starts
+/// ([`Built::preflight`], whose warnings join the built model's): every check short of a
+/// run.
 pub fn check_text(path: &Path, text: String) -> Result<Built, Diagnostic> {
-    let built = build(&read::load_str(path, text, Vec::new())?)?;
+    let mut built = build(&read::load_str(path, text, Vec::new())?)?;
     compile_initial(&built, path)?;
+    let params = built.system.model().param_values();
+    let warnings = built.preflight(path, &built.options, &params)?;
+    built.warnings.extend(warnings);
     Ok(built)
 }
 

@@ -8,6 +8,7 @@ use std::rc::Rc;
 use std::sync::Arc;
 
 use clutchwork_core::Model;
+use clutchwork_solvers::SimOptions;
 use serde::{Deserialize, Serialize};
 
 use super::de::{from_node, unknown_key, DeError, Reading};
@@ -48,7 +49,9 @@ pub enum Solver {
     TrBdf2,
 }
 
-/// The `[simulation]` table: when, how accurately, and what to record.
+/// The `[simulation]` table: when, how accurately, what to record, and the run's limits.
+/// The limits are numbers here (`max_events = 1e6` is a whole number written as a float);
+/// [`super::build`] checks that they are whole and in range.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct Simulation {
@@ -72,10 +75,29 @@ pub struct Simulation {
     pub max_step: Option<f64>,
     /// The variables to record; every variable if empty.
     pub record: Vec<String>,
+    /// The most events in a run.
+    pub max_events: f64,
+    /// The most event-iteration passes at one instant.
+    pub max_event_iterations: f64,
+    /// More than this many events within `zeno_window` stops a run (chattering, Zeno).
+    pub zeno_events: f64,
+    /// The window (s) of `zeno_events`.
+    pub zeno_window: f64,
+    /// The most integration steps in a run.
+    pub max_steps: f64,
+    /// The most values a run records (samples times recorded variables): its output budget.
+    pub max_values: f64,
+    /// The worker threads of a sweep; one per core if not given.
+    pub threads: Option<f64>,
 }
+
+/// A run's output budget unless `max_values` says otherwise: 10 million values (80 MB
+/// held in memory, some 200 MB of CSV).
+pub const DEFAULT_MAX_VALUES: usize = 10_000_000;
 
 impl Default for Simulation {
     fn default() -> Self {
+        let engine = SimOptions::default();
         Simulation {
             start: 0.0,
             stop: 1.0,
@@ -87,20 +109,79 @@ impl Default for Simulation {
             events_only: false,
             max_step: None,
             record: Vec::new(),
+            max_events: engine.max_events as f64,
+            max_event_iterations: engine.max_event_iterations as f64,
+            zeno_events: engine.zeno_events as f64,
+            zeno_window: engine.zeno_window,
+            max_steps: engine.max_steps as f64,
+            max_values: DEFAULT_MAX_VALUES as f64,
+            threads: None,
         }
     }
 }
 
-/// The units of the `[simulation]` keys (`""`: any).
-const SIMULATION_UNITS: [(&str, &str); 7] = [
+/// The units of the `[simulation]` keys (`""`: any; a key not listed takes a plain number).
+const SIMULATION_UNITS: [(&str, &str); 8] = [
     ("start", "s"),
     ("stop", "s"),
     ("interval", "s"),
     ("times", "s"),
     ("max_step", "s"),
+    ("zeno_window", "s"),
     ("rtol", "1"),
     ("atol", ""),
 ];
+
+/// Reads a `[simulation]` table, checking the units it is written in.
+fn read_simulation(node: &Node) -> Result<Simulation, Diagnostic> {
+    let readings = RefCell::new(Vec::new());
+    let simulation: Simulation = from_node(node, &readings).map_err(|e| de_error(e, &node.span))?;
+    for r in readings.into_inner() {
+        let unit = SIMULATION_UNITS
+            .iter()
+            .find(|(k, _)| *k == r.key)
+            .map(|(_, u)| *u);
+        check_unit(&r, unit, "[simulation]")?;
+    }
+    Ok(simulation)
+}
+
+/// A `[simulation]` key set from the command line (`--max-events 1e6` sets `max_events`).
+#[derive(Clone, Debug)]
+pub struct Setting {
+    /// The key.
+    pub key: String,
+    /// The value, read as TOML (`1e6`, `"1 ms"`), or as a string if it is not TOML (`1 ms`).
+    pub value: Node,
+}
+
+impl Setting {
+    /// The option `option` with the text `value`, which sets the key `key`.
+    pub fn from_option(option: &str, key: &str, value: &str) -> Setting {
+        Setting {
+            key: key.to_string(),
+            value: argument_value(format!("{option} {value}"), value),
+        }
+    }
+}
+
+/// The value of a command-line argument named `argument`, read as TOML, or taken as a
+/// string if it is not TOML.
+fn argument_value(argument: String, text: &str) -> Node {
+    let source = Arc::new(Source {
+        origin: Origin::Argument(argument),
+        text: text.trim().to_string(),
+    });
+    let span = Span {
+        source: source.clone(),
+        start: 0,
+        end: source.text.len(),
+    };
+    parse_toml_value(&source).unwrap_or(Node {
+        value: Value::String(source.text.clone()),
+        span,
+    })
+}
 
 /// A change to a component's key (`motor.J = 2`), from an include's `set` table or from
 /// the command line.
@@ -132,19 +213,8 @@ impl Override {
                 "the path is not valid: name a component and its key, as motor.J",
             ));
         }
-        let source = Arc::new(Source {
-            origin: Origin::Argument(argument),
-            text: value.trim().to_string(),
-        });
-        let span = Span {
-            source: source.clone(),
-            start: 0,
-            end: source.text.len(),
-        };
-        let value = parse_toml_value(&source).unwrap_or(Node {
-            value: Value::String(source.text.clone()),
-            span: span.clone(),
-        });
+        let value = argument_value(argument, value);
+        let span = value.span.clone();
         Ok(Override {
             path,
             value,
@@ -217,6 +287,33 @@ pub struct Document {
     pub initial: Vec<Initial>,
     /// The `[simulation]` table and its place, if given.
     pub simulation: Option<(Simulation, Node)>,
+}
+
+impl Document {
+    /// Sets keys of the `[simulation]` table (from the command line: the outermost setting
+    /// wins), each checked as if the file wrote it, at its argument.
+    pub fn set_simulation(&mut self, settings: &[Setting]) -> Result<(), Diagnostic> {
+        let Some(first) = settings.first() else {
+            return Ok(());
+        };
+        let mut node = match self.simulation.take() {
+            Some((_, node)) => node,
+            None => Node {
+                value: Value::Table(Vec::new()),
+                span: first.value.span.clone(),
+            },
+        };
+        for s in settings {
+            set_key(
+                &mut node,
+                std::slice::from_ref(&s.key),
+                &s.value,
+                &s.value.span,
+            )?;
+        }
+        self.simulation = Some((read_simulation(&node)?, node));
+        Ok(())
+    }
 }
 
 /// A file read with its includes, and the command-line overrides that name parameters of
@@ -617,16 +714,7 @@ impl Reader {
             }
         }
         if let Some(sim) = root.get("simulation") {
-            let readings = RefCell::new(Vec::new());
-            let s: Simulation = from_node(sim, &readings).map_err(|e| de_error(e, &sim.span))?;
-            for r in readings.into_inner() {
-                let unit = SIMULATION_UNITS
-                    .iter()
-                    .find(|(k, _)| *k == r.key)
-                    .map(|(_, u)| *u);
-                check_unit(&r, unit, "[simulation]")?;
-            }
-            doc.simulation = Some((s, sim.clone()));
+            doc.simulation = Some((read_simulation(sim)?, sim.clone()));
         }
         Ok(doc)
     }
