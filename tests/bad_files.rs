@@ -7,10 +7,12 @@ use std::process::Command;
 
 use clutchwork::cli::{run, Terminal};
 
+/// The files of the corpus (`tests/data/bad/parts` holds what they include).
 fn corpus() -> Vec<PathBuf> {
     let mut files: Vec<PathBuf> = std::fs::read_dir("tests/data/bad")
         .expect("the corpus directory")
         .map(|e| e.expect("a directory entry").path())
+        .filter(|p| p.is_file())
         .collect();
     files.sort();
     files
@@ -42,7 +44,7 @@ fn has_position(message: &str) -> bool {
 #[test]
 fn every_bad_file_has_its_message() {
     let files = corpus();
-    assert!(files.len() >= 30, "the corpus has {} files", files.len());
+    assert!(files.len() >= 150, "the corpus has {} files", files.len());
     let mut report = String::new();
     for f in &files {
         let message = check(f);

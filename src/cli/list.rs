@@ -119,6 +119,7 @@ pub(crate) fn list(out: &mut dyn Write) -> Result<(), CliError> {
         .iter()
         .map(|(name, fields)| format!("{name} = {{ {} }}", fields.join(", ")))
         .collect();
-    say!(out, "\nfriction laws (the key 'law'): {}", kinds.join("; "))?;
+    say!(out, "")?;
+    say!(out, "friction laws (the key 'law'): {}", kinds.join("; "))?;
     say!(out, "units: SI numbers, or strings such as \"30 rpm\", \"5 mH\", \"0.5 kg.m2\", \"36 km/h\", \"50 mOhm\", \"15 %\"")
 }

@@ -67,7 +67,10 @@ impl Staged {
             names: Vec::new(),
             created: Vec::new(),
         };
-        let missing: Vec<&Path> = parent.ancestors().take_while(|a| !a.exists()).collect();
+        let missing: Vec<&Path> = parent
+            .ancestors()
+            .take_while(|a| !a.as_os_str().is_empty() && !a.exists())
+            .collect();
         for dir in missing.into_iter().rev() {
             std::fs::create_dir(dir).map_err(|e| write_error(dir, e))?;
             staged.created.push(dir.to_path_buf());

@@ -528,7 +528,15 @@ fn options(model: &Model, doc: &Document) -> Result<SimOptions, Diagnostic> {
             }
         }
     }
-    if !(sim.start.is_finite() && sim.stop.is_finite() && sim.stop > sim.start) {
+    for (key, t) in [("start", sim.start), ("stop", sim.stop)] {
+        if !t.is_finite() {
+            return Err(fault(
+                key,
+                format!("'{key}' = {} s must be finite", number(t)),
+            ));
+        }
+    }
+    if sim.stop <= sim.start {
         // At the stop time, unless only the start is written.
         let key = if at("stop").is_none() && at("start").is_some() {
             "start"
@@ -580,6 +588,26 @@ fn options(model: &Model, doc: &Document) -> Result<SimOptions, Diagnostic> {
         }
     };
     let count = |key: &str, value: f64| table.count(key, value, usize::MAX);
+    let max_steps = count("max_steps", sim.max_steps)?;
+    if let Some(h) = sim.max_step {
+        let steps = (sim.stop - sim.start) / h;
+        if steps > max_steps as f64 {
+            return Err(fault(
+                "max_step",
+                format!(
+                    "'max_step' = {} s takes {} steps to the stop time, more than the run's \
+                     {max_steps} (max_steps): allow a larger step, or raise max_steps (the \
+                     [simulation] key, or --max-steps)",
+                    number(h),
+                    if steps.is_finite() {
+                        format!("at least {}", number(steps.ceil()))
+                    } else {
+                        "more than 1e308".into()
+                    }
+                ),
+            ));
+        }
+    }
     Ok(SimOptions {
         start: sim.start,
         stop: sim.stop,
@@ -597,7 +625,7 @@ fn options(model: &Model, doc: &Document) -> Result<SimOptions, Diagnostic> {
         max_event_iterations: count("max_event_iterations", sim.max_event_iterations)?,
         zeno_events: count("zeno_events", sim.zeno_events)?,
         zeno_window: sim.zeno_window,
-        max_steps: count("max_steps", sim.max_steps)?,
+        max_steps,
         ..SimOptions::default()
     })
 }

@@ -424,11 +424,6 @@ impl<'de, 'a> de::Deserializer<'de> for NodeDe<'a> {
         variants: &'static [&'static str],
         visitor: V,
     ) -> Result<V::Value, DeError> {
-        let one_of = variants
-            .iter()
-            .map(|v| format!("{v} = {{ ... }}"))
-            .collect::<Vec<_>>()
-            .join(", ");
         let unknown = |name: &str, span: &Span| {
             let hint = did_you_mean(name, variants.iter().copied())
                 .unwrap_or_else(|| format!("; use one of: {}", variants.join(", ")));
@@ -445,7 +440,12 @@ impl<'de, 'a> de::Deserializer<'de> for NodeDe<'a> {
         }
         let entries = match &self.node.value {
             Value::Table(t) if t.len() == 1 => t,
-            _ => return Err(self.expected(&format!("a table with one key, one of: {one_of}"))),
+            _ => {
+                return Err(self.expected(&format!(
+                    "one of {} (its name, or a table with it as the one key)",
+                    variants.join(", ")
+                )))
+            }
         };
         let (key, value) = &entries[0];
         if !variants.contains(&key.name.as_str()) {

@@ -26,19 +26,26 @@ pub fn escaped(c: char) -> Option<String> {
     unprintable(c).then(|| match c {
         '\t' => "\\t".to_string(),
         '\r' => "\\r".to_string(),
+        '\n' => "\\n".to_string(),
         c => format!("\\u{{{:x}}}", c as u32),
     })
 }
 
-/// `text` safe to print: each unprintable character but a line break written as an
-/// escape, so that a name in a file cannot move the cursor, recolour or clear a terminal.
+/// `text` safe to print: each unprintable character written as an escape, so that a name
+/// in a file cannot move the cursor, recolour or clear a terminal, nor break a message's
+/// line. A line break that starts an indented line (four spaces, as messages lay out a
+/// list) is kept.
 pub fn printable(text: &str) -> Cow<'_, str> {
-    if !text.chars().any(|c| c != '\n' && unprintable(c)) {
+    let kept = |k: usize, c: char| c == '\n' && text[k + 1..].starts_with("    ");
+    if !text
+        .char_indices()
+        .any(|(k, c)| unprintable(c) && !kept(k, c))
+    {
         return Cow::Borrowed(text);
     }
     let mut out = String::with_capacity(text.len() + 8);
-    for c in text.chars() {
-        match escaped(c).filter(|_| c != '\n') {
+    for (k, c) in text.char_indices() {
+        match escaped(c).filter(|_| !kept(k, c)) {
             Some(e) => out.push_str(&e),
             None => out.push(c),
         }
@@ -81,6 +88,19 @@ impl Diagnostic {
             position: None,
             message: message.into(),
             excerpt: None,
+        }
+    }
+
+    /// An error at a line and column of a file whose text cannot be shown (it is not
+    /// UTF-8).
+    pub fn file_at(
+        path: &Path,
+        position: (usize, usize),
+        message: impl Into<String>,
+    ) -> Diagnostic {
+        Diagnostic {
+            position: Some(position),
+            ..Diagnostic::file(path, message)
         }
     }
 
@@ -157,8 +177,8 @@ mod tests {
     fn control_characters_are_escaped_but_line_breaks_kept() {
         assert_eq!(printable("motor.J"), "motor.J");
         assert_eq!(
-            printable("'\u{1b}[31mred'\tand\r\u{202e}\nnext"),
-            "'\\u{1b}[31mred'\\tand\\r\\u{202e}\nnext"
+            printable("'\u{1b}[31mred'\tand\r\u{202e}\nnext:\n    kept"),
+            "'\\u{1b}[31mred'\\tand\\r\\u{202e}\\nnext:\n    kept"
         );
     }
 }

@@ -330,11 +330,15 @@ pub struct Loaded {
 /// Reads `path` and everything it includes, applying `overrides`.
 pub fn load(path: &Path, overrides: Vec<Override>) -> Result<Loaded, Diagnostic> {
     let text = read_text(path, MAX_TEXT_BYTES).map_err(|e| {
-        let why = match e {
-            TextError::TooLarge => too_much_text(),
-            e => e.to_string(),
-        };
-        Diagnostic::file(path, format!("cannot read the model file: {why}"))
+        let message = |why: String| format!("cannot read the model file: {why}");
+        match e {
+            TextError::TooLarge => Diagnostic::file(path, message(too_much_text())),
+            // At the byte, which the message need not repeat.
+            TextError::NotUtf8 { line, column } => {
+                Diagnostic::file_at(path, (line, column), message("it is not UTF-8 text".into()))
+            }
+            e => Diagnostic::file(path, message(e.to_string())),
+        }
     })?;
     load_str(path, text, overrides)
 }
@@ -714,6 +718,7 @@ impl Reader {
             }
         }
         if let Some(sim) = root.get("simulation") {
+            table(sim, "'simulation'")?;
             doc.simulation = Some((read_simulation(sim)?, sim.clone()));
         }
         Ok(doc)
