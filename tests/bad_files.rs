@@ -1,6 +1,6 @@
-//! The corpus of malformed and ill-posed model files in `tests/data/bad`: each gives a clear
-//! message naming the file, line and column (snapshot), a non-zero exit status from the
-//! binary, and no panic.
+//! The corpus of malformed, ill-posed and hostile model files in `tests/data/bad`: each
+//! gives a clear message naming the file, line and column (snapshot), a non-zero exit
+//! status from the binary, no panic and nothing raw on the terminal.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -75,6 +75,15 @@ fn the_binary_fails_cleanly_on_every_bad_file() {
         let message = stderr.strip_prefix("error: ").unwrap_or_default();
         assert!(has_position(message), "{}: {stderr}", f.display());
         assert!(!stderr.contains("panicked"), "{}: {stderr}", f.display());
+        // Nothing that moves the cursor or recolours the terminal: only line breaks, and
+        // the tabs of an excerpt that keep its carets aligned.
+        assert!(
+            !stderr
+                .chars()
+                .any(|c| c.is_control() && c != '\n' && c != '\t'),
+            "{}: {stderr:?}",
+            f.display()
+        );
         assert!(out.stdout.is_empty(), "{} printed to stdout", f.display());
     }
 }

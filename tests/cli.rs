@@ -542,3 +542,433 @@ fn figures_writes_the_papers_figures() {
     let rows = csv(&dir.join("fig7.csv"));
     assert!(rows.len() > 25);
 }
+
+/// A fresh scratch directory that exists.
+fn scratch_dir(name: &str) -> PathBuf {
+    let dir = scratch(name);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// The entries of `dir`, sorted.
+fn entries(dir: &Path) -> Vec<String> {
+    let mut names: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    names
+}
+
+#[test]
+fn only_regular_files_are_read_so_devices_and_fifos_fail_at_once() {
+    let o = clutchwork(&["check", "/dev/zero"]);
+    assert_eq!(
+        (o.status.code(), stderr(&o)),
+        (
+            Some(1),
+            "error: /dev/zero: cannot read the model file: it is a character device, not a \
+             regular file (only files are read)\n"
+                .into()
+        )
+    );
+    // A FIFO blocks whoever opens it until something writes to it: as the model file and as
+    // an include, it is refused without being opened.
+    let dir = scratch_dir("fifo");
+    let fifo = dir.join("pipe.toml");
+    let made = Command::new("mkfifo").arg(&fifo).status();
+    if !made.is_ok_and(|s| s.success()) {
+        eprintln!("skipped: `mkfifo` is not available to make a FIFO");
+        return;
+    }
+    let o = clutchwork(&["check", fifo.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(
+        stderr(&o).ends_with(
+            "pipe.toml: cannot read the model file: it is a FIFO (named pipe), not a regular \
+             file (only files are read)\n"
+        ),
+        "{}",
+        stderr(&o)
+    );
+    let including = dir.join("includes_pipe.toml");
+    std::fs::write(&including, "[include.p]\nfile = \"pipe.toml\"\n").unwrap();
+    let o = clutchwork(&["check", including.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(
+        stderr(&o).contains("includes_pipe.toml:2:8: cannot read the included file '")
+            && stderr(&o).contains("pipe.toml': it is a FIFO (named pipe)"),
+        "{}",
+        stderr(&o)
+    );
+}
+
+/// lockup.toml with its `[simulation]` replaced.
+fn lockup_run(dir: &Path, name: &str, simulation: &str) -> PathBuf {
+    let text = std::fs::read_to_string("tests/data/good/lockup.toml").unwrap();
+    let (model, _) = text.split_once("[simulation]").unwrap();
+    let path = dir.join(name);
+    std::fs::write(&path, format!("{model}[simulation]\n{simulation}\n")).unwrap();
+    path
+}
+
+#[test]
+fn a_run_over_the_output_budget_fails_before_it_starts() {
+    let dir = scratch_dir("budget");
+    // The issue's run: every variable every 10 ms to 1e6 s, which passed check and then
+    // aborted at 6 GB.
+    let long = lockup_run(&dir, "long.toml", "stop = 1e6\ninterval = \"10 ms\"");
+    let out = dir.join("out");
+    let (long, o_dir) = (long.to_str().unwrap(), out.to_str().unwrap());
+    for args in [vec!["check", long], vec!["simulate", long, "--out", o_dir]] {
+        let command = args[0];
+        let o = clutchwork(&args);
+        assert_eq!(o.status.code(), Some(1), "{command}: {}", stderr(&o));
+        assert!(
+            stderr(&o).contains(
+                "long.toml:20:1: the run records 100000001 samples of 19 variables (every \
+                 variable), 1.900000019e9 values, more than its output budget of 10000000"
+            ),
+            "{command}: {}",
+            stderr(&o)
+        );
+    }
+    assert!(!out.exists(), "nothing written");
+    // The budget is a key, and the option sets it over the file's.
+    let small = lockup_run(&dir, "small.toml", "stop = 2\nmax_values = 100");
+    let o = clutchwork(&[
+        "simulate",
+        small.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(stderr(&o).contains("more than its output budget of 100:"));
+    let o = clutchwork(&[
+        "simulate",
+        small.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--max-values",
+        "1e4",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    // 201 samples of the 19 variables, and the lock-up's second row.
+    assert_eq!(csv(&out.join("results.csv")).len(), 1 + 202);
+    let o = clutchwork(&["simulate", small.to_str().unwrap(), "--max-values", "0"]);
+    assert_eq!(
+        (o.status.code(), stderr(&o)),
+        (
+            Some(2),
+            "error: --max-values 0: 'max_values' = 0 must be a whole number from 1\n".into()
+        )
+    );
+}
+
+#[test]
+fn a_failed_write_leaves_the_output_directory_as_it_was() {
+    let dir = scratch_dir("atomic");
+    // What a previous run wrote, and a directory where this run's plot.png would go.
+    std::fs::write(dir.join("results.csv"), "old").unwrap();
+    std::fs::create_dir(dir.join("plot.png")).unwrap();
+    let o = clutchwork(&[
+        "simulate",
+        "tests/data/good/lockup.toml",
+        "--out",
+        dir.to_str().unwrap(),
+        "--plot",
+        "motor.w",
+    ]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(
+        stderr(&o).ends_with("plot.png': a directory of that name is in the way\n"),
+        "{}",
+        stderr(&o)
+    );
+    assert_eq!(
+        std::fs::read_to_string(dir.join("results.csv")).unwrap(),
+        "old"
+    );
+    assert_eq!(entries(&dir), ["plot.png", "results.csv"]);
+    // Nor does a sweep whose summary.json cannot be written; and nothing stays beside.
+    std::fs::create_dir(dir.join("sweep.json")).unwrap();
+    let o = clutchwork(&[
+        "sweep",
+        "tests/data/good/lockup.toml",
+        "--vary",
+        "motor.J=0.5:1:0.5",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert_eq!(entries(&dir), ["plot.png", "results.csv", "sweep.json"]);
+    assert_eq!(
+        entries(dir.parent().unwrap())
+            .iter()
+            .filter(|n| n.contains("partial"))
+            .count(),
+        0,
+        "no temporary directory left"
+    );
+    // A new directory, with its missing parents, appears whole; an existing one takes the
+    // new files beside what it holds.
+    let nested = dir.join("new").join("deeper");
+    let o = clutchwork(&[
+        "simulate",
+        "tests/data/good/lockup.toml",
+        "--out",
+        nested.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(entries(&nested), ["results.csv", "summary.json"]);
+    // An empty --out named the current directory.
+    let cwd = scratch_dir("empty_out");
+    let o = Command::new(env!("CARGO_BIN_EXE_clutchwork"))
+        .args([
+            "simulate",
+            "../../../../tests/data/good/lockup.toml",
+            "--out",
+            "",
+        ])
+        .current_dir(&cwd)
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).starts_with("error: --out '': give a directory's name"));
+    assert!(entries(&cwd).is_empty());
+    // A file in the way is found before the run.
+    let file = dir.join("results.csv");
+    let o = clutchwork(&[
+        "simulate",
+        "tests/data/good/lockup.toml",
+        "--out",
+        file.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(stderr(&o).ends_with("results.csv': it exists and is not a directory\n"));
+}
+
+#[test]
+fn sweep_metrics_are_checked_before_any_run_and_a_non_finite_value_fails_its_run() {
+    let dir = scratch("metric_checks");
+    let d = dir.to_str().unwrap();
+    let sweep = |metric: &str| {
+        clutchwork(&[
+            "sweep",
+            "tests/data/good/lockup.toml",
+            "--vary",
+            "motor.w0=0:2:1",
+            "--metric",
+            metric,
+            "--out",
+            d,
+        ])
+    };
+    // Not reduced to a number, at() outside the run, a constant that overflows: argument
+    // errors before any run, nothing written.
+    for (metric, message) in [
+        (
+            "abs(motor.w)",
+            "--metric abs(motor.w): it is a series, not a number: reduce it with max, min, \
+             final, mean, integral, …",
+        ),
+        (
+            "at(motor.w, 100)",
+            "--metric at(motor.w, 100): at(motor.w, 100): t = 100 s is outside the run, from 0 \
+             s to 2 s",
+        ),
+        (
+            "max(motor.w) * 1e308 ^ 2",
+            "--metric max(motor.w) * 1e308 ^ 2: 1e308 ^ 2 overflows (1e308 ^ 2)",
+        ),
+    ] {
+        let o = sweep(metric);
+        assert_eq!(
+            (o.status.code(), stderr(&o)),
+            (
+                Some(2),
+                format!("error: {message}\n(`clutchwork help` prints the usage)\n")
+            ),
+            "{metric}"
+        );
+        assert!(!dir.exists(), "{metric}: nothing written");
+    }
+    // A division by zero fails that run (w0 = 0), with its reason; the others stand.
+    let o = sweep("1 / initial(motor.w)");
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stdout(&o).contains("over 3 values on ") && stdout(&o).contains("; 1 run failed"));
+    let rows = csv(&dir.join("sweep.csv"));
+    assert_eq!(rows[1][..2], ["0", ""]);
+    assert_eq!(
+        rows[1][2],
+        "metric '1 / initial(motor.w)': 1 / initial(motor.w) divides by zero (1 / 0)"
+    );
+    assert_eq!(rows[2][..2], ["1", "1"]);
+    assert_eq!(rows[3][..2], ["2", "0.5"]);
+    let summary = json(&dir.join("sweep.json"));
+    assert_eq!(summary["failed"], 1);
+    assert!(summary["points"][0]["metrics"].is_null());
+}
+
+#[test]
+fn every_limit_is_a_key_and_an_option_and_its_message_names_them() {
+    let reached = "tests/data/bad/limit_max_events_reached.toml";
+    let o = clutchwork(&["check", reached]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(
+        stderr(&o).contains(
+            "(if this is expected, raise max_events: the [simulation] key, or --max-events)"
+        ),
+        "{}",
+        stderr(&o)
+    );
+    // The option sets the key over the file's.
+    for (file, option, value) in [
+        (reached, "--max-events", "100"),
+        (
+            "tests/data/bad/limit_max_steps_reached.toml",
+            "--max-steps",
+            "1e6",
+        ),
+        (
+            "tests/data/bad/limit_zeno_reached.toml",
+            "--zeno-window",
+            "1 ms",
+        ),
+        (
+            "tests/data/bad/limit_zeno_reached.toml",
+            "--zeno-events",
+            "10",
+        ),
+        (
+            "tests/data/bad/signal_sine_fast_for_max_steps.toml",
+            "--max-steps",
+            "1e5",
+        ),
+    ] {
+        let o = clutchwork(&["check", file, option, value]);
+        assert!(
+            o.status.success(),
+            "{file} {option} {value}: {}",
+            stderr(&o)
+        );
+    }
+    // A value out of range is the command line's fault, named as given.
+    let status = |args: &[&str]| {
+        let o = clutchwork(args);
+        (o.status.code(), stderr(&o))
+    };
+    let lockup = "tests/data/good/lockup.toml";
+    assert_eq!(
+        status(&[
+            "sweep",
+            lockup,
+            "--vary",
+            "motor.J=1:2:1",
+            "--threads",
+            "2000"
+        ]),
+        (
+            Some(2),
+            "error: --threads 2000: 'threads' = 2000 must be a whole number from 1 to 1024\n"
+                .into()
+        )
+    );
+    assert_eq!(
+        status(&["check", lockup, "--zeno-window", "1 m"]),
+        (
+            Some(2),
+            "error: --zeno-window 1 m: 'zeno_window' of [simulation] is in s (a time), but '1 m' \
+             is a length\n"
+                .into()
+        )
+    );
+    assert_eq!(
+        status(&["check", lockup, "--max-event-iterations", "1.5"]),
+        (
+            Some(2),
+            "error: --max-event-iterations 1.5: 'max_event_iterations' = 1.5 must be a whole \
+             number from 1\n"
+                .into()
+        )
+    );
+    // Each command's help lists them with their defaults.
+    let help = stdout(&clutchwork(&["help", "simulate"]));
+    for line in [
+        "  --max-values N\n                     the output budget: the most values (samples x variables) a run records (default 10000000)\n",
+        "  --max-steps N\n                     the most integration steps of a run (default 5000000)\n",
+        "  --zeno-window T\n                     that window (s) (default 1e-6)\n",
+    ] {
+        assert!(help.contains(line), "{help}");
+    }
+    assert!(!help.contains("--threads"));
+    assert!(stdout(&clutchwork(&["help", "sweep"])).contains("  --threads N\n"));
+}
+
+#[test]
+fn a_frequency_above_what_the_samples_resolve_is_warned_of() {
+    let dir = scratch_dir("aliased");
+    let file = dir.join("sine.toml");
+    std::fs::write(
+        &file,
+        "[components]\nwave = { type = \"Sine\", frequency = \"60 Hz\" }\n\
+         drive = { type = \"TorqueSource\" }\nload = { type = \"Inertia\" }\n\n\
+         [connections]\n\"wave.y\" = \"drive.tau\"\n\"drive.flange\" = \"load.flange_a\"\n\n\
+         [simulation]\nstop = 1\ninterval = \"10 ms\"\nrecord = [\"load.w\"]\n",
+    )
+    .unwrap();
+    let o = clutchwork(&[
+        "simulate",
+        file.to_str().unwrap(),
+        "--out",
+        dir.join("out").to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        stderr(&o).starts_with(&format!(
+            "warning: {}:2:25: 'frequency' = 60 Hz of Sine 'wave' is above the 50 Hz that samples \
+             every 0.01 s resolve (half their rate): the recorded samples alias it; to see it, \
+             sample more often ('interval')\n",
+            file.display()
+        )),
+        "{}",
+        stderr(&o)
+    );
+    let o = clutchwork(&[
+        "simulate",
+        file.to_str().unwrap(),
+        "--out",
+        dir.join("out").to_str().unwrap(),
+        "--max-steps",
+        "100",
+    ]);
+    assert_eq!(
+        o.status.code(),
+        Some(1),
+        "60 cycles need more than 100 steps"
+    );
+}
+
+#[test]
+fn names_and_paths_reach_the_terminal_escaped() {
+    let dir = scratch_dir("escapes");
+    let file = dir.join("named.toml");
+    std::fs::write(
+        &file,
+        "name = \"lockup\\u001b[2J\"\n[components]\nmotor = { type = \"Inertia\" }\n",
+    )
+    .unwrap();
+    let o = clutchwork(&["check", file.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        stdout(&o).contains("model 'lockup\\u{1b}[2J': 1 components"),
+        "{}",
+        stdout(&o)
+    );
+    let o = clutchwork(&["chek\u{1b}[31m"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert_eq!(
+        stderr(&o),
+        "error: unknown command 'chek\\u{1b}[31m'\n(`clutchwork help` prints the usage)\n"
+    );
+}
