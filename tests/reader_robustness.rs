@@ -1,14 +1,59 @@
-//! Random bytes, random edits of good files and random model documents never make the
-//! reader panic: each is a model or an error. (The cargo-fuzz target in `fuzz/` explores
-//! the same entry point without bounds.) Nor do random metric expressions of `sweep`, parsed
-//! and evaluated.
+//! Random bytes, random edits of good files (and of the files they include, on disk) and
+//! random model documents never make the reader panic, hang or allocate without bound:
+//! each is a model or an error, found with a bounded amount of work. (The cargo-fuzz target
+//! in `fuzz/` explores the same entry point without bounds.) Nor do random metric
+//! expressions of `sweep`, parsed and evaluated, whose values are finite or errors.
 
-use std::path::Path;
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
 
 use clutchwork::cli::metric::Metric;
 use clutchwork::file::check_text;
 use clutchwork::file::library::library;
 use clutchwork::solvers::SimResult;
+
+/// The largest single allocation the tests ask for. Reading `/dev/zero`, or any file
+/// without a bound, asks for ever larger buffers: refused above [`REFUSED`] (so the test
+/// aborts at once instead of taking the machine's memory), and recorded for the assertion.
+struct Largest;
+
+static LARGEST: AtomicUsize = AtomicUsize::new(0);
+
+/// Refused outright: 1 GiB.
+const REFUSED: usize = 1 << 30;
+
+// SAFETY: the system allocator's, after the bookkeeping; a refusal is a null pointer, as
+// the contract allows.
+unsafe impl GlobalAlloc for Largest {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        LARGEST.fetch_max(layout.size(), Ordering::Relaxed);
+        if layout.size() > REFUSED {
+            return std::ptr::null_mut();
+        }
+        System.alloc(layout)
+    }
+    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
+        LARGEST.fetch_max(layout.size(), Ordering::Relaxed);
+        if layout.size() > REFUSED {
+            return std::ptr::null_mut();
+        }
+        System.alloc_zeroed(layout)
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        System.dealloc(ptr, layout)
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        LARGEST.fetch_max(new_size, Ordering::Relaxed);
+        if new_size > REFUSED {
+            return std::ptr::null_mut();
+        }
+        System.realloc(ptr, layout, new_size)
+    }
+}
+
+#[global_allocator]
+static ALLOCATOR: Largest = Largest;
 
 /// xorshift64*: a small deterministic generator, so that a failure reproduces.
 struct Rng(u64);
@@ -106,6 +151,128 @@ fn random_edits_of_good_files_never_panic() {
     assert!(built > 50, "{built} edited files still built");
 }
 
+/// The good files that include others, and those they include: mutated on disk, then read
+/// from each of the first three.
+const INCLUDING: [&str; 4] = [
+    "nested.toml",
+    "two_axles.toml",
+    "lockup.toml",
+    "lockup.json",
+];
+
+/// What a careless or hostile edit puts into a model file: includes of what is not a model
+/// file (devices, a directory, itself, a file that includes it, many copies), extreme
+/// numbers, limits and runs out of range, control characters and tabs.
+const HOSTILE: [&str; 24] = [
+    "\n[include.zero]\nfile = \"/dev/zero\"\n",
+    "\n[include.null]\nfile = \"/dev/null\"\n",
+    "\n[include.here]\nfile = \".\"\n",
+    "\n[include.again]\nfile = \"nested.toml\"\n",
+    "\n[include.twin]\nfile = \"two_axles.toml\"\n",
+    "\n[include.copy]\nfile = \"lockup.toml\"\n",
+    "\nmax_values = 1e300\n",
+    "\nstop = 1e300\n",
+    "\ninterval = 5e-324\n",
+    "\nmax_step = 1e-300\n",
+    "\nmax_steps = 1e300\n",
+    "\nmax_events = 0\n",
+    "\nthreads = 1e9\n",
+    "\nzeno_window = -1\n",
+    "1e308",
+    "-5e-324",
+    "9223372036854775807",
+    "1e400",
+    "\"\\u001b[2J\"",
+    "\t",
+    "\r\n",
+    "\u{202e}",
+    "\"1e12 Hz\"",
+    "\n[components.wave]\ntype = \"Sine\"\nfrequency = 1e12\n",
+];
+
+/// `text` with a random edit: a piece of [`HOSTILE`] inserted, a `file = "…"` of an include
+/// pointed elsewhere, or a few bytes replaced.
+fn hostile_edit(rng: &mut Rng, text: &str) -> String {
+    let mut text = text.to_string();
+    let mut at = rng.below(text.len() + 1);
+    while !text.is_char_boundary(at) {
+        at -= 1;
+    }
+    match rng.below(3) {
+        0 => {
+            let piece = *rng.pick(&HOSTILE);
+            text.insert_str(at, piece)
+        }
+        1 => {
+            let targets = [
+                "/dev/zero",
+                "/dev/urandom",
+                ".",
+                "",
+                "nested.toml",
+                "two_axles.toml",
+                "missing.toml",
+            ];
+            let target = rng.pick(&targets);
+            text = text.replacen(
+                "file = \"lockup.toml\"",
+                &format!("file = \"{target}\""),
+                1 + rng.below(2),
+            );
+            text = text.replacen(
+                "file = \"two_axles.toml\"",
+                &format!("file = \"{target}\""),
+                1,
+            );
+        }
+        _ => {
+            let mut end = (at + rng.below(8)).min(text.len());
+            while !text.is_char_boundary(end) {
+                end -= 1;
+            }
+            let piece = *rng.pick(&HOSTILE);
+            text.replace_range(at..end, piece);
+        }
+    }
+    text
+}
+
+#[test]
+fn hostile_edits_of_good_files_and_their_includes_stay_bounded() {
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("reader_robustness");
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let originals: Vec<String> = INCLUDING
+        .iter()
+        .map(|f| std::fs::read_to_string(Path::new("tests/data/good").join(f)).unwrap())
+        .collect();
+    let mut rng = Rng(0xB0_0B5);
+    let (mut checks, mut built) = (0, 0);
+    for _ in 0..400 {
+        let mut texts = originals.clone();
+        for _ in 0..1 + rng.below(2) {
+            let k = rng.below(texts.len());
+            texts[k] = hostile_edit(&mut rng, &texts[k]);
+        }
+        for (name, text) in INCLUDING.iter().zip(&texts) {
+            std::fs::write(dir.join(name), text).unwrap();
+        }
+        for (name, text) in INCLUDING.iter().zip(&texts).take(3) {
+            checks += 1;
+            built += usize::from(check_text(&dir.join(name), text.clone()).is_ok());
+        }
+    }
+    // The edits reach past the reader into building (an edit that leaves a file valid
+    // still reads it with every include), and no allocation approached the 8 MiB of text
+    // a model and its includes may total, let alone /dev/zero's endless bytes.
+    assert!(
+        built * 5 > checks,
+        "{built} of {checks} edited models built"
+    );
+    let largest = LARGEST.load(Ordering::Relaxed);
+    assert!(largest < 64 << 20, "an allocation of {largest} bytes");
+}
+
 /// A random value for a key: numbers of every size and sign, quantities with good and bad
 /// units, strings, booleans, arrays and tables.
 fn value(rng: &mut Rng, depth: usize) -> String {
@@ -195,21 +362,21 @@ fn metric_runs() -> Vec<SimResult> {
     ]
 }
 
-/// A random metric in the grammar: numbers, variables, calls, operators, signs.
+/// A random metric in the grammar that reduces to a number (unless `nope.x` or a mix of
+/// `der` levels makes it ill-formed): numbers, variables, calls, operators, signs.
 fn metric(rng: &mut Rng, depth: usize) -> String {
-    const ONE: [&str; 11] = [
-        "max", "min", "abs", "der", "argmax", "argmin", "initial", "final", "mean", "integral",
-        "abs",
+    const REDUCE: [&str; 9] = [
+        "max", "min", "argmax", "argmin", "initial", "final", "mean", "integral", "max",
     ];
     const TWO: [&str; 3] = ["at", "time_above", "first_above"];
-    const LEAVES: [&str; 8] = ["a.x", "b", "0", "1.5", "1e308", "-0", "nope.x", "2e-320"];
+    const NUMBERS: [&str; 6] = ["0", "1.5", "1e308", "-0", "2e-320", "0.75"];
     match rng.below(if depth > 4 { 1 } else { 6 }) {
-        0 => rng.pick(&LEAVES).to_string(),
-        1 => format!("{}({})", rng.pick(&ONE), metric(rng, depth + 1)),
+        0 => rng.pick(&NUMBERS).to_string(),
+        1 => format!("{}({})", rng.pick(&REDUCE), series(rng, depth + 1)),
         2 => format!(
             "{}({}, {})",
             rng.pick(&TWO),
-            metric(rng, depth + 1),
+            series(rng, depth + 1),
             metric(rng, depth + 1)
         ),
         3 => format!(
@@ -219,16 +386,41 @@ fn metric(rng: &mut Rng, depth: usize) -> String {
             metric(rng, depth + 1)
         ),
         4 => format!("-{}", metric(rng, depth + 1)),
-        _ => format!("({})", metric(rng, depth + 1)),
+        _ => format!("abs({})", metric(rng, depth + 1)),
     }
 }
 
+/// A random series: variables, and series and numbers combined.
+fn series(rng: &mut Rng, depth: usize) -> String {
+    const VARIABLES: [&str; 4] = ["a.x", "b", "a.x", "nope.x"];
+    match rng.below(if depth > 4 { 1 } else { 5 }) {
+        0 => rng.pick(&VARIABLES).to_string(),
+        1 => format!(
+            "{}({})",
+            rng.pick(&["abs", "der", "abs"]),
+            series(rng, depth + 1)
+        ),
+        2 => format!(
+            "{} {} {}",
+            series(rng, depth + 1),
+            rng.pick(&["+", "-", "*", "/", "^"]),
+            metric(rng, depth + 1)
+        ),
+        3 => format!("{} / {}", metric(rng, depth + 1), series(rng, depth + 1)),
+        _ => format!("-({})", series(rng, depth + 1)),
+    }
+}
+
+/// Parses and evaluates `text` on each run: a metric's value is a finite number or an
+/// error, never inf or NaN. Whether it parsed.
 fn metric_never_panics(text: &str, runs: &[SimResult]) -> bool {
     match Metric::parse(text) {
         Ok(m) => {
             let _ = m.variables();
             for r in runs {
-                let _ = m.evaluate(r);
+                if let Ok(x) = m.evaluate(r) {
+                    assert!(x.is_finite(), "{text}: {x}");
+                }
             }
             true
         }
@@ -288,6 +480,7 @@ fn random_metrics_never_panic() {
         }
         parsed += usize::from(metric_never_panics(&text, &runs));
     }
+    // Evaluated, not only parsed: the generator reaches the runs.
     for _ in 0..2000 {
         let len = rng.below(60);
         let bytes: Vec<u8> = (0..len).map(|_| rng.next() as u8).collect();
@@ -298,5 +491,5 @@ fn random_metrics_never_panic() {
         let text = format!("{}a.x", piece.repeat(200_000));
         assert!(!metric_never_panics(&text, &runs), "{piece}… parsed");
     }
-    assert!(parsed > 3000, "{parsed} random metrics parsed");
+    assert!(parsed > 2500, "{parsed} random metrics parsed");
 }
