@@ -29,8 +29,11 @@
 //!
 //! [simulation]
 //! stop = "2 s"                          # also: start, rtol, atol, solver, interval, times,
-//! interval = "10 ms"                    # events_only, max_step
+//! interval = "10 ms"                    # events_only, max_step, and the run's limits:
 //! record = ["motor.w", "wheel.w"]       # every variable if not given
+//! max_values = 1e7                      # the output budget (samples x variables); also
+//!                                       # max_steps, max_events, max_event_iterations,
+//!                                       # zeno_events, zeno_window, threads (of a sweep)
 //! ```
 //!
 //! A component's keys are its type's fields (a friction law is a nested table,
@@ -38,6 +41,11 @@
 //! default, so a table states only what differs. Numbers are SI; a string such as
 //! `"30 rpm"` is a quantity, converted to SI and checked against the unit of what it sets
 //! ([`units`] lists the units). Every error names the file, line and column at fault.
+//!
+//! The reader is bounded ([`source`], [`read`]): only regular files, at most
+//! [`source::MAX_TEXT_BYTES`] of text for a file and its includes, at most
+//! [`read::MAX_PARTS`] components and includes and [`read::MAX_INCLUDE_DEPTH`] levels of
+//! includes. Before a run, [`preflight`] checks its output budget and its signals.
 
 pub mod build;
 pub mod de;

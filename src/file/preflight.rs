@@ -86,7 +86,7 @@ impl Built {
     /// when it is above what the output grid resolves.
     ///
     /// The first is an error because the run cannot be right: an integrator that cannot
-    /// take [`STEPS_PER_CYCLE`] steps a cycle steps over cycles, and reports an alias of the
+    /// take ten steps a cycle steps over cycles, and reports an alias of the
     /// signal (a Sine of 1e12 Hz over a second took 1.6 million steps and gave a value
     /// that means nothing), or runs out of steps after a long time. The second is a
     /// warning because the run itself is right: the recorded samples alias the signal, but

@@ -1,6 +1,6 @@
 //! Reading a model file (and the files it includes) into a [`Document`]: every component
 //! deserialized and its units checked, every connection and include resolved to names and
-//! places. Building the model from it is [`super::build`]'s job.
+//! places. Building the model from it is [`super::build()`]'s job.
 
 use std::cell::RefCell;
 use std::path::{Path, PathBuf};
@@ -51,7 +51,7 @@ pub enum Solver {
 
 /// The `[simulation]` table: when, how accurately, what to record, and the run's limits.
 /// The limits are numbers here (`max_events = 1e6` is a whole number written as a float);
-/// [`super::build`] checks that they are whole and in range.
+/// [`super::build()`] checks that they are whole and in range.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct Simulation {
