@@ -947,6 +947,33 @@ fn a_frequency_above_what_the_samples_resolve_is_warned_of() {
         Some(1),
         "60 cycles need more than 100 steps"
     );
+    // A sweep of the frequency is checked at its largest value, and the fault is --vary's.
+    let sweep = |range: &str| {
+        clutchwork(&[
+            "sweep",
+            file.to_str().unwrap(),
+            "--vary",
+            &format!("wave.frequency={range}"),
+            "--metric",
+            "max(load.w)",
+            "--out",
+            dir.join("sweep").to_str().unwrap(),
+        ])
+    };
+    let o = sweep("10:1e9:1e8");
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(
+        stderr(&o).starts_with(
+            "error: --vary wave.frequency=10:1e9:1e8: 'frequency' = 900000010 Hz of Sine 'wave' \
+             makes 900000010 cycles in the 1 s run"
+        ),
+        "{}",
+        stderr(&o)
+    );
+    assert!(!dir.join("sweep").exists());
+    let o = sweep("10:30:10");
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(stderr(&o), "", "30 Hz is below the samples' 50 Hz");
 }
 
 #[test]

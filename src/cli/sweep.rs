@@ -210,14 +210,8 @@ pub(crate) fn sweep(
     let mut largest = base.clone();
     largest[id.index()] = values.iter().copied().fold(f64::MIN, f64::max);
     built.output_budget(req.file, &opts)?;
-    let warnings = built.signals(req.file, &opts, &largest).map_err(|e| {
-        if param.unit == "Hz" {
-            Diagnostic::argument(format!("--vary {}", req.vary), e.message)
-        } else {
-            e
-        }
-    })?;
-    warn(&warnings);
+    let argument = format!("--vary {}", req.vary);
+    warn(&built.signals(req.file, &opts, &largest, Some((id.index(), &argument)))?);
     check_dir(req.dir)?;
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(built.limits.threads.unwrap_or(0))

@@ -25,7 +25,7 @@ impl Built {
         params: &[f64],
     ) -> Result<Vec<Diagnostic>, Diagnostic> {
         self.output_budget(file, opts)?;
-        self.signals(file, opts, params)
+        self.signals(file, opts, params, None)
     }
 
     /// Where the first of `keys` that the `[simulation]` table writes is, if one is.
@@ -83,7 +83,8 @@ impl Built {
 
     /// Checks each frequency (a parameter in Hz) against what the run can follow: an error
     /// when it makes more cycles than the run's integration steps can follow, a warning
-    /// when it is above what the output grid resolves.
+    /// when it is above what the output grid resolves. What is found about the parameter
+    /// `varied` (its index, and the argument that gives its values) is the argument's.
     ///
     /// The first is an error because the run cannot be right: an integrator that cannot
     /// take ten steps a cycle steps over cycles, and reports an alias of the
@@ -96,10 +97,11 @@ impl Built {
         file: &Path,
         opts: &SimOptions,
         params: &[f64],
+        varied: Option<(usize, &str)>,
     ) -> Result<Vec<Diagnostic>, Diagnostic> {
         let model = self.system.model();
         let mut warnings = Vec::new();
-        for (info, &frequency) in model.params().iter().zip(params) {
+        for (index, (info, &frequency)) in model.params().iter().zip(params).enumerate() {
             if info.unit != "Hz" || frequency.is_nan() || frequency <= 0.0 {
                 continue;
             }
@@ -115,37 +117,33 @@ impl Built {
                 owner.path
             );
             let span = self.places.key(&owner.path, key);
+            let at = |message: String| match varied {
+                Some((k, argument)) if k == index => Diagnostic::argument(argument, message),
+                _ => Diagnostic::at_or_file(span, file, message),
+            };
             let duration = opts.stop - opts.start;
             let cycles = frequency * duration;
             if cycles * STEPS_PER_CYCLE > opts.max_steps as f64 {
-                return Err(Diagnostic::at_or_file(
-                    span,
-                    file,
-                    format!(
-                        "{what} makes {} cycles in the {} s run: following them takes at least \
+                return Err(at(format!(
+                    "{what} makes {} cycles in the {} s run: following them takes at least \
                          {STEPS_PER_CYCLE} integration steps a cycle, more than the run's {} \
                          (max_steps); lower the frequency, shorten the run, or raise max_steps \
                          (the [simulation] key, or --max-steps)",
-                        number(cycles),
-                        number(duration),
-                        opts.max_steps,
-                    ),
-                ));
+                    number(cycles),
+                    number(duration),
+                    opts.max_steps,
+                )));
             }
             if let OutputGrid::Interval(dt) = opts.output {
                 let resolved = 0.5 / dt;
                 if frequency > resolved {
-                    warnings.push(Diagnostic::at_or_file(
-                        span,
-                        file,
-                        format!(
-                            "{what} is above the {} Hz that samples every {} s resolve (half \
+                    warnings.push(at(format!(
+                        "{what} is above the {} Hz that samples every {} s resolve (half \
                              their rate): the recorded samples alias it; to see it, sample \
                              more often ('interval')",
-                            number(resolved),
-                            number(dt),
-                        ),
-                    ));
+                        number(resolved),
+                        number(dt),
+                    )));
                 }
             }
         }
