@@ -11,6 +11,7 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use clutchwork::cli::metric::Metric;
 use clutchwork::file::check_text;
 use clutchwork::file::library::library;
+use clutchwork::file::read::MAX_PARTS;
 use clutchwork::solvers::SimResult;
 
 /// The largest single allocation the tests ask for. Reading `/dev/zero`, or any file
@@ -492,4 +493,20 @@ fn random_metrics_never_panic() {
         assert!(!metric_never_panics(&text, &runs), "{piece}… parsed");
     }
     assert!(parsed > 2500, "{parsed} random metrics parsed");
+}
+
+#[test]
+fn a_file_of_too_many_components_is_refused_before_any_is_read() {
+    let text: String = std::iter::once("[components]\n".to_string())
+        .chain((0..=MAX_PARTS).map(|k| format!("m{k} = {{ type = \"Inertia\" }}\n")))
+        .collect();
+    let e = check_text(Path::new("many.toml"), text).err().unwrap();
+    assert_eq!(
+        e.to_string(),
+        format!(
+            "many.toml:{}:1: the model expands to more than {MAX_PARTS} components and includes, \
+             the limit (each included file's parts counted every time it is included): many.toml",
+            MAX_PARTS + 2
+        )
+    );
 }

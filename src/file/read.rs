@@ -3,6 +3,7 @@
 //! places. Building the model from it is [`super::build()`]'s job.
 
 use std::cell::RefCell;
+use std::collections::{HashMap, HashSet};
 use std::path::{Path, PathBuf};
 use std::rc::Rc;
 use std::sync::Arc;
@@ -551,20 +552,23 @@ fn set_key(node: &mut Node, path: &[String], value: &Node, span: &Span) -> Resul
 }
 
 impl Reader {
-    /// Counts a component or include, refusing more than [`MAX_PARTS`].
-    fn count_part(&mut self, key: &Key) -> Result<(), Diagnostic> {
-        self.parts += 1;
-        if self.parts <= MAX_PARTS {
-            return Ok(());
+    /// Counts components and includes, refusing more than [`MAX_PARTS`] at the first key
+    /// past the limit.
+    fn count_parts<'k>(&mut self, keys: impl Iterator<Item = &'k Key>) -> Result<(), Diagnostic> {
+        for key in keys {
+            self.parts += 1;
+            if self.parts > MAX_PARTS {
+                return Err(Diagnostic::at(
+                    &key.span,
+                    format!(
+                        "the model expands to more than {MAX_PARTS} components and includes, the \
+                         limit (each included file's parts counted every time it is included): {}",
+                        include_chain(&self.stack)
+                    ),
+                ));
+            }
         }
-        Err(Diagnostic::at(
-            &key.span,
-            format!(
-                "the model expands to more than {MAX_PARTS} components and includes, the limit \
-                 (each included file's parts counted every time it is included): {}",
-                include_chain(&self.stack)
-            ),
-        ))
+        Ok(())
     }
 
     /// An override that names no key of a component: from the command line it may name a
@@ -619,40 +623,45 @@ impl Reader {
         if let Some(n) = root.get("name") {
             doc.name = string(n, "'name'")?.name;
         }
+        let includes = match root.get("include") {
+            Some(inc) => table(inc, "'include'")?,
+            None => &[],
+        };
+        let components = match root.get("components") {
+            Some(comps) => table(comps, "'components'")?,
+            None => &[],
+        };
+        // All counted before any is read, so that a file of too many fails at once.
+        self.count_parts(includes.iter().chain(components).map(|(k, _)| k))?;
         let mut overrides = overrides;
-        if let Some(inc) = root.get("include") {
-            for (key, spec) in table(inc, "'include'")? {
-                self.count_part(key)?;
-                // Addressed to the included file: drop the include's name from the path.
-                let mut mine = Vec::new();
-                for o in take_overrides(&mut overrides, &key.name) {
-                    match o.path.split_first() {
-                        Some((_, rest)) if !rest.is_empty() => mine.push(Override {
-                            path: rest.to_vec(),
-                            ..o
-                        }),
-                        _ => self.unaddressed(o, prefix)?,
-                    }
+        for (key, spec) in includes {
+            // Addressed to the included file: drop the include's name from the path.
+            let mut mine = Vec::new();
+            for o in take_overrides(&mut overrides, &key.name) {
+                match o.path.split_first() {
+                    Some((_, rest)) if !rest.is_empty() => mine.push(Override {
+                        path: rest.to_vec(),
+                        ..o
+                    }),
+                    _ => self.unaddressed(o, prefix)?,
                 }
-                let item = self.include(path, key, spec, mine, prefix)?;
-                doc.items.push(item);
             }
+            let item = self.include(path, key, spec, mine, prefix)?;
+            doc.items.push(item);
         }
-        if let Some(comps) = root.get("components") {
-            for (key, spec) in table(comps, "'components'")? {
-                self.count_part(key)?;
-                if doc.items.iter().any(|i| i.name.name == key.name) {
-                    return Err(Diagnostic::at(
-                        &key.span,
-                        format!(
-                            "the name '{}' is used twice (by an include and a component)",
-                            key.name
-                        ),
-                    ));
-                }
-                let mine = take_overrides(&mut overrides, &key.name);
-                doc.items.push(self.component(key, spec, mine, prefix)?);
+        let included: HashSet<&str> = includes.iter().map(|(k, _)| k.name.as_str()).collect();
+        for (key, spec) in components {
+            if included.contains(key.name.as_str()) {
+                return Err(Diagnostic::at(
+                    &key.span,
+                    format!(
+                        "the name '{}' is used twice (by an include and a component)",
+                        key.name
+                    ),
+                ));
             }
+            let mine = take_overrides(&mut overrides, &key.name);
+            doc.items.push(self.component(key, spec, mine, prefix)?);
         }
         if doc.items.is_empty() {
             return Err(Diagnostic::at(
@@ -1022,12 +1031,12 @@ fn connections(node: &Node) -> Result<Vec<Connection>, Diagnostic> {
             ))
         }
     }
-    for (k, c) in out.iter().enumerate() {
-        let same = |d: &Connection| {
-            (d.a.name == c.a.name && d.b.name == c.b.name)
-                || (d.a.name == c.b.name && d.b.name == c.a.name)
-        };
-        if let Some(first) = out[..k].iter().find(|d| same(d)) {
+    // Each pair of ends, in either order, with the first connection that joins them.
+    let mut seen: HashMap<(&str, &str), &Connection> = HashMap::new();
+    for c in &out {
+        let (a, b) = (c.a.name.as_str(), c.b.name.as_str());
+        let pair = if a <= b { (a, b) } else { (b, a) };
+        if let Some(first) = seen.get(&pair) {
             return Err(Diagnostic::at(
                 &c.b.span,
                 format!(
@@ -1038,6 +1047,7 @@ fn connections(node: &Node) -> Result<Vec<Connection>, Diagnostic> {
                 ),
             ));
         }
+        seen.insert(pair, c);
     }
     Ok(out)
 }
