@@ -151,17 +151,20 @@ impl Places {
                 let how = if t == before {
                     format!("repeats times[{}]", k - 1)
                 } else {
-                    format!("is before times[{}] = {before} s", k - 1)
+                    format!("is before times[{}] = {} s", k - 1, number(before))
                 };
                 return at(
                     "times",
-                    format!("times must {rule}: times[{k}] = {t} s {how}"),
+                    format!("times must {rule}: times[{k}] = {} s {how}", number(t)),
                 );
             }
             if k >= 2 && t == times[k - 2] {
                 return at(
                     "times",
-                    format!("the time {t} s is given three times (twice makes a jump)"),
+                    format!(
+                        "the time {} s is given three times (twice makes a jump)",
+                        number(t)
+                    ),
                 );
             }
         }
@@ -637,18 +640,25 @@ fn check_times(times: &[f64], start: f64, stop: f64) -> Result<(), String> {
     }
     for (k, &t) in times.iter().enumerate() {
         if !t.is_finite() {
-            return Err(format!("times[{k}] = {t}: an output time must be finite"));
+            return Err(format!(
+                "times[{k}] = {}: an output time must be finite",
+                number(t)
+            ));
         }
         if !(start..=stop).contains(&t) {
             return Err(format!(
-                "times[{k}] = {t} s is outside the run, from {start} s to {stop} s"
+                "times[{k}] = {} s is outside the run, from {} s to {} s",
+                number(t),
+                number(start),
+                number(stop)
             ));
         }
         if k > 0 && t <= times[k - 1] {
             return Err(format!(
-                "times must increase: times[{k}] = {t} s does not come after times[{}] = {} s",
+                "times must increase: times[{k}] = {} s does not come after times[{}] = {} s",
+                number(t),
                 k - 1,
-                times[k - 1]
+                number(times[k - 1])
             ));
         }
     }

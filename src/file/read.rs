@@ -8,6 +8,7 @@ use std::path::{Path, PathBuf};
 use std::rc::Rc;
 use std::sync::Arc;
 
+use clutchwork_core::error::number;
 use clutchwork_core::Model;
 use clutchwork_solvers::SimOptions;
 use serde::{Deserialize, Serialize};
@@ -473,7 +474,8 @@ pub(crate) fn check_unit(
         let hint = if expected == "rad" {
             let angle = ratio.atan();
             format!(
-                ": a {text} grade is atan({ratio}) = {angle:.4} rad; write \"{angle:.4} rad\" or \"{:.3} deg\"",
+                ": a {text} grade is atan({}) = {angle:.4} rad; write \"{angle:.4} rad\" or \"{:.3} deg\"",
+                number(ratio),
                 angle.to_degrees()
             )
         } else {
