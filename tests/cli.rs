@@ -626,8 +626,8 @@ fn a_run_over_the_output_budget_fails_before_it_starts() {
         assert_eq!(o.status.code(), Some(1), "{command}: {}", stderr(&o));
         assert!(
             stderr(&o).contains(
-                "long.toml:20:1: the run records 100000001 samples of 19 variables (every \
-                 variable), 1.900000019e9 values, more than its output budget of 10000000"
+                "long.toml:20:1: the run records 100000001 samples of 22 variables (every \
+                 variable), 2.200000022e9 values, more than its output budget of 10000000"
             ),
             "{command}: {}",
             stderr(&o)
@@ -653,7 +653,7 @@ fn a_run_over_the_output_budget_fails_before_it_starts() {
         "1e4",
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
-    // 201 samples of the 19 variables, and the lock-up's second row.
+    // 201 samples of the 22 variables, and the lock-up's second row.
     assert_eq!(csv(&out.join("results.csv")).len(), 1 + 202);
     let o = clutchwork(&["simulate", small.to_str().unwrap(), "--max-values", "0"]);
     assert_eq!(

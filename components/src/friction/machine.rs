@@ -14,6 +14,10 @@ pub(crate) const BACKWARD: u32 = 3;
 /// The mode names of the friction elements, indexed by mode value.
 pub(crate) const FRICTION_MODES: [&str; 4] = ["free", "stuck", "forward", "backward"];
 
+/// The Modelica library's code of each mode (its `PartialFriction.mode`), indexed by mode
+/// value: free 2, stuck 0, forward 1, backward −1.
+const MSL_CODES: [i32; 4] = [2, 0, 1, -1];
+
 /// What an element does when it becomes engaged.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub(crate) enum Engage {
@@ -57,9 +61,15 @@ pub(crate) struct Sliding {
 ///    watched only while stuck);
 /// 3. forward → stuck when `slip` falls through 0, backward → stuck when it rises through 0
 ///    (edges; if the holding torque then exceeds the limit, the next pass slides on);
-/// 4. free → forward / backward / stuck when `normal > 0`, by the sign of `slip`
-///    ([`Engage::BySlip`]), or free → stuck at once ([`Engage::Lock`]). Only the normal
-///    force is watched for this: while free the slip's sign raises no events.
+/// 4. free → forward / backward / stuck when `normal > 0` just after the instant (a normal
+///    force rising from exactly zero engages where it starts), by the sign of `slip` at the
+///    instant ([`Engage::BySlip`]), or free → stuck at once ([`Engage::Lock`]). Only the
+///    normal force is watched for this: while free the slip's sign raises no events.
+///
+/// Every level condition is judged just after the instant: a normal force that is zero and
+/// rising does not release the element, and the breakaway compares the holding torque with
+/// the static limit where both are heading, so an element engaged by a ramp from zero
+/// against a torque slides at once, one engaged without a torque sticks.
 ///
 /// The machine starts free; the event iteration at the start puts it where the initial
 /// values say (so an engaged element starts sliding, or stuck, as the Modelica library's
@@ -102,17 +112,57 @@ impl StickSlip {
         }
     }
 
+    /// Declares the Modelica library's flags of a friction element as observed variables:
+    /// `free`, `locked` (stuck), and where it slides, `startForward` / `startBackward`: 1 at
+    /// the instant a stuck element breaks away that way, while its slip is still exactly
+    /// zero (the library holds them over the instants between the breakaway event and the
+    /// one where the slip leaves zero; here both are one event).
+    fn observe_flags(&self, s: &mut Scope, m: ModeVar, n_modes: usize) -> Result<(), ModelError> {
+        let flag = |on: u32| -> Vec<Expr> {
+            (0..n_modes as u32)
+                .map(|k| Expr::c(f64::from(u8::from(k == on))))
+                .collect()
+        };
+        s.observe("free", "1", m.select(flag(FREE)))?;
+        s.observe("locked", "1", m.select(flag(STUCK)))?;
+        if n_modes > FORWARD as usize {
+            let at_rest = 1.0 - self.slip.abs().sign();
+            let start = |way: u32| -> Vec<Expr> {
+                (0..n_modes as u32)
+                    .map(|k| {
+                        if k == way {
+                            at_rest.clone()
+                        } else {
+                            Expr::zero()
+                        }
+                    })
+                    .collect()
+            };
+            s.observe("startForward", "1", m.select(start(FORWARD)))?;
+            if n_modes > BACKWARD as usize {
+                s.observe("startBackward", "1", m.select(start(BACKWARD)))?;
+            }
+        }
+        Ok(())
+    }
+
     /// States the machine's equations and transitions on `s`; returns its mode variable
-    /// (named `mode`).
+    /// (named `mode`, observed with the library's codes: −1 backward, 0 stuck, 1 forward,
+    /// 2 free).
     pub(crate) fn build(self, s: &mut Scope) -> Result<ModeVar, ModelError> {
         let n_modes = match (&self.sliding, self.directions) {
             (None, _) => 2,
             (Some(_), Directions::ForwardOnly) => 3,
             (Some(_), Directions::Both) => 4,
         };
-        let names = &self.names[..n_modes];
         let has = |m: u32| (m as usize) < n_modes;
-        let m = s.modes("mode", names, FREE)?;
+        let coded: Vec<(&str, i32)> = self.names[..n_modes]
+            .iter()
+            .copied()
+            .zip(MSL_CODES)
+            .collect();
+        let m = s.coded_modes("mode", &coded, FREE)?;
+        self.observe_flags(s, m, n_modes)?;
         let label = |from: u32, to: u32, why: &str| {
             format!(
                 "{} -> {} ({why})",
@@ -185,21 +235,22 @@ impl StickSlip {
             }
         }
 
-        // Engaging: the normal force becomes positive (always true without one: the empty
-        // conjunction). That guard reports the instant; the direction is then read from the
-        // sign of the slip. With a normal force, "engaged and slipping forward" is stated as
-        // the one product `max(normal, 0)·max(slip, 0) > 0`, which stays zero while free, so
-        // that the slip does not raise zero crossings of its own while nothing can engage.
-        let engaged_and = |slip: Expr| match &self.normal {
-            Some(n) => Condition::gt(n.max(0.0) * slip.max(0.0)),
-            None => Condition::gt(slip),
+        // Engaging: the normal force is positive just after the instant (so a ramp from zero
+        // engages where it starts); without one, always (the empty conjunction). The element
+        // then slides the way it slips at the instant, or sticks; stuck, its static limit at
+        // once decides whether the torque that holds it breaks it away (at the start of a
+        // ramp the limit is zero, so any torque does). Only the normal force is watched: the
+        // slip's sign raises no events while nothing can engage.
+        let engage = match &self.normal {
+            Some(n) => Condition::gt(n.clone()),
+            None => Condition::All(Vec::new()),
         };
         if self.engage == Engage::BySlip && self.sliding.is_some() {
             s.transition(
                 m,
                 &[FREE],
                 FORWARD,
-                engaged_and(slip.clone()),
+                engage.clone().and(Condition::now_gt(slip.clone())),
                 &label(FREE, FORWARD, "engaged"),
             )?;
             if has(BACKWARD) {
@@ -207,15 +258,11 @@ impl StickSlip {
                     m,
                     &[FREE],
                     BACKWARD,
-                    engaged_and(-slip),
+                    engage.clone().and(Condition::now_lt(slip.clone())),
                     &label(FREE, BACKWARD, "engaged"),
                 )?;
             }
         }
-        let engage = match &self.normal {
-            Some(n) => Condition::gt(n.clone()),
-            None => Condition::All(Vec::new()),
-        };
         s.transition(m, &[FREE], STUCK, engage, &label(FREE, STUCK, "engaged"))?;
         Ok(m)
     }
