@@ -1,19 +1,23 @@
 //! Reading a model file (and the files it includes) into a [`Document`]: every component
 //! deserialized and its units checked, every connection and include resolved to names and
-//! places. Building the model from it is [`super::build`]'s job.
+//! places. Building the model from it is [`super::build()`]'s job.
 
 use std::cell::RefCell;
+use std::collections::{HashMap, HashSet};
 use std::path::{Path, PathBuf};
 use std::rc::Rc;
 use std::sync::Arc;
 
+use clutchwork_core::error::number;
 use clutchwork_core::Model;
+use clutchwork_solvers::SimOptions;
 use serde::{Deserialize, Serialize};
 
 use super::de::{from_node, unknown_key, DeError, Reading};
 use super::error::{did_you_mean, Diagnostic};
 use super::library::{find, library, LibraryComponent};
 use super::node::{parse, parse_toml_value, Format, Key, Node, Origin, Source, Span, Value};
+use super::source::{read_text, TextError, MAX_TEXT_BYTES};
 use super::units::{angle_power, parse_quantity, parse_unit};
 
 /// The keys a model file may have at its top level.
@@ -26,6 +30,13 @@ pub const TOP_KEYS: [&str; 7] = [
     "initial",
     "simulation",
 ];
+
+/// The most components and includes a model may expand to, each included file's counted
+/// every time it is included.
+pub const MAX_PARTS: usize = 50_000;
+
+/// The deepest chain of includes below the file a run starts from.
+pub const MAX_INCLUDE_DEPTH: usize = 32;
 
 /// The integration methods, as a file names them.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize)]
@@ -40,7 +51,9 @@ pub enum Solver {
     TrBdf2,
 }
 
-/// The `[simulation]` table: when, how accurately, and what to record.
+/// The `[simulation]` table: when, how accurately, what to record, and the run's limits.
+/// The limits are numbers here (`max_events = 1e6` is a whole number written as a float);
+/// [`super::build()`] checks that they are whole and in range.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct Simulation {
@@ -64,10 +77,29 @@ pub struct Simulation {
     pub max_step: Option<f64>,
     /// The variables to record; every variable if empty.
     pub record: Vec<String>,
+    /// The most events in a run.
+    pub max_events: f64,
+    /// The most event-iteration passes at one instant.
+    pub max_event_iterations: f64,
+    /// More than this many events within `zeno_window` stops a run (chattering, Zeno).
+    pub zeno_events: f64,
+    /// The window (s) of `zeno_events`.
+    pub zeno_window: f64,
+    /// The most integration steps in a run.
+    pub max_steps: f64,
+    /// The most values a run records (samples times recorded variables): its output budget.
+    pub max_values: f64,
+    /// The worker threads of a sweep; one per core if not given.
+    pub threads: Option<f64>,
 }
+
+/// A run's output budget unless `max_values` says otherwise: 10 million values (80 MB
+/// held in memory, some 200 MB of CSV).
+pub const DEFAULT_MAX_VALUES: usize = 10_000_000;
 
 impl Default for Simulation {
     fn default() -> Self {
+        let engine = SimOptions::default();
         Simulation {
             start: 0.0,
             stop: 1.0,
@@ -79,20 +111,79 @@ impl Default for Simulation {
             events_only: false,
             max_step: None,
             record: Vec::new(),
+            max_events: engine.max_events as f64,
+            max_event_iterations: engine.max_event_iterations as f64,
+            zeno_events: engine.zeno_events as f64,
+            zeno_window: engine.zeno_window,
+            max_steps: engine.max_steps as f64,
+            max_values: DEFAULT_MAX_VALUES as f64,
+            threads: None,
         }
     }
 }
 
-/// The units of the `[simulation]` keys (`""`: any).
-const SIMULATION_UNITS: [(&str, &str); 7] = [
+/// The units of the `[simulation]` keys (`""`: any; a key not listed takes a plain number).
+const SIMULATION_UNITS: [(&str, &str); 8] = [
     ("start", "s"),
     ("stop", "s"),
     ("interval", "s"),
     ("times", "s"),
     ("max_step", "s"),
+    ("zeno_window", "s"),
     ("rtol", "1"),
     ("atol", ""),
 ];
+
+/// Reads a `[simulation]` table, checking the units it is written in.
+fn read_simulation(node: &Node) -> Result<Simulation, Diagnostic> {
+    let readings = RefCell::new(Vec::new());
+    let simulation: Simulation = from_node(node, &readings).map_err(|e| de_error(e, &node.span))?;
+    for r in readings.into_inner() {
+        let unit = SIMULATION_UNITS
+            .iter()
+            .find(|(k, _)| *k == r.key)
+            .map(|(_, u)| *u);
+        check_unit(&r, unit, "[simulation]")?;
+    }
+    Ok(simulation)
+}
+
+/// A `[simulation]` key set from the command line (`--max-events 1e6` sets `max_events`).
+#[derive(Clone, Debug)]
+pub struct Setting {
+    /// The key.
+    pub key: String,
+    /// The value, read as TOML (`1e6`, `"1 ms"`), or as a string if it is not TOML (`1 ms`).
+    pub value: Node,
+}
+
+impl Setting {
+    /// The option `option` with the text `value`, which sets the key `key`.
+    pub fn from_option(option: &str, key: &str, value: &str) -> Setting {
+        Setting {
+            key: key.to_string(),
+            value: argument_value(format!("{option} {value}"), value),
+        }
+    }
+}
+
+/// The value of a command-line argument named `argument`, read as TOML, or taken as a
+/// string if it is not TOML.
+fn argument_value(argument: String, text: &str) -> Node {
+    let source = Arc::new(Source {
+        origin: Origin::Argument(argument),
+        text: text.trim().to_string(),
+    });
+    let span = Span {
+        source: source.clone(),
+        start: 0,
+        end: source.text.len(),
+    };
+    parse_toml_value(&source).unwrap_or(Node {
+        value: Value::String(source.text.clone()),
+        span,
+    })
+}
 
 /// A change to a component's key (`motor.J = 2`), from an include's `set` table or from
 /// the command line.
@@ -124,19 +215,8 @@ impl Override {
                 "the path is not valid: name a component and its key, as motor.J",
             ));
         }
-        let source = Arc::new(Source {
-            origin: Origin::Argument(argument),
-            text: value.trim().to_string(),
-        });
-        let span = Span {
-            source: source.clone(),
-            start: 0,
-            end: source.text.len(),
-        };
-        let value = parse_toml_value(&source).unwrap_or(Node {
-            value: Value::String(source.text.clone()),
-            span: span.clone(),
-        });
+        let value = argument_value(argument, value);
+        let span = value.span.clone();
         Ok(Override {
             path,
             value,
@@ -211,6 +291,33 @@ pub struct Document {
     pub simulation: Option<(Simulation, Node)>,
 }
 
+impl Document {
+    /// Sets keys of the `[simulation]` table (from the command line: the outermost setting
+    /// wins), each checked as if the file wrote it, at its argument.
+    pub fn set_simulation(&mut self, settings: &[Setting]) -> Result<(), Diagnostic> {
+        let Some(first) = settings.first() else {
+            return Ok(());
+        };
+        let mut node = match self.simulation.take() {
+            Some((_, node)) => node,
+            None => Node {
+                value: Value::Table(Vec::new()),
+                span: first.value.span.clone(),
+            },
+        };
+        for s in settings {
+            set_key(
+                &mut node,
+                std::slice::from_ref(&s.key),
+                &s.value,
+                &s.value.span,
+            )?;
+        }
+        self.simulation = Some((read_simulation(&node)?, node));
+        Ok(())
+    }
+}
+
 /// A file read with its includes, and the command-line overrides that name parameters of
 /// the built model rather than keys of the file.
 pub struct Loaded {
@@ -224,9 +331,25 @@ pub struct Loaded {
 
 /// Reads `path` and everything it includes, applying `overrides`.
 pub fn load(path: &Path, overrides: Vec<Override>) -> Result<Loaded, Diagnostic> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| Diagnostic::file(path, format!("cannot read the model file: {e}")))?;
+    let text = read_text(path, MAX_TEXT_BYTES).map_err(|e| {
+        let message = |why: String| format!("cannot read the model file: {why}");
+        match e {
+            TextError::TooLarge => Diagnostic::file(path, message(too_much_text())),
+            // At the byte, which the message need not repeat.
+            TextError::NotUtf8 { line, column } => {
+                Diagnostic::file_at(path, (line, column), message("it is not UTF-8 text".into()))
+            }
+            e => Diagnostic::file(path, message(e.to_string())),
+        }
+    })?;
     load_str(path, text, overrides)
+}
+
+fn too_much_text() -> String {
+    format!(
+        "it is larger than {} MiB, the most text a model file and its includes may total",
+        MAX_TEXT_BYTES >> 20
+    )
 }
 
 /// Reads a model from text (as if from `path`, which names it in messages and anchors its
@@ -244,8 +367,16 @@ pub fn load_str(path: &Path, text: String, overrides: Vec<Override>) -> Result<L
             ),
         ));
     }
+    if text.len() as u64 > MAX_TEXT_BYTES {
+        return Err(Diagnostic::file(
+            path,
+            format!("cannot read the model file: {}", too_much_text()),
+        ));
+    }
     let mut reader = Reader {
-        stack: Vec::new(),
+        stack: vec![std::fs::canonicalize(path).unwrap_or_else(|_| path.to_path_buf())],
+        text_read: text.len() as u64,
+        parts: 0,
         parameter_overrides: Vec::new(),
         warnings: Vec::new(),
     };
@@ -258,8 +389,13 @@ pub fn load_str(path: &Path, text: String, overrides: Vec<Override>) -> Result<L
 }
 
 struct Reader {
-    /// The files being read, outermost first (for cyclic includes).
+    /// The files being read, outermost first (for cyclic includes and the include chain of
+    /// messages).
     stack: Vec<PathBuf>,
+    /// The bytes of text read so far, an included file's every time it is included.
+    text_read: u64,
+    /// The components and includes read so far, an included file's every time.
+    parts: usize,
     parameter_overrides: Vec<Override>,
     warnings: Vec<Diagnostic>,
 }
@@ -338,7 +474,8 @@ pub(crate) fn check_unit(
         let hint = if expected == "rad" {
             let angle = ratio.atan();
             format!(
-                ": a {text} grade is atan({ratio}) = {angle:.4} rad; write \"{angle:.4} rad\" or \"{:.3} deg\"",
+                ": a {text} grade is atan({}) = {angle:.4} rad; write \"{angle:.4} rad\" or \"{:.3} deg\"",
+                number(ratio),
                 angle.to_degrees()
             )
         } else {
@@ -417,6 +554,25 @@ fn set_key(node: &mut Node, path: &[String], value: &Node, span: &Span) -> Resul
 }
 
 impl Reader {
+    /// Counts components and includes, refusing more than [`MAX_PARTS`] at the first key
+    /// past the limit.
+    fn count_parts<'k>(&mut self, keys: impl Iterator<Item = &'k Key>) -> Result<(), Diagnostic> {
+        for key in keys {
+            self.parts += 1;
+            if self.parts > MAX_PARTS {
+                return Err(Diagnostic::at(
+                    &key.span,
+                    format!(
+                        "the model expands to more than {MAX_PARTS} components and includes, the \
+                         limit (each included file's parts counted every time it is included): {}",
+                        include_chain(&self.stack)
+                    ),
+                ));
+            }
+        }
+        Ok(())
+    }
+
     /// An override that names no key of a component: from the command line it may name a
     /// parameter of the built model (checked when built); from a file it is an error.
     fn unaddressed(&mut self, o: Override, prefix: &str) -> Result<(), Diagnostic> {
@@ -469,38 +625,45 @@ impl Reader {
         if let Some(n) = root.get("name") {
             doc.name = string(n, "'name'")?.name;
         }
+        let includes = match root.get("include") {
+            Some(inc) => table(inc, "'include'")?,
+            None => &[],
+        };
+        let components = match root.get("components") {
+            Some(comps) => table(comps, "'components'")?,
+            None => &[],
+        };
+        // All counted before any is read, so that a file of too many fails at once.
+        self.count_parts(includes.iter().chain(components).map(|(k, _)| k))?;
         let mut overrides = overrides;
-        if let Some(inc) = root.get("include") {
-            for (key, spec) in table(inc, "'include'")? {
-                // Addressed to the included file: drop the include's name from the path.
-                let mut mine = Vec::new();
-                for o in take_overrides(&mut overrides, &key.name) {
-                    match o.path.split_first() {
-                        Some((_, rest)) if !rest.is_empty() => mine.push(Override {
-                            path: rest.to_vec(),
-                            ..o
-                        }),
-                        _ => self.unaddressed(o, prefix)?,
-                    }
+        for (key, spec) in includes {
+            // Addressed to the included file: drop the include's name from the path.
+            let mut mine = Vec::new();
+            for o in take_overrides(&mut overrides, &key.name) {
+                match o.path.split_first() {
+                    Some((_, rest)) if !rest.is_empty() => mine.push(Override {
+                        path: rest.to_vec(),
+                        ..o
+                    }),
+                    _ => self.unaddressed(o, prefix)?,
                 }
-                let item = self.include(path, key, spec, mine, prefix)?;
-                doc.items.push(item);
             }
+            let item = self.include(path, key, spec, mine, prefix)?;
+            doc.items.push(item);
         }
-        if let Some(comps) = root.get("components") {
-            for (key, spec) in table(comps, "'components'")? {
-                if doc.items.iter().any(|i| i.name.name == key.name) {
-                    return Err(Diagnostic::at(
-                        &key.span,
-                        format!(
-                            "the name '{}' is used twice (by an include and a component)",
-                            key.name
-                        ),
-                    ));
-                }
-                let mine = take_overrides(&mut overrides, &key.name);
-                doc.items.push(self.component(key, spec, mine, prefix)?);
+        let included: HashSet<&str> = includes.iter().map(|(k, _)| k.name.as_str()).collect();
+        for (key, spec) in components {
+            if included.contains(key.name.as_str()) {
+                return Err(Diagnostic::at(
+                    &key.span,
+                    format!(
+                        "the name '{}' is used twice (by an include and a component)",
+                        key.name
+                    ),
+                ));
             }
+            let mine = take_overrides(&mut overrides, &key.name);
+            doc.items.push(self.component(key, spec, mine, prefix)?);
         }
         if doc.items.is_empty() {
             return Err(Diagnostic::at(
@@ -566,16 +729,8 @@ impl Reader {
             }
         }
         if let Some(sim) = root.get("simulation") {
-            let readings = RefCell::new(Vec::new());
-            let s: Simulation = from_node(sim, &readings).map_err(|e| de_error(e, &sim.span))?;
-            for r in readings.into_inner() {
-                let unit = SIMULATION_UNITS
-                    .iter()
-                    .find(|(k, _)| *k == r.key)
-                    .map(|(_, u)| *u);
-                check_unit(&r, unit, "[simulation]")?;
-            }
-            doc.simulation = Some((s, sim.clone()));
+            table(sim, "'simulation'")?;
+            doc.simulation = Some((read_simulation(sim)?, sim.clone()));
         }
         Ok(doc)
     }
@@ -628,30 +783,44 @@ impl Reader {
                 format!("cannot read the included file '{}': {e}", target.display()),
             )
         })?;
-        let outer = std::fs::canonicalize(including).unwrap_or_else(|_| including.to_path_buf());
-        if self.stack.is_empty() {
-            self.stack.push(outer);
-        }
         if let Some(i) = self.stack.iter().position(|p| *p == canonical) {
-            let chain: Vec<String> = self.stack[i..]
-                .iter()
-                .chain([&canonical])
-                .map(|p| {
-                    p.file_name()
-                        .map_or_else(String::new, |n| n.to_string_lossy().into())
-                })
-                .collect();
+            let mut chain = self.stack[i..].to_vec();
+            chain.push(canonical);
             return Err(Diagnostic::at(
                 &file.span,
-                format!("cyclic include: {}", chain.join(" includes ")),
+                format!("cyclic include: {}", include_chain(&chain)),
             ));
         }
-        let text = std::fs::read_to_string(&target).map_err(|e| {
+        let mut chain = self.stack.clone();
+        chain.push(canonical.clone());
+        if chain.len() > MAX_INCLUDE_DEPTH + 1 {
+            return Err(Diagnostic::at(
+                &file.span,
+                format!(
+                    "includes nest more than {MAX_INCLUDE_DEPTH} files deep, the limit: {}",
+                    include_chain(&chain)
+                ),
+            ));
+        }
+        let text = read_text(&target, MAX_TEXT_BYTES - self.text_read).map_err(|e| {
+            let why = match e {
+                TextError::TooLarge => format!(
+                    "the model's text would pass {} MiB, the most a model file and its includes \
+                     may total (each included file counted every time it is included): {}",
+                    MAX_TEXT_BYTES >> 20,
+                    include_chain(&chain)
+                ),
+                e => e.to_string(),
+            };
             Diagnostic::at(
                 &file.span,
-                format!("cannot read the included file '{}': {e}", target.display()),
+                format!(
+                    "cannot read the included file '{}': {why}",
+                    target.display()
+                ),
             )
         })?;
+        self.text_read += text.len() as u64;
         self.stack.push(canonical);
         let inner_prefix = prefixed_path(prefix, std::slice::from_ref(&key.name)).join(".");
         let doc = self.document(&target, text, overrides, &inner_prefix);
@@ -763,6 +932,28 @@ impl Reader {
     }
 }
 
+/// A chain of files, each including the next, by their names (the middle left out of a
+/// long one): `a.toml includes b.toml includes c.toml`.
+fn include_chain(files: &[PathBuf]) -> String {
+    const ENDS: usize = 3;
+    let name = |p: &PathBuf| {
+        p.file_name()
+            .map_or_else(|| p.display().to_string(), |n| n.to_string_lossy().into())
+    };
+    let names: Vec<String> = if files.len() > 2 * ENDS + 1 {
+        let skipped = format!("… ({} more)", files.len() - 2 * ENDS);
+        files[..ENDS]
+            .iter()
+            .map(name)
+            .chain([skipped])
+            .chain(files[files.len() - ENDS..].iter().map(name))
+            .collect()
+    } else {
+        files.iter().map(name).collect()
+    };
+    names.join(" includes ")
+}
+
 fn invalid_name(key: &Key) -> Diagnostic {
     Diagnostic::at(
         &key.span,
@@ -842,12 +1033,12 @@ fn connections(node: &Node) -> Result<Vec<Connection>, Diagnostic> {
             ))
         }
     }
-    for (k, c) in out.iter().enumerate() {
-        let same = |d: &Connection| {
-            (d.a.name == c.a.name && d.b.name == c.b.name)
-                || (d.a.name == c.b.name && d.b.name == c.a.name)
-        };
-        if let Some(first) = out[..k].iter().find(|d| same(d)) {
+    // Each pair of ends, in either order, with the first connection that joins them.
+    let mut seen: HashMap<(&str, &str), &Connection> = HashMap::new();
+    for c in &out {
+        let (a, b) = (c.a.name.as_str(), c.b.name.as_str());
+        let pair = if a <= b { (a, b) } else { (b, a) };
+        if let Some(first) = seen.get(&pair) {
             return Err(Diagnostic::at(
                 &c.b.span,
                 format!(
@@ -858,6 +1049,7 @@ fn connections(node: &Node) -> Result<Vec<Connection>, Diagnostic> {
                 ),
             ));
         }
+        seen.insert(pair, c);
     }
     Ok(out)
 }
