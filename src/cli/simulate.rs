@@ -136,12 +136,18 @@ pub(crate) fn simulate(
     )?;
     say!(
         out,
-        "  energy: {:.4e} J flowed through the model; its balance closes to {:.1e} of it",
-        result.energy.throughput,
+        "  energy: {} J flowed through the model; its balance closes to {:.1e} of it",
+        four_digits(result.energy.throughput),
         result.energy.relative_residual()
     )?;
     for p in written {
         say!(out, "  wrote {}", p.display())?;
     }
     Ok(())
+}
+
+/// `x` to four significant digits, as messages print numbers (`2232`, not `2232.3629…`).
+fn four_digits(x: f64) -> String {
+    let rounded: f64 = format!("{x:.3e}").parse().unwrap_or(x);
+    clutchwork_core::error::number(rounded)
 }
