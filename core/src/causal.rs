@@ -46,6 +46,7 @@ fn is_leaf(n: &Node, u: Unknown) -> bool {
 
 /// Solves the blocks in order.
 pub fn solve(model: &Model, flat: &FlatMode, blt: &Blt) -> Result<Solution, ModelError> {
+    let params = model.param_values();
     let mut known: HashMap<Unknown, Expr> = HashMap::default();
     let substitute = |e: &Expr, known: &HashMap<Unknown, Expr>| {
         e.map_leaves(&mut |n| match n {
@@ -93,7 +94,7 @@ pub fn solve(model: &Model, flat: &FlatMode, blt: &Blt) -> Result<Solution, Mode
                 -f.map_leaves(&mut |n| unknowns.iter().any(|&u| is_leaf(n, u)).then(Expr::zero))
             })
             .collect();
-        if let Some(reason) = singular_at_parameters(model, &entries, &rhs, unknowns.len()) {
+        if let Some(reason) = singular_at_parameters(&params, &entries, &rhs, unknowns.len()) {
             return Err(singular_loop(model, flat, block, &unknowns, reason));
         }
         if unknowns.len() == 1 {
@@ -200,23 +201,22 @@ fn nonlinear_system(
 /// parameters' values, if its matrix reads parameters only and is singular there (always,
 /// if it has no entry left: the unknowns cancelled out).
 fn singular_at_parameters(
-    model: &Model,
+    p: &[f64],
     entries: &[(usize, usize, Expr)],
     rhs: &[Expr],
     n: usize,
 ) -> Option<&'static str> {
-    let p = model.param_values();
     if !entries.is_empty() {
         let pattern: Vec<(usize, usize)> = entries.iter().map(|&(r, c, _)| (r, c)).collect();
         let mut lu = Lu::new(n, &pattern);
         for (r, c, a) in entries {
-            lu.set(*r, *c, parametric_value(a, &p)?);
+            lu.set(*r, *c, parametric_value(a, p)?);
         }
         if lu.factor() {
             return None;
         }
     }
-    let values: Option<Vec<f64>> = rhs.iter().map(|b| parametric_value(b, &p)).collect();
+    let values: Option<Vec<f64>> = rhs.iter().map(|b| parametric_value(b, p)).collect();
     Some(match values {
         Some(b) if b.iter().all(|&v| v == 0.0) && n == 1 => {
             "its equation holds for any value (0 = 0 at these parameter values), so nothing fixes it"

@@ -244,8 +244,8 @@ fn is_potential(model: &Model, v: VarId) -> bool {
 }
 
 /// Whether an equation without unknowns holds (`0 = 0`) at the parameters' values.
-fn holds_at_parameters(model: &Model, residual: &Expr) -> bool {
-    parametric_value(residual, &model.param_values()) == Some(0.0)
+fn holds_at_parameters(params: &[f64], residual: &Expr) -> bool {
+    parametric_value(residual, params) == Some(0.0)
 }
 
 /// What an under-determined part suggests is missing or doubled: connections that join a
@@ -361,10 +361,11 @@ pub fn analyse(model: &Model, flat: &FlatMode) -> Result<Blt, ModelError> {
     // Equations left without unknowns that hold at the parameters' values (`0 = 0`) are
     // redundant, not in conflict: a constraint stated twice, or torques forced to zero on
     // both sides of a part nothing else holds. The unknowns they leave free are the fault.
+    let params = model.param_values();
     let redundant: Vec<usize> = free_eqs
         .iter()
         .copied()
-        .filter(|&e| adj[e].is_empty() && holds_at_parameters(model, &flat.equations[e].residual))
+        .filter(|&e| adj[e].is_empty() && holds_at_parameters(&params, &flat.equations[e].residual))
         .collect();
     let conflicting = free_eqs.len() > redundant.len();
     if conflicting && !floating_circuit {
