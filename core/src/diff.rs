@@ -1,10 +1,12 @@
 //! Symbolic differentiation of expressions, with respect to a variable, a derivative or time.
 
 use rustc_hash::FxHashMap as HashMap;
+use std::convert::Infallible;
 use std::sync::Arc;
 
 use crate::expr::{BinaryOp, Expr, LinearSystem, Node, NonlinearSystem, SparseMatrix, UnaryOp};
 use crate::ids::VarId;
+use crate::walk::{all_children, PostOrder, Walker};
 
 /// What to differentiate with respect to.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -62,7 +64,8 @@ pub fn diff_all(es: &[Expr], wrt: Wrt) -> Vec<Expr> {
         hit.then(Expr::one)
     };
     let mut d = Differentiator::new(&leaf);
-    es.iter().map(|e| d.run(e)).collect()
+    let mut walker = Walker::new();
+    es.iter().map(|e| walker.value(&mut d, e)).collect()
 }
 
 /// The total time derivative `de/dt = ∂e/∂t + Σ ∂e/∂v · der(v)`.
@@ -80,7 +83,7 @@ pub fn time_derivative(e: &Expr) -> Expr {
             _ => None,
         }
     };
-    Differentiator::new(&leaf).run(e)
+    Walker::new().value(&mut Differentiator::new(&leaf), e)
 }
 
 /// Forward differentiation over the DAG with memoisation, for a given leaf rule.
@@ -89,6 +92,50 @@ struct Differentiator<'a> {
     memo: HashMap<usize, Expr>,
     systems: HashMap<usize, Option<Arc<LinearSystem>>>,
     loops: HashMap<usize, Option<Arc<LinearSystem>>>,
+}
+
+impl<'e> PostOrder<'e> for Differentiator<'_> {
+    type Value = Expr;
+    type Error = Infallible;
+
+    fn enter(
+        &mut self,
+        e: &'e Expr,
+        remember: bool,
+        children: &mut Vec<&'e Expr>,
+    ) -> Result<Option<Expr>, Infallible> {
+        if remember {
+            if let Some(d) = self.memo.get(&e.id()) {
+                return Ok(Some(d.clone()));
+            }
+        }
+        match e.node() {
+            // A system is differentiated once, for all of its nodes.
+            Node::Solve(sys, _) if !self.systems.contains_key(&key(sys)) => {
+                children.extend(&sys.rhs);
+                children.extend(sys.matrix.entries.iter().map(|(_, _, a)| a));
+            }
+            Node::Newton(sys, _) if !self.loops.contains_key(&key(sys)) => {
+                children.extend(&sys.residuals);
+            }
+            Node::Solve(..) | Node::Newton(..) => {}
+            Node::Interp(i) if i.slope => {}
+            _ => all_children(e, children),
+        }
+        Ok(None)
+    }
+
+    fn exit(&mut self, e: &'e Expr, remember: bool, kids: &mut [Expr]) -> Result<Expr, Infallible> {
+        let d = self.node(e, kids);
+        if remember {
+            self.memo.insert(e.id(), d.clone());
+        }
+        Ok(d)
+    }
+}
+
+fn key<T>(sys: &Arc<T>) -> usize {
+    Arc::as_ptr(sys) as usize
 }
 
 impl<'a> Differentiator<'a> {
@@ -101,20 +148,8 @@ impl<'a> Differentiator<'a> {
         }
     }
 
-    fn run(&mut self, e: &Expr) -> Expr {
-        // A node held once is reached once; only shared ones are remembered.
-        if !e.is_shared() {
-            return self.node(e);
-        }
-        if let Some(d) = self.memo.get(&e.id()) {
-            return d.clone();
-        }
-        let d = self.node(e);
-        self.memo.insert(e.id(), d.clone());
-        d
-    }
-
-    fn node(&mut self, e: &Expr) -> Expr {
+    /// The derivative of `e` from its children's (in the order `enter` pushed them).
+    fn node(&mut self, e: &Expr, kids: &[Expr]) -> Expr {
         let zero = Expr::zero;
         match e.node() {
             Node::Const(_) | Node::Param(_) => zero(),
@@ -122,12 +157,12 @@ impl<'a> Differentiator<'a> {
             Node::Invalid(_) => e.clone(),
             // Inside a loop's residuals its unknowns are held fixed (see `loop_system`).
             Node::Unknown(_) => zero(),
-            Node::Newton(sys, index) => match self.loop_system(sys) {
+            Node::Newton(sys, index) => match self.loop_system(sys, kids) {
                 Some(dsys) => Expr::solve(dsys, *index),
                 None => zero(),
             },
             Node::Unary(op, a) => {
-                let da = self.run(a);
+                let da = &kids[0];
                 if da.is_const(0.0) {
                     return zero();
                 }
@@ -144,8 +179,7 @@ impl<'a> Differentiator<'a> {
                 }
             }
             Node::Binary(op, a, b) => {
-                let da = self.run(a);
-                let db = self.run(b);
+                let (da, db) = (&kids[0], &kids[1]);
                 let (za, zb) = (da.is_const(0.0), db.is_const(0.0));
                 if za && zb {
                     return zero();
@@ -164,7 +198,7 @@ impl<'a> Differentiator<'a> {
                     }
                     BinaryOp::Min | BinaryOp::Max => {
                         // ½(a' + b') ∓ ½ sign(a − b)(a' − b'): picks the active branch.
-                        let mean = 0.5 * (&da + &db);
+                        let mean = 0.5 * (da + db);
                         let half = 0.5 * ((a - b).sign() * (da - db));
                         if *op == BinaryOp::Min {
                             mean - half
@@ -174,21 +208,18 @@ impl<'a> Differentiator<'a> {
                     }
                 }
             }
-            Node::Select(d, cases) => {
-                let ds: Vec<Expr> = cases.iter().map(|c| self.run(c)).collect();
-                Expr::select(*d, ds)
-            }
+            Node::Select(d, _) => Expr::select(*d, kids.to_vec()),
             Node::Interp(i) => {
                 if i.slope {
                     return zero();
                 }
-                let darg = self.run(&i.arg);
+                let darg = &kids[0];
                 if darg.is_const(0.0) {
                     return zero();
                 }
                 Expr::interp_slope(i.table.clone(), i.arg.clone(), i.segment) * darg
             }
-            Node::Solve(sys, index) => match self.system(sys) {
+            Node::Solve(sys, index) => match self.system(sys, kids) {
                 Some(dsys) => Expr::solve(dsys, *index),
                 None => zero(),
             },
@@ -196,14 +227,16 @@ impl<'a> Differentiator<'a> {
     }
 
     /// The linear system whose solution is `dz` for the nonlinear loop `F(z, ·) = 0`: by
-    /// the implicit function theorem `J·dz = −∂F`, `∂F` holding the unknowns fixed and `J`
-    /// at the solution. `None` if `dz = 0`.
-    fn loop_system(&mut self, sys: &Arc<NonlinearSystem>) -> Option<Arc<LinearSystem>> {
-        let key = Arc::as_ptr(sys) as usize;
-        if let Some(done) = self.loops.get(&key) {
+    /// the implicit function theorem `J·dz = −∂F`, `∂F` (`partials`, unless done before)
+    /// holding the unknowns fixed and `J` at the solution. `None` if `dz = 0`.
+    fn loop_system(
+        &mut self,
+        sys: &Arc<NonlinearSystem>,
+        partials: &[Expr],
+    ) -> Option<Arc<LinearSystem>> {
+        if let Some(done) = self.loops.get(&key(sys)) {
             return done.clone();
         }
-        let partials: Vec<Expr> = sys.residuals.iter().map(|r| self.run(r)).collect();
         let out = if partials.iter().all(|d| d.is_const(0.0)) {
             None
         } else {
@@ -226,20 +259,20 @@ impl<'a> Differentiator<'a> {
                 rhs: partials.iter().map(|d| -at_solution(d)).collect(),
             }))
         };
-        self.loops.insert(key, out.clone());
+        self.loops.insert(key(sys), out.clone());
         out
     }
 
-    /// The system whose solution is `dz` for `A z = b`: `A dz = db − dA z`
-    /// (same matrix, so the factorisation is shared). `None` if `dz = 0`.
-    fn system(&mut self, sys: &Arc<LinearSystem>) -> Option<Arc<LinearSystem>> {
-        let key = Arc::as_ptr(sys) as usize;
-        if let Some(done) = self.systems.get(&key) {
+    /// The system whose solution is `dz` for `A z = b`: `A dz = db − dA z` (same matrix,
+    /// so the factorisation is shared), from `kids`, the derivatives of `b` then of the
+    /// entries of `A` (unless done before). `None` if `dz = 0`.
+    fn system(&mut self, sys: &Arc<LinearSystem>, kids: &[Expr]) -> Option<Arc<LinearSystem>> {
+        if let Some(done) = self.systems.get(&key(sys)) {
             return done.clone();
         }
-        let mut rhs: Vec<Expr> = sys.rhs.iter().map(|b| self.run(b)).collect();
-        for (r, c, a) in &sys.matrix.entries {
-            let da = self.run(a);
+        let (db, da) = kids.split_at(sys.rhs.len());
+        let mut rhs = db.to_vec();
+        for ((r, c, _), da) in sys.matrix.entries.iter().zip(da) {
             if !da.is_const(0.0) {
                 rhs[*r] = &rhs[*r] - da * Expr::solve(sys.clone(), *c);
             }
@@ -252,7 +285,7 @@ impl<'a> Differentiator<'a> {
                 rhs,
             }))
         };
-        self.systems.insert(key, out.clone());
+        self.systems.insert(key(sys), out.clone());
         out
     }
 }

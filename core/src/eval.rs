@@ -3,10 +3,12 @@
 //! the parameters' values, when a mode is compiled).
 
 use rustc_hash::FxHashMap as HashMap;
+use std::sync::Arc;
 
 use crate::expr::{Expr, Node};
 use crate::linalg::Lu;
 use crate::tape::{EvalError, InputLayout, TapeArgs};
+use crate::walk::{all_children, PostOrder, Walker};
 
 /// The value of a parametric expression (one of parameters and constants, modes resolved)
 /// at the parameter values `p`; `None` if it reads anything else or cannot be evaluated.
@@ -26,89 +28,134 @@ pub fn parametric_value(e: &Expr, p: &[f64]) -> Option<f64> {
 
 /// Evaluates `e` with the inputs of `args` read through `layout`.
 pub fn eval(e: &Expr, layout: &InputLayout, args: &TapeArgs) -> Result<f64, EvalError> {
-    let mut memo = HashMap::default();
-    let mut solved: HashMap<usize, Vec<f64>> = HashMap::default();
-    eval_rec(e, layout, args, &mut memo, &mut solved)
+    let mut walk = TreeWalk {
+        layout,
+        a: args,
+        memo: HashMap::default(),
+        solved: HashMap::default(),
+    };
+    Walker::new().run(&mut walk, e)
 }
 
-fn eval_rec(
-    e: &Expr,
-    layout: &InputLayout,
-    a: &TapeArgs,
-    memo: &mut HashMap<usize, f64>,
-    solved: &mut HashMap<usize, Vec<f64>>,
-) -> Result<f64, EvalError> {
-    if let Some(v) = memo.get(&e.id()) {
-        return Ok(*v);
-    }
-    let rec = |x: &Expr, memo: &mut HashMap<usize, f64>, solved: &mut HashMap<usize, Vec<f64>>| {
-        eval_rec(x, layout, a, memo, solved)
-    };
-    let read = |values: &[f64], k: usize, what: &'static str| {
+/// The values of the nodes met so far (every node is remembered), and of the systems solved.
+struct TreeWalk<'l> {
+    layout: &'l InputLayout,
+    a: &'l TapeArgs<'l>,
+    memo: HashMap<usize, f64>,
+    solved: HashMap<usize, Vec<f64>>,
+}
+
+impl TreeWalk<'_> {
+    fn read(values: &[f64], k: usize, what: &'static str) -> Result<f64, EvalError> {
         values.get(k).copied().ok_or(EvalError::ShortInput {
             label: "an expression".into(),
             what,
             needed: k + 1,
             given: values.len(),
         })
-    };
-    let discrete = |k: usize| {
-        a.d.get(k)
+    }
+
+    fn discrete(&self, k: usize) -> Result<usize, EvalError> {
+        self.a
+            .d
+            .get(k)
             .map(|&v| v as usize)
             .ok_or(EvalError::ShortInput {
                 label: "an expression".into(),
                 what: "discrete values",
                 needed: k + 1,
-                given: a.d.len(),
+                given: self.a.d.len(),
             })
-    };
-    let v = match e.node() {
-        Node::Const(c) => *c,
-        Node::Invalid(_) | Node::Unknown(_) => f64::NAN,
-        // A nonlinear loop is solved by the program the tapes use, so that both agree.
-        Node::Newton(..) => {
-            let tape = crate::tape::Tape::compile(std::slice::from_ref(e), layout, "a loop")
-                .map_err(|u| EvalError::Singular {
-                    label: u.to_string(),
-                })?;
-            let mut ws = tape.workspace();
-            tape.eval(a, &mut ws)?;
-            tape.output(&ws, 0)
-        }
-        Node::Time => a.t,
-        Node::Param(p) => read(a.p, p.index(), "parameters")?,
-        Node::Var(v) => match layout.vars.get(v) {
-            Some(&k) => read(a.x, k as usize, "inputs")?,
-            None => f64::NAN,
-        },
-        Node::Der(v) => match layout.ders.get(v) {
-            Some(&k) => read(a.dx, k as usize, "derivative inputs")?,
-            None => f64::NAN,
-        },
-        Node::Unary(op, x) => op.apply(rec(x, memo, solved)?),
-        Node::Binary(op, x, y) => {
-            let xv = rec(x, memo, solved)?;
-            op.apply(xv, rec(y, memo, solved)?)
-        }
-        Node::Select(d, cases) => {
-            let k = discrete(d.index())?.min(cases.len().saturating_sub(1));
-            rec(&cases[k], memo, solved)?
-        }
-        Node::Interp(i) => {
-            let x = rec(&i.arg, memo, solved)?;
-            let s = match i.segment {
-                Some(d) => discrete(d.index())?,
-                None => i.table.segment_of(x),
-            };
-            if i.slope {
-                i.table.slope_on(s)
-            } else {
-                i.table.value_on(s, x)
+    }
+
+    /// The value of a leaf, or of a node whose value needs no children evaluated first;
+    /// `None` otherwise.
+    fn leaf(&self, e: &Expr) -> Result<Option<f64>, EvalError> {
+        let (layout, a) = (self.layout, self.a);
+        Ok(Some(match e.node() {
+            Node::Const(c) => *c,
+            Node::Invalid(_) | Node::Unknown(_) => f64::NAN,
+            // A nonlinear loop is solved by the program the tapes use, so that both agree.
+            Node::Newton(..) => {
+                let tape = crate::tape::Tape::compile(std::slice::from_ref(e), layout, "a loop")
+                    .map_err(|u| EvalError::Singular {
+                        label: u.to_string(),
+                    })?;
+                let mut ws = tape.workspace();
+                tape.eval(a, &mut ws)?;
+                tape.output(&ws, 0)
             }
+            Node::Time => a.t,
+            Node::Param(p) => Self::read(a.p, p.index(), "parameters")?,
+            Node::Var(v) => match layout.vars.get(v) {
+                Some(&k) => Self::read(a.x, k as usize, "inputs")?,
+                None => f64::NAN,
+            },
+            Node::Der(v) => match layout.ders.get(v) {
+                Some(&k) => Self::read(a.dx, k as usize, "derivative inputs")?,
+                None => f64::NAN,
+            },
+            Node::Solve(sys, index) => match self.solved.get(&(Arc::as_ptr(sys) as usize)) {
+                Some(z) => z[*index],
+                None => return Ok(None),
+            },
+            Node::Unary(..) | Node::Binary(..) | Node::Select(..) | Node::Interp(..) => {
+                return Ok(None)
+            }
+        }))
+    }
+}
+
+impl<'a> PostOrder<'a> for TreeWalk<'_> {
+    type Value = f64;
+    type Error = EvalError;
+
+    fn enter(
+        &mut self,
+        e: &'a Expr,
+        _: bool,
+        children: &mut Vec<&'a Expr>,
+    ) -> Result<Option<f64>, EvalError> {
+        if let Some(v) = self.memo.get(&e.id()) {
+            return Ok(Some(*v));
         }
-        Node::Solve(sys, index) => {
-            let key = std::sync::Arc::as_ptr(sys) as usize;
-            if !solved.contains_key(&key) {
+        if let Some(v) = self.leaf(e)? {
+            self.memo.insert(e.id(), v);
+            return Ok(Some(v));
+        }
+        match e.node() {
+            // Only the case selected is evaluated.
+            Node::Select(d, cases) => {
+                let k = self.discrete(d.index())?.min(cases.len().saturating_sub(1));
+                children.push(&cases[k]);
+            }
+            Node::Solve(sys, _) => {
+                children.extend(sys.matrix.entries.iter().map(|(_, _, v)| v));
+                children.extend(&sys.rhs);
+            }
+            _ => all_children(e, children),
+        }
+        Ok(None)
+    }
+
+    fn exit(&mut self, e: &'a Expr, _: bool, kids: &mut [f64]) -> Result<f64, EvalError> {
+        let v = match e.node() {
+            Node::Unary(op, _) => op.apply(kids[0]),
+            Node::Binary(op, _, _) => op.apply(kids[0], kids[1]),
+            Node::Select(..) => kids[0],
+            Node::Interp(i) => {
+                let x = kids[0];
+                let s = match i.segment {
+                    Some(d) => self.discrete(d.index())?,
+                    None => i.table.segment_of(x),
+                };
+                if i.slope {
+                    i.table.slope_on(s)
+                } else {
+                    i.table.value_on(s, x)
+                }
+            }
+            Node::Solve(sys, index) => {
                 let n = sys.matrix.n;
                 // The factorisation the tape uses, so that both agree to the bit.
                 let pattern: Vec<(usize, usize)> = sys
@@ -118,13 +165,11 @@ fn eval_rec(
                     .map(|(r, c, _)| (*r, *c))
                     .collect();
                 let mut lu = Lu::new(n, &pattern);
-                for (r, c, v) in &sys.matrix.entries {
-                    lu.set(*r, *c, rec(v, memo, solved)?);
+                let (values, rhs) = kids.split_at(sys.matrix.entries.len());
+                for ((r, c, _), &v) in sys.matrix.entries.iter().zip(values) {
+                    lu.set(*r, *c, v);
                 }
-                let mut b = Vec::with_capacity(n);
-                for r in &sys.rhs {
-                    b.push(rec(r, memo, solved)?);
-                }
+                let mut b = rhs.to_vec();
                 let singular = || EvalError::Singular {
                     label: format!("the linear system for {}", sys.matrix.label),
                 };
@@ -134,11 +179,14 @@ fn eval_rec(
                 if !lu.solve_in_place(&mut b) {
                     return Err(singular());
                 }
-                solved.insert(key, b);
+                let z = b[*index];
+                self.solved.insert(Arc::as_ptr(sys) as usize, b);
+                z
             }
-            solved[&key][*index]
-        }
-    };
-    memo.insert(e.id(), v);
-    Ok(v)
+            // Leaves are evaluated when entered, by `leaf`, and never reach here.
+            _ => self.leaf(e)?.unwrap_or(f64::NAN),
+        };
+        self.memo.insert(e.id(), v);
+        Ok(v)
+    }
 }

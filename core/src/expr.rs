@@ -5,12 +5,14 @@
 //! neutral and absorbing elements as the graph is built, so `0 * x` never reaches a tape.
 
 use rustc_hash::FxHashMap as HashMap;
+use std::convert::Infallible;
 use std::fmt;
 use std::ops;
 use std::sync::Arc;
 
 use crate::ids::{DiscreteId, ParamId, VarId};
 use crate::table::Table1d;
+use crate::walk::{all_children, PostOrder, Walker};
 
 /// A symbolic scalar expression (cheap to clone: a shared pointer to a node).
 #[derive(Clone)]
@@ -596,8 +598,11 @@ impl Expr {
 
     /// Calls `f` on every node once, children before parents.
     pub fn visit(&self, f: &mut dyn FnMut(&Expr)) {
-        let mut seen = rustc_hash::FxHashSet::default();
-        visit_rec(self, false, &mut seen, f);
+        let mut visit = Visit {
+            seen: rustc_hash::FxHashSet::default(),
+            f,
+        };
+        Walker::new().value(&mut visit, self);
     }
 
     /// The variables this expression reads (`Var` nodes), without duplicates, in first-seen order.
@@ -652,128 +657,167 @@ impl Expr {
     /// Rebuilds the expression bottom-up, replacing each leaf for which `f` returns a value.
     /// Shared sub-expressions stay shared.
     pub fn map_leaves(&self, f: &mut dyn FnMut(&Node) -> Option<Expr>) -> Expr {
-        let mut memo: HashMap<usize, Expr> = HashMap::default();
-        map_rec(self, f, &mut memo)
+        let mut map = MapLeaves {
+            f,
+            memo: HashMap::default(),
+            systems: HashMap::default(),
+            loops: HashMap::default(),
+        };
+        Walker::new().value(&mut map, self)
     }
 }
 
-/// Visits `e` unless seen. Only nodes that can be reached twice are remembered: shared ones,
-/// and the entries of a linear system (every `Solve` node of the system reaches them).
-fn visit_rec(
-    e: &Expr,
-    in_system: bool,
-    seen: &mut rustc_hash::FxHashSet<usize>,
-    f: &mut dyn FnMut(&Expr),
-) {
-    if (in_system || e.is_shared()) && !seen.insert(e.id()) {
-        return;
-    }
-    let children_in_system = matches!(e.node(), Node::Solve(..) | Node::Newton(..));
-    e.for_each_child(|child| visit_rec(child, children_in_system, seen, f));
-    f(e);
+/// Calls `f` on each node once, children first: only nodes that can be reached twice are
+/// remembered.
+struct Visit<'f> {
+    seen: rustc_hash::FxHashSet<usize>,
+    f: &'f mut dyn FnMut(&Expr),
 }
 
-fn map_rec(
-    e: &Expr,
-    f: &mut dyn FnMut(&Node) -> Option<Expr>,
-    memo: &mut HashMap<usize, Expr>,
-) -> Expr {
-    map_node(e, e.is_shared(), f, memo)
+impl<'a> PostOrder<'a> for Visit<'_> {
+    type Value = ();
+    type Error = Infallible;
+
+    fn enter(
+        &mut self,
+        e: &'a Expr,
+        remember: bool,
+        children: &mut Vec<&'a Expr>,
+    ) -> Result<Option<()>, Infallible> {
+        if remember && !self.seen.insert(e.id()) {
+            return Ok(Some(()));
+        }
+        all_children(e, children);
+        Ok(None)
+    }
+
+    fn exit(&mut self, e: &'a Expr, _: bool, _: &mut [()]) -> Result<(), Infallible> {
+        (self.f)(e);
+        Ok(())
+    }
 }
 
-/// Maps `e`, remembering the result if it can be reached again (`shared`).
-fn map_node(
-    e: &Expr,
-    shared: bool,
-    f: &mut dyn FnMut(&Node) -> Option<Expr>,
-    memo: &mut HashMap<usize, Expr>,
-) -> Expr {
-    if shared {
-        if let Some(done) = memo.get(&e.id()) {
-            return done.clone();
-        }
-    }
-    let out = match e.node() {
-        Node::Const(_)
-        | Node::Time
-        | Node::Param(_)
-        | Node::Var(_)
-        | Node::Der(_)
-        | Node::Unknown(_)
-        | Node::Invalid(_) => f(e.node()).unwrap_or_else(|| e.clone()),
-        Node::Unary(op, a) => {
-            let na = map_rec(a, f, memo);
-            if na.ptr_eq(a) {
-                e.clone()
-            } else {
-                Expr::unary(*op, na)
-            }
-        }
-        Node::Binary(op, a, b) => {
-            let na = map_rec(a, f, memo);
-            let nb = map_rec(b, f, memo);
-            if na.ptr_eq(a) && nb.ptr_eq(b) {
-                e.clone()
-            } else {
-                Expr::binary(*op, na, nb)
-            }
-        }
-        Node::Select(d, cases) => {
-            let new: Vec<Expr> = cases.iter().map(|c| map_rec(c, f, memo)).collect();
-            if new.iter().zip(cases).all(|(n, c)| n.ptr_eq(c)) {
-                e.clone()
-            } else {
-                Expr::select(*d, new)
-            }
-        }
-        Node::Interp(i) => {
-            let na = map_rec(&i.arg, f, memo);
-            if na.ptr_eq(&i.arg) {
-                e.clone()
-            } else {
-                Expr::interp_node(i.table.clone(), na, i.segment, i.slope)
-            }
-        }
-        Node::Solve(sys, index) => {
-            let sys2 = map_system(sys, f, memo);
-            if Arc::ptr_eq(&sys2, sys) {
-                e.clone()
-            } else {
-                Expr::solve(sys2, *index)
-            }
-        }
-        Node::Newton(sys, index) => {
-            let sys2 = map_nonlinear(sys, f, memo);
-            if Arc::ptr_eq(&sys2, sys) {
-                e.clone()
-            } else {
-                Expr::newton(sys2, *index)
-            }
-        }
-    };
-    if shared {
-        memo.insert(e.id(), out.clone());
-    }
-    out
+/// Rebuilds an expression with leaves replaced by `f`, each node that can be reached again
+/// (and each system) mapped once.
+struct MapLeaves<'f> {
+    f: &'f mut dyn FnMut(&Node) -> Option<Expr>,
+    memo: HashMap<usize, Expr>,
+    systems: HashMap<usize, Arc<LinearSystem>>,
+    loops: HashMap<usize, Arc<NonlinearSystem>>,
 }
 
-fn map_system(
-    sys: &Arc<LinearSystem>,
-    f: &mut dyn FnMut(&Node) -> Option<Expr>,
-    memo: &mut HashMap<usize, Expr>,
-) -> Arc<LinearSystem> {
-    let entries: Vec<(usize, usize, Expr)> = sys
-        .matrix
-        .entries
-        .iter()
-        .map(|(r, c, v)| (*r, *c, map_node(v, true, f, memo)))
-        .collect();
-    // Every `Solve` node of the system reaches its entries: they are remembered.
-    let rhs: Vec<Expr> = sys.rhs.iter().map(|v| map_node(v, true, f, memo)).collect();
+impl<'a> PostOrder<'a> for MapLeaves<'_> {
+    type Value = Expr;
+    type Error = Infallible;
+
+    fn enter(
+        &mut self,
+        e: &'a Expr,
+        remember: bool,
+        children: &mut Vec<&'a Expr>,
+    ) -> Result<Option<Expr>, Infallible> {
+        if remember {
+            if let Some(done) = self.memo.get(&e.id()) {
+                return Ok(Some(done.clone()));
+            }
+        }
+        let mapped = match e.node() {
+            Node::Solve(sys, _) => self.systems.contains_key(&(Arc::as_ptr(sys) as usize)),
+            Node::Newton(sys, _) => self.loops.contains_key(&(Arc::as_ptr(sys) as usize)),
+            _ => false,
+        };
+        if !mapped {
+            all_children(e, children);
+        }
+        Ok(None)
+    }
+
+    fn exit(&mut self, e: &'a Expr, remember: bool, kids: &mut [Expr]) -> Result<Expr, Infallible> {
+        let out = match e.node() {
+            Node::Const(_)
+            | Node::Time
+            | Node::Param(_)
+            | Node::Var(_)
+            | Node::Der(_)
+            | Node::Unknown(_)
+            | Node::Invalid(_) => (self.f)(e.node()).unwrap_or_else(|| e.clone()),
+            Node::Unary(op, a) => {
+                if kids[0].ptr_eq(a) {
+                    e.clone()
+                } else {
+                    Expr::unary(*op, kids[0].clone())
+                }
+            }
+            Node::Binary(op, a, b) => {
+                if kids[0].ptr_eq(a) && kids[1].ptr_eq(b) {
+                    e.clone()
+                } else {
+                    Expr::binary(*op, kids[0].clone(), kids[1].clone())
+                }
+            }
+            Node::Select(d, cases) => {
+                if kids.iter().zip(cases).all(|(k, c)| k.ptr_eq(c)) {
+                    e.clone()
+                } else {
+                    Expr::select(*d, kids.to_vec())
+                }
+            }
+            Node::Interp(i) => {
+                if kids[0].ptr_eq(&i.arg) {
+                    e.clone()
+                } else {
+                    Expr::interp_node(i.table.clone(), kids[0].clone(), i.segment, i.slope)
+                }
+            }
+            Node::Solve(sys, index) => {
+                let key = Arc::as_ptr(sys) as usize;
+                let mapped = match self.systems.get(&key) {
+                    Some(done) => done.clone(),
+                    None => {
+                        let done = mapped_system(sys, kids);
+                        self.systems.insert(key, done.clone());
+                        done
+                    }
+                };
+                if Arc::ptr_eq(&mapped, sys) {
+                    e.clone()
+                } else {
+                    Expr::solve(mapped, *index)
+                }
+            }
+            Node::Newton(sys, index) => {
+                let key = Arc::as_ptr(sys) as usize;
+                let mapped = match self.loops.get(&key) {
+                    Some(done) => done.clone(),
+                    None => {
+                        let done = mapped_loop(sys, kids);
+                        self.loops.insert(key, done.clone());
+                        done
+                    }
+                };
+                if Arc::ptr_eq(&mapped, sys) {
+                    e.clone()
+                } else {
+                    Expr::newton(mapped, *index)
+                }
+            }
+        };
+        if remember {
+            self.memo.insert(e.id(), out.clone());
+        }
+        Ok(out)
+    }
+}
+
+/// `sys` with its matrix entries and right-hand side replaced by `kids` (in
+/// [`Expr::for_each_child`] order): `sys` itself if none changed, its matrix if only the
+/// right-hand side did.
+fn mapped_system(sys: &Arc<LinearSystem>, kids: &[Expr]) -> Arc<LinearSystem> {
+    let (entries, rhs) = kids.split_at(sys.matrix.entries.len());
     let same_matrix = entries
         .iter()
         .zip(&sys.matrix.entries)
-        .all(|(a, b)| a.2.ptr_eq(&b.2));
+        .all(|(a, b)| a.ptr_eq(&b.2));
     let same_rhs = rhs.iter().zip(&sys.rhs).all(|(a, b)| a.ptr_eq(b));
     if same_matrix && same_rhs {
         return sys.clone();
@@ -784,43 +828,44 @@ fn map_system(
         Arc::new(SparseMatrix {
             label: sys.matrix.label.clone(),
             n: sys.matrix.n,
-            entries,
+            entries: sys
+                .matrix
+                .entries
+                .iter()
+                .zip(entries)
+                .map(|((r, c, _), v)| (*r, *c, v.clone()))
+                .collect(),
         })
     };
-    Arc::new(LinearSystem { matrix, rhs })
+    Arc::new(LinearSystem {
+        matrix,
+        rhs: rhs.to_vec(),
+    })
 }
 
-fn map_nonlinear(
-    sys: &Arc<NonlinearSystem>,
-    f: &mut dyn FnMut(&Node) -> Option<Expr>,
-    memo: &mut HashMap<usize, Expr>,
-) -> Arc<NonlinearSystem> {
-    // Every `Newton` node of the system reaches its expressions: they are remembered.
-    let mut map = |v: &Expr| map_node(v, true, f, memo);
-    let residuals: Vec<Expr> = sys.residuals.iter().map(&mut map).collect();
-    let jacobian: Vec<(usize, usize, Expr)> = sys
-        .jacobian
+/// `sys` with its residuals, Jacobian entries and starts replaced by `kids` (in
+/// [`Expr::for_each_child`] order): `sys` itself if none changed.
+fn mapped_loop(sys: &Arc<NonlinearSystem>, kids: &[Expr]) -> Arc<NonlinearSystem> {
+    let old = sys
+        .residuals
         .iter()
-        .map(|(r, c, v)| (*r, *c, map(v)))
-        .collect();
-    let start: Vec<Expr> = sys.start.iter().map(&mut map).collect();
-    let same = residuals
-        .iter()
-        .zip(&sys.residuals)
-        .all(|(a, b)| a.ptr_eq(b))
-        && jacobian
-            .iter()
-            .zip(&sys.jacobian)
-            .all(|(a, b)| a.2.ptr_eq(&b.2))
-        && start.iter().zip(&sys.start).all(|(a, b)| a.ptr_eq(b));
-    if same {
+        .chain(sys.jacobian.iter().map(|(_, _, e)| e))
+        .chain(&sys.start);
+    if kids.iter().zip(old).all(|(k, c)| k.ptr_eq(c)) {
         return sys.clone();
     }
+    let (residuals, rest) = kids.split_at(sys.residuals.len());
+    let (jacobian, start) = rest.split_at(sys.jacobian.len());
     Arc::new(NonlinearSystem {
         label: sys.label.clone(),
-        residuals,
-        jacobian,
-        start,
+        residuals: residuals.to_vec(),
+        jacobian: sys
+            .jacobian
+            .iter()
+            .zip(jacobian)
+            .map(|((r, c, _), v)| (*r, *c, v.clone()))
+            .collect(),
+        start: start.to_vec(),
     })
 }
 
@@ -828,7 +873,7 @@ impl Expr {
     /// Calls `f` on each direct child of this node (for a `Solve`, every matrix and
     /// right-hand-side entry; for a `Newton`, every residual, Jacobian entry and start),
     /// without collecting them.
-    pub fn for_each_child(&self, mut f: impl FnMut(&Expr)) {
+    pub fn for_each_child<'a>(&'a self, mut f: impl FnMut(&'a Expr)) {
         match self.node() {
             Node::Const(_)
             | Node::Time
@@ -981,68 +1026,158 @@ pub fn format_number(c: f64) -> String {
     }
 }
 
+/// A piece of a printed expression still to write.
+enum Piece<'a> {
+    /// An expression, in parentheses if it binds less tightly than the precedence given.
+    Expr(&'a Expr, u8),
+    Text(&'static str),
+}
+
 impl fmt::Display for Printed<'_> {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         let names = self.names;
-        let sub = |e: &Expr, min_prec: u8, f: &mut fmt::Formatter<'_>| -> fmt::Result {
-            if precedence(e) < min_prec {
-                write!(f, "({})", e.display(names))
-            } else {
-                write!(f, "{}", e.display(names))
-            }
-        };
-        match self.expr.node() {
-            Node::Const(c) => write!(f, "{}", format_number(*c)),
-            Node::Time => write!(f, "time"),
-            Node::Param(p) => write!(f, "{}", names.param_name(*p)),
-            Node::Var(v) => write!(f, "{}", names.var_name(*v)),
-            Node::Der(v) => write!(f, "der({})", names.var_name(*v)),
-            Node::Unary(UnaryOp::Neg, a) => {
-                write!(f, "-")?;
-                sub(a, 4, f)
-            }
-            Node::Unary(op, a) => write!(f, "{}({})", op.name(), a.display(names)),
-            Node::Binary(op @ (BinaryOp::Min | BinaryOp::Max | BinaryOp::Pow), a, b)
-                if *op != BinaryOp::Pow =>
-            {
-                let name = if *op == BinaryOp::Min { "min" } else { "max" };
-                write!(f, "{name}({}, {})", a.display(names), b.display(names))
-            }
-            Node::Binary(op, a, b) => {
-                let (sym, p) = match op {
-                    BinaryOp::Add => (" + ", 1),
-                    BinaryOp::Sub => (" - ", 1),
-                    BinaryOp::Mul => ("*", 2),
-                    BinaryOp::Div => ("/", 2),
-                    _ => ("^", 4),
-                };
-                sub(a, p, f)?;
-                write!(f, "{sym}")?;
-                // Right operands of non-associative operators need parentheses at equal precedence.
-                let right_min = if matches!(op, BinaryOp::Sub | BinaryOp::Div | BinaryOp::Pow) {
-                    p + 1
-                } else {
-                    p
-                };
-                sub(b, right_min, f)
-            }
-            Node::Select(d, cases) => {
-                write!(f, "select({}", names.discrete_name(*d))?;
-                for c in cases {
-                    write!(f, ", {}", c.display(names))?;
+        // Pieces in reverse order of writing: however deep the expression, no recursion.
+        let mut pending = vec![Piece::Expr(self.expr, 0)];
+        while let Some(piece) = pending.pop() {
+            let (e, min_prec) = match piece {
+                Piece::Text(t) => {
+                    f.write_str(t)?;
+                    continue;
                 }
-                write!(f, ")")
+                Piece::Expr(e, min_prec) => (e, min_prec),
+            };
+            if precedence(e) < min_prec {
+                f.write_str("(")?;
+                pending.push(Piece::Text(")"));
             }
-            Node::Interp(i) => {
-                let what = if i.slope { "slope" } else { "table" };
-                write!(f, "{what}[{}]({})", i.table.name, i.arg.display(names))
+            match e.node() {
+                Node::Const(c) => write!(f, "{}", format_number(*c))?,
+                Node::Time => write!(f, "time")?,
+                Node::Param(p) => write!(f, "{}", names.param_name(*p))?,
+                Node::Var(v) => write!(f, "{}", names.var_name(*v))?,
+                Node::Der(v) => write!(f, "der({})", names.var_name(*v))?,
+                Node::Unary(UnaryOp::Neg, a) => {
+                    f.write_str("-")?;
+                    pending.push(Piece::Expr(a, 4));
+                }
+                Node::Unary(op, a) => {
+                    write!(f, "{}(", op.name())?;
+                    pending.extend([Piece::Text(")"), Piece::Expr(a, 0)]);
+                }
+                Node::Binary(op @ (BinaryOp::Min | BinaryOp::Max), a, b) => {
+                    let name = if *op == BinaryOp::Min { "min" } else { "max" };
+                    write!(f, "{name}(")?;
+                    pending.extend([
+                        Piece::Text(")"),
+                        Piece::Expr(b, 0),
+                        Piece::Text(", "),
+                        Piece::Expr(a, 0),
+                    ]);
+                }
+                Node::Binary(op, a, b) => {
+                    let (sym, p) = match op {
+                        BinaryOp::Add => (" + ", 1),
+                        BinaryOp::Sub => (" - ", 1),
+                        BinaryOp::Mul => ("*", 2),
+                        BinaryOp::Div => ("/", 2),
+                        _ => ("^", 4),
+                    };
+                    // Right operands of non-associative operators need parentheses at equal
+                    // precedence.
+                    let right_min = if matches!(op, BinaryOp::Sub | BinaryOp::Div | BinaryOp::Pow) {
+                        p + 1
+                    } else {
+                        p
+                    };
+                    pending.extend([
+                        Piece::Expr(b, right_min),
+                        Piece::Text(sym),
+                        Piece::Expr(a, p),
+                    ]);
+                }
+                Node::Select(d, cases) => {
+                    write!(f, "select({}", names.discrete_name(*d))?;
+                    pending.push(Piece::Text(")"));
+                    for c in cases.iter().rev() {
+                        pending.extend([Piece::Expr(c, 0), Piece::Text(", ")]);
+                    }
+                }
+                Node::Interp(i) => {
+                    let what = if i.slope { "slope" } else { "table" };
+                    write!(f, "{what}[{}](", i.table.name)?;
+                    pending.extend([Piece::Text(")"), Piece::Expr(&i.arg, 0)]);
+                }
+                Node::Solve(sys, index) => write!(f, "solve{}[{index}]", sys.matrix.n)?,
+                Node::Newton(sys, index) => write!(f, "newton{}[{index}]", sys.n())?,
+                Node::Unknown(k) => write!(f, "z{k}")?,
+                Node::Invalid(why) => write!(f, "<invalid: {why}>")?,
             }
-            Node::Solve(sys, index) => {
-                write!(f, "solve{}[{index}]", sys.matrix.n)
+        }
+        Ok(())
+    }
+}
+
+/// Frees a chain of nodes without recursion: a node this is the last holder of gives its
+/// children to a list that is freed in a loop, so however deep the expression, each drop
+/// frees one node.
+impl Drop for Expr {
+    fn drop(&mut self) {
+        if Arc::strong_count(&self.0) != 1 {
+            return;
+        }
+        let Some(node) = Arc::get_mut(&mut self.0) else {
+            return;
+        };
+        if matches!(
+            node,
+            Node::Const(_)
+                | Node::Time
+                | Node::Param(_)
+                | Node::Var(_)
+                | Node::Der(_)
+                | Node::Unknown(_)
+                | Node::Invalid(_)
+        ) {
+            return;
+        }
+        let mut pending = Vec::new();
+        take_children(node, &mut pending);
+        while let Some(mut e) = pending.pop() {
+            if let Some(node) = Arc::get_mut(&mut e.0) {
+                take_children(node, &mut pending);
             }
-            Node::Newton(sys, index) => write!(f, "newton{}[{index}]", sys.n()),
-            Node::Unknown(k) => write!(f, "z{k}"),
-            Node::Invalid(why) => write!(f, "<invalid: {why}>"),
+        }
+    }
+}
+
+/// Moves the children of `node` onto `pending`, leaving a constant in its place.
+fn take_children(node: &mut Node, pending: &mut Vec<Expr>) {
+    match std::mem::replace(node, Node::Const(0.0)) {
+        Node::Const(_)
+        | Node::Time
+        | Node::Param(_)
+        | Node::Var(_)
+        | Node::Der(_)
+        | Node::Unknown(_)
+        | Node::Invalid(_) => {}
+        Node::Unary(_, a) => pending.push(a),
+        Node::Binary(_, a, b) => pending.extend([a, b]),
+        Node::Select(_, cases) => pending.extend(cases),
+        Node::Interp(i) => pending.push(i.arg),
+        Node::Solve(sys, _) => {
+            if let Some(sys) = Arc::into_inner(sys) {
+                pending.extend(sys.rhs);
+                if let Some(matrix) = Arc::into_inner(sys.matrix) {
+                    pending.extend(matrix.entries.into_iter().map(|(_, _, e)| e));
+                }
+            }
+        }
+        Node::Newton(sys, _) => {
+            if let Some(sys) = Arc::into_inner(sys) {
+                pending.extend(sys.residuals);
+                pending.extend(sys.jacobian.into_iter().map(|(_, _, e)| e));
+                pending.extend(sys.start);
+            }
         }
     }
 }

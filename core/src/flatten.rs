@@ -10,6 +10,7 @@
 //! from them and rewrites only the equations its own aliases touch.
 
 use std::collections::BTreeSet;
+use std::convert::Infallible;
 use std::sync::Arc;
 
 use rustc_hash::FxHashMap as HashMap;
@@ -22,6 +23,7 @@ use crate::error::{ModelError, QuotedEquation};
 use crate::expr::{Expr, Node};
 use crate::ids::{DiscreteId, VarId};
 use crate::model::{ConnectorId, InstanceId, Model, Release};
+use crate::walk::{all_children, PostOrder, Walker};
 
 /// Where an equation comes from.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -400,52 +402,65 @@ pub(crate) fn resolve_modes(e: &Expr, model: &Model, d: &[u32]) -> Expr {
 }
 
 fn rewrite_selects(e: &Expr, value: &dyn Fn(DiscreteId) -> Option<u32>) -> Expr {
-    let mut memo: HashMap<usize, Expr> = HashMap::default();
-    rewrite_rec(e, value, &mut memo)
+    let mut rewrite = RewriteSelects {
+        value,
+        memo: HashMap::default(),
+    };
+    Walker::new().value(&mut rewrite, e)
 }
 
-fn rewrite_rec(
-    e: &Expr,
-    value: &dyn Fn(DiscreteId) -> Option<u32>,
-    memo: &mut HashMap<usize, Expr>,
-) -> Expr {
-    let shared = e.is_shared();
-    if shared {
-        if let Some(r) = memo.get(&e.id()) {
-            return r.clone();
-        }
-    }
-    let out = match e.node() {
-        Node::Select(d, cases) => match value(*d) {
-            Some(v) => {
-                let k = (v as usize).min(cases.len() - 1);
-                rewrite_rec(&cases[k], value, memo)
-            }
-            None => Expr::select(
-                *d,
-                cases.iter().map(|c| rewrite_rec(c, value, memo)).collect(),
-            ),
-        },
-        Node::Unary(op, a) => Expr::unary(*op, rewrite_rec(a, value, memo)),
-        Node::Binary(op, a, b) => Expr::binary(
-            *op,
-            rewrite_rec(a, value, memo),
-            rewrite_rec(b, value, memo),
-        ),
-        Node::Interp(i) => {
-            let arg = rewrite_rec(&i.arg, value, memo);
-            if i.slope {
-                Expr::interp_slope(i.table.clone(), arg, i.segment)
-            } else {
-                Expr::interp(i.table.clone(), arg, i.segment)
+/// Replaces each `select` whose discrete variable `value` gives by its case, rebuilding what
+/// is above it (each shared node once).
+struct RewriteSelects<'v> {
+    value: &'v dyn Fn(DiscreteId) -> Option<u32>,
+    memo: HashMap<usize, Expr>,
+}
+
+impl<'a> PostOrder<'a> for RewriteSelects<'_> {
+    type Value = Expr;
+    type Error = Infallible;
+
+    fn enter(
+        &mut self,
+        e: &'a Expr,
+        remember: bool,
+        children: &mut Vec<&'a Expr>,
+    ) -> Result<Option<Expr>, Infallible> {
+        if remember {
+            if let Some(r) = self.memo.get(&e.id()) {
+                return Ok(Some(r.clone()));
             }
         }
-        _ => e.clone(),
-    };
-    if shared {
-        memo.insert(e.id(), out.clone());
+        match e.node() {
+            Node::Select(d, cases) => match (self.value)(*d) {
+                Some(v) => children.push(&cases[(v as usize).min(cases.len() - 1)]),
+                None => children.extend(cases),
+            },
+            Node::Unary(..) | Node::Binary(..) | Node::Interp(..) => all_children(e, children),
+            _ => return Ok(Some(e.clone())),
+        }
+        Ok(None)
     }
-    out
+
+    fn exit(&mut self, e: &'a Expr, remember: bool, kids: &mut [Expr]) -> Result<Expr, Infallible> {
+        let out = match e.node() {
+            Node::Select(d, _) => match (self.value)(*d) {
+                Some(_) => kids[0].clone(),
+                None => Expr::select(*d, kids.to_vec()),
+            },
+            Node::Unary(op, _) => Expr::unary(*op, kids[0].clone()),
+            Node::Binary(op, _, _) => Expr::binary(*op, kids[0].clone(), kids[1].clone()),
+            Node::Interp(i) if i.slope => {
+                Expr::interp_slope(i.table.clone(), kids[0].clone(), i.segment)
+            }
+            Node::Interp(i) => Expr::interp(i.table.clone(), kids[0].clone(), i.segment),
+            _ => e.clone(),
+        };
+        if remember {
+            self.memo.insert(e.id(), out.clone());
+        }
+        Ok(out)
+    }
 }
 
 /// `Σ coeff·var + constant`, with parametric coefficients and constant.
@@ -453,55 +468,208 @@ type LinearForm = (Vec<(VarId, Expr)>, Expr);
 
 /// The affine form of `e`, if it has one.
 fn linear_form(e: &Expr) -> Option<LinearForm> {
-    if e.is_parametric() {
-        return Some((Vec::new(), e.clone()));
-    }
-    match e.node() {
-        Node::Var(v) => Some((vec![(*v, Expr::one())], Expr::zero())),
-        Node::Unary(crate::expr::UnaryOp::Neg, a) => {
-            let (t, c) = linear_form(a)?;
-            Some((t.into_iter().map(|(v, k)| (v, -k)).collect(), -c))
+    let mut forms = AffineForms {
+        memo: HashMap::default(),
+    };
+    let found = Walker::new().value(&mut forms, e);
+    found.form.map(|f| (f.terms, f.constant))
+}
+
+/// Terms beyond which a form keeps an index of its variables (sums over large connection
+/// sets stay linear in their size).
+const INDEXED_ABOVE: usize = 16;
+
+/// An affine form being built: `Σ terms + constant`.
+#[derive(Clone)]
+struct Form {
+    terms: Vec<(VarId, Expr)>,
+    /// Where each variable's term is, once there are more than [`INDEXED_ABOVE`].
+    index: Option<HashMap<VarId, usize>>,
+    constant: Expr,
+    /// Whether a coefficient may be zero: the next sum drops those.
+    zeros: bool,
+}
+
+impl Form {
+    fn constant(c: Expr) -> Form {
+        Form {
+            terms: Vec::new(),
+            index: None,
+            constant: c,
+            zeros: false,
         }
-        Node::Binary(op, a, b) => {
-            use crate::expr::BinaryOp::*;
-            match op {
-                Add | Sub => {
-                    let (mut ta, ca) = linear_form(a)?;
-                    let (tb, cb) = linear_form(b)?;
-                    let sub = *op == Sub;
-                    for (v, k) in tb {
-                        let k = if sub { -k } else { k };
-                        match ta.iter_mut().find(|(u, _)| *u == v) {
-                            Some((_, acc)) => *acc = &*acc + k,
-                            None => ta.push((v, k)),
-                        }
+    }
+
+    /// Each coefficient and the constant mapped by `f`.
+    fn map(mut self, f: impl Fn(&Expr) -> Expr) -> Form {
+        for (_, k) in &mut self.terms {
+            *k = f(k);
+            self.zeros |= k.is_const(0.0);
+        }
+        self.constant = f(&self.constant);
+        self
+    }
+
+    /// `self ± other`.
+    fn add(mut self, other: Form, sub: bool) -> Form {
+        for (v, k) in other.terms {
+            let k = if sub { -k } else { k };
+            let at = match &self.index {
+                Some(index) => index.get(&v).copied(),
+                None => self.terms.iter().position(|(u, _)| *u == v),
+            };
+            match at {
+                Some(i) => {
+                    let acc = &mut self.terms[i].1;
+                    *acc = &*acc + k;
+                    self.zeros |= acc.is_const(0.0);
+                }
+                None => {
+                    self.zeros |= k.is_const(0.0);
+                    self.terms.push((v, k));
+                    if let Some(index) = &mut self.index {
+                        index.insert(v, self.terms.len() - 1);
                     }
-                    let c = if sub { ca - cb } else { ca + cb };
-                    ta.retain(|(_, k)| !k.is_const(0.0));
-                    Some((ta, c))
                 }
-                Mul => {
-                    let (scale, other) = if a.is_parametric() {
-                        (a, b)
-                    } else if b.is_parametric() {
-                        (b, a)
-                    } else {
-                        return None;
-                    };
-                    let (t, c) = linear_form(other)?;
-                    Some((
-                        t.into_iter().map(|(v, k)| (v, scale * k)).collect(),
-                        scale * c,
-                    ))
-                }
-                Div if b.is_parametric() => {
-                    let (t, c) = linear_form(a)?;
-                    Some((t.into_iter().map(|(v, k)| (v, k / b)).collect(), c / b))
-                }
-                _ => None,
+            }
+            if self.index.is_none() && self.terms.len() > INDEXED_ABOVE {
+                self.reindex();
             }
         }
-        _ => None,
+        self.zeros |= other.zeros;
+        self.constant = if sub {
+            self.constant - other.constant
+        } else {
+            self.constant + other.constant
+        };
+        if self.zeros {
+            self.terms.retain(|(_, k)| !k.is_const(0.0));
+            self.zeros = false;
+            self.index = None;
+            if self.terms.len() > INDEXED_ABOVE {
+                self.reindex();
+            }
+        }
+        self
+    }
+
+    fn reindex(&mut self) {
+        let index = self.terms.iter().enumerate().map(|(i, (v, _))| (*v, i));
+        self.index = Some(index.collect());
+    }
+}
+
+/// Of a node: whether it is parametric (free of variables, derivatives and time), and its
+/// affine form if it has one.
+#[derive(Clone, Default)]
+struct NodeForm {
+    parametric: bool,
+    form: Option<Form>,
+}
+
+/// Finds affine forms bottom-up, each shared node once.
+struct AffineForms {
+    memo: HashMap<usize, NodeForm>,
+}
+
+impl<'a> PostOrder<'a> for AffineForms {
+    type Value = NodeForm;
+    type Error = Infallible;
+
+    fn enter(
+        &mut self,
+        e: &'a Expr,
+        remember: bool,
+        children: &mut Vec<&'a Expr>,
+    ) -> Result<Option<NodeForm>, Infallible> {
+        if remember {
+            if let Some(done) = self.memo.get(&e.id()) {
+                return Ok(Some(done.clone()));
+            }
+        }
+        let leaf = match e.node() {
+            Node::Const(_) | Node::Param(_) | Node::Invalid(_) => NodeForm {
+                parametric: true,
+                form: Some(Form::constant(e.clone())),
+            },
+            Node::Var(v) => NodeForm {
+                parametric: false,
+                form: Some(Form {
+                    terms: vec![(*v, Expr::one())],
+                    index: None,
+                    constant: Expr::zero(),
+                    zeros: false,
+                }),
+            },
+            Node::Der(_)
+            | Node::Time
+            | Node::Interp(_)
+            | Node::Solve(..)
+            | Node::Newton(..)
+            | Node::Unknown(_) => NodeForm::default(),
+            Node::Unary(..) | Node::Binary(..) | Node::Select(..) => {
+                all_children(e, children);
+                return Ok(None);
+            }
+        };
+        Ok(Some(leaf))
+    }
+
+    fn exit(
+        &mut self,
+        e: &'a Expr,
+        remember: bool,
+        kids: &mut [NodeForm],
+    ) -> Result<NodeForm, Infallible> {
+        use crate::expr::BinaryOp::*;
+        let out = if kids.iter().all(|k| k.parametric) {
+            NodeForm {
+                parametric: true,
+                form: Some(Form::constant(e.clone())),
+            }
+        } else {
+            let form = match e.node() {
+                Node::Unary(crate::expr::UnaryOp::Neg, _) => {
+                    kids[0].form.take().map(|f| f.map(|k| -k))
+                }
+                Node::Binary(op @ (Add | Sub), _, _) => {
+                    let b = kids[1].form.take();
+                    kids[0]
+                        .form
+                        .take()
+                        .zip(b)
+                        .map(|(a, b)| a.add(b, *op == Sub))
+                }
+                Node::Binary(Mul, a, b) => {
+                    let (scale, other) = if kids[0].parametric {
+                        (a, &mut kids[1])
+                    } else if kids[1].parametric {
+                        (b, &mut kids[0])
+                    } else {
+                        return self.done(e, remember, NodeForm::default());
+                    };
+                    other.form.take().map(|f| f.map(|k| scale * k))
+                }
+                Node::Binary(Div, _, b) if kids[1].parametric => {
+                    kids[0].form.take().map(|f| f.map(|k| k / b))
+                }
+                _ => None,
+            };
+            NodeForm {
+                parametric: false,
+                form,
+            }
+        };
+        self.done(e, remember, out)
+    }
+}
+
+impl AffineForms {
+    fn done(&mut self, e: &Expr, remember: bool, out: NodeForm) -> Result<NodeForm, Infallible> {
+        if remember {
+            self.memo.insert(e.id(), out.clone());
+        }
+        Ok(out)
     }
 }
 
@@ -961,6 +1129,9 @@ fn eliminate(
 ) -> bool {
     // Rewrite every term in representatives: Σ a_i (f_i r_i + o_i) + c = 0.
     let mut reps: Vec<(VarId, Expr)> = Vec::new();
+    // Where each representative is in `reps`, for equations of many terms.
+    let mut index: HashMap<VarId, usize> = HashMap::default();
+    let indexed = terms.len() > INDEXED_ABOVE;
     let mut c = constant.clone();
     let mut all_origins = BTreeSet::from([origin]);
     for (v, a) in terms {
@@ -969,9 +1140,19 @@ fn eliminate(
         c = c + a * &r.offset;
         if let Some(rep) = r.rep {
             let k = a * &r.factor;
-            match reps.iter_mut().find(|(u, _)| *u == rep) {
-                Some((_, acc)) => *acc = &*acc + k,
-                None => reps.push((rep, k)),
+            let at = if indexed {
+                index.get(&rep).copied()
+            } else {
+                reps.iter().position(|(u, _)| *u == rep)
+            };
+            match at {
+                Some(i) => reps[i].1 = &reps[i].1 + k,
+                None => {
+                    if indexed {
+                        index.insert(rep, reps.len());
+                    }
+                    reps.push((rep, k));
+                }
             }
         }
     }

@@ -28,6 +28,7 @@ pub mod structure;
 pub mod system;
 pub mod table;
 pub mod tape;
+mod walk;
 
 pub use connector::{Causality, Domain, Flange, Port};
 pub use error::ModelError;

@@ -1,12 +1,11 @@
 //! Structural analysis of a flattened mode: a maximum matching of equations to unknowns
 //! (Hopcroft–Karp) proves the mode square and structurally non-singular, or finds the
 //! under- and over-determined parts (Dulmage–Mendelsohn); the strongly connected components
-//! of the dependency graph (Tarjan, from petgraph) give the block lower-triangular order.
+//! of the dependency graph (Tarjan's, without recursion) give the block lower-triangular
+//! order.
 
 use std::collections::{BTreeSet, VecDeque};
 
-use petgraph::algo::tarjan_scc;
-use petgraph::graph::DiGraph;
 use rustc_hash::FxHashMap as HashMap;
 
 use crate::connector::Domain;
@@ -213,28 +212,95 @@ pub(crate) fn perfect_matching(
 }
 
 /// The block lower-triangular order of a matched pattern: row `e` depends on the row solving
-/// each column it reads; Tarjan's strongly connected components come out dependencies first.
+/// each column it reads; the strongly connected components come out dependencies first.
 /// Each block lists its rows, ascending.
 pub(crate) fn block_order(adj: &[Vec<usize>], row_of: &[Option<usize>]) -> Vec<Vec<usize>> {
-    let mut g = DiGraph::<usize, ()>::with_capacity(adj.len(), adj.iter().map(Vec::len).sum());
-    let nodes: Vec<_> = (0..adj.len()).map(|e| g.add_node(e)).collect();
-    for (e, us) in adj.iter().enumerate() {
-        for &u in us {
-            if let Some(e2) = row_of[u] {
-                if e2 != e {
-                    g.add_edge(nodes[e], nodes[e2], ());
-                }
-            }
-        }
-    }
-    tarjan_scc(&g)
+    // Each row's dependencies, latest first (the order petgraph's Tarjan visited them in,
+    // which the block order of a model's modes has always followed).
+    let deps: Vec<Vec<usize>> = adj
+        .iter()
+        .enumerate()
+        .map(|(e, us)| {
+            us.iter()
+                .rev()
+                .filter_map(|&u| row_of[u].filter(|&e2| e2 != e))
+                .collect()
+        })
+        .collect();
+    strongly_connected(&deps)
         .into_iter()
-        .map(|scc| {
-            let mut b: Vec<usize> = scc.into_iter().map(|n| g[n]).collect();
+        .map(|mut b| {
             b.sort_unstable();
             b
         })
         .collect()
+}
+
+/// The strongly connected components of the graph with edges `e → deps[e]`, each after
+/// those it reaches: Pearce's space-efficient Tarjan, with the depth-first search on a
+/// stack of its own (a chain of 100,000 rows is 100,000 deep).
+fn strongly_connected(deps: &[Vec<usize>]) -> Vec<Vec<usize>> {
+    const UNVISITED: usize = 0;
+    let n = deps.len();
+    // The visit index of a row on the search, or (once its component is out) a number above
+    // every visit index.
+    let mut rindex = vec![UNVISITED; n];
+    let mut index = 1;
+    let mut component = usize::MAX;
+    let mut stack: Vec<usize> = Vec::new();
+    // The search: (row, its next dependency, whether it is still the root of its component).
+    let mut frames: Vec<(usize, usize, bool)> = Vec::new();
+    let mut out = Vec::new();
+    for start in 0..n {
+        if rindex[start] != UNVISITED {
+            continue;
+        }
+        rindex[start] = index;
+        index += 1;
+        frames.push((start, 0, true));
+        while let Some(&mut (v, ref mut next, ref mut root)) = frames.last_mut() {
+            if let Some(&w) = deps[v].get(*next) {
+                if rindex[w] == UNVISITED {
+                    // Descend; `w` is compared with `v` when the search comes back.
+                    rindex[w] = index;
+                    index += 1;
+                    frames.push((w, 0, true));
+                    continue;
+                }
+                *next += 1;
+                if rindex[w] < rindex[v] {
+                    rindex[v] = rindex[w];
+                    *root = false;
+                }
+                continue;
+            }
+            let is_root = *root;
+            frames.pop();
+            if is_root {
+                let mut adjustment = 1;
+                let start = stack
+                    .iter()
+                    .rposition(|&w| {
+                        if rindex[v] > rindex[w] {
+                            true
+                        } else {
+                            rindex[w] = component;
+                            adjustment += 1;
+                            false
+                        }
+                    })
+                    .map_or(0, |x| x + 1);
+                rindex[v] = component;
+                stack.push(v);
+                out.push(stack.split_off(start));
+                index -= adjustment;
+                component -= 1;
+            } else {
+                stack.push(v);
+            }
+        }
+    }
+    out
 }
 
 /// Whether `v` is an electrical potential (the across variable of a pin).
@@ -433,4 +499,55 @@ pub fn analyse(model: &Model, flat: &FlatMode) -> Result<Blt, ModelError> {
         matching,
         blocks,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use petgraph::graph::DiGraph;
+
+    /// Pseudo-random sparse graphs: `n` rows, each depending on up to three others.
+    fn graphs() -> impl Iterator<Item = Vec<Vec<usize>>> {
+        let mut seed = 0x2545_f491_4f6c_dd1du64;
+        let mut next = move |m: usize| {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed % m as u64) as usize
+        };
+        (0..200).map(move |g| {
+            let n = 1 + g % 40;
+            (0..n)
+                .map(|_| (0..next(4)).map(|_| next(n)).collect())
+                .collect()
+        })
+    }
+
+    #[test]
+    fn blocks_come_in_the_order_of_petgraphs_recursive_tarjan() {
+        for deps in graphs() {
+            let mut g = DiGraph::<usize, ()>::new();
+            let nodes: Vec<_> = (0..deps.len()).map(|e| g.add_node(e)).collect();
+            for (e, ds) in deps.iter().enumerate() {
+                // petgraph lists a node's edges latest first.
+                for &d in ds.iter().rev() {
+                    g.add_edge(nodes[e], nodes[d], ());
+                }
+            }
+            let expected: Vec<Vec<usize>> = petgraph::algo::tarjan_scc(&g)
+                .into_iter()
+                .map(|scc| scc.into_iter().map(|n| g[n]).collect())
+                .collect();
+            assert_eq!(strongly_connected(&deps), expected, "{deps:?}");
+        }
+    }
+
+    #[test]
+    fn a_chain_of_a_million_rows_is_ordered_without_recursion() {
+        let n = 1_000_000;
+        let deps: Vec<Vec<usize>> = (0..n).map(|e| (e + 1..n).take(1).collect()).collect();
+        let blocks = strongly_connected(&deps);
+        assert_eq!(blocks.len(), 1_000_000);
+        assert_eq!((blocks[0][0], blocks[999_999][0]), (999_999, 0));
+    }
 }

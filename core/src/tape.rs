@@ -14,6 +14,7 @@ use crate::expr::{pow, sign, BinaryOp, Expr, LinearSystem, Node, UnaryOp};
 use crate::ids::VarId;
 use crate::linalg::Lu;
 use crate::table::Table1d;
+use crate::walk::{all_children, PostOrder, Walker};
 
 mod newton;
 mod series;
@@ -246,6 +247,8 @@ struct Compiler<'a> {
     solves: HashMap<(u32, Vec<u32>), u32>,
     solve_ptrs: HashMap<usize, u32>,
     newton_ptrs: HashMap<usize, u32>,
+    /// In a loop's program, the input slot of each loop it reads, by (system, index).
+    hoisted: HashMap<(usize, usize), u32>,
 }
 
 /// A variable or derivative the layout does not provide.
@@ -265,6 +268,16 @@ impl Tape {
         layout: &InputLayout,
         label: impl Into<String>,
     ) -> Result<Tape, UnboundInput> {
+        Tape::compile_with(outputs, layout, HashMap::default(), label.into())
+    }
+
+    /// [`Tape::compile`], reading the loops in `hoisted` from input slots.
+    fn compile_with(
+        outputs: &[Expr],
+        layout: &InputLayout,
+        hoisted: HashMap<(usize, usize), u32>,
+        label: String,
+    ) -> Result<Tape, UnboundInput> {
         let mut c = Compiler {
             layout,
             tape: Tape {
@@ -276,7 +289,7 @@ impl Tape {
                 solves: Vec::new(),
                 newtons: Vec::new(),
                 outputs: Vec::new(),
-                label: label.into(),
+                label,
                 needs: [0; 4],
             },
             regs: HashMap::default(),
@@ -286,9 +299,11 @@ impl Tape {
             solves: HashMap::default(),
             solve_ptrs: HashMap::default(),
             newton_ptrs: HashMap::default(),
+            hoisted,
         };
+        let mut walker = Walker::new();
         for e in outputs {
-            let r = c.compile(e)?;
+            let r = walker.run(&mut c, e)?;
             c.tape.outputs.push(r);
         }
         let mut needs = [0usize; 4];
@@ -423,7 +438,7 @@ impl Tape {
                 Op::SolveOut { plan, index } => ws.solutions[plan as usize][index as usize],
                 Op::Newton(plan) => {
                     let plan = plan as usize;
-                    self.newtons[plan].solve(a, &mut ws.newtons[plan])?;
+                    self.newtons[plan].solve(a, r, &mut ws.newtons[plan])?;
                     0.0
                 }
                 Op::NewtonOut { plan, index } => ws.newtons[plan as usize].z[index as usize],
@@ -501,14 +516,9 @@ impl Compiler<'_> {
         r
     }
 
-    fn compile(&mut self, e: &Expr) -> Result<u32, UnboundInput> {
-        // Only shared nodes can be reached again (and value numbering merges the rest).
-        let shared = e.is_shared();
-        if shared {
-            if let Some(&r) = self.regs.get(&e.id()) {
-                return Ok(r);
-            }
-        }
+    /// The register of a leaf, or of a node whose value needs no children compiled first
+    /// (a solved system's component, a loop given as an input); `None` otherwise.
+    fn leaf(&mut self, e: &Expr) -> Result<Option<u32>, UnboundInput> {
         let r = match e.node() {
             Node::Const(c) => self.push(Key::Const(c.to_bits()), Op::Const(*c)),
             Node::Invalid(_) => self.push(Key::Const(f64::NAN.to_bits()), Op::Const(f64::NAN)),
@@ -536,8 +546,49 @@ impl Compiler<'_> {
                 })?;
                 self.push(Key::DerInput(slot), Op::DerInput(slot))
             }
-            Node::Unary(op, a) => {
-                let x = self.compile(a)?;
+            Node::Newton(sys, index) => {
+                let key = (Arc::as_ptr(sys) as usize, *index);
+                if let Some(&slot) = self.hoisted.get(&key) {
+                    self.push(Key::Input(slot), Op::Input(slot))
+                } else if let Some(&plan) = self.newton_ptrs.get(&key.0) {
+                    self.newton_out(plan, *index)
+                } else {
+                    return Ok(None);
+                }
+            }
+            Node::Solve(sys, index) => match self.solve_ptrs.get(&(Arc::as_ptr(sys) as usize)) {
+                Some(&plan) => self.push(
+                    Key::SolveOut(plan, *index as u32),
+                    Op::SolveOut {
+                        plan,
+                        index: *index as u32,
+                    },
+                ),
+                None => return Ok(None),
+            },
+            Node::Unary(..) | Node::Binary(..) | Node::Select(..) | Node::Interp(..) => {
+                return Ok(None)
+            }
+        };
+        Ok(Some(r))
+    }
+
+    fn newton_out(&mut self, plan: u32, index: usize) -> u32 {
+        self.push(
+            Key::NewtonOut(plan, index as u32),
+            Op::NewtonOut {
+                plan,
+                index: index as u32,
+            },
+        )
+    }
+
+    /// The register of `e`, a node that is not a leaf, from its children's `kids` (in the
+    /// order [`Compiler::enter`] pushed them).
+    fn node(&mut self, e: &Expr, kids: &[u32]) -> Result<u32, UnboundInput> {
+        Ok(match e.node() {
+            Node::Unary(op, _) => {
+                let x = kids[0];
                 let ins = match op {
                     UnaryOp::Neg => Op::Neg(x),
                     UnaryOp::Sin => Op::Sin(x),
@@ -551,9 +602,8 @@ impl Compiler<'_> {
                 };
                 self.push(Key::Unary(*op, x), ins)
             }
-            Node::Binary(op, a, b) => {
-                let x = self.compile(a)?;
-                let y = self.compile(b)?;
+            Node::Binary(op, _, _) => {
+                let (x, y) = (kids[0], kids[1]);
                 let ins = match op {
                     BinaryOp::Add => Op::Add(x, y),
                     BinaryOp::Sub => Op::Sub(x, y),
@@ -565,18 +615,14 @@ impl Compiler<'_> {
                 };
                 self.push(Key::Binary(*op, x, y), ins)
             }
-            Node::Select(d, cases) => {
-                let regs = cases
-                    .iter()
-                    .map(|c| self.compile(c))
-                    .collect::<Result<Vec<u32>, _>>()?;
-                let key = Key::Select(d.0, regs.clone());
+            Node::Select(d, _) => {
+                let key = Key::Select(d.0, kids.to_vec());
                 if let Some(&r) = self.keys.get(&key) {
                     r
                 } else {
                     let start = self.tape.cases.len() as u32;
-                    let count = regs.len() as u32;
-                    self.tape.cases.extend(regs);
+                    let count = kids.len() as u32;
+                    self.tape.cases.extend(kids);
                     self.push(
                         key,
                         Op::Select {
@@ -588,7 +634,7 @@ impl Compiler<'_> {
                 }
             }
             Node::Interp(i) => {
-                let arg = self.compile(&i.arg)?;
+                let arg = kids[0];
                 let ptr = Arc::as_ptr(&i.table) as usize;
                 let table = match self.tables.get(&ptr) {
                     Some(&t) => t,
@@ -611,17 +657,11 @@ impl Compiler<'_> {
                 )
             }
             Node::Newton(sys, index) => {
-                let plan = self.newton_plan(sys)?;
-                self.push(
-                    Key::NewtonOut(plan, *index as u32),
-                    Op::NewtonOut {
-                        plan,
-                        index: *index as u32,
-                    },
-                )
+                let plan = self.newton_plan(sys, kids)?;
+                self.newton_out(plan, *index)
             }
             Node::Solve(sys, index) => {
-                let plan = self.solve_plan(sys)?;
+                let plan = self.solve_plan(sys, kids);
                 self.push(
                     Key::SolveOut(plan, *index as u32),
                     Op::SolveOut {
@@ -630,27 +670,23 @@ impl Compiler<'_> {
                     },
                 )
             }
-        };
-        if shared {
-            self.regs.insert(e.id(), r);
-        }
-        Ok(r)
+            // Leaves are compiled when entered, by `leaf`, and never reach here.
+            _ => self.leaf(e)?.unwrap_or(NONE),
+        })
     }
 
-    fn solve_plan(&mut self, sys: &Arc<LinearSystem>) -> Result<u32, UnboundInput> {
-        let ptr = Arc::as_ptr(sys) as usize;
-        if let Some(&p) = self.solve_ptrs.get(&ptr) {
-            return Ok(p);
-        }
-        let mut entries = Vec::with_capacity(sys.matrix.entries.len());
-        for (row, col, v) in &sys.matrix.entries {
-            entries.push((*row as u32, *col as u32, self.compile(v)?));
-        }
-        let rhs = sys
-            .rhs
+    /// The plan of `sys` from the registers of its matrix entries, then of its right-hand
+    /// side (`kids`).
+    fn solve_plan(&mut self, sys: &Arc<LinearSystem>, kids: &[u32]) -> u32 {
+        let (values, rhs) = kids.split_at(sys.matrix.entries.len());
+        let entries: Vec<(u32, u32, u32)> = sys
+            .matrix
+            .entries
             .iter()
-            .map(|b| self.compile(b))
-            .collect::<Result<Vec<u32>, _>>()?;
+            .zip(values)
+            .map(|((row, col, _), &reg)| (*row as u32, *col as u32, reg))
+            .collect();
+        let rhs = rhs.to_vec();
         let mkey = (sys.matrix.n, entries.clone());
         let matrix = match self.matrices.get(&mkey) {
             Some(&m) => m,
@@ -686,7 +722,51 @@ impl Compiler<'_> {
                 p
             }
         };
-        self.solve_ptrs.insert(ptr, plan);
-        Ok(plan)
+        self.solve_ptrs.insert(Arc::as_ptr(sys) as usize, plan);
+        plan
+    }
+}
+
+impl<'a> PostOrder<'a> for Compiler<'_> {
+    type Value = u32;
+    type Error = UnboundInput;
+
+    fn enter(
+        &mut self,
+        e: &'a Expr,
+        remember: bool,
+        children: &mut Vec<&'a Expr>,
+    ) -> Result<Option<u32>, UnboundInput> {
+        // Only nodes that can be reached again are remembered (value numbering merges the
+        // rest).
+        if remember {
+            if let Some(&r) = self.regs.get(&e.id()) {
+                return Ok(Some(r));
+            }
+        }
+        if let Some(r) = self.leaf(e)? {
+            if remember {
+                self.regs.insert(e.id(), r);
+            }
+            return Ok(Some(r));
+        }
+        match e.node() {
+            Node::Solve(sys, _) => {
+                children.extend(sys.matrix.entries.iter().map(|(_, _, v)| v));
+                children.extend(&sys.rhs);
+            }
+            // The loops its program reads, computed here and given to it as inputs.
+            Node::Newton(sys, _) => children.extend(newton::loops_read(sys)),
+            _ => all_children(e, children),
+        }
+        Ok(None)
+    }
+
+    fn exit(&mut self, e: &'a Expr, remember: bool, kids: &mut [u32]) -> Result<u32, UnboundInput> {
+        let r = self.node(e, kids)?;
+        if remember {
+            self.regs.insert(e.id(), r);
+        }
+        Ok(r)
     }
 }

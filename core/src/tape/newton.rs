@@ -7,7 +7,7 @@ use std::sync::Arc;
 
 use super::series::{Series, SeriesArgs, SeriesWorkspace, SERIES_LEN};
 use super::{Compiler, EvalError, InputLayout, Op, Tape, TapeArgs, TapeWorkspace, UnboundInput};
-use crate::expr::{Expr, NonlinearSystem};
+use crate::expr::{Expr, Node, NonlinearSystem};
 use crate::linalg::Lu;
 
 /// Newton iterations before a loop counts as not converging.
@@ -28,13 +28,16 @@ pub(super) struct NewtonPlan {
     jacobian: Vec<(usize, usize)>,
     /// The input slot of unknown 0 in `program` (the enclosing program's inputs come first).
     base: usize,
+    /// The registers of the enclosing program holding the loops `program` reads, given to it
+    /// in the slots after the unknowns.
+    hoisted: Vec<u32>,
 }
 
 /// The buffers of one loop's solution.
 #[derive(Debug, Clone)]
 pub(super) struct NewtonWorkspace {
     program: TapeWorkspace,
-    /// The enclosing inputs, then the unknowns.
+    /// The enclosing inputs, then the unknowns, then the loops read.
     inputs: Vec<f64>,
     /// The current solution (the next evaluation's first guess).
     pub z: Vec<f64>,
@@ -52,7 +55,7 @@ impl NewtonPlan {
     pub(super) fn workspace(&self) -> NewtonWorkspace {
         NewtonWorkspace {
             program: self.program.workspace(),
-            inputs: vec![0.0; self.base + self.n],
+            inputs: vec![0.0; self.base + self.n + self.hoisted.len()],
             z: vec![0.0; self.n],
             started: false,
             lu: Lu::new(self.n, &self.jacobian),
@@ -89,11 +92,25 @@ impl NewtonPlan {
     }
 
     fn set_unknowns(&self, ws: &mut NewtonWorkspace, z: &[f64]) {
-        ws.inputs[self.base..].copy_from_slice(z);
+        ws.inputs[self.base..self.base + self.n].copy_from_slice(z);
     }
 
-    /// Solves the loop at the enclosing arguments `a`, into `ws.z`.
-    pub(super) fn solve(&self, a: &TapeArgs, ws: &mut NewtonWorkspace) -> Result<(), EvalError> {
+    /// Solves the loop at the enclosing arguments `a` and registers `regs`, into `ws.z`.
+    pub(super) fn solve(
+        &self,
+        a: &TapeArgs,
+        regs: &[f64],
+        ws: &mut NewtonWorkspace,
+    ) -> Result<(), EvalError> {
+        let after = self.base + self.n;
+        for (slot, &reg) in ws.inputs[after..].iter_mut().zip(&self.hoisted) {
+            *slot = regs[reg as usize];
+        }
+        self.solve_inputs(a, ws)
+    }
+
+    /// [`NewtonPlan::solve`] with the loops read already in `ws.inputs`.
+    fn solve_inputs(&self, a: &TapeArgs, ws: &mut NewtonWorkspace) -> Result<(), EvalError> {
         let shared = self.base.min(a.x.len());
         ws.inputs[..shared].copy_from_slice(&a.x[..shared]);
         if !ws.started {
@@ -179,6 +196,7 @@ impl NewtonPlan {
     pub(super) fn solve_series(
         &self,
         a: &SeriesArgs,
+        regs: &[Series],
         n: usize,
         ws: &mut NewtonWorkspace,
     ) -> Result<(), EvalError> {
@@ -190,22 +208,29 @@ impl NewtonPlan {
             p: a.p,
             d: a.d,
         };
-        self.solve(&now, ws)?;
+        let after = self.base + self.n;
+        for (slot, &reg) in ws.inputs[after..].iter_mut().zip(&self.hoisted) {
+            *slot = regs[reg as usize][0];
+        }
+        self.solve_inputs(&now, ws)?;
         self.factor(ws)?;
         let (mut program_ws, mut inputs) = ws.series.take().unwrap_or_else(|| {
             (
                 self.program.series_workspace(),
-                vec![[0.0; SERIES_LEN]; self.base + self.n],
+                vec![[0.0; SERIES_LEN]; after + self.hoisted.len()],
             )
         });
         let shared = self.base.min(a.x.len());
         inputs[..shared].copy_from_slice(&a.x[..shared]);
+        for (slot, &reg) in inputs[after..].iter_mut().zip(&self.hoisted) {
+            *slot = regs[reg as usize];
+        }
         for (k, s) in ws.z_series.iter_mut().enumerate() {
             *s = [0.0; SERIES_LEN];
             s[0] = ws.z[k];
         }
         for order in 1..n {
-            inputs[self.base..].copy_from_slice(&ws.z_series);
+            inputs[self.base..after].copy_from_slice(&ws.z_series);
             let args = SeriesArgs {
                 t: a.t,
                 x: &inputs,
@@ -230,8 +255,13 @@ impl NewtonPlan {
 }
 
 impl Compiler<'_> {
-    /// The plan of `sys` (compiled once per tape), and its instruction.
-    pub(super) fn newton_plan(&mut self, sys: &Arc<NonlinearSystem>) -> Result<u32, UnboundInput> {
+    /// The plan of `sys` (compiled once per tape), and its instruction; `kids` are the
+    /// registers of the loops its expressions read ([`loops_read`]).
+    pub(super) fn newton_plan(
+        &mut self,
+        sys: &Arc<NonlinearSystem>,
+        kids: &[u32],
+    ) -> Result<u32, UnboundInput> {
         let ptr = Arc::as_ptr(sys) as usize;
         if let Some(&p) = self.newton_ptrs.get(&ptr) {
             return Ok(p);
@@ -248,11 +278,18 @@ impl Compiler<'_> {
             ders: self.layout.ders.clone(),
             unknowns: Some(base as u32),
         };
+        // The loops it reads are solved by this program, before it: its own reads them as
+        // inputs after its unknowns, so that no program holds another's.
+        let hoisted = loops_read(sys)
+            .into_iter()
+            .enumerate()
+            .map(|(j, e)| (loop_key(e), (base + sys.n() + j) as u32))
+            .collect();
         let mut outputs: Vec<Expr> = sys.residuals.clone();
         outputs.extend(sys.jacobian.iter().map(|(_, _, e)| e.clone()));
         outputs.extend(sys.start.iter().cloned());
         let label = format!("{}: the nonlinear loop in {}", self.tape.label, sys.label);
-        let program = Tape::compile(&outputs, &layout, label.clone())?;
+        let program = Tape::compile_with(&outputs, &layout, hoisted, label.clone())?;
         let plan = self.tape.newtons.len() as u32;
         self.tape.newtons.push(NewtonPlan {
             label,
@@ -260,11 +297,51 @@ impl Compiler<'_> {
             n: sys.n(),
             jacobian: sys.jacobian.iter().map(|&(r, c, _)| (r, c)).collect(),
             base,
+            hoisted: kids.to_vec(),
         });
         self.tape.ops.push(Op::Newton(plan));
         self.newton_ptrs.insert(ptr, plan);
         Ok(plan)
     }
+}
+
+/// `(system, index)` of a [`Node::Newton`] (of nothing else).
+fn loop_key(e: &Expr) -> (usize, usize) {
+    match e.node() {
+        Node::Newton(sys, index) => (Arc::as_ptr(sys) as usize, *index),
+        _ => (0, usize::MAX),
+    }
+}
+
+/// The solutions of other loops that the expressions of `sys` read, each once, in the order
+/// first met: the outermost [`Node::Newton`] nodes (a loop's solution does not depend on the
+/// unknowns of the loop reading it, so it is an input of that loop's program).
+pub(super) fn loops_read(sys: &NonlinearSystem) -> Vec<&Expr> {
+    let mut seen = rustc_hash::FxHashSet::default();
+    let mut keys = rustc_hash::FxHashSet::default();
+    let mut out = Vec::new();
+    let mut pending: Vec<&Expr> = sys
+        .residuals
+        .iter()
+        .chain(sys.jacobian.iter().map(|(_, _, e)| e))
+        .chain(&sys.start)
+        .rev()
+        .collect();
+    while let Some(e) = pending.pop() {
+        if !seen.insert(e.id()) {
+            continue;
+        }
+        if matches!(e.node(), Node::Newton(..)) {
+            if keys.insert(loop_key(e)) {
+                out.push(e);
+            }
+            continue;
+        }
+        let start = pending.len();
+        e.for_each_child(|c| pending.push(c));
+        pending[start..].reverse();
+    }
+    out
 }
 
 #[cfg(test)]

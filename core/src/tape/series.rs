@@ -275,7 +275,7 @@ impl Tape {
                 Op::SolveOut { plan, index } => ws.solutions[plan as usize][index as usize],
                 Op::Newton(plan) => {
                     let plan = plan as usize;
-                    self.newtons[plan].solve_series(a, n, &mut ws.newtons[plan])?;
+                    self.newtons[plan].solve_series(a, &ws.regs, n, &mut ws.newtons[plan])?;
                     [0.0; SERIES_LEN]
                 }
                 Op::NewtonOut { plan, index } => ws.newtons[plan as usize].z_series[index as usize],
