@@ -999,3 +999,20 @@ fn names_and_paths_reach_the_terminal_escaped() {
         "error: unknown command 'chek\\u{1b}[31m'\n(`clutchwork help` prints the usage)\n"
     );
 }
+
+#[test]
+fn twenty_thousand_inertias_are_checked_on_the_main_thread() {
+    // They overflowed the main thread's stack in core (issue 13); the binary no longer runs
+    // its command on a thread of a larger stack. (tests/large_models.rs runs such models on
+    // a 256 KiB stack.)
+    let mut text = String::from("[components]\n");
+    for k in 0..20_000 {
+        text.push_str(&format!("j{k} = {{ type = \"Inertia\", w0 = {k} }}\n"));
+    }
+    text.push_str("[simulation]\nrecord = [\"j19999.w\"]\n");
+    let path = scratch_dir("inertias").join("inertias.toml");
+    std::fs::write(&path, text).unwrap();
+    let o = clutchwork(&["check", path.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stdout(&o).contains("\nok: 1 mode checked"), "{}", stdout(&o));
+}
