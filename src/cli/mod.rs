@@ -153,7 +153,7 @@ fn open_model(file: &Path, overrides: &[Override]) -> Result<Built, CliError> {
 }
 
 /// A failed run as a diagnostic: at the part of the file it names, if any.
-fn run_failed(e: &SimError, places: &Places, file: &Path) -> Diagnostic {
+pub fn run_failed(e: &SimError, places: &Places, file: &Path) -> Diagnostic {
     let span = match e {
         SimError::Model { source, .. } => places.locate(source),
         _ => None,
