@@ -128,7 +128,13 @@ def design_matrix(designs: Any) -> Tuple[list, np.ndarray]:
         raise ValueError(f"the design's columns differ in length ({sizes})")
     n = lengths.pop() if lengths else 0
     matrix = np.column_stack(columns) if columns else np.empty((n, 0))
-    return paths, np.ascontiguousarray(matrix, dtype=np.float64)
+    return paths, aligned(matrix)
+
+
+def aligned(matrix: np.ndarray) -> np.ndarray:
+    """``matrix`` as the native sweep reads it: C-contiguous, aligned float64 (arrays a
+    Dask worker receives may be unaligned views of a message)."""
+    return np.require(matrix, dtype=np.float64, requirements=["C", "A"])
 
 
 def checked(system: System, result: SweepResult) -> SweepResult:

@@ -18,7 +18,7 @@ from typing import TYPE_CHECKING, Any, List, Optional, Sequence, Tuple
 import numpy as np
 
 from . import _native
-from ._api import ModelLike, _system, checked, design_matrix
+from ._api import ModelLike, _system, aligned, checked, design_matrix
 from ._result import SweepResult
 
 if TYPE_CHECKING:
@@ -34,7 +34,7 @@ def _run_batch(
     options: dict,
 ) -> Tuple[List[str], np.ndarray, List[Optional[str]]]:
     """One task: the rows of a batch, one after another on the worker's thread."""
-    return system.sweep(paths, rows, metrics, options, 1)
+    return system.sweep(paths, aligned(rows), metrics, options, 1)
 
 
 def sweep(

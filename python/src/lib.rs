@@ -15,7 +15,7 @@ use clutchwork::cli::{run as run_cli, Terminal};
 use clutchwork::file::library::library;
 use clutchwork::file::{build, compile_initial, read, Built, Diagnostic, Override};
 use clutchwork::solvers::{simulate_with, SimOptions, SimResult};
-use numpy::{IntoPyArray, PyArrayMethods, PyReadonlyArray2};
+use numpy::{IntoPyArray, PyArrayMethods, PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
 
@@ -190,24 +190,25 @@ impl System {
         threads: Option<usize>,
     ) -> PyResult<Bound<'py, PyTuple>> {
         let c = &self.0;
-        let view = values.as_array();
-        if view.ncols() != paths.len() {
+        let (n, columns) = (values.shape()[0], values.shape()[1]);
+        if columns != paths.len() {
             return Err(argument(
                 py,
-                format!(
-                    "{} columns of values for {} parameters",
-                    view.ncols(),
-                    paths.len()
-                ),
+                format!("{columns} columns of values for {} parameters", paths.len()),
             ));
         }
+        let flat = values.as_slice().map_err(|_| {
+            argument(
+                py,
+                "values must be a C-contiguous, aligned array of float64",
+            )
+        })?;
         let opts = options::apply(&c.built.options, options)?;
         let plan = sweep::Plan::new(c, &paths, &metrics, opts).map_err(|m| argument(py, m))?;
-        let flat: Vec<f64> = view.iter().copied().collect();
-        let rows: Vec<&[f64]> = if paths.is_empty() {
-            vec![&[]; view.nrows()]
+        let rows: Vec<&[f64]> = if columns == 0 {
+            vec![&[]; n]
         } else {
-            flat.chunks(paths.len()).collect()
+            flat.chunks(columns).collect()
         };
         plan.check(c, &rows).map_err(|m| argument(py, m))?;
         let outcomes = py
