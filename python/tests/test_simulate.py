@@ -1,0 +1,139 @@
+"""Runs from Python equal the command line's to the bit, for the same model and options."""
+
+from __future__ import annotations
+
+import pickle
+
+import numpy as np
+import pytest
+
+import clutchwork as cw
+from conftest import GOOD, MODELS, cli, cli_simulate, same_bits
+
+
+def assert_same(result: cw.SimResult, native: dict) -> None:
+    """`result` is the command line's `results.json`, value for value and bit for bit."""
+    assert result.variables == native["variables"]
+    assert same_bits(result.time, native["time"])
+    for name, column in zip(native["variables"], native["columns"]):
+        assert same_bits(result[name], column), name
+    assert len(result.events) == len(native["events"])
+    for e, n in zip(result.events, native["events"]):
+        assert same_bits(e.time, n["time"])
+        assert e.kind == n["kind"].lower()
+        assert list(e.causes) == n["causes"]
+        assert [(t.component, t.transition, t.from_mode, t.to_mode) for t in e.transitions] == [
+            (t["component"], t["transition"], t["from"], t["to"]) for t in n["transitions"]
+        ]
+        assert e.impulses == dict(n["impulses"])
+        assert same_bits(e.energy_lost, n["energy_lost"])
+    assert result.stats == native["stats"]
+
+
+@pytest.mark.parametrize(
+    "path", [GOOD / "lockup.toml", GOOD / "lockup.json", GOOD / "nested.toml", MODELS / "vehicle_clutch.toml"]
+)
+@pytest.mark.filterwarnings("ignore::clutchwork.ModelWarning")
+def test_a_file_runs_as_on_the_command_line(path, out):
+    assert_same(cw.simulate(cw.load(path)), cli_simulate(path, out))
+
+
+def test_warnings_are_the_command_lines(out):
+    printed = cli("simulate", GOOD / "nested.toml", "--out", out).stderr
+    with pytest.warns(cw.ModelWarning) as caught:
+        cw.load(GOOD / "nested.toml")
+    assert len(caught) == 2
+    assert "\n".join(f"warning: {w.message}" for w in caught) == printed.rstrip("\n")
+
+
+def test_options_given_from_python_run_as_the_same_options_in_the_file(tmp_path, out):
+    text = (MODELS / "vehicle_clutch.toml").read_text()
+    assert "rtol = 1e-6" in text and 'stop = "20 s"' in text
+    changed = tmp_path / "vehicle.toml"
+    changed.write_text(text.replace("rtol = 1e-6", "rtol = 1e-9").replace('stop = "20 s"', 'stop = "5 s"'))
+    result = cw.simulate(cw.load(MODELS / "vehicle_clutch.toml"), rtol=1e-9, stop=5.0)
+    assert_same(result, cli_simulate(changed, out))
+    # The file's own options are not changed by a run that overrides them.
+    assert_same(cw.simulate(cw.load(MODELS / "vehicle_clutch.toml")), cli_simulate(MODELS / "vehicle_clutch.toml", out))
+
+
+def test_parameters_set_for_a_run_equal_the_command_lines_set(out):
+    path = MODELS / "vehicle_clutch.toml"
+    w0 = 40 * np.pi / 30
+    model = cw.load(path)
+    result = cw.simulate(model, params={"motor.rotor.w0": w0, "supply.k": 1.0115180827618238 * w0})
+    assert_same(result, cli_simulate(path, out, f"motor.rotor.w0={w0!r}", f"supply.k={1.0115180827618238 * w0!r}"))
+    # And as keys of the file, loaded with `set`.
+    assert_same(cw.simulate(cw.load(path, set={"motor.rotor.w0": w0, "supply.k": 1.0115180827618238 * w0})), cli_simulate(path, out, f"motor.rotor.w0={w0!r}", f"supply.k={1.0115180827618238 * w0!r}"))
+
+
+def test_keys_set_with_units_equal_the_command_lines(out):
+    path = GOOD / "lockup.toml"
+    result = cw.simulate(cw.load(path, set={"motor.w0": "45 rpm", "clutch.capacity": "20 N.m"}))
+    assert_same(result, cli_simulate(path, out, "motor.w0=45 rpm", "clutch.capacity=20 N.m"))
+
+
+def test_a_model_composed_in_python_runs_as_its_file():
+    m = cw.Model("lockup")
+    m.add("motor", "Inertia", J=0.5, w0="30 rpm")
+    m.add("clutch", "IdealClutch")
+    m.add("command", "BooleanSchedule", times=["1 s"])
+    m.add("wheel", "Inertia", J=np.float64(90.0))
+    m.connect("motor.flange_b", "clutch.flange_a").connect("clutch.flange_b", "wheel.flange_a")
+    m.connect("command.y", "clutch.engaged")
+    m.expose("shaft", "wheel.flange_b")
+    m.simulation(stop="2 s", interval="10 ms", record=["motor.w", "wheel.w"])
+    from_file = cw.simulate(cw.load(GOOD / "lockup.toml"))
+    composed = cw.simulate(m)
+    assert composed.variables == from_file.variables
+    assert same_bits(composed.time, from_file.time)
+    for v in from_file:
+        assert same_bits(composed[v], from_file[v])
+    assert composed.events == from_file.events
+    # The JSON it is built from is a model file of its own.
+    assert same_bits(cw.simulate(cw.loads(m.to_json(), format="json"))["wheel.w"], from_file["wheel.w"])
+
+
+def test_text_runs_as_its_file():
+    path = GOOD / "lockup.toml"
+    a, b = cw.simulate(cw.loads(path.read_text())), cw.simulate(cw.load(path))
+    assert same_bits(a.time, b.time) and same_bits(a["wheel.w"], b["wheel.w"])
+
+
+def test_result_carries_units_events_and_frames():
+    model = cw.load(GOOD / "lockup.toml")
+    r = cw.simulate(model)
+    assert r.units == {v: model.unit(v) for v in r.variables}
+    assert r.units["wheel.w"] == "rad/s"
+    assert model.variables["wheel.w"] == "rad/s"
+    lock = next(e for e in r.events if any(t.to_mode == "locked" for t in e.transitions))
+    # The lock-up of eq. (12) dissipates J_e J_v (w_e - w_v)^2 / (2 (J_e + J_v)).
+    w0 = np.pi
+    assert lock.energy_lost == pytest.approx(0.5 * 90 * w0**2 / (2 * 90.5), rel=1e-9)
+    assert lock.impulses and lock.kind == "time"
+    df = r.to_pandas()
+    assert list(df.columns) == ["time", *r.variables]
+    assert same_bits(df["wheel.w"].to_numpy(), r["wheel.w"])
+    assert r.stats["steps"] > 0
+    with pytest.raises(KeyError, match="did not record 'wheel.ww'"):
+        r["wheel.ww"]
+
+
+def test_a_model_pickles_as_its_text_and_runs_the_same():
+    model = cw.load(MODELS / "vehicle_clutch.toml", set={"clutch.capacity": "100 N.m"})
+    again = pickle.loads(pickle.dumps(model))
+    assert again.parameters == model.parameters
+    a, b = cw.simulate(model), cw.simulate(again)
+    assert same_bits(a.time, b.time) and same_bits(a["motor.la.i"], b["motor.la.i"])
+
+
+def test_list_types_gives_the_command_lines_descriptions():
+    printed = cli("list").stdout
+    types = cw.list_types()
+    heads = [line.split(" (")[0] for line in printed.splitlines() if line and not line.startswith(" ")]
+    assert list(types) == [h for h in heads if h in types]
+    assert {"Inertia", "IdealClutch", "DcPmMachine", "GradeForce"} <= set(types)
+    for name, description in types.items():
+        assert description.startswith(f"{name} (")
+        assert "\n  connectors: " in description
+        assert f"{description}\n" in printed
