@@ -98,16 +98,16 @@ class Model:
             rows = [f"    {json.dumps(k)}: {json.dumps(v)}" for k, v in items.items()]
             return [f"  {json.dumps(key)}: {{", ",\n".join(rows), "  }"] if rows else []
 
-        sections = [[f"  \"name\": {json.dumps(self.name)}"]]
+        sections = [[f'  "name": {json.dumps(self.name)}']]
         sections.append(table("components", self._components))
         if self._connections:
             pairs = ",\n".join(f"    {json.dumps(list(c))}" for c in self._connections)
-            sections.append(["  \"connections\": [", pairs, "  ]"])
+            sections.append(['  "connections": [', pairs, "  ]"])
         sections.append(table("include", self._includes))
         sections.append(table("expose", self._expose))
         sections.append(table("initial", self._initial))
         if self._simulation:
-            sections.append([f"  \"simulation\": {json.dumps(self._simulation)}"])
+            sections.append([f'  "simulation": {json.dumps(self._simulation)}'])
         body = ",\n".join("\n".join(s) for s in sections if s)
         return "{\n" + body + "\n}\n"
 

@@ -16,7 +16,9 @@ METRICS = ["max(motor.la.i)", "final(wheel.flange_a.w)", "first_above(wheel.flan
 
 @pytest.fixture(scope="module")
 def client():
-    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
+    with LocalCluster(
+        n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
+    ) as cluster:
         with Client(cluster) as c:
             yield c
 
@@ -34,7 +36,9 @@ def test_a_dask_sweep_equals_the_local_sweep(client):
     # Options reach the workers: a shorter run, as the same local sweep.
     shorter = cw.sweep(model, designs=designs, metrics=METRICS, stop=10.0).to_pandas()
     assert not same_bits(shorter[METRICS[1]], local[METRICS[1]])
-    pd.testing.assert_frame_equal(cw.dask.sweep(client, model, designs, METRICS, stop=10.0), shorter, check_exact=True)
+    pd.testing.assert_frame_equal(
+        cw.dask.sweep(client, model, designs, METRICS, stop=10.0), shorter, check_exact=True
+    )
 
 
 def test_a_model_composed_in_python_ships_to_the_workers(client):
@@ -45,7 +49,9 @@ def test_a_model_composed_in_python_ships_to_the_workers(client):
     m.connect("command.y", "clutch.engaged").simulation(stop=2)
     designs = cw.grid({"wheel.J": [30, 60, 90], "motor.J": [0.5, 1.0]})
     local = cw.sweep(m, designs=designs, metrics=["final(wheel.w)"]).to_pandas()
-    pd.testing.assert_frame_equal(cw.dask.sweep(client, m, designs, ["final(wheel.w)"], batch_size=2), local, check_exact=True)
+    pd.testing.assert_frame_equal(
+        cw.dask.sweep(client, m, designs, ["final(wheel.w)"], batch_size=2), local, check_exact=True
+    )
 
 
 def test_arguments_are_checked_before_anything_is_sent(client):

@@ -29,9 +29,11 @@ def test_a_bad_file_raises_the_command_lines_message(path, tmp_path, monkeypatch
         assert error is None, str(error)
         return
     assert error is not None
-    printed = done.stderr[done.stderr.index("error: ") + len("error: "):].rstrip("\n")
+    printed = done.stderr[done.stderr.index("error: ") + len("error: ") :].rstrip("\n")
     assert str(error) == printed
-    assert isinstance(error, cw.ArgumentError if done.returncode == 2 else (cw.ModelError, cw.SimulationError))
+    assert isinstance(
+        error, cw.ArgumentError if done.returncode == 2 else (cw.ModelError, cw.SimulationError)
+    )
     place = re.match(r"(.+?):(\d+):(\d+): ", printed)
     if place:
         assert (error.file, error.line, error.column) == (place[1], int(place[2]), int(place[3]))
@@ -78,8 +80,15 @@ def test_a_model_composed_in_python_names_the_part_at_fault():
     m = cw.Model("m").add("motor", "Inertia", J=-1)
     with pytest.raises(cw.ModelError) as caught:
         m.build()
-    assert caught.value.line == 4 and "motor" in str(caught.value) and '"J": -1' in str(caught.value)
-    m = cw.Model("m").add("motor", "Inertia").add("wheel", "Inertia").connect("motor.flange_b", "wheel.flange")
+    assert (
+        caught.value.line == 4 and "motor" in str(caught.value) and '"J": -1' in str(caught.value)
+    )
+    m = (
+        cw.Model("m")
+        .add("motor", "Inertia")
+        .add("wheel", "Inertia")
+        .connect("motor.flange_b", "wheel.flange")
+    )
     with pytest.raises(cw.ModelError, match=r"wheel\.flange"):
         cw.simulate(m)
 

@@ -31,8 +31,13 @@ def test_fig7_is_the_figure_of_the_command_line(tmp_path):
         for k, panel in enumerate(panels):
             curve = native[(native["panel"] == panel) & (native["series"] == engagement)]
             assert np.array_equal(curve["x"].to_numpy(), fig7.IDLE_RPM)
-            np.testing.assert_allclose(values[:, k], curve["y"].to_numpy(), rtol=1e-6, atol=1e-9,
-                                       err_msg=f"{engagement}: {panel}")
+            np.testing.assert_allclose(
+                values[:, k],
+                curve["y"].to_numpy(),
+                rtol=1e-6,
+                atol=1e-9,
+                err_msg=f"{engagement}: {panel}",
+            )
 
 
 def test_the_monte_carlo_vehicle_on_a_level_road_is_the_papers():

@@ -31,7 +31,13 @@ def assert_same(result: cw.SimResult, native: dict) -> None:
 
 
 @pytest.mark.parametrize(
-    "path", [GOOD / "lockup.toml", GOOD / "lockup.json", GOOD / "nested.toml", MODELS / "vehicle_clutch.toml"]
+    "path",
+    [
+        GOOD / "lockup.toml",
+        GOOD / "lockup.json",
+        GOOD / "nested.toml",
+        MODELS / "vehicle_clutch.toml",
+    ],
 )
 @pytest.mark.filterwarnings("ignore::clutchwork.ModelWarning")
 def test_a_file_runs_as_on_the_command_line(path, out):
@@ -50,11 +56,16 @@ def test_options_given_from_python_run_as_the_same_options_in_the_file(tmp_path,
     text = (MODELS / "vehicle_clutch.toml").read_text()
     assert "rtol = 1e-6" in text and 'stop = "20 s"' in text
     changed = tmp_path / "vehicle.toml"
-    changed.write_text(text.replace("rtol = 1e-6", "rtol = 1e-9").replace('stop = "20 s"', 'stop = "5 s"'))
+    changed.write_text(
+        text.replace("rtol = 1e-6", "rtol = 1e-9").replace('stop = "20 s"', 'stop = "5 s"')
+    )
     result = cw.simulate(cw.load(MODELS / "vehicle_clutch.toml"), rtol=1e-9, stop=5.0)
     assert_same(result, cli_simulate(changed, out))
     # The file's own options are not changed by a run that overrides them.
-    assert_same(cw.simulate(cw.load(MODELS / "vehicle_clutch.toml")), cli_simulate(MODELS / "vehicle_clutch.toml", out))
+    assert_same(
+        cw.simulate(cw.load(MODELS / "vehicle_clutch.toml")),
+        cli_simulate(MODELS / "vehicle_clutch.toml", out),
+    )
 
 
 def test_parameters_set_for_a_run_equal_the_command_lines_set(out):
@@ -62,9 +73,15 @@ def test_parameters_set_for_a_run_equal_the_command_lines_set(out):
     w0 = 40 * np.pi / 30
     model = cw.load(path)
     result = cw.simulate(model, params={"motor.rotor.w0": w0, "supply.k": 1.0115180827618238 * w0})
-    assert_same(result, cli_simulate(path, out, f"motor.rotor.w0={w0!r}", f"supply.k={1.0115180827618238 * w0!r}"))
+    assert_same(
+        result,
+        cli_simulate(path, out, f"motor.rotor.w0={w0!r}", f"supply.k={1.0115180827618238 * w0!r}"),
+    )
     # And as keys of the file, loaded with `set`.
-    assert_same(cw.simulate(cw.load(path, set={"motor.rotor.w0": w0, "supply.k": 1.0115180827618238 * w0})), cli_simulate(path, out, f"motor.rotor.w0={w0!r}", f"supply.k={1.0115180827618238 * w0!r}"))
+    assert_same(
+        cw.simulate(cw.load(path, set={"motor.rotor.w0": w0, "supply.k": 1.0115180827618238 * w0})),
+        cli_simulate(path, out, f"motor.rotor.w0={w0!r}", f"supply.k={1.0115180827618238 * w0!r}"),
+    )
 
 
 def test_keys_set_with_units_equal_the_command_lines(out):
@@ -91,7 +108,9 @@ def test_a_model_composed_in_python_runs_as_its_file():
         assert same_bits(composed[v], from_file[v])
     assert composed.events == from_file.events
     # The JSON it is built from is a model file of its own.
-    assert same_bits(cw.simulate(cw.loads(m.to_json(), format="json"))["wheel.w"], from_file["wheel.w"])
+    assert same_bits(
+        cw.simulate(cw.loads(m.to_json(), format="json"))["wheel.w"], from_file["wheel.w"]
+    )
 
 
 def test_text_runs_as_its_file():
@@ -130,7 +149,9 @@ def test_a_model_pickles_as_its_text_and_runs_the_same():
 def test_list_types_gives_the_command_lines_descriptions():
     printed = cli("list").stdout
     types = cw.list_types()
-    heads = [line.split(" (")[0] for line in printed.splitlines() if line and not line.startswith(" ")]
+    heads = [
+        line.split(" (")[0] for line in printed.splitlines() if line and not line.startswith(" ")
+    ]
     assert list(types) == [h for h in heads if h in types]
     assert {"Inertia", "IdealClutch", "DcPmMachine", "GradeForce"} <= set(types)
     for name, description in types.items():

@@ -16,8 +16,17 @@ METRICS = ["final(wheel.w)", "max(abs(der(motor.w)))", "integral(motor.w - wheel
 
 def test_a_sweep_equals_the_command_lines(out):
     path = GOOD / "lockup.toml"
-    cli("sweep", path, "--vary", "wheel.J=60:120:7.5", *[a for m in METRICS for a in ("--metric", m)],
-        "--threads", "2", "--out", out)
+    cli(
+        "sweep",
+        path,
+        "--vary",
+        "wheel.J=60:120:7.5",
+        *[a for m in METRICS for a in ("--metric", m)],
+        "--threads",
+        "2",
+        "--out",
+        out,
+    )
     native = json.loads((out / "sweep.json").read_text())
     values = [p["value"] for p in native["points"]]
     s = cw.sweep(cw.load(path), vary={"wheel.J": values}, metrics=METRICS, threads=2)
@@ -30,13 +39,21 @@ def test_a_sweep_equals_the_command_lines(out):
 def vehicle_designs(n: int) -> dict:
     rng = np.random.default_rng(7)
     w0 = rng.uniform(10, 60, n) * np.pi / 30
-    return {"motor.rotor.w0": w0, "supply.k": 1.0115180827618238 * w0, "body.m": rng.uniform(700, 1300, n)}
+    return {
+        "motor.rotor.w0": w0,
+        "supply.k": 1.0115180827618238 * w0,
+        "body.m": rng.uniform(700, 1300, n),
+    }
 
 
 def test_each_run_of_a_sweep_is_the_run_alone():
     model = cw.load(MODELS / "vehicle_clutch.toml")
     designs = vehicle_designs(6)
-    s = cw.sweep(model, designs=designs, metrics=["final(motor.rotor.w)", "max(motor.la.i)", "argmax(motor.la.i)"])
+    s = cw.sweep(
+        model,
+        designs=designs,
+        metrics=["final(motor.rotor.w)", "max(motor.la.i)", "argmax(motor.la.i)"],
+    )
     for k in range(6):
         r = cw.simulate(model, params={p: v[k] for p, v in designs.items()})
         assert same_bits(s["final(motor.rotor.w)"][k], r["motor.rotor.w"][-1])
@@ -54,7 +71,12 @@ def test_threads_do_not_change_the_results():
 
 def test_a_grid_runs_every_combination_first_parameter_slowest():
     model = cw.load(GOOD / "lockup.toml")
-    s = cw.sweep(model, vary={"wheel.J": [60, 90], "motor.J": [0.5, 1, 2]}, metrics=["final(wheel.w)"], stop=1.5)
+    s = cw.sweep(
+        model,
+        vary={"wheel.J": [60, 90], "motor.J": [0.5, 1, 2]},
+        metrics=["final(wheel.w)"],
+        stop=1.5,
+    )
     assert list(s["wheel.J"]) == [60, 60, 60, 90, 90, 90]
     assert list(s["motor.J"]) == [0.5, 1, 2] * 2
     r = cw.simulate(model, params={"wheel.J": 90, "motor.J": 1}, stop=1.5)
@@ -72,8 +94,17 @@ def test_default_metrics_are_the_final_values_of_the_recorded_variables():
 def test_a_sweep_whose_every_run_fails_raises_the_command_lines_message(tmp_path):
     path = tmp_path / "chatter.toml"
     path.write_text(CHATTER % ", ".join(repr(1 + k * 1e-8) for k in range(40)))
-    done = cli("sweep", path, "--vary", "wheel.J=80:90:10", "--out", tmp_path / "out",
-               "--metric", "final(wheel.w)", check=False)
+    done = cli(
+        "sweep",
+        path,
+        "--vary",
+        "wheel.J=80:90:10",
+        "--out",
+        tmp_path / "out",
+        "--metric",
+        "final(wheel.w)",
+        check=False,
+    )
     assert done.returncode == 1
     with pytest.raises(cw.SimulationError) as caught:
         cw.sweep(cw.load(path), vary={"wheel.J": [80, 90]}, metrics=["final(wheel.w)"])
@@ -82,6 +113,8 @@ def test_a_sweep_whose_every_run_fails_raises_the_command_lines_message(tmp_path
 
 def test_design_values_are_checked_before_any_run():
     with pytest.raises(cw.ArgumentError, match="design row 1"):
-        cw.sweep(cw.load(GOOD / "lockup.toml"), designs={"wheel.J": [90, -1]}, metrics=["final(wheel.w)"])
+        cw.sweep(
+            cw.load(GOOD / "lockup.toml"), designs={"wheel.J": [90, -1]}, metrics=["final(wheel.w)"]
+        )
     with pytest.raises(ValueError, match="differ in length"):
         cw.sweep(cw.load(GOOD / "lockup.toml"), designs={"wheel.J": [90, 1], "motor.J": [1]})
