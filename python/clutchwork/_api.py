@@ -76,6 +76,18 @@ def loads(text: str, format: str = "toml", set: Optional[Mapping[str, Any]] = No
     return _warned(_native.loads(text, path, _set_arguments(set)))
 
 
+#: How many models this process has built again from a pickle. On a Dask worker it grows
+#: by one per distributed sweep: the model is shipped once per worker, not once per task.
+rebuilt = 0
+
+
+def _rebuild(path: str, text: str, set: list) -> System:
+    """Unpickles a model (``System.__reduce__``): builds it again from its text."""
+    global rebuilt
+    rebuilt += 1
+    return _native.loads(text, path, set)
+
+
 def list_types() -> Dict[str, str]:
     """Every component type a model can use, by name, with its description as
     ``clutchwork list`` prints it (connectors, keys with defaults and units, other

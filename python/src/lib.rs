@@ -242,9 +242,10 @@ impl System {
         )
     }
 
-    /// Pickled as what it was built from; unpickling builds it again.
+    /// Pickled as what it was built from; unpickling builds it again
+    /// (`clutchwork._api._rebuild`, which counts the rebuilds of its process).
     fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<(Bound<'py, PyAny>, Py<PyAny>)> {
-        let rebuild = py.import("clutchwork._native")?.getattr("_rebuild")?;
+        let rebuild = py.import("clutchwork._api")?.getattr("_rebuild")?;
         let c = &self.0;
         let args = (c.path.display().to_string(), c.text.clone(), c.set.clone());
         Ok((rebuild, args.into_pyobject(py)?.into_any().unbind()))
@@ -281,12 +282,6 @@ fn loads(py: Python<'_>, text: String, path: PathBuf, set: Vec<String>) -> PyRes
     compile(py, path, text, set)
 }
 
-/// Unpickles a [`System`].
-#[pyfunction]
-fn _rebuild(py: Python<'_>, path: PathBuf, text: String, set: Vec<String>) -> PyResult<System> {
-    compile(py, path, text, set)
-}
-
 /// Every component type, in library order, with its description as `clutchwork list`
 /// prints it.
 #[pyfunction]
@@ -315,7 +310,6 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<System>()?;
     m.add_function(wrap_pyfunction!(load, m)?)?;
     m.add_function(wrap_pyfunction!(loads, m)?)?;
-    m.add_function(wrap_pyfunction!(_rebuild, m)?)?;
     m.add_function(wrap_pyfunction!(list_types, m)?)?;
     Ok(())
 }
