@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import pickle
+import threading
+import time
 
 import numpy as np
 import pytest
@@ -132,7 +134,12 @@ def test_result_carries_units_events_and_frames():
     assert lock.impulses and lock.kind == "time"
     df = r.to_pandas()
     assert list(df.columns) == ["time", *r.variables]
+    assert same_bits(df["time"].to_numpy(), r.time)
     assert same_bits(df["wheel.w"].to_numpy(), r["wheel.w"])
+    pl = r.to_polars()
+    assert pl.columns == ["time", *r.variables]
+    for v in r.variables:
+        assert same_bits(pl[v].to_numpy(), r[v]), v
     assert r.stats["steps"] > 0
     with pytest.raises(KeyError, match="did not record 'wheel.ww'"):
         r["wheel.ww"]
@@ -158,3 +165,52 @@ def test_list_types_gives_the_command_lines_descriptions():
         assert description.startswith(f"{name} (")
         assert "\n  connectors: " in description
         assert f"{description}\n" in printed
+
+
+def chain(n: int, stop: float) -> cw.Model:
+    """n inertias coupled by spring-dampers, the first one turning: a run of many steps."""
+    m = cw.Model("chain")
+    for k in range(n):
+        m.add(f"j{k}", "Inertia", J=1.0, w0=1.0 if k == 0 else 0.0)
+    for k in range(n - 1):
+        m.add(f"s{k}", "SpringDamper", c=1e4, d=1.0)
+        m.connect(f"j{k}.flange_b", f"s{k}.flange_a").connect(f"s{k}.flange_b", f"j{k + 1}.flange_a")
+    return m.simulation(stop=stop, record=[f"j{n - 1}.w"])
+
+
+def longest_pause_while(call) -> tuple:
+    """Runs `call` in another thread while this one ticks: the run's duration and the
+    longest this thread waited between two ticks. A run that held the GIL would stop the
+    ticks for as long as it ran."""
+    done = threading.Event()
+    took = []
+
+    def run():
+        clock = time.perf_counter()
+        try:
+            call()
+        finally:
+            took.append(time.perf_counter() - clock)
+            done.set()
+
+    worker = threading.Thread(target=run)
+    ticks = [time.perf_counter()]
+    worker.start()
+    while not done.is_set():
+        time.sleep(0.001)
+        ticks.append(time.perf_counter())
+    worker.join()
+    return took[0], float(np.diff(ticks).max())
+
+
+@pytest.mark.parametrize("entry", ["simulate", "sweep"])
+def test_runs_release_the_gil(entry):
+    system = chain(50, stop=4.0).build()
+    if entry == "simulate":
+        duration, pause = longest_pause_while(lambda: cw.simulate(system))
+    else:
+        duration, pause = longest_pause_while(
+            lambda: cw.sweep(system, vary={"j0.J": [1.0, 1.5]}, threads=1)
+        )
+    assert duration > 0.2, "the run is too short to tell"
+    assert pause < duration / 4, f"Python stopped for {pause:.3f} s of a {duration:.3f} s run"

@@ -84,6 +84,10 @@ def test_a_grid_runs_every_combination_first_parameter_slowest():
     df = s.to_pandas()
     assert list(df.columns) == ["wheel.J", "motor.J", "final(wheel.w)", "error"]
     assert df["error"].isna().all()
+    pl = s.to_polars()
+    assert pl.columns == list(df.columns)
+    assert same_bits(pl["final(wheel.w)"].to_numpy(), s["final(wheel.w)"])
+    assert pl["error"].null_count() == len(s)
 
 
 def test_default_metrics_are_the_final_values_of_the_recorded_variables():
