@@ -61,7 +61,6 @@ class SimResult:
     time: np.ndarray
     columns: Dict[str, np.ndarray]
     units: Dict[str, str]
-    events: List[Event]
     stats: Dict[str, int]
 
     def __init__(
@@ -75,19 +74,33 @@ class SimResult:
         self.time = time
         self.columns = columns
         self.units = units
-        self.events = events
         self.stats = stats
+        self._events: Optional[List[Event]] = list(events)
+        self._native_events: Sequence[Mapping[str, Any]] = ()
 
     @classmethod
     def _from_native(cls, raw: Mapping[str, Any]) -> "SimResult":
         variables = raw["variables"]
-        return cls(
+        result = cls(
             time=raw["time"],
             columns=dict(zip(variables, raw["columns"])),
             units=dict(zip(variables, raw["units"])),
-            events=[Event._from_native(e) for e in raw["events"]],
+            events=[],
             stats=dict(raw["stats"]),
         )
+        # The events become Event objects when first read: most of a call's cost in
+        # Python otherwise, for a run whose caller may never look at them.
+        result._events, result._native_events = None, raw["events"]
+        return result
+
+    @property
+    def events(self) -> List[Event]:
+        """The event log, in order: each event's time, kind, causes, transitions,
+        impulses and dissipated energy."""
+        if self._events is None:
+            self._events = [Event._from_native(e) for e in self._native_events]
+            self._native_events = ()
+        return self._events
 
     @property
     def variables(self) -> List[str]:
