@@ -83,14 +83,13 @@ def main(out: str = "fig7.png") -> None:
     data = fig7()
     panels = ["(a) armature current at lock-up", "(b) max jerk", "(c) peak armature current"]
     units = ["i* (p.u.)", "jerk (p.u. of 10 m/s³)", "i* (p.u.)"]
-    fig, axes = plt.subplots(2, 2, figsize=(10, 7))
-    for k, ax in enumerate(axes.flat[:3]):
+    fig, axes = plt.subplots(1, 3, figsize=(15, 4.5))
+    for k, ax in enumerate(axes):
         for name, values in data.items():
             ax.plot(IDLE_RPM, values[:, k], marker="o", markersize=3, label=name)
         ax.set(title=panels[k], xlabel="idle speed (r/min)", ylabel=units[k])
         ax.grid(alpha=0.3)
         ax.legend()
-    axes.flat[3].axis("off")
     fig.suptitle("Fig. 7: current at lock-up and max jerk against the idle speed (vehicle)")
     fig.tight_layout()
     fig.savefig(out, dpi=120)
