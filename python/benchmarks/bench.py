@@ -63,10 +63,8 @@ def sweeps(runs: int = 10_000, rounds: int = 3) -> None:
     model = cw.load(VEHICLE)
     d = designs(runs)
     local, distributed = [], []
-    with (
-        LocalCluster(n_workers=2, threads_per_worker=1, dashboard_address=None) as cluster,
-        Client(cluster) as client,
-    ):
+    cluster = LocalCluster(n_workers=2, threads_per_worker=1, dashboard_address=None)
+    with cluster, Client(cluster) as client:
         for _ in range(rounds):
             clock = time.perf_counter()
             a = cw.sweep(model, designs=d, metrics=METRICS, threads=2).to_pandas()

@@ -81,10 +81,8 @@ def main(runs: int = 10_000) -> None:
     from distributed import Client, LocalCluster
 
     model = vehicle_on_a_grade()
-    with (
-        LocalCluster(n_workers=2, threads_per_worker=1, dashboard_address=None) as cluster,
-        Client(cluster) as client,
-    ):
+    cluster = LocalCluster(n_workers=2, threads_per_worker=1, dashboard_address=None)
+    with cluster, Client(cluster) as client:
         clock = time.perf_counter()
         df = cw.dask.sweep(client, model, designs(runs), METRICS)
         elapsed = time.perf_counter() - clock
