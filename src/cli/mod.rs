@@ -200,7 +200,7 @@ fn preflight(
 
 /// A failed run as a diagnostic: at the part of the file it names, or at the limit of its
 /// `[simulation]` that stopped it, if any.
-fn run_failed(e: &SimError, built: &Built, file: &Path) -> Diagnostic {
+pub fn run_failed(e: &SimError, built: &Built, file: &Path) -> Diagnostic {
     let span = match e {
         SimError::Model { source, .. } => built.places.locate(source),
         // A limit given on the command line is named by the message: the fault is the run's.
