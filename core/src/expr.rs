@@ -598,11 +598,42 @@ impl Expr {
 
     /// Calls `f` on every node once, children before parents.
     pub fn visit(&self, f: &mut dyn FnMut(&Expr)) {
-        let mut visit = Visit {
-            seen: rustc_hash::FxHashSet::default(),
-            f,
-        };
-        Walker::new().value(&mut visit, self);
+        if self.is_leaf() {
+            return f(self);
+        }
+        // Only nodes that can be reached twice are remembered: shared ones, and the
+        // expressions of a system (every node of the system reaches them).
+        let mut seen = rustc_hash::FxHashSet::default();
+        // (node, whether its children are done, whether it is an expression of a system)
+        let mut stack: Vec<(&Expr, bool, bool)> = vec![(self, false, false)];
+        while let Some((e, done, in_system)) = stack.pop() {
+            if done {
+                f(e);
+                continue;
+            }
+            if (in_system || e.is_shared()) && !seen.insert(e.id()) {
+                continue;
+            }
+            stack.push((e, true, in_system));
+            let system = matches!(e.node(), Node::Solve(..) | Node::Newton(..));
+            let first = stack.len();
+            e.for_each_child(|c| stack.push((c, false, system)));
+            stack[first..].reverse();
+        }
+    }
+
+    /// Whether the node has no children.
+    fn is_leaf(&self) -> bool {
+        matches!(
+            self.node(),
+            Node::Const(_)
+                | Node::Time
+                | Node::Param(_)
+                | Node::Var(_)
+                | Node::Der(_)
+                | Node::Unknown(_)
+                | Node::Invalid(_)
+        )
     }
 
     /// The variables this expression reads (`Var` nodes), without duplicates, in first-seen order.
@@ -657,6 +688,9 @@ impl Expr {
     /// Rebuilds the expression bottom-up, replacing each leaf for which `f` returns a value.
     /// Shared sub-expressions stay shared.
     pub fn map_leaves(&self, f: &mut dyn FnMut(&Node) -> Option<Expr>) -> Expr {
+        if self.is_leaf() {
+            return f(self.node()).unwrap_or_else(|| self.clone());
+        }
         let mut map = MapLeaves {
             f,
             memo: HashMap::default(),
@@ -664,36 +698,6 @@ impl Expr {
             loops: HashMap::default(),
         };
         Walker::new().value(&mut map, self)
-    }
-}
-
-/// Calls `f` on each node once, children first: only nodes that can be reached twice are
-/// remembered.
-struct Visit<'f> {
-    seen: rustc_hash::FxHashSet<usize>,
-    f: &'f mut dyn FnMut(&Expr),
-}
-
-impl<'a> PostOrder<'a> for Visit<'_> {
-    type Value = ();
-    type Error = Infallible;
-
-    fn enter(
-        &mut self,
-        e: &'a Expr,
-        remember: bool,
-        children: &mut Vec<&'a Expr>,
-    ) -> Result<Option<()>, Infallible> {
-        if remember && !self.seen.insert(e.id()) {
-            return Ok(Some(()));
-        }
-        all_children(e, children);
-        Ok(None)
-    }
-
-    fn exit(&mut self, e: &'a Expr, _: bool, _: &mut [()]) -> Result<(), Infallible> {
-        (self.f)(e);
-        Ok(())
     }
 }
 
@@ -1122,24 +1126,12 @@ impl fmt::Display for Printed<'_> {
 /// frees one node.
 impl Drop for Expr {
     fn drop(&mut self) {
-        if Arc::strong_count(&self.0) != 1 {
+        if self.is_leaf() || Arc::strong_count(&self.0) != 1 {
             return;
         }
         let Some(node) = Arc::get_mut(&mut self.0) else {
             return;
         };
-        if matches!(
-            node,
-            Node::Const(_)
-                | Node::Time
-                | Node::Param(_)
-                | Node::Var(_)
-                | Node::Der(_)
-                | Node::Unknown(_)
-                | Node::Invalid(_)
-        ) {
-            return;
-        }
         let mut pending = Vec::new();
         take_children(node, &mut pending);
         while let Some(mut e) = pending.pop() {
