@@ -1014,5 +1014,9 @@ fn twenty_thousand_inertias_are_checked_on_the_main_thread() {
     std::fs::write(&path, text).unwrap();
     let o = clutchwork(&["check", path.to_str().unwrap()]);
     assert!(o.status.success(), "{}", stderr(&o));
-    assert!(stdout(&o).contains("\nok: 1 mode checked"), "{}", stdout(&o));
+    assert!(
+        stdout(&o).contains("\nok: 1 mode checked"),
+        "{}",
+        stdout(&o)
+    );
 }

@@ -2,7 +2,7 @@
 //! (`cargo run --release --example bench`), so both measure the same thing.
 
 use clutchwork_components::friction::{Clutch, FrictionLaw};
-use clutchwork_components::rotational::Inertia;
+use clutchwork_components::rotational::{Inertia, Spring};
 use clutchwork_components::signals::Step;
 use clutchwork_core::{HybridSystem, Model, ModelError};
 use clutchwork_solvers::{simulate_with, SimOptions, SimResult};
@@ -132,4 +132,24 @@ fn chain(n: usize, w0: f64, close_at: impl Fn(usize) -> f64) -> Result<Case, Mod
     options.output = clutchwork_solvers::OutputGrid::EventsOnly;
     options.record = vec!["j0.w".into()];
     Case::new(m, options)
+}
+
+/// A ring of `n` unit inertias and `n` springs (`Spring::default()`), the first inertia
+/// spinning at 1 rad/s: `2n` components, every one of them connected at both ends. The
+/// size case of the model builder (`cargo run --release --example build_bench`).
+pub fn spring_ring(n: usize) -> Result<Model, ModelError> {
+    let mut m = Model::new(format!("spring_ring_{n}"));
+    for k in 0..n {
+        let w = if k == 0 { 1.0 } else { 0.0 };
+        m.add(&format!("j{k}"), Inertia::spinning(1.0, w))?;
+    }
+    for k in 0..n {
+        m.add(&format!("s{k}"), Spring::default())?;
+        m.connect(&format!("j{k}.flange_b"), &format!("s{k}.flange_a"))?;
+        m.connect(
+            &format!("s{k}.flange_b"),
+            &format!("j{}.flange_a", (k + 1) % n),
+        )?;
+    }
+    Ok(m)
 }
