@@ -13,6 +13,7 @@ use std::time::Instant;
 
 use clutchwork::cli::{run as run_cli, Terminal};
 use clutchwork::file::library::library;
+use clutchwork::file::read::read_model_text;
 use clutchwork::file::{build, compile_initial, read, Built, Diagnostic, Override};
 use clutchwork::solvers::{simulate_with, SimOptions, SimResult};
 use numpy::{IntoPyArray, PyArrayMethods, PyReadonlyArray2, PyUntypedArrayMethods};
@@ -147,6 +148,10 @@ impl System {
         let c = &self.0;
         let opts = options::apply(&c.built.options, options)?;
         let p = options::param_values(c.built.system.model(), params)?;
+        // The command line's checks before a run: the output budget, signals too fast.
+        c.built
+            .preflight(&c.path, &opts, &p)
+            .map_err(|d| diagnostic(py, &d))?;
         let result = py
             .detach(|| c.run(&p, &opts))
             .map_err(|f| f.to_py(py, &c.built, &c.path))?;
@@ -267,12 +272,7 @@ impl System {
 /// (`PATH=VALUE`, as `--set`).
 #[pyfunction]
 fn load(py: Python<'_>, path: PathBuf, set: Vec<String>) -> PyResult<System> {
-    let text = std::fs::read_to_string(&path).map_err(|e| {
-        diagnostic(
-            py,
-            &Diagnostic::file(&path, format!("cannot read the model file: {e}")),
-        )
-    })?;
+    let text = read_model_text(&path).map_err(|d| diagnostic(py, &d))?;
     compile(py, path, text, set)
 }
 

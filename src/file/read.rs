@@ -331,7 +331,13 @@ pub struct Loaded {
 
 /// Reads `path` and everything it includes, applying `overrides`.
 pub fn load(path: &Path, overrides: Vec<Override>) -> Result<Loaded, Diagnostic> {
-    let text = read_text(path, MAX_TEXT_BYTES).map_err(|e| {
+    load_str(path, read_model_text(path)?, overrides)
+}
+
+/// The text of the model file `path`, read bounded (a regular file of at most
+/// `MAX_TEXT_BYTES`, UTF-8), or the error naming the file and, for bad UTF-8, the place.
+pub fn read_model_text(path: &Path) -> Result<String, Diagnostic> {
+    read_text(path, MAX_TEXT_BYTES).map_err(|e| {
         let message = |why: String| format!("cannot read the model file: {why}");
         match e {
             TextError::TooLarge => Diagnostic::file(path, message(too_much_text())),
@@ -341,8 +347,7 @@ pub fn load(path: &Path, overrides: Vec<Override>) -> Result<Loaded, Diagnostic>
             }
             e => Diagnostic::file(path, message(e.to_string())),
         }
-    })?;
-    load_str(path, text, overrides)
+    })
 }
 
 fn too_much_text() -> String {
