@@ -1020,3 +1020,54 @@ fn twenty_thousand_inertias_are_checked_on_the_main_thread() {
         stdout(&o)
     );
 }
+
+#[test]
+fn a_run_that_bdf_fails_and_esdirk34_completes_warns_and_writes_its_results() {
+    // The RL circuit with L = 1e-12 H: BDF stopped with "step size is too small".
+    let text = std::fs::read_to_string("tests/data/bad/inductance_out_of_scale.toml")
+        .unwrap()
+        .replace("L = 1e-30", "L = 1e-12");
+    let dir = scratch_dir("retry");
+    let path = dir.join("rl.toml");
+    std::fs::write(&path, text).unwrap();
+    let out = dir.join("out");
+    let o = clutchwork(&[
+        "simulate",
+        path.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        stderr(&o).starts_with("warning: ")
+            && stderr(&o).contains("rl.toml: BDF failed at t = ")
+            && stderr(&o).contains("give solver = \"esdirk34\" in [simulation]"),
+        "{}",
+        stderr(&o)
+    );
+    let summary = json(&out.join("summary.json"));
+    assert_eq!(summary["warnings"].as_array().map(Vec::len), Some(1));
+    let rows = csv(&out.join("results.csv"));
+    let i = rows[0].iter().position(|c| c == "l.i").unwrap();
+    assert!((rows.last().unwrap()[i].parse::<f64>().unwrap() - 5.0).abs() < 1e-9);
+    // A sweep says how many of its runs were repeated, once.
+    let o = clutchwork(&[
+        "sweep",
+        path.to_str().unwrap(),
+        "--vary",
+        "l.L=1e-12:3e-12:1e-12",
+        "--metric",
+        "final(l.i)",
+        "--out",
+        dir.join("sweep").to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let err = stderr(&o);
+    let warnings: Vec<&str> = err.lines().filter(|l| l.starts_with("warning: ")).collect();
+    assert_eq!(warnings.len(), 1, "{err}");
+    assert!(
+        warnings[0].contains("rl.toml: 3 of the 3 runs: the first, l.L = 1e-12: BDF failed"),
+        "{}",
+        warnings[0]
+    );
+}

@@ -9,7 +9,7 @@ use clutchwork_components::electrical::{
 use clutchwork_components::rotational::{Inertia, TorqueSource};
 use clutchwork_components::signals::{BooleanSchedule, Constant};
 use clutchwork_core::{Component, HybridSystem, Model, ModelError};
-use clutchwork_solvers::{simulate, SimError, SimOptions, SimResult};
+use clutchwork_solvers::{simulate, Method, SimError, SimOptions, SimResult};
 
 type TestResult = Result<(), Box<dyn Error>>;
 
@@ -70,6 +70,60 @@ fn rl_step_current_rises_exponentially() -> TestResult {
     for (src, coil) in col(&res, "src.i")?.iter().zip(i) {
         assert_eq!(*src, -coil);
     }
+    Ok(())
+}
+
+/// An RL circuit on a constant source with default run options, as a user would start.
+fn stiff_rl(l: f64) -> Result<Result<SimResult, SimError>, Box<dyn Error>> {
+    let mut m = Model::new("rl");
+    grounded_source(&mut m, 10.0)?;
+    m.add("r", Resistor { r: 2.0 })?;
+    m.add("l", Inductor { l, i0: 0.0 })?;
+    series(&mut m, &["r", "l"])?;
+    let sys = HybridSystem::new(m)?;
+    Ok(simulate(&sys, &SimOptions::until(1.0)))
+}
+
+#[test]
+fn an_rl_circuit_that_bdf_fails_is_completed_by_esdirk34_with_a_warning() -> TestResult {
+    // L/R = 5e-13 s: BDF gives up in its first steps ("step size is too small"); ESDIRK34,
+    // which needs no history of steps, steps over the transient.
+    let res = stiff_rl(1e-12)??;
+    let i = col(&res, "l.i")?;
+    assert!((i[i.len() - 1] - 5.0).abs() < 1e-9, "{}", i[i.len() - 1]);
+    assert_eq!(res.warnings.len(), 1, "{:?}", res.warnings);
+    let w = &res.warnings[0];
+    assert!(
+        w.starts_with("BDF failed at t = ")
+            && w.contains("the fastest states: l.i of l (time constant 5e-13 s)")
+            && w.contains("parameters out of scale: l.L = 1e-12 H")
+            && w.contains("repeated once with ESDIRK34, which completed it"),
+        "{w}"
+    );
+    // A run that BDF completes has nothing to warn of.
+    assert!(stiff_rl(0.5)??.warnings.is_empty());
+    Ok(())
+}
+
+#[test]
+fn an_integrator_failure_names_the_fastest_state_and_the_parameter_out_of_scale() -> TestResult {
+    // L/R = 5e-31 s: neither BDF nor ESDIRK34 can take a step.
+    let e = stiff_rl(1e-30)?.unwrap_err();
+    let d = e.diagnosis().ok_or("a diagnosis")?;
+    let fastest = &d.fastest[0];
+    assert_eq!(
+        (fastest.state.as_str(), fastest.component.as_str()),
+        ("l.i", "l")
+    );
+    assert!((fastest.time_constant - 5e-31).abs() < 1e-45, "{e}");
+    assert_eq!(d.suspects, vec![("l.L".to_string(), 1e-30, "H")]);
+    assert_eq!(d.tried, vec![Method::Bdf, Method::Esdirk34]);
+    let text = e.to_string();
+    assert!(
+        text.contains("bdf and esdirk34 failed: try solver = \"tr_bdf2\" in [simulation]")
+            && !text.contains("0.0000000"),
+        "{text}"
+    );
     Ok(())
 }
 

@@ -16,6 +16,7 @@ use diffsol::{
     OdeSolverState, OdeSolverStopReason, Op, RkState, Tableau, Vector, VectorRef,
 };
 
+use crate::diagnosis::diagnose;
 use crate::equations::{Counters, EngineMatrix, Failure, ModeEquations};
 use crate::error::SimError;
 use crate::events::{evaluate_all, event_iteration, gather, EventLimits, ZenoGuard};
@@ -30,14 +31,31 @@ pub fn simulate(sys: &HybridSystem, opts: &SimOptions) -> Result<SimResult, SimE
 }
 
 /// Simulates `sys` with parameter values `p` (indexed by parameter id; see
-/// [`clutchwork_core::Model::param_values`]).
+/// [`clutchwork_core::Model::param_values`]). A run that BDF fails (its integrator, not a
+/// limit) is repeated once with ESDIRK34, which needs no history of steps; if that completes
+/// it, its result says so in [`SimResult::warnings`], otherwise the error is BDF's.
 pub fn simulate_with(
     sys: &HybridSystem,
     p: &[f64],
     opts: &SimOptions,
 ) -> Result<SimResult, SimError> {
     check_options(sys, p, opts)?;
-    Run::new(sys, p, opts)?.run()
+    match Run::new(sys, p, opts)?.run() {
+        Err(e) if opts.method == Method::Bdf && e.diagnosis().is_some() && e.limit().is_none() => {
+            let one_step = SimOptions {
+                method: Method::Esdirk34,
+                ..opts.clone()
+            };
+            match Run::new(sys, p, &one_step)?.run() {
+                Ok(mut r) => {
+                    r.warnings.push(e.completed_by_esdirk34());
+                    Ok(r)
+                }
+                Err(_) => Err(e.also_failed(Method::Esdirk34)),
+            }
+        }
+        result => result,
+    }
 }
 
 fn check_options(sys: &HybridSystem, p: &[f64], opts: &SimOptions) -> Result<(), SimError> {
@@ -370,6 +388,7 @@ impl<'s> Run<'s> {
                 mode: self.sys.model().describe_mode(d),
                 message: e.to_string(),
                 detail: self.describe_failure(mode, failure),
+                diagnosis: None,
             }
         };
         let mut problem = OdeBuilder::<M>::new()
@@ -435,7 +454,13 @@ impl<'s> Run<'s> {
         };
         result.map_err(|(e, t)| {
             let detail = self.describe_failure(mode, &failure);
-            self.step_failure(mode, e, t, detail)
+            let diagnosis = match &e {
+                StepFailure::Solver(_, x) => {
+                    diagnose(self.sys, mode, self.opts.method, (self.p, d), t, x)
+                }
+                _ => None,
+            };
+            self.step_failure(mode, e, t, detail).diagnosed(diagnosis)
         })
     }
 
@@ -498,12 +523,12 @@ impl<'s> Run<'s> {
         let chunk = self.opts.max_step.unwrap_or(f64::INFINITY);
         solver
             .set_stop_time(self.chunk_end(t0, chunk, stop))
-            .map_err(|e| (StepFailure::Solver(e), t0))?;
+            .map_err(|e| (StepFailure::Solver(e, x.clone()), t0))?;
         let mut t_prev = t0;
         loop {
             let reason = solver
                 .step()
-                .map_err(|e| (StepFailure::Solver(e), solver.state().t))?;
+                .map_err(|e| (StepFailure::Solver(e, x.clone()), solver.state().t))?;
             let t = solver.state().t;
             copy_out(solver.state().y, &mut x);
             let states = mode.states.iter().copied().zip(x.iter().copied());
@@ -536,7 +561,7 @@ impl<'s> Run<'s> {
                 }
                 solver
                     .set_stop_time(self.chunk_end(t, chunk, stop))
-                    .map_err(|e| (StepFailure::Solver(e), t))?;
+                    .map_err(|e| (StepFailure::Solver(e, x.clone()), t))?;
             }
         }
     }
@@ -682,17 +707,19 @@ impl<'s> Run<'s> {
     ) -> SimError {
         let mode_name = self.sys.model().describe_mode(&mode.flat.discretes);
         match e {
-            StepFailure::Solver(e) => SimError::Integrator {
+            StepFailure::Solver(e, _) => SimError::Integrator {
                 time: t,
                 mode: mode_name,
                 message: e.to_string(),
                 detail,
+                diagnosis: None,
             },
             StepFailure::Trajectory(message) => SimError::Integrator {
                 time: t,
                 mode: mode_name,
                 message,
                 detail,
+                diagnosis: None,
             },
             StepFailure::Eval(e) => SimError::unevaluable(self.sys, mode, t, e),
             StepFailure::Unresolved(transition) => SimError::Unresolved {
@@ -706,7 +733,8 @@ impl<'s> Run<'s> {
 
 /// Why a step loop stopped early.
 enum StepFailure {
-    Solver(DiffsolError),
+    /// The integrator failed, with the state of its last step.
+    Solver(DiffsolError, Vec<f64>),
     Trajectory(String),
     Eval(EvalError),
     /// A guard of this transition returned to zero too fast to be resolved.

@@ -5,6 +5,8 @@ use clutchwork_core::mode::CompiledMode;
 use clutchwork_core::tape::EvalError;
 use clutchwork_core::{HybridSystem, ModelError};
 
+use crate::diagnosis::Diagnosis;
+
 /// What stopped a simulation.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum SimError {
@@ -20,7 +22,7 @@ pub enum SimError {
         source: ModelError,
     },
     /// The integrator failed.
-    #[error("at t = {}, in mode [{mode}]: the integrator failed: {message}{}{}", number(*.time), hint(.detail), step_limit(.message))]
+    #[error("at t = {}, in mode [{mode}]: the integrator failed: {}{}{}{}", number(*.time), solver_message(.message), hint(.detail), step_limit(.message), advice(.diagnosis))]
     Integrator {
         /// When.
         time: f64,
@@ -30,6 +32,8 @@ pub enum SimError {
         message: String,
         /// What we found about the cause (non-finite derivatives, a singular block).
         detail: Option<String>,
+        /// What the Jacobian says where the integrator gave up, and what to try.
+        diagnosis: Option<Box<Diagnosis>>,
     },
     /// Too many events in too short a time: chattering or an accumulation (Zeno) point.
     #[error("at t = {}: {count} events within {} s (chattering or a Zeno point); components switching: {} (if the switching is genuine, raise zeno_events or lower zeno_window: [simulation] keys, or --zeno-events and --zeno-window)", number(*.time), number(*.window), .components.join(", "))]
@@ -85,6 +89,16 @@ pub enum SimError {
     },
 }
 
+/// diffsol's message without the time it ends with, which the error gives first (and
+/// short): "at time = 0.000000000000000004472135954999579".
+fn solver_message(message: &str) -> &str {
+    message.split(" at time = ").next().unwrap_or(message)
+}
+
+fn advice(d: &Option<Box<Diagnosis>>) -> String {
+    d.as_ref().map(|d| format!("; {d}")).unwrap_or_default()
+}
+
 fn hint(detail: &Option<String>) -> String {
     detail
         .as_ref()
@@ -121,6 +135,66 @@ impl SimError {
         }
     }
 
+    /// What the integrator's failure says about the model, if it is one.
+    pub fn diagnosis(&self) -> Option<&Diagnosis> {
+        match self {
+            SimError::Integrator { diagnosis, .. } => diagnosis.as_deref(),
+            _ => None,
+        }
+    }
+
+    /// The error with `d` as its diagnosis, if it is an integrator's failure (not a limit
+    /// reached, whose message says what to do).
+    pub(crate) fn diagnosed(mut self, d: Option<Diagnosis>) -> SimError {
+        if self.limit().is_some() {
+            return self;
+        }
+        if let SimError::Integrator { diagnosis, .. } = &mut self {
+            *diagnosis = d.map(Box::new);
+        }
+        self
+    }
+
+    /// The warning of a run that this error stopped and ESDIRK34, tried after it,
+    /// completed.
+    pub(crate) fn completed_by_esdirk34(&self) -> String {
+        let (time, message, findings) = match self {
+            SimError::Integrator {
+                time,
+                message,
+                diagnosis,
+                ..
+            } => (
+                *time,
+                solver_message(message),
+                diagnosis.as_ref().map(|d| d.findings()).unwrap_or_default(),
+            ),
+            _ => return self.to_string(),
+        };
+        let findings = if findings.is_empty() {
+            String::new()
+        } else {
+            format!("; {findings}")
+        };
+        format!(
+            "BDF failed at t = {} ({message}{findings}); the run was repeated once with \
+             ESDIRK34, which completed it: give solver = \"esdirk34\" in [simulation] to use \
+             it from the start",
+            number(time)
+        )
+    }
+
+    /// The error of a run that `method` failed too, tried after it.
+    pub(crate) fn also_failed(mut self, method: crate::Method) -> SimError {
+        if let SimError::Integrator {
+            diagnosis: Some(d), ..
+        } = &mut self
+        {
+            d.tried.push(method);
+        }
+        self
+    }
+
     /// An error for the first of `values` (variable, value) that is not finite, if any.
     pub(crate) fn first_non_finite(
         sys: &HybridSystem,
@@ -153,6 +227,7 @@ impl SimError {
             mode: sys.model().describe_mode(&mode.flat.discretes),
             message: "cannot evaluate the mode".into(),
             detail: Some(e.to_string()),
+            diagnosis: None,
         }
     }
 }

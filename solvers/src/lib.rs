@@ -6,6 +6,7 @@
 //! are hit exactly. At each event the transitions fire, the event iteration runs to a fixed
 //! point, impulses restore new kinematic constraints, and the integrator restarts.
 
+pub mod diagnosis;
 pub mod engine;
 pub mod equations;
 pub mod error;

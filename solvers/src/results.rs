@@ -84,6 +84,9 @@ pub struct SimResult {
     pub events: Vec<EventRecord>,
     /// Integrator statistics.
     pub stats: Stats,
+    /// What the run did that its options did not ask for (a failed method retried).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub warnings: Vec<String>,
 }
 
 impl SimResult {

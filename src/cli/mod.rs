@@ -208,7 +208,30 @@ fn run_failed(e: &SimError, built: &Built, file: &Path) -> Diagnostic {
             .limit()
             .and_then(|key| built.simulation.as_ref()?.key(key))
             .map(|k| &k.span)
-            .filter(|s| matches!(s.source.origin, Origin::File(_))),
+            .filter(|s| matches!(s.source.origin, Origin::File(_)))
+            // Else the parameter the integrator's failure points at.
+            .or_else(|| {
+                let (path, ..) = e.diagnosis()?.suspects.first()?;
+                let (component, parameter) = clutchwork_core::model::split_path(path);
+                built.places.key(component, parameter)
+            }),
     };
     Diagnostic::at_or_file(span, file, format!("the simulation failed: {e}"))
+}
+
+/// Prints what a run did that its options did not ask for, at the file's `solver` key if
+/// it has one.
+fn run_warnings(warnings: &[String], built: &Built, file: &Path) {
+    let solver = built
+        .simulation
+        .as_ref()
+        .and_then(|s| s.key("solver"))
+        .map(|k| &k.span)
+        .filter(|s| matches!(s.source.origin, Origin::File(_)));
+    for w in warnings {
+        eprintln!(
+            "warning: {}",
+            Diagnostic::at_or_file(solver, file, w).report()
+        );
+    }
 }

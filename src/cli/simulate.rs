@@ -17,7 +17,7 @@ use clutchwork_core::error::number;
 
 use super::args::ResultFormat;
 use super::output::{check_dir, Staged};
-use super::{json_bytes, preflight, run_failed, say, CliError};
+use super::{json_bytes, preflight, run_failed, run_warnings, say, CliError};
 use crate::file::{Built, Diagnostic};
 
 /// A figure of `vars` against time, one panel each.
@@ -83,6 +83,7 @@ pub(crate) fn simulate(
     let clock = Instant::now();
     let result = simulate_with(sys, &params, &opts).map_err(|e| run_failed(&e, built, file))?;
     let elapsed = clock.elapsed().as_secs_f64();
+    run_warnings(&result.warnings, built, file);
 
     let mut staged = Staged::new(dir)?;
     match format {
@@ -112,6 +113,7 @@ pub(crate) fn simulate(
         "stats": result.stats,
         "events": result.events,
         "final": finals,
+        "warnings": result.warnings,
         "elapsed_seconds": elapsed,
     });
     staged.write("summary.json", &json_bytes(&summary))?;

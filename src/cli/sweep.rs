@@ -25,7 +25,7 @@ use rayon::prelude::*;
 
 use super::metric::Metric;
 use super::output::{check_dir, Staged};
-use super::{json_bytes, run_failed, say, warn, CliError, Terminal};
+use super::{json_bytes, run_failed, run_warnings, say, warn, CliError, Terminal};
 use crate::file::de::Reading;
 use crate::file::node::{Origin, Source, Span};
 use crate::file::read::check_unit;
@@ -52,6 +52,8 @@ struct Point {
     value: f64,
     outcome: Result<Vec<f64>, String>,
     thread: Option<usize>,
+    /// What the run did that its options did not ask for.
+    warnings: Vec<String>,
 }
 
 fn usage(message: String) -> CliError {
@@ -236,11 +238,15 @@ pub(crate) fn sweep(
             .map(|&value| {
                 let mut p = base.clone();
                 p[id.index()] = value;
+                let mut warnings = Vec::new();
                 let outcome = match simulate_with(sys, &p, &opts) {
-                    Ok(result) => metrics
-                        .iter()
-                        .map(|m| m.evaluate(&result).map_err(|e| e.to_string()))
-                        .collect(),
+                    Ok(result) => {
+                        warnings = result.warnings.clone();
+                        metrics
+                            .iter()
+                            .map(|m| m.evaluate(&result).map_err(|e| e.to_string()))
+                            .collect()
+                    }
                     Err(e) => Err(run_failed(&e, built, req.file).message),
                 };
                 bar.inc(1);
@@ -248,12 +254,24 @@ pub(crate) fn sweep(
                     value,
                     outcome,
                     thread: rayon::current_thread_index(),
+                    warnings,
                 }
             })
             .collect()
     });
     bar.finish_and_clear();
     let elapsed = clock.elapsed().as_secs_f64();
+    let warned: Vec<&Point> = points.iter().filter(|p| !p.warnings.is_empty()).collect();
+    if let Some(first) = warned.first() {
+        let w = format!(
+            "{} of the {} runs: the first, {path} = {}: {}",
+            warned.len(),
+            points.len(),
+            number(first.value),
+            first.warnings.join("; ")
+        );
+        run_warnings(&[w], built, req.file);
+    }
     let failed = points.iter().filter(|p| p.outcome.is_err()).count();
     if failed == points.len() {
         let why = points
