@@ -20,9 +20,9 @@ use crate::diagnosis::diagnose;
 use crate::equations::{Counters, EngineMatrix, Failure, ModeEquations};
 use crate::error::SimError;
 use crate::events::{evaluate_all, event_iteration, gather, EventLimits, ZenoGuard};
-use crate::options::{LinearSolver, Method, OutputGrid, SimOptions};
+use crate::options::{Grid, LinearSolver, Method, OutputGrid, SimOptions};
 use crate::probe::Probe;
-use crate::results::{EventKind, SimResult, Stats};
+use crate::results::{EventKind, Samples, SimResult, Stats};
 use crate::watch::{Crossing, StateAt, WatchError, Watcher};
 
 /// Simulates `sys` with its parameters' default values.
@@ -39,14 +39,37 @@ pub fn simulate_with(
     p: &[f64],
     opts: &SimOptions,
 ) -> Result<SimResult, SimError> {
+    run(sys, p, opts, None)
+}
+
+/// [`simulate_with`], handing each sample to `samples` as it is taken: the result has no
+/// samples (`time` and `columns` are empty), and the run holds one at a time.
+pub fn simulate_streaming(
+    sys: &HybridSystem,
+    p: &[f64],
+    opts: &SimOptions,
+    samples: &mut dyn Samples,
+) -> Result<SimResult, SimError> {
+    run(sys, p, opts, Some(samples))
+}
+
+fn run(
+    sys: &HybridSystem,
+    p: &[f64],
+    opts: &SimOptions,
+    mut samples: Option<&mut dyn Samples>,
+) -> Result<SimResult, SimError> {
     check_options(sys, p, opts)?;
-    match Run::new(sys, p, opts)?.run() {
+    match Run::new(sys, p, opts, reborrow(&mut samples))?.run() {
         Err(e) if opts.method == Method::Bdf && e.diagnosis().is_some() && e.limit().is_none() => {
             let one_step = SimOptions {
                 method: Method::Esdirk34,
                 ..opts.clone()
             };
-            match Run::new(sys, p, &one_step)?.run() {
+            if let Some(s) = reborrow(&mut samples) {
+                s.restart().map_err(|e| output_error(opts.start, e))?;
+            }
+            match Run::new(sys, p, &one_step, reborrow(&mut samples))?.run() {
                 Ok(mut r) => {
                     r.warnings.push(e.completed_by_esdirk34());
                     Ok(r)
@@ -55,6 +78,14 @@ pub fn simulate_with(
             }
         }
         result => result,
+    }
+}
+
+/// The sink for one run of several.
+fn reborrow<'b>(samples: &'b mut Option<&mut dyn Samples>) -> Option<&'b mut dyn Samples> {
+    match samples {
+        Some(s) => Some(&mut **s),
+        None => None,
     }
 }
 
@@ -120,40 +151,53 @@ fn check_options(sys: &HybridSystem, p: &[f64], opts: &SimOptions) -> Result<(),
     Ok(())
 }
 
-/// Samples variables into the result.
-struct Recorder {
-    grid: Vec<f64>,
+/// Samples variables into the result, or hands them to a sink as they are taken.
+struct Recorder<'k> {
+    grid: Grid,
     next: usize,
     selected: Vec<VarId>,
     result: SimResult,
+    sink: Option<&'k mut dyn Samples>,
+    /// The time of the last sample.
+    last: Option<f64>,
 }
 
-impl Recorder {
+fn output_error(time: f64, e: std::io::Error) -> SimError {
+    SimError::Output {
+        time,
+        message: e.to_string(),
+    }
+}
+
+impl Recorder<'_> {
     /// A row from every variable's value.
-    fn push(&mut self, t: f64, values: &[f64]) {
-        self.result.time.push(t);
-        for (col, v) in self.result.columns.iter_mut().zip(&self.selected) {
-            col.push(values[v.index()]);
-        }
+    fn push(&mut self, t: f64, values: &[f64]) -> Result<(), SimError> {
+        let row: Vec<f64> = self.selected.iter().map(|v| values[v.index()]).collect();
+        self.push_recorded(t, &row)
     }
 
     /// A row from the recorded variables' values.
-    fn push_recorded(&mut self, t: f64, recorded: &[f64]) {
+    fn push_recorded(&mut self, t: f64, recorded: &[f64]) -> Result<(), SimError> {
+        self.last = Some(t);
+        if let Some(sink) = self.sink.as_deref_mut() {
+            return sink.sample(t, recorded).map_err(|e| output_error(t, e));
+        }
         self.result.time.push(t);
         for (col, &v) in self.result.columns.iter_mut().zip(recorded) {
             col.push(v);
         }
+        Ok(())
     }
 
     /// The next grid time not yet written, if it is `≤ t` (or `< t` when `strict`).
     fn due(&self, t: f64, strict: bool) -> Option<f64> {
-        let g = *self.grid.get(self.next)?;
+        let g = self.grid.get(self.next)?;
         (if strict { g < t } else { g <= t }).then_some(g)
     }
 
     /// Skips grid times `≤ t` (covered by an event's rows).
     fn skip_through(&mut self, t: f64) {
-        while self.grid.get(self.next).is_some_and(|&g| g <= t) {
+        while self.grid.get(self.next).is_some_and(|g| g <= t) {
             self.next += 1;
         }
     }
@@ -176,14 +220,19 @@ struct Run<'s> {
     sys: &'s HybridSystem,
     p: &'s [f64],
     opts: &'s SimOptions,
-    rec: Recorder,
+    rec: Recorder<'s>,
     stats: Stats,
     zeno: ZenoGuard,
     n_vars: usize,
 }
 
 impl<'s> Run<'s> {
-    fn new(sys: &'s HybridSystem, p: &'s [f64], opts: &'s SimOptions) -> Result<Run<'s>, SimError> {
+    fn new(
+        sys: &'s HybridSystem,
+        p: &'s [f64],
+        opts: &'s SimOptions,
+        sink: Option<&'s mut dyn Samples>,
+    ) -> Result<Run<'s>, SimError> {
         let model = sys.model();
         let selected: Vec<VarId> = if opts.record.is_empty() {
             (0..model.vars().len() as u32).map(VarId).collect()
@@ -215,6 +264,8 @@ impl<'s> Run<'s> {
                     columns,
                     ..SimResult::default()
                 },
+                sink,
+                last: None,
             },
             stats: Stats::default(),
             zeno: ZenoGuard::new(opts.zeno_events, opts.zeno_window),
@@ -249,7 +300,7 @@ impl<'s> Run<'s> {
         let mut mode = sys
             .mode(&d)
             .map_err(|e| SimError::Model { time: t, source: e })?;
-        self.rec.push(t, &values);
+        self.rec.push(t, &values)?;
         self.rec.skip_through(t);
         let mut first_step = opts.first_step;
         loop {
@@ -275,12 +326,12 @@ impl<'s> Run<'s> {
             evaluate_all(sys, &mode, t, p, &d, &x_e, &mut values)?;
             if crossed.is_none() && t >= opts.stop {
                 // The end, unless the grid already sampled it.
-                if self.rec.result.time.last() != Some(&t) {
-                    self.rec.push(t, &values);
+                if self.rec.last != Some(t) {
+                    self.rec.push(t, &values)?;
                 }
                 break;
             }
-            self.rec.push(t, &values);
+            self.rec.push(t, &values)?;
             let (kind, causes, crossed) = match crossed {
                 Some(c) => {
                     self.stats.state_events += 1;
@@ -323,7 +374,7 @@ impl<'s> Run<'s> {
             mode = sys
                 .mode(&d)
                 .map_err(|e| SimError::Model { time: t, source: e })?;
-            self.rec.push(t, &values);
+            self.rec.push(t, &values)?;
             self.rec.skip_through(t);
             if t >= opts.stop {
                 break;
@@ -623,7 +674,9 @@ impl<'s> Run<'s> {
                 .zip(probe.recorded.iter().copied());
             SimError::first_non_finite(self.sys, g, recorded)
                 .map_err(|e| StepFailure::Run(Box::new(e)))?;
-            self.rec.push_recorded(g, &probe.recorded);
+            self.rec
+                .push_recorded(g, &probe.recorded)
+                .map_err(|e| StepFailure::Run(Box::new(e)))?;
             self.rec.next += 1;
         }
         Ok(())

@@ -79,6 +79,14 @@ pub enum SimError {
         /// The value (inf, −inf or NaN).
         value: f64,
     },
+    /// A sample could not be written where the run streams them.
+    #[error("at t = {}: a sample could not be written: {message}", number(*.time))]
+    Output {
+        /// When.
+        time: f64,
+        /// Why.
+        message: String,
+    },
     /// The run exceeded its event budget.
     #[error("at t = {}: more than {limit} events (if this is expected, raise max_events: the [simulation] key, or --max-events)", number(*.time))]
     TooManyEvents {

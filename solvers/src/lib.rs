@@ -16,7 +16,10 @@ mod probe;
 pub mod results;
 mod watch;
 
-pub use engine::{simulate, simulate_with};
+pub use engine::{simulate, simulate_streaming, simulate_with};
 pub use error::SimError;
 pub use options::{LinearSolver, Method, OutputGrid, SimOptions};
-pub use results::{interpolate, EventKind, EventRecord, SimResult, Stats, TransitionRecord};
+pub use results::{
+    interpolate, write_csv_header, write_csv_row, EventKind, EventRecord, Samples, SimResult,
+    Stats, TransitionRecord,
+};

@@ -133,24 +133,55 @@ impl SimOptions {
     }
 
     /// The output times within `[start, stop]`.
-    pub(crate) fn grid(&self) -> Vec<f64> {
+    pub(crate) fn grid(&self) -> Grid {
         match &self.output {
             OutputGrid::Interval(dt) => {
                 let n = ((self.stop - self.start) / dt + 1e-9).floor() as usize;
-                let mut g: Vec<f64> = (0..=n).map(|k| self.start + k as f64 * dt).collect();
-                if g.last()
-                    .is_some_and(|&t| t < self.stop - 1e-12 * self.stop.abs().max(1.0))
-                {
-                    g.push(self.stop);
+                let last = self.start + n as f64 * dt;
+                Grid::Interval {
+                    start: self.start,
+                    dt: *dt,
+                    n,
+                    stop: (last < self.stop - 1e-12 * self.stop.abs().max(1.0))
+                        .then_some(self.stop),
                 }
-                g
             }
-            OutputGrid::Times(ts) => ts
-                .iter()
-                .copied()
-                .filter(|t| *t >= self.start && *t <= self.stop)
-                .collect(),
-            OutputGrid::EventsOnly => vec![self.start, self.stop],
+            OutputGrid::Times(ts) => Grid::Times(
+                ts.iter()
+                    .copied()
+                    .filter(|t| *t >= self.start && *t <= self.stop)
+                    .collect(),
+            ),
+            OutputGrid::EventsOnly => Grid::Times(vec![self.start, self.stop]),
+        }
+    }
+}
+
+/// The output times of a run, computed as they are reached: a long run's grid takes no
+/// memory.
+#[derive(Clone, Debug)]
+pub(crate) enum Grid {
+    /// `start + k·dt` for `k ≤ n`, then `stop` if the last of those falls short of it.
+    Interval {
+        start: f64,
+        dt: f64,
+        n: usize,
+        stop: Option<f64>,
+    },
+    /// The times given.
+    Times(Vec<f64>),
+}
+
+impl Grid {
+    /// Output time `k`, if there is one.
+    pub(crate) fn get(&self, k: usize) -> Option<f64> {
+        match self {
+            Grid::Interval { start, dt, n, stop } => match k.cmp(n) {
+                std::cmp::Ordering::Greater if k == n + 1 => *stop,
+                std::cmp::Ordering::Greater => None,
+                _ => Some(start + k as f64 * dt),
+            },
+            Grid::Times(ts) => ts.get(k).copied(),
         }
     }
 }

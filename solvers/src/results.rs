@@ -113,20 +113,45 @@ impl SimResult {
 
     /// Writes the samples as CSV: a header of quoted names, `time` first.
     pub fn write_csv(&self, out: &mut impl Write) -> io::Result<()> {
-        write!(out, "\"time\"")?;
-        for v in &self.variables {
-            write!(out, ",\"{v}\"")?;
-        }
-        writeln!(out)?;
-        for (k, t) in self.time.iter().enumerate() {
-            write!(out, "{t}")?;
-            for c in &self.columns {
-                write!(out, ",{}", c[k])?;
+        write_csv_header(out, &self.variables)?;
+        let mut row = vec![0.0; self.columns.len()];
+        for (k, &t) in self.time.iter().enumerate() {
+            for (r, c) in row.iter_mut().zip(&self.columns) {
+                *r = c[k];
             }
-            writeln!(out)?;
+            write_csv_row(out, t, &row)?;
         }
         Ok(())
     }
+}
+
+/// The header of [`SimResult::write_csv`]: quoted names, `time` first.
+pub fn write_csv_header(out: &mut impl Write, variables: &[String]) -> io::Result<()> {
+    write!(out, "\"time\"")?;
+    for v in variables {
+        write!(out, ",\"{v}\"")?;
+    }
+    writeln!(out)
+}
+
+/// One row of [`SimResult::write_csv`].
+pub fn write_csv_row(out: &mut impl Write, t: f64, values: &[f64]) -> io::Result<()> {
+    write!(out, "{t}")?;
+    for v in values {
+        write!(out, ",{v}")?;
+    }
+    writeln!(out)
+}
+
+/// Where a run's samples go as they are taken, instead of into its [`SimResult`]
+/// ([`crate::simulate_streaming`]): a long run then holds one sample, not all of them.
+pub trait Samples {
+    /// One sample: the time, and the recorded variables' values in the order of
+    /// [`SimResult::variables`].
+    fn sample(&mut self, t: f64, values: &[f64]) -> io::Result<()>;
+
+    /// Forgets the samples so far: the run starts again (with another method).
+    fn restart(&mut self) -> io::Result<()>;
 }
 
 /// Linear interpolation of the curve `(ts, ys)` (ascending times) at `t`, held constant

@@ -1,7 +1,8 @@
 //! `simulate`: run a file's `[simulation]` and write its results.
 //!
-//! Into the output directory: `results.csv` (Modelica-style, an event instant as two rows)
-//! or `results.json` (the whole result), `summary.json` (solver statistics, the event log,
+//! Into the output directory: `results.csv` (Modelica-style, an event instant as two rows;
+//! written as the run goes, so that a long run holds one sample at a time) or
+//! `results.json` (the whole result), `summary.json` (solver statistics, the event log,
 //! the options and each recorded variable's final value) and, with `--plot`, `plot.svg`,
 //! `plot.png` and `plot.csv` (one panel per variable against time). Nothing is written
 //! unless the model builds and the run succeeds.
@@ -11,12 +12,15 @@ use std::path::Path;
 use std::time::Instant;
 
 use clutchwork_models::plot::{Figure, Panel, Series};
-use clutchwork_solvers::{simulate_with, SimResult};
+use clutchwork_solvers::{
+    simulate_streaming, simulate_with, write_csv_header, write_csv_row, Samples, SimError,
+    SimOptions, SimResult,
+};
 
 use clutchwork_core::error::number;
 
 use super::args::ResultFormat;
-use super::output::{check_dir, Staged};
+use super::output::{check_dir, Output, Staged};
 use super::{json_bytes, preflight, run_failed, run_warnings, say, CliError};
 use crate::file::{Built, Diagnostic};
 
@@ -80,36 +84,55 @@ pub(crate) fn simulate(
     let params = model.param_values();
     preflight(built, file, &opts, &params)?;
     check_dir(dir)?;
-    let clock = Instant::now();
-    let result = simulate_with(sys, &params, &opts).map_err(|e| run_failed(&e, built, file))?;
-    let elapsed = clock.elapsed().as_secs_f64();
-    run_warnings(&result.warnings, built, file);
-
     let mut staged = Staged::new(dir)?;
-    match format {
+    let recorded = recorded_names(built, &opts);
+    let clock = Instant::now();
+    let (result, elapsed, samples, finals) = match format {
+        // Streamed: the run holds one sample at a time, and the plotted series.
         ResultFormat::Csv => {
             let mut csv = staged.create("results.csv")?;
-            result.write_csv(csv.writer()).map_err(|e| csv.error(e))?;
+            write_csv_header(csv.writer(), &recorded).map_err(|e| csv.error(e))?;
+            let mut sink = CsvSink::new(&mut csv, recorded.clone(), plot_vars);
+            let outcome = simulate_streaming(sys, &params, &opts, &mut sink);
+            let elapsed = clock.elapsed().as_secs_f64();
+            let (count, last, plotted) = (sink.count, sink.last, sink.plotted);
+            let mut result = match outcome {
+                Ok(r) => r,
+                Err(SimError::Output { message, .. }) => return Err(csv.error(message)),
+                Err(e) => return Err(run_failed(&e, built, file).into()),
+            };
             csv.finish()?;
+            let finals: Vec<Option<f64>> = last.into_iter().map(Some).collect();
+            // What the plot reads: the plotted variables' series.
+            result.time = plotted.time;
+            result.columns = plotted.columns;
+            result.variables = plotted.names;
+            (result, elapsed, count, finals)
         }
         ResultFormat::Json => {
+            let result =
+                simulate_with(sys, &params, &opts).map_err(|e| run_failed(&e, built, file))?;
+            let elapsed = clock.elapsed().as_secs_f64();
             let mut json = staged.create("results.json")?;
             serde_json::to_writer_pretty(json.writer(), &result).map_err(|e| json.error(e))?;
             json.write_all(b"\n")?;
             json.finish()?;
+            let finals = result.columns.iter().map(|c| c.last().copied()).collect();
+            let samples = result.time.len();
+            (result, elapsed, samples, finals)
         }
-    }
-    let finals: serde_json::Map<String, serde_json::Value> = result
-        .variables
+    };
+    run_warnings(&result.warnings, built, file);
+    let finals: serde_json::Map<String, serde_json::Value> = recorded
         .iter()
-        .zip(&result.columns)
-        .map(|(v, c)| (v.clone(), serde_json::json!(c.last().copied())))
+        .zip(finals)
+        .map(|(v, last)| (v.clone(), serde_json::json!(last)))
         .collect();
     let summary = serde_json::json!({
         "model": model.name(),
         "file": file.display().to_string(),
         "options": opts,
-        "samples": result.time.len(),
+        "samples": samples,
         "stats": result.stats,
         "events": result.events,
         "final": finals,
@@ -130,8 +153,8 @@ pub(crate) fn simulate(
         number(opts.start),
         number(opts.stop),
         elapsed,
-        result.time.len(),
-        result.variables.len(),
+        samples,
+        recorded.len(),
         result.events.len(),
         result.stats.steps
     )?;
@@ -139,4 +162,85 @@ pub(crate) fn simulate(
         say!(out, "  wrote {}", p.display())?;
     }
     Ok(())
+}
+
+/// The names of the variables a run of `opts` records, in its order.
+fn recorded_names(built: &Built, opts: &SimOptions) -> Vec<String> {
+    if opts.record.is_empty() {
+        let vars = built.system.model().vars();
+        vars.iter().map(|v| v.path.clone()).collect()
+    } else {
+        opts.record.clone()
+    }
+}
+
+/// Series of a few variables.
+#[derive(Default)]
+struct Plotted {
+    names: Vec<String>,
+    time: Vec<f64>,
+    columns: Vec<Vec<f64>>,
+}
+
+/// The samples of a run, written to `results.csv` as they are taken; kept: their number,
+/// the last one (for the summary) and the series of the plotted variables.
+struct CsvSink<'o> {
+    out: &'o mut Output,
+    recorded: Vec<String>,
+    /// Where each plotted variable is among the recorded ones.
+    plot_at: Vec<usize>,
+    count: usize,
+    last: Vec<f64>,
+    plotted: Plotted,
+}
+
+impl<'o> CsvSink<'o> {
+    fn new(out: &'o mut Output, recorded: Vec<String>, plot_vars: &[String]) -> CsvSink<'o> {
+        let plot_at: Vec<usize> = plot_vars
+            .iter()
+            .filter_map(|v| recorded.iter().position(|r| r == v))
+            .collect();
+        let plotted = Plotted {
+            names: plot_at.iter().map(|&k| recorded[k].clone()).collect(),
+            time: Vec::new(),
+            columns: vec![Vec::new(); plot_at.len()],
+        };
+        CsvSink {
+            out,
+            recorded,
+            plot_at,
+            count: 0,
+            last: Vec::new(),
+            plotted,
+        }
+    }
+}
+
+impl Samples for CsvSink<'_> {
+    fn sample(&mut self, t: f64, values: &[f64]) -> std::io::Result<()> {
+        write_csv_row(self.out.writer(), t, values)?;
+        self.count += 1;
+        self.last.clear();
+        self.last.extend_from_slice(values);
+        if !self.plot_at.is_empty() {
+            self.plotted.time.push(t);
+            for (column, &k) in self.plotted.columns.iter_mut().zip(&self.plot_at) {
+                column.push(values[k]);
+            }
+        }
+        Ok(())
+    }
+
+    fn restart(&mut self) -> std::io::Result<()> {
+        use std::io::{Seek, SeekFrom};
+        let w = self.out.writer();
+        w.seek(SeekFrom::Start(0))?;
+        w.get_ref().set_len(0)?;
+        write_csv_header(w, &self.recorded)?;
+        self.count = 0;
+        self.last.clear();
+        self.plotted.time.clear();
+        self.plotted.columns.iter_mut().for_each(Vec::clear);
+        Ok(())
+    }
 }
