@@ -6,6 +6,7 @@ use std::fmt;
 
 use clutchwork_core::error::number;
 use clutchwork_core::mode::CompiledMode;
+use clutchwork_core::model::{InstanceId, Model};
 use clutchwork_core::tape::TapeArgs;
 use clutchwork_core::HybridSystem;
 
@@ -136,13 +137,28 @@ pub(crate) fn diagnose(
         .iter()
         .map(|&i| model.vars()[mode.states[i].index()].owner)
         .collect();
+    let suspects = out_of_scale(model, p, &owners);
+    Some(Diagnosis {
+        fastest,
+        suspects,
+        tried: vec![method],
+    })
+}
+
+/// The parameters of the components `owners` six or more decades from 1 at the values `p`:
+/// (path, value, unit), furthest first.
+pub(crate) fn out_of_scale(
+    model: &Model,
+    p: &[f64],
+    owners: &[InstanceId],
+) -> Vec<(String, f64, &'static str)> {
     let decades = |v: f64| v.abs().log10().abs();
     let mut suspects: Vec<(String, f64, &'static str)> = model
         .params()
         .iter()
-        .enumerate()
-        .filter(|(_, info)| owners.contains(&info.owner))
-        .map(|(k, info)| (info.path.clone(), p[k], info.unit))
+        .zip(p)
+        .filter(|(info, _)| owners.contains(&info.owner))
+        .map(|(info, &v)| (info.path.clone(), v, info.unit))
         .filter(|(_, v, _)| *v != 0.0 && decades(*v) >= DECADES)
         .collect();
     suspects.sort_by(|a, b| {
@@ -151,11 +167,23 @@ pub(crate) fn diagnose(
             .unwrap_or(std::cmp::Ordering::Equal)
     });
     suspects.truncate(SUSPECTS);
-    Some(Diagnosis {
-        fastest,
-        suspects,
-        tried: vec![method],
-    })
+    suspects
+}
+
+/// Parameters as `path = value unit`, comma-separated.
+pub(crate) fn list(suspects: &[(String, f64, &'static str)]) -> String {
+    let params: Vec<String> = suspects
+        .iter()
+        .map(|(path, v, unit)| {
+            let unit = if unit.is_empty() {
+                String::new()
+            } else {
+                format!(" {unit}")
+            };
+            format!("{path} = {}{unit}", number(*v))
+        })
+        .collect();
+    params.join(", ")
 }
 
 impl Diagnosis {
@@ -180,19 +208,7 @@ impl Diagnosis {
             parts.push(format!("the fastest states: {}", states.join(", ")));
         }
         if !self.suspects.is_empty() {
-            let params: Vec<String> = self
-                .suspects
-                .iter()
-                .map(|(path, v, unit)| {
-                    let unit = if unit.is_empty() {
-                        String::new()
-                    } else {
-                        format!(" {unit}")
-                    };
-                    format!("{path} = {}{unit}", number(*v))
-                })
-                .collect();
-            parts.push(format!("parameters out of scale: {}", params.join(", ")));
+            parts.push(format!("parameters out of scale: {}", list(&self.suspects)));
         }
         parts.join("; ")
     }

@@ -583,7 +583,7 @@ impl<'s> Run<'s> {
             let t = solver.state().t;
             copy_out(solver.state().y, &mut x);
             let states = mode.states.iter().copied().zip(x.iter().copied());
-            SimError::first_non_finite(self.sys, t, states)
+            SimError::first_non_finite(self.sys, self.p, t, states)
                 .map_err(|e| (StepFailure::Run(Box::new(e)), t))?;
             let mut state_at = |s: f64, xs: &mut [f64]| -> Result<(), String> {
                 solver
@@ -672,7 +672,7 @@ impl<'s> Run<'s> {
                 .iter()
                 .copied()
                 .zip(probe.recorded.iter().copied());
-            SimError::first_non_finite(self.sys, g, recorded)
+            SimError::first_non_finite(self.sys, self.p, g, recorded)
                 .map_err(|e| StepFailure::Run(Box::new(e)))?;
             self.rec
                 .push_recorded(g, &probe.recorded)

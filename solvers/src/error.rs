@@ -68,7 +68,7 @@ pub enum SimError {
     },
     /// A variable took a value that is not a finite number: the run stops rather than
     /// write it.
-    #[error("at t = {}: '{variable}' of {component} became {value}, which is not a finite number (a singular algebraic loop, a division by zero, or a solution that escapes: look at the equations of {component} and what drives them)", number(*.time))]
+    #[error("at t = {}: '{variable}' of {component} became {value}, which is not a finite number (a singular algebraic loop, a division by zero, or a solution that escapes: look at the equations of {component} and what drives them{})", number(*.time), out_of_scale(.suspects))]
     NonFinite {
         /// When.
         time: f64,
@@ -78,6 +78,8 @@ pub enum SimError {
         component: String,
         /// The value (inf, −inf or NaN).
         value: f64,
+        /// Its component's parameters out of scale: (path, value, unit).
+        suspects: Vec<(String, f64, &'static str)>,
     },
     /// A sample could not be written where the run streams them.
     #[error("at t = {}: a sample could not be written: {message}", number(*.time))]
@@ -101,6 +103,17 @@ pub enum SimError {
 /// short): "at time = 0.000000000000000004472135954999579".
 fn solver_message(message: &str) -> &str {
     message.split(" at time = ").next().unwrap_or(message)
+}
+
+fn out_of_scale(suspects: &[(String, f64, &'static str)]) -> String {
+    if suspects.is_empty() {
+        String::new()
+    } else {
+        format!(
+            "; parameters out of scale: {}",
+            crate::diagnosis::list(suspects)
+        )
+    }
 }
 
 fn advice(d: &Option<Box<Diagnosis>>) -> String {
@@ -203,9 +216,11 @@ impl SimError {
         self
     }
 
-    /// An error for the first of `values` (variable, value) that is not finite, if any.
+    /// An error for the first of `values` (variable, value) that is not finite, if any,
+    /// at the parameter values `p`.
     pub(crate) fn first_non_finite(
         sys: &HybridSystem,
+        p: &[f64],
         time: f64,
         values: impl IntoIterator<Item = (clutchwork_core::VarId, f64)>,
     ) -> Result<(), SimError> {
@@ -218,8 +233,20 @@ impl SimError {
                     variable: info.path.clone(),
                     component: sys.model().instance_path(info.owner),
                     value,
+                    suspects: crate::diagnosis::out_of_scale(sys.model(), p, &[info.owner]),
                 })
             }
+        }
+    }
+
+    /// The parameters an error finds out of scale, furthest first.
+    pub fn suspects(&self) -> &[(String, f64, &'static str)] {
+        match self {
+            SimError::NonFinite { suspects, .. } => suspects,
+            SimError::Integrator {
+                diagnosis: Some(d), ..
+            } => &d.suspects,
+            _ => &[],
         }
     }
 

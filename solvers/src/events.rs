@@ -203,6 +203,7 @@ pub(crate) fn evaluate_all(
     values.copy_from_slice(&probe.values[..values.len()]);
     SimError::first_non_finite(
         sys,
+        p,
         t,
         values
             .iter()

@@ -211,7 +211,7 @@ fn run_failed(e: &SimError, built: &Built, file: &Path) -> Diagnostic {
             .filter(|s| matches!(s.source.origin, Origin::File(_)))
             // Else the parameter the integrator's failure points at.
             .or_else(|| {
-                let (path, ..) = e.diagnosis()?.suspects.first()?;
+                let (path, ..) = e.suspects().first()?;
                 let (component, parameter) = clutchwork_core::model::split_path(path);
                 built.places.key(component, parameter)
             }),
