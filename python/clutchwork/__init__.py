@@ -21,6 +21,7 @@ Large sweeps run on a Dask cluster with :func:`clutchwork.dask.sweep`. Every err
 from ._api import (
     ModelLike,
     ModelWarning,
+    SimulationWarning,
     System,
     grid,
     list_types,
@@ -43,6 +44,7 @@ __all__ = [
     "ModelError",
     "ModelLike",
     "ModelWarning",
+    "SimulationWarning",
     "SimResult",
     "SimulationError",
     "SweepResult",

@@ -25,6 +25,12 @@ class ModelWarning(UserWarning):
     ``[simulation]``)."""
 
 
+class SimulationWarning(UserWarning):
+    """A run completed, but not as its options asked: a signal faster than its output
+    interval resolves, or a method that failed and was repeated with another (the message
+    says which and how to make it the file's own)."""
+
+
 def _toml(value: Any) -> str:
     """A Python value as the TOML of a ``--set`` value."""
     if hasattr(value, "tolist"):
@@ -116,10 +122,14 @@ def simulate(
     ``solver`` (``"bdf"``, ``"esdirk34"``, ``"tr_bdf2"``), one of ``interval``, ``times``
     and ``events_only``, ``max_step``, ``record`` (variable names; every variable if
     empty). The run releases the GIL. A failed run raises :class:`SimulationError` with
-    the command line's message.
+    the command line's message; what the command line warns of, :class:`SimulationWarning`
+    warns (and ``result.warnings`` keeps).
     """
     system = _system(model)
-    return SimResult._from_native(system.simulate(options, dict(params or {})))
+    result = SimResult._from_native(system.simulate(options, dict(params or {})))
+    for w in result.warnings:
+        warnings.warn(w, SimulationWarning, stacklevel=2)
+    return result
 
 
 def grid(vary: Mapping[str, Sequence[float]]) -> Dict[str, np.ndarray]:

@@ -99,7 +99,8 @@ class SimResult:
     aligned with ``time``. ``units`` maps each variable to its unit, ``events`` is the
     event log and ``stats`` the integrator's statistics (steps, rejected steps, Jacobian
     evaluations, time and state events, ...); ``energy`` is the energy ledger (``None`` for
-    a result made without one).
+    a result made without one); ``warnings`` what the run warned of, as the command line
+    words it.
     """
 
     time: np.ndarray
@@ -115,12 +116,14 @@ class SimResult:
         events: List[Event],
         stats: Dict[str, int],
         energy: Optional[EnergyLedger] = None,
+        warnings: Sequence[str] = (),
     ) -> None:
         self.time = time
         self.columns = columns
         self.units = units
         self.stats = stats
         self.energy = energy
+        self.warnings: List[str] = list(warnings)
         self._events: Optional[List[Event]] = list(events)
         self._native_events: Sequence[Mapping[str, Any]] = ()
 
@@ -134,6 +137,7 @@ class SimResult:
             events=[],
             stats=dict(raw["stats"]),
             energy=EnergyLedger._from_native(raw["energy"]) if "energy" in raw else None,
+            warnings=raw.get("warnings", ()),
         )
         # The events become Event objects when first read: most of a call's cost in
         # Python otherwise, for a run whose caller may never look at them.

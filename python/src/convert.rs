@@ -8,9 +8,16 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
 /// The result as a dict: `time`, `variables`, `columns` (one array per variable), `units`
-/// (of each variable, from the model), `events`, `stats` and `energy` (the ledger). Fields
-/// the engine adds later become further keys, which `SimResult` takes as optional.
-pub fn result<'py>(py: Python<'py>, model: &Model, r: SimResult) -> PyResult<Bound<'py, PyDict>> {
+/// (of each variable, from the model), `events`, `stats`, `energy` (the ledger) and
+/// `warnings` (the checks' before the run and the run's, as the command line words them,
+/// in place of the engine's own). Fields the engine adds later become further keys, which
+/// `SimResult` takes as optional.
+pub fn result<'py>(
+    py: Python<'py>,
+    model: &Model,
+    r: SimResult,
+    warnings: Vec<String>,
+) -> PyResult<Bound<'py, PyDict>> {
     let SimResult {
         variables,
         time,
@@ -18,6 +25,7 @@ pub fn result<'py>(py: Python<'py>, model: &Model, r: SimResult) -> PyResult<Bou
         events,
         stats,
         energy,
+        warnings: _,
     } = r;
     let d = PyDict::new(py);
     let units: Vec<&str> = variables
@@ -54,6 +62,7 @@ pub fn result<'py>(py: Python<'py>, model: &Model, r: SimResult) -> PyResult<Bou
     }
     d.set_item("stats", s)?;
     d.set_item("energy", ledger(py, &energy)?)?;
+    d.set_item("warnings", warnings)?;
     Ok(d)
 }
 

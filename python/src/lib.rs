@@ -11,7 +11,7 @@ mod sweep;
 use std::path::PathBuf;
 use std::time::Instant;
 
-use clutchwork::cli::{run as run_cli, Terminal};
+use clutchwork::cli::{run as run_cli, run_warning, Terminal};
 use clutchwork::file::library::library;
 use clutchwork::file::read::read_model_text;
 use clutchwork::file::{build, compile_initial, read, Built, Diagnostic, Override};
@@ -149,13 +149,16 @@ impl System {
         let opts = options::apply(&c.built.options, options)?;
         let p = options::param_values(c.built.system.model(), params)?;
         // The command line's checks before a run: the output budget, signals too fast.
-        c.built
+        let mut warned = c
+            .built
             .preflight(&c.path, &opts, &p)
             .map_err(|d| diagnostic(py, &d))?;
         let result = py
             .detach(|| c.run(&p, &opts))
             .map_err(|f| f.to_py(py, &c.built, &c.path))?;
-        convert::result(py, c.built.system.model(), result)
+        warned.extend((result.warnings.iter()).map(|w| run_warning(w, &c.built, &c.path)));
+        let warnings: Vec<String> = warned.iter().map(Diagnostic::report).collect();
+        convert::result(py, c.built.system.model(), result, warnings)
     }
 
     /// The times (s) of `repeats` runs, each measured in Rust around `simulate_with` alone:

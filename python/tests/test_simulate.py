@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 import clutchwork as cw
-from conftest import GOOD, MODELS, cli, cli_simulate, same_bits
+from conftest import BAD, GOOD, MODELS, cli, cli_simulate, same_bits
 
 
 def assert_same(result: cw.SimResult, native: dict) -> None:
@@ -60,6 +60,34 @@ def test_warnings_are_the_command_lines(out):
         cw.load(GOOD / "nested.toml")
     assert len(caught) == 2
     assert "\n".join(f"warning: {w.message}" for w in caught) == printed.rstrip("\n")
+
+
+@pytest.mark.parametrize(
+    "name, text",
+    [
+        (
+            "aliased.toml",
+            "[components]\nwave = { type = \"Sine\", frequency = \"60 Hz\" }\n"
+            "drive = { type = \"TorqueSource\" }\nload = { type = \"Inertia\" }\n"
+            "[connections]\n\"wave.y\" = \"drive.tau\"\n\"drive.flange\" = \"load.flange_a\"\n"
+            "[simulation]\nstop = 1\ninterval = \"10 ms\"\nrecord = [\"load.w\"]\n",
+        ),
+        (
+            # BDF stops on L/R = 5e-13 s and ESDIRK34 completes the run.
+            "retried.toml",
+            (BAD / "inductance_out_of_scale.toml").read_text().replace("L = 1e-30", "L = 1e-12"),
+        ),
+    ],
+)
+def test_a_run_warns_as_the_command_line_does(name, text, tmp_path, out):
+    path = tmp_path / name
+    path.write_text(text)
+    printed = cli("simulate", path, "--out", out).stderr
+    assert printed.startswith("warning: ")
+    with pytest.warns(cw.SimulationWarning) as caught:
+        result = cw.simulate(cw.load(path))
+    assert "\n".join(f"warning: {w.message}" for w in caught) == printed.rstrip("\n")
+    assert result.warnings == [str(w.message) for w in caught]
 
 
 def test_options_given_from_python_run_as_the_same_options_in_the_file(tmp_path, out):

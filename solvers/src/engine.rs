@@ -16,13 +16,14 @@ use diffsol::{
     OdeSolverState, OdeSolverStopReason, Op, RkState, Tableau, Vector, VectorRef,
 };
 
+use crate::diagnosis::diagnose;
 use crate::equations::{Counters, EngineMatrix, Failure, ModeEquations};
 use crate::error::SimError;
 use crate::events::{evaluate_all, event_iteration, gather, EventLimits, ZenoGuard};
 use crate::ledger::{LedgerRun, PowerProbe};
-use crate::options::{LinearSolver, Method, OutputGrid, SimOptions};
+use crate::options::{Grid, LinearSolver, Method, OutputGrid, SimOptions};
 use crate::probe::Probe;
-use crate::results::{EventKind, SimResult, Stats};
+use crate::results::{EventKind, Samples, SimResult, Stats};
 use crate::watch::{Crossing, StateAt, WatchError, Watcher};
 
 /// Simulates `sys` with its parameters' default values.
@@ -31,14 +32,62 @@ pub fn simulate(sys: &HybridSystem, opts: &SimOptions) -> Result<SimResult, SimE
 }
 
 /// Simulates `sys` with parameter values `p` (indexed by parameter id; see
-/// [`clutchwork_core::Model::param_values`]).
+/// [`clutchwork_core::Model::param_values`]). A run that BDF fails (its integrator, not a
+/// limit) is repeated once with ESDIRK34, which needs no history of steps; if that completes
+/// it, its result says so in [`SimResult::warnings`], otherwise the error is BDF's.
 pub fn simulate_with(
     sys: &HybridSystem,
     p: &[f64],
     opts: &SimOptions,
 ) -> Result<SimResult, SimError> {
+    run(sys, p, opts, None)
+}
+
+/// [`simulate_with`], handing each sample to `samples` as it is taken: the result has no
+/// samples (`time` and `columns` are empty), and the run holds one at a time.
+pub fn simulate_streaming(
+    sys: &HybridSystem,
+    p: &[f64],
+    opts: &SimOptions,
+    samples: &mut dyn Samples,
+) -> Result<SimResult, SimError> {
+    run(sys, p, opts, Some(samples))
+}
+
+fn run(
+    sys: &HybridSystem,
+    p: &[f64],
+    opts: &SimOptions,
+    mut samples: Option<&mut dyn Samples>,
+) -> Result<SimResult, SimError> {
     check_options(sys, p, opts)?;
-    Run::new(sys, p, opts)?.run()
+    match Run::new(sys, p, opts, reborrow(&mut samples))?.run() {
+        Err(e) if opts.method == Method::Bdf && e.diagnosis().is_some() && e.limit().is_none() => {
+            let one_step = SimOptions {
+                method: Method::Esdirk34,
+                ..opts.clone()
+            };
+            if let Some(s) = reborrow(&mut samples) {
+                s.restart().map_err(|e| output_error(opts.start, e))?;
+            }
+            match Run::new(sys, p, &one_step, reborrow(&mut samples))?.run() {
+                Ok(mut r) => {
+                    r.warnings.push(e.completed_by_esdirk34());
+                    Ok(r)
+                }
+                Err(_) => Err(e.also_failed(Method::Esdirk34)),
+            }
+        }
+        result => result,
+    }
+}
+
+/// The sink for one run of several.
+fn reborrow<'b>(samples: &'b mut Option<&mut dyn Samples>) -> Option<&'b mut dyn Samples> {
+    match samples {
+        Some(s) => Some(&mut **s),
+        None => None,
+    }
 }
 
 fn check_options(sys: &HybridSystem, p: &[f64], opts: &SimOptions) -> Result<(), SimError> {
@@ -103,40 +152,53 @@ fn check_options(sys: &HybridSystem, p: &[f64], opts: &SimOptions) -> Result<(),
     Ok(())
 }
 
-/// Samples variables into the result.
-struct Recorder {
-    grid: Vec<f64>,
+/// Samples variables into the result, or hands them to a sink as they are taken.
+struct Recorder<'k> {
+    grid: Grid,
     next: usize,
     selected: Vec<VarId>,
     result: SimResult,
+    sink: Option<&'k mut dyn Samples>,
+    /// The time of the last sample.
+    last: Option<f64>,
 }
 
-impl Recorder {
+fn output_error(time: f64, e: std::io::Error) -> SimError {
+    SimError::Output {
+        time,
+        message: e.to_string(),
+    }
+}
+
+impl Recorder<'_> {
     /// A row from every variable's value.
-    fn push(&mut self, t: f64, values: &[f64]) {
-        self.result.time.push(t);
-        for (col, v) in self.result.columns.iter_mut().zip(&self.selected) {
-            col.push(values[v.index()]);
-        }
+    fn push(&mut self, t: f64, values: &[f64]) -> Result<(), SimError> {
+        let row: Vec<f64> = self.selected.iter().map(|v| values[v.index()]).collect();
+        self.push_recorded(t, &row)
     }
 
     /// A row from the recorded variables' values.
-    fn push_recorded(&mut self, t: f64, recorded: &[f64]) {
+    fn push_recorded(&mut self, t: f64, recorded: &[f64]) -> Result<(), SimError> {
+        self.last = Some(t);
+        if let Some(sink) = self.sink.as_deref_mut() {
+            return sink.sample(t, recorded).map_err(|e| output_error(t, e));
+        }
         self.result.time.push(t);
         for (col, &v) in self.result.columns.iter_mut().zip(recorded) {
             col.push(v);
         }
+        Ok(())
     }
 
     /// The next grid time not yet written, if it is `≤ t` (or `< t` when `strict`).
     fn due(&self, t: f64, strict: bool) -> Option<f64> {
-        let g = *self.grid.get(self.next)?;
+        let g = self.grid.get(self.next)?;
         (if strict { g < t } else { g <= t }).then_some(g)
     }
 
     /// Skips grid times `≤ t` (covered by an event's rows).
     fn skip_through(&mut self, t: f64) {
-        while self.grid.get(self.next).is_some_and(|&g| g <= t) {
+        while self.grid.get(self.next).is_some_and(|g| g <= t) {
             self.next += 1;
         }
     }
@@ -159,7 +221,7 @@ struct Run<'s> {
     sys: &'s HybridSystem,
     p: &'s [f64],
     opts: &'s SimOptions,
-    rec: Recorder,
+    rec: Recorder<'s>,
     stats: Stats,
     zeno: ZenoGuard,
     n_vars: usize,
@@ -167,7 +229,12 @@ struct Run<'s> {
 }
 
 impl<'s> Run<'s> {
-    fn new(sys: &'s HybridSystem, p: &'s [f64], opts: &'s SimOptions) -> Result<Run<'s>, SimError> {
+    fn new(
+        sys: &'s HybridSystem,
+        p: &'s [f64],
+        opts: &'s SimOptions,
+        sink: Option<&'s mut dyn Samples>,
+    ) -> Result<Run<'s>, SimError> {
         let model = sys.model();
         let selected: Vec<VarId> = if opts.record.is_empty() {
             (0..model.vars().len() as u32).map(VarId).collect()
@@ -199,6 +266,8 @@ impl<'s> Run<'s> {
                     columns,
                     ..SimResult::default()
                 },
+                sink,
+                last: None,
             },
             stats: Stats::default(),
             zeno: ZenoGuard::new(opts.zeno_events, opts.zeno_window),
@@ -235,7 +304,7 @@ impl<'s> Run<'s> {
         let mut mode = sys
             .mode(&d)
             .map_err(|e| SimError::Model { time: t, source: e })?;
-        self.rec.push(t, &values);
+        self.rec.push(t, &values)?;
         self.rec.skip_through(t);
         let mut first_step = opts.first_step;
         loop {
@@ -261,12 +330,12 @@ impl<'s> Run<'s> {
             evaluate_all(sys, &mode, t, p, &d, &x_e, &mut values)?;
             if crossed.is_none() && t >= opts.stop {
                 // The end, unless the grid already sampled it.
-                if self.rec.result.time.last() != Some(&t) {
-                    self.rec.push(t, &values);
+                if self.rec.last != Some(t) {
+                    self.rec.push(t, &values)?;
                 }
                 break;
             }
-            self.rec.push(t, &values);
+            self.rec.push(t, &values)?;
             let (kind, causes, crossed) = match crossed {
                 Some(c) => {
                     self.stats.state_events += 1;
@@ -310,7 +379,7 @@ impl<'s> Run<'s> {
             mode = sys
                 .mode(&d)
                 .map_err(|e| SimError::Model { time: t, source: e })?;
-            self.rec.push(t, &values);
+            self.rec.push(t, &values)?;
             self.rec.skip_through(t);
             if t >= opts.stop {
                 break;
@@ -379,6 +448,7 @@ impl<'s> Run<'s> {
                 mode: self.sys.model().describe_mode(d),
                 message: e.to_string(),
                 detail: self.describe_failure(mode, failure),
+                diagnosis: None,
             }
         };
         let mut problem = OdeBuilder::<M>::new()
@@ -444,7 +514,13 @@ impl<'s> Run<'s> {
         };
         result.map_err(|(e, t)| {
             let detail = self.describe_failure(mode, &failure);
-            self.step_failure(mode, e, t, detail)
+            let diagnosis = match &e {
+                StepFailure::Solver(_, x) => {
+                    diagnose(self.sys, mode, self.opts.method, (self.p, d), t, x)
+                }
+                _ => None,
+            };
+            self.step_failure(mode, e, t, detail).diagnosed(diagnosis)
         })
     }
 
@@ -509,16 +585,16 @@ impl<'s> Run<'s> {
         let chunk = self.opts.max_step.unwrap_or(f64::INFINITY);
         solver
             .set_stop_time(self.chunk_end(t0, chunk, stop))
-            .map_err(|e| (StepFailure::Solver(e), t0))?;
+            .map_err(|e| (StepFailure::Solver(e, x.clone()), t0))?;
         let mut t_prev = t0;
         loop {
             let reason = solver
                 .step()
-                .map_err(|e| (StepFailure::Solver(e), solver.state().t))?;
+                .map_err(|e| (StepFailure::Solver(e, x.clone()), solver.state().t))?;
             let t = solver.state().t;
             copy_out(solver.state().y, &mut x);
             let states = mode.states.iter().copied().zip(x.iter().copied());
-            SimError::first_non_finite(self.sys, t, states)
+            SimError::first_non_finite(self.sys, self.p, t, states)
                 .map_err(|e| (StepFailure::Run(Box::new(e)), t))?;
             let mut state_at = |s: f64, xs: &mut [f64]| -> Result<(), String> {
                 solver
@@ -558,7 +634,7 @@ impl<'s> Run<'s> {
                 }
                 solver
                     .set_stop_time(self.chunk_end(t, chunk, stop))
-                    .map_err(|e| (StepFailure::Solver(e), t))?;
+                    .map_err(|e| (StepFailure::Solver(e, x.clone()), t))?;
             }
         }
     }
@@ -618,9 +694,11 @@ impl<'s> Run<'s> {
                 .iter()
                 .copied()
                 .zip(probe.recorded.iter().copied());
-            SimError::first_non_finite(self.sys, g, recorded)
+            SimError::first_non_finite(self.sys, self.p, g, recorded)
                 .map_err(|e| StepFailure::Run(Box::new(e)))?;
-            self.rec.push_recorded(g, &probe.recorded);
+            self.rec
+                .push_recorded(g, &probe.recorded)
+                .map_err(|e| StepFailure::Run(Box::new(e)))?;
             self.rec.next += 1;
         }
         Ok(())
@@ -728,17 +806,19 @@ impl<'s> Run<'s> {
     ) -> SimError {
         let mode_name = self.sys.model().describe_mode(&mode.flat.discretes);
         match e {
-            StepFailure::Solver(e) => SimError::Integrator {
+            StepFailure::Solver(e, _) => SimError::Integrator {
                 time: t,
                 mode: mode_name,
                 message: e.to_string(),
                 detail,
+                diagnosis: None,
             },
             StepFailure::Trajectory(message) => SimError::Integrator {
                 time: t,
                 mode: mode_name,
                 message,
                 detail,
+                diagnosis: None,
             },
             StepFailure::Eval(e) => SimError::unevaluable(self.sys, mode, t, e),
             StepFailure::Unresolved(transition) => SimError::Unresolved {
@@ -752,7 +832,8 @@ impl<'s> Run<'s> {
 
 /// Why a step loop stopped early.
 enum StepFailure {
-    Solver(DiffsolError),
+    /// The integrator failed, with the state of its last step.
+    Solver(DiffsolError, Vec<f64>),
     Trajectory(String),
     Eval(EvalError),
     /// A guard of this transition returned to zero too fast to be resolved.

@@ -6,6 +6,7 @@
 //! are hit exactly. At each event the transitions fire, the event iteration runs to a fixed
 //! point, impulses restore new kinematic constraints, and the integrator restarts.
 
+pub mod diagnosis;
 pub mod engine;
 pub mod equations;
 pub mod error;
@@ -16,8 +17,11 @@ mod probe;
 pub mod results;
 mod watch;
 
-pub use engine::{simulate, simulate_with};
+pub use engine::{simulate, simulate_streaming, simulate_with};
 pub use error::SimError;
 pub use ledger::{ComponentEnergy, EnergyLedger};
 pub use options::{LinearSolver, Method, OutputGrid, SimOptions};
-pub use results::{interpolate, EventKind, EventRecord, SimResult, Stats, TransitionRecord};
+pub use results::{
+    interpolate, write_csv_header, write_csv_row, EventKind, EventRecord, Samples, SimResult,
+    Stats, TransitionRecord,
+};

@@ -208,7 +208,33 @@ pub fn run_failed(e: &SimError, built: &Built, file: &Path) -> Diagnostic {
             .limit()
             .and_then(|key| built.simulation.as_ref()?.key(key))
             .map(|k| &k.span)
-            .filter(|s| matches!(s.source.origin, Origin::File(_))),
+            .filter(|s| matches!(s.source.origin, Origin::File(_)))
+            // Else the parameter the integrator's failure points at.
+            .or_else(|| {
+                let (path, ..) = e.suspects().first()?;
+                let (component, parameter) = clutchwork_core::model::split_path(path);
+                built.places.key(component, parameter)
+            }),
     };
     Diagnostic::at_or_file(span, file, format!("the simulation failed: {e}"))
+}
+
+/// Prints what a run did that its options did not ask for, at the file's `solver` key if
+/// it has one.
+fn run_warnings(warnings: &[String], built: &Built, file: &Path) {
+    for w in warnings {
+        eprintln!("warning: {}", run_warning(w, built, file).report());
+    }
+}
+
+/// A warning of a completed run (a failed method retried) as a diagnostic: at the file's
+/// `solver` key, if it gives one.
+pub fn run_warning(warning: &str, built: &Built, file: &Path) -> Diagnostic {
+    let solver = built
+        .simulation
+        .as_ref()
+        .and_then(|s| s.key("solver"))
+        .map(|k| &k.span)
+        .filter(|s| matches!(s.source.origin, Origin::File(_)));
+    Diagnostic::at_or_file(solver, file, warning)
 }
