@@ -205,6 +205,45 @@ fn simulate_takes_overrides_and_json() {
 }
 
 #[test]
+fn a_value_that_breaks_a_relation_between_parameters_is_refused_before_any_run() {
+    // The road's static rolling coefficient must stay at least its dynamic one, whichever of
+    // the two the command line changes (before, a --vary ran roads that stick weaker than
+    // they roll).
+    let d = scratch("relation");
+    let o = clutchwork(&[
+        "simulate",
+        VEHICLE_CLUTCH,
+        "--out",
+        d.to_str().unwrap(),
+        "--set",
+        "road.f_dynamic=0.05",
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert_eq!(
+        stderr(&o),
+        "error: --set road.f_dynamic=0.05: road: parameter 'f_static' = 0.03 is invalid: it \
+         must be at least f_dynamic = 0.05\n"
+    );
+    let o = clutchwork(&[
+        "sweep",
+        VEHICLE_CLUTCH,
+        "--out",
+        d.to_str().unwrap(),
+        "--vary",
+        "road.f_dynamic=0.01:0.04:0.01",
+        "--metric",
+        "final(body.v)",
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert_eq!(
+        stderr(&o),
+        "error: --vary road.f_dynamic=0.01:0.04:0.01: road: parameter 'f_static' = 0.03 is \
+         invalid: it must be at least f_dynamic = 0.04\n"
+    );
+    assert!(!d.exists(), "a refused command wrote {}", d.display());
+}
+
+#[test]
 fn results_json_holds_the_samples_of_results_csv() {
     let (a, b) = (scratch("format_csv"), scratch("format_json"));
     for (dir, format) in [(&a, "csv"), (&b, "json")] {

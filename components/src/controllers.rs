@@ -1,10 +1,10 @@
 //! Simple controllers: a limited PI with anti-windup and an idle-speed controller built on it.
 
 use clutchwork_core::model::Check;
-use clutchwork_core::{der, Component, Domain, Expr, ModelError, Scope};
+use clutchwork_core::{der, Component, Domain, Expr, ModelError, Order, Scope};
 use serde::{Deserialize, Serialize};
 
-use crate::signals::{invalid, SIGNAL};
+use crate::signals::SIGNAL;
 
 /// A PI controller with output limits and back-calculation anti-windup.
 ///
@@ -81,10 +81,10 @@ impl Component for PI {
         let ti = s.param("ti", self.ti, "s", Check::Positive)?;
         let lo = s.param("y_min", self.y_min, SIGNAL, Check::Finite)?;
         let hi = s.param("y_max", self.y_max, SIGNAL, Check::Finite)?;
-        if self.y_min >= self.y_max {
-            return Err(invalid(s, "y_min", self.y_min, "it must be below y_max"));
-        }
-        let y0 = s.param("y0", self.y0, SIGNAL, Check::Within(self.y_min, self.y_max))?;
+        s.require("y_min", Order::Below, "y_max")?;
+        let y0 = s.param("y0", self.y0, SIGNAL, Check::Finite)?;
+        s.require("y0", Order::AtLeast, "y_min")?;
+        s.require("y0", Order::AtMost, "y_max")?;
         let u_s = s.input("u_s", Domain::Real)?;
         let u_m = s.input("u_m", Domain::Real)?;
         let y = s.output("y", Domain::Real)?;

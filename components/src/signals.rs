@@ -9,7 +9,7 @@ use serde::{Deserialize, Serialize};
 /// The unit of a value that a signal block passes on: whatever its signal carries (a voltage,
 /// a speed, …), so it is not fixed (`""`), and model files do not check its dimension.
 pub const SIGNAL: &str = "";
-use clutchwork_core::{Component, Domain, Expr, ModelError, Scope};
+use clutchwork_core::{Component, Domain, Expr, ModelError, Order, Scope};
 
 /// A constant: `y = k`.
 #[derive(Clone, Debug, Serialize, Deserialize)]
@@ -371,11 +371,9 @@ impl Component for Limiter {
         "Limiter"
     }
     fn build(&self, s: &mut Scope) -> Result<(), ModelError> {
-        if self.min > self.max {
-            return Err(invalid(s, "min", self.min, "it must not exceed max"));
-        }
         let lo = s.param("min", self.min, SIGNAL, Check::Finite)?;
         let hi = s.param("max", self.max, SIGNAL, Check::Finite)?;
+        s.require("min", Order::AtMost, "max")?;
         let u = s.input("u", Domain::Real)?;
         let y = s.output("y", Domain::Real)?;
         s.eq(y, u.clamp(lo, hi))

@@ -302,11 +302,18 @@ fn idle_speed_controller_respects_its_voltage_limit() -> TestResult {
 fn expect_invalid(c: impl Component, parameter: &str) {
     let mut m = Model::new("bad");
     match m.add("x", c) {
-        Err(ModelError::InvalidParameter {
-            component,
-            parameter: p,
-            ..
-        }) => assert_eq!((component.as_str(), p.as_str()), ("x", parameter)),
+        Err(
+            ModelError::InvalidParameter {
+                component,
+                parameter: p,
+                ..
+            }
+            | ModelError::RelationBroken {
+                component,
+                parameter: p,
+                ..
+            },
+        ) => assert_eq!((component.as_str(), p.as_str()), ("x", parameter)),
         other => panic!("expected an invalid '{parameter}', got {other:?}"),
     }
 }

@@ -676,10 +676,16 @@ fn stribeck_and_table_laws_shape_the_coast_down() {
     }
 }
 
-/// The `(component, parameter)` an invalid-parameter error names.
+/// The `(component, parameter)` an invalid-parameter error names (out of its range, or of
+/// its relation with another).
 fn named(e: ModelError) -> (String, String) {
     match e {
         ModelError::InvalidParameter {
+            component,
+            parameter,
+            ..
+        }
+        | ModelError::RelationBroken {
             component,
             parameter,
             ..

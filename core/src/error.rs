@@ -56,6 +56,34 @@ pub enum ModelError {
         /// What the value must satisfy.
         reason: String,
     },
+    /// Two parameters of a component no longer keep the relation it states between them.
+    #[error(
+        "{component}: parameter '{parameter}' = {} is invalid: it must be {order} {other} = {}",
+        number(*.value),
+        number(*.other_value)
+    )]
+    RelationBroken {
+        /// The component.
+        component: String,
+        /// The parameter the relation constrains.
+        parameter: String,
+        /// Its value.
+        value: f64,
+        /// How it must compare (`"at least"`, `"at most"`, `"below"`).
+        order: &'static str,
+        /// The parameter it is compared with.
+        other: String,
+        /// That one's value.
+        other_value: f64,
+    },
+    /// A set of parameter values whose length is not the model's number of parameters.
+    #[error("{given} parameter values given, the model has {expected}")]
+    ParameterCount {
+        /// How many values were given.
+        given: usize,
+        /// How many parameters the model has.
+        expected: usize,
+    },
     /// A parameter path that does not exist.
     #[error("no parameter '{path}' in the model{}", suggestion(.nearest))]
     UnknownParameter {

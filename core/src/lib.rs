@@ -36,5 +36,5 @@ pub use error::ModelError;
 pub use expr::{der, Expr};
 pub use hybrid::{Condition, Direction, Relation};
 pub use ids::{DiscreteId, ParamId, VarId};
-pub use model::{Check, Component, ModeVar, Model, Scope};
+pub use model::{Check, Component, ModeVar, Model, Order, Scope};
 pub use system::HybridSystem;

@@ -114,6 +114,49 @@ pub struct ParamInfo {
     pub owner: InstanceId,
 }
 
+/// How a parameter must compare with another parameter of its component.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Order {
+    /// `≥` the other.
+    AtLeast,
+    /// `≤` the other.
+    AtMost,
+    /// `<` the other.
+    Below,
+}
+
+impl Order {
+    fn holds(self, a: f64, b: f64) -> bool {
+        match self {
+            Order::AtLeast => a >= b,
+            Order::AtMost => a <= b,
+            Order::Below => a < b,
+        }
+    }
+
+    fn words(self) -> &'static str {
+        match self {
+            Order::AtLeast => "at least",
+            Order::AtMost => "at most",
+            Order::Below => "below",
+        }
+    }
+}
+
+/// A relation two parameters keep whatever values they are given (a static friction
+/// coefficient at least the kinetic one, a limiter's `min` at most its `max`): checked when it
+/// is stated and on every later change of either (`Model::set_param`, a run's or a sweep's
+/// values), so that a `--set` or `--vary` cannot break what the component's build checked.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct ParamRelation {
+    /// The parameter constrained.
+    pub param: ParamId,
+    /// How it compares with `other`.
+    pub order: Order,
+    /// The parameter it is compared with.
+    pub other: ParamId,
+}
+
 /// A discrete variable: a component's mode, or the segment of a table of time.
 #[derive(Clone, Debug)]
 pub enum DiscreteKind {
@@ -249,6 +292,7 @@ pub struct Model {
     pub(crate) name: String,
     pub(crate) vars: Vec<VarInfo>,
     pub(crate) params: Vec<ParamInfo>,
+    pub(crate) relations: Vec<ParamRelation>,
     pub(crate) discretes: Vec<DiscreteInfo>,
     pub(crate) equations: Vec<Equation>,
     pub(crate) transitions: Vec<(InstanceId, Transition)>,
@@ -271,6 +315,7 @@ impl Model {
             name: name.into(),
             vars: Vec::new(),
             params: Vec::new(),
+            relations: Vec::new(),
             discretes: Vec::new(),
             equations: Vec::new(),
             transitions: Vec::new(),
@@ -321,6 +366,11 @@ impl Model {
     /// The parameters, indexed by [`ParamId`].
     pub fn params(&self) -> &[ParamInfo] {
         &self.params
+    }
+
+    /// The relations between parameters that every change of their values keeps.
+    pub fn relations(&self) -> &[ParamRelation] {
+        &self.relations
     }
 
     /// The discrete variables, indexed by [`DiscreteId`].
@@ -417,22 +467,75 @@ impl Model {
         };
         match p.check.violation(value) {
             None => Ok(()),
-            Some(reason) => {
-                let (component, parameter) = split_path(&p.path);
-                Err(ModelError::InvalidParameter {
-                    component: component.into(),
-                    parameter: parameter.into(),
-                    value,
-                    reason,
-                })
-            }
+            Some(reason) => Err(self.invalid(id, value, reason)),
         }
     }
 
-    /// Sets a parameter's default value (checked).
+    /// Checks a whole set of parameter values, indexed by [`ParamId`]: each against its
+    /// range and every [`ParamRelation`] among them.
+    pub fn check_params(&self, values: &[f64]) -> Result<(), ModelError> {
+        if values.len() != self.params.len() {
+            return Err(ModelError::ParameterCount {
+                given: values.len(),
+                expected: self.params.len(),
+            });
+        }
+        for (i, &v) in values.iter().enumerate() {
+            self.check_param(ParamId(i as u32), v)?;
+        }
+        self.relations
+            .iter()
+            .try_for_each(|r| self.check_relation(r, values))
+    }
+
+    /// `Ok` if `r` holds for `values`, else the error naming its parameter.
+    fn check_relation(&self, r: &ParamRelation, values: &[f64]) -> Result<(), ModelError> {
+        self.check_relation_of(r, values[r.param.index()], values[r.other.index()])
+    }
+
+    /// `Ok` if `r` holds with `a` for its parameter and `b` for the other.
+    fn check_relation_of(&self, r: &ParamRelation, a: f64, b: f64) -> Result<(), ModelError> {
+        if r.order.holds(a, b) {
+            return Ok(());
+        }
+        let (component, parameter) = split_path(&self.params[r.param.index()].path);
+        let (_, other) = split_path(&self.params[r.other.index()].path);
+        Err(ModelError::RelationBroken {
+            component: component.into(),
+            parameter: parameter.into(),
+            value: a,
+            order: r.order.words(),
+            other: other.into(),
+            other_value: b,
+        })
+    }
+
+    /// The error of parameter `id` given `value`.
+    fn invalid(&self, id: ParamId, value: f64, reason: String) -> ModelError {
+        let (component, parameter) = split_path(&self.params[id.index()].path);
+        ModelError::InvalidParameter {
+            component: component.into(),
+            parameter: parameter.into(),
+            value,
+            reason,
+        }
+    }
+
+    /// Sets a parameter's default value, checked against its range and its relations with
+    /// the others; on an error nothing changes.
     pub fn set_param(&mut self, path: &str, value: f64) -> Result<(), ModelError> {
         let id = self.param_id(path)?;
         self.check_param(id, value)?;
+        let value_of = |p: ParamId| {
+            if p == id {
+                value
+            } else {
+                self.params[p.index()].value
+            }
+        };
+        (self.relations.iter())
+            .filter(|r| r.param == id || r.other == id)
+            .try_for_each(|r| self.check_relation_of(r, value_of(r.param), value_of(r.other)))?;
         self.params[id.index()].value = value;
         Ok(())
     }
@@ -612,6 +715,20 @@ impl<'m> Scope<'m> {
             owner: self.instance,
         });
         Ok(Expr::param(id))
+    }
+
+    /// States that this instance's parameter `param` keeps `order` with its parameter
+    /// `other` (both declared already): checked now, and again whenever either changes.
+    pub fn require(&mut self, param: &str, order: Order, other: &str) -> Result<(), ModelError> {
+        let relation = ParamRelation {
+            param: self.model.param_id(&self.full(param)?)?,
+            order,
+            other: self.model.param_id(&self.full(other)?)?,
+        };
+        let value = |p: ParamId| self.model.params[p.index()].value;
+        (self.model).check_relation_of(&relation, value(relation.param), value(relation.other))?;
+        self.model.relations.push(relation);
+        Ok(())
     }
 
     fn new_var(
@@ -1148,6 +1265,7 @@ impl<'m> Scope<'m> {
     pub fn add(&mut self, name: &str, component: impl Component) -> Result<InstanceId, ModelError> {
         let path = self.full(name)?;
         self.model.register_name(&path)?;
+        let mark = Mark::of(self.model, &path);
         let id = InstanceId(self.model.instances.len() as u32);
         let node = self.model.graph.add_node(id);
         self.model.instances.push(InstanceInfo {
@@ -1160,7 +1278,10 @@ impl<'m> Scope<'m> {
             model: self.model,
             instance: id,
         };
-        component.build(&mut sub)?;
+        if let Err(e) = component.build(&mut sub) {
+            mark.restore(self.model);
+            return Err(e);
+        }
         Ok(id)
     }
 
@@ -1209,5 +1330,76 @@ impl<'m> Scope<'m> {
     /// The model being built (read-only), e.g. for printing expressions in errors.
     pub fn model(&self) -> &Model {
         self.model
+    }
+}
+
+/// How much of a model existed before an instance was added, so that a failed build can
+/// take back everything it added: `Scope::add` is all or nothing.
+struct Mark {
+    /// The path of the instance being added.
+    path: String,
+    vars: usize,
+    params: usize,
+    relations: usize,
+    discretes: usize,
+    equations: usize,
+    transitions: usize,
+    energies: usize,
+    powers: usize,
+    instances: usize,
+    connectors: usize,
+    connections: usize,
+    nodes: usize,
+    edges: usize,
+}
+
+impl Mark {
+    /// The model as it is, before the instance at `path` is added.
+    fn of(m: &Model, path: &str) -> Mark {
+        Mark {
+            path: path.to_string(),
+            vars: m.vars.len(),
+            params: m.params.len(),
+            relations: m.relations.len(),
+            discretes: m.discretes.len(),
+            equations: m.equations.len(),
+            transitions: m.transitions.len(),
+            energies: m.energies.len(),
+            powers: m.powers.len(),
+            instances: m.instances.len(),
+            connectors: m.connectors.len(),
+            connections: m.connections.len(),
+            nodes: m.graph.node_count(),
+            edges: m.graph.edge_count(),
+        }
+    }
+
+    /// Takes back what was added since. Every name the build registered lies under the
+    /// instance's own path, which was new; an edge or node added last is removed without
+    /// renumbering the others.
+    fn restore(self, m: &mut Model) {
+        m.vars.truncate(self.vars);
+        m.params.truncate(self.params);
+        m.relations.truncate(self.relations);
+        m.discretes.truncate(self.discretes);
+        m.equations.truncate(self.equations);
+        m.transitions.truncate(self.transitions);
+        m.energies.truncate(self.energies);
+        m.powers.truncate(self.powers);
+        m.instances.truncate(self.instances);
+        m.connectors.truncate(self.connectors);
+        m.connections.truncate(self.connections);
+        while m.graph.edge_count() > self.edges {
+            let last = petgraph::graph::EdgeIndex::new(m.graph.edge_count() - 1);
+            m.graph.remove_edge(last);
+        }
+        while m.graph.node_count() > self.nodes {
+            let last = NodeIndex::new(m.graph.node_count() - 1);
+            m.graph.remove_node(last);
+        }
+        let prefix = format!("{}.", self.path);
+        let added = |name: &str| name == self.path || name.starts_with(&prefix);
+        m.names.retain(|name, _| !added(name));
+        m.connector_paths.retain(|name, _| !added(name));
     }
 }

@@ -163,5 +163,8 @@ pub fn param_values(model: &Model, params: &Bound<'_, PyDict>) -> PyResult<Vec<f
             .map_err(|e| at(e.to_string()))?;
         p[id.index()] = value;
     }
+    model
+        .check_params(&p)
+        .map_err(|e| argument(py, format!("params: {e}")))?;
     Ok(p)
 }

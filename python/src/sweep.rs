@@ -83,14 +83,16 @@ impl Plan {
     }
 
     /// Checks that every value of `rows` (one value per parameter each) is in its
-    /// parameter's range.
+    /// parameter's range and keeps the relations between the model's parameters.
     pub fn check(&self, model: &Compiled, rows: &[&[f64]]) -> Result<(), String> {
         let m = model.built.system.model();
+        let mut p = m.param_values();
         for (k, row) in rows.iter().enumerate() {
             for (id, &v) in self.params.iter().zip(row.iter()) {
-                m.check_param(*id, v)
-                    .map_err(|e| format!("design row {k}: {e}"))?;
+                p[id.index()] = v;
             }
+            m.check_params(&p)
+                .map_err(|e| format!("design row {k}: {e}"))?;
         }
         Ok(())
     }

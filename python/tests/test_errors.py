@@ -7,7 +7,7 @@ import re
 import pytest
 
 import clutchwork as cw
-from conftest import BAD, GOOD, ROOT, cli
+from conftest import BAD, GOOD, MODELS, ROOT, cli
 
 BAD_FILES = sorted(p.relative_to(ROOT) for p in BAD.iterdir() if p.suffix in (".toml", ".json"))
 
@@ -91,6 +91,19 @@ def test_a_model_composed_in_python_names_the_part_at_fault():
     )
     with pytest.raises(cw.ModelError, match=r"wheel\.flange"):
         cw.simulate(m)
+
+
+def test_values_that_break_a_relation_between_parameters_are_refused():
+    model = cw.load(MODELS / "vehicle_clutch.toml")
+    message = (
+        "road: parameter 'f_static' = 0.03 is invalid: it must be at least f_dynamic = 0.05"
+    )
+    with pytest.raises(cw.ArgumentError, match=re.escape(f"params: {message}")):
+        cw.simulate(model, params={"road.f_dynamic": 0.05})
+    with pytest.raises(cw.ArgumentError, match=re.escape(f"design row 1: {message}")):
+        cw.sweep(model, vary={"road.f_dynamic": [0.02, 0.05]}, metrics=["final(body.v)"])
+    # Both changed together, in order: the run goes.
+    cw.simulate(model, params={"road.f_dynamic": 0.05, "road.f_static": 0.06}, stop=2.0)
 
 
 def test_arguments_the_model_rejects_name_the_nearest():

@@ -137,19 +137,7 @@ fn check_options(sys: &HybridSystem, p: &[f64], opts: &SimOptions) -> Result<(),
             ));
         }
     }
-    if p.len() != sys.model().params().len() {
-        return bad(format!(
-            "{} parameter values given, the model has {}",
-            p.len(),
-            sys.model().params().len()
-        ));
-    }
-    for (i, v) in p.iter().enumerate() {
-        sys.model()
-            .check_param(clutchwork_core::ParamId(i as u32), *v)
-            .map_err(|e| SimError::Options(e.to_string()))?;
-    }
-    Ok(())
+    (sys.model().check_params(p)).map_err(|e| SimError::Options(e.to_string()))
 }
 
 /// Samples variables into the result, or hands them to a sink as they are taken.

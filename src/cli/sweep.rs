@@ -166,9 +166,11 @@ pub(crate) fn sweep(
     let id = varied_param(model, path, req.vary)?;
     let param = &model.params()[id.index()];
     let values = grid(req.vary, path, range, param.unit)?;
+    let mut p = model.param_values();
     for &v in &values {
+        p[id.index()] = v;
         model
-            .check_param(id, v)
+            .check_params(&p)
             .map_err(|e| Diagnostic::argument(format!("--vary {}", req.vary), e.to_string()))?;
     }
     let mut opts = built.options.clone();

@@ -179,6 +179,24 @@ impl Places {
                 parameter,
                 ..
             } => self.key(component, parameter),
+            // At the one of the two that the command line set, if it set one: the change
+            // that broke the relation.
+            ModelError::RelationBroken {
+                component,
+                parameter,
+                other,
+                ..
+            } => {
+                let (a, b) = (self.key(component, parameter), self.key(component, other));
+                let set = |s: &Option<&Span>| {
+                    s.is_some_and(|s| matches!(s.source.origin, Origin::Argument(_)))
+                };
+                if set(&b) && !set(&a) {
+                    b
+                } else {
+                    a
+                }
+            }
             ModelError::DuplicateName { path } => self.of(path),
             ModelError::UnconnectedInput { connector } => self.of(connector),
             ModelError::OutputsConnected { a, .. } => self.of(a),

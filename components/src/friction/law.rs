@@ -1,7 +1,7 @@
 //! Friction laws: the sliding coefficient as a function of the relative speed, and the
 //! static coefficient that limits sticking.
 
-use clutchwork_core::{Check, Expr, ModelError, Scope};
+use clutchwork_core::{Check, Expr, ModelError, Order, Scope};
 use serde::{Deserialize, Serialize};
 
 use crate::signals::invalid;
@@ -17,7 +17,8 @@ use crate::signals::invalid;
 /// The scalar coefficients become parameters of the element (named as the fields, the
 /// Stribeck curve's `static_` as `static`), so they
 /// can be changed with [`Model::set_param`](clutchwork_core::Model::set_param); the relations
-/// between them (`mu_static ≥ mu_kinetic`, …) are checked when the element is built.
+/// between them (`mu_static ≥ mu_kinetic`, …) are checked when the element is built and on
+/// every later change of either (`Scope::require`).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case", deny_unknown_fields)]
 pub enum FrictionLaw {
@@ -107,18 +108,6 @@ impl FrictionLaw {
                 ))
             }
         };
-        let at_least = |s: &Scope, name: &str, value: f64, bound: f64, what: &str| {
-            if value >= bound {
-                Ok(())
-            } else {
-                Err(invalid(
-                    s,
-                    name,
-                    value,
-                    &format!("it must be at least {what}"),
-                ))
-            }
-        };
         match self {
             FrictionLaw::Coulomb { mu } => {
                 let peak = s.param("peak", peak, "1", Check::AtLeast(1.0))?;
@@ -134,8 +123,8 @@ impl FrictionLaw {
             } => {
                 own_static(s, "static-kinetic")?;
                 let kinetic = s.param("mu_kinetic", *mu_kinetic, unit, Check::Positive)?;
-                at_least(s, "mu_static", *mu_static, *mu_kinetic, "mu_kinetic")?;
                 let at_rest = s.param("mu_static", *mu_static, unit, Check::Positive)?;
+                s.require("mu_static", Order::AtLeast, "mu_kinetic")?;
                 Ok(Coefficients {
                     sliding: kinetic,
                     at_rest,
@@ -150,8 +139,8 @@ impl FrictionLaw {
             } => {
                 own_static(s, "Stribeck")?;
                 let kin = s.param("kinetic", *kinetic, unit, Check::Positive)?;
-                at_least(s, "static", *static_, *kinetic, "kinetic")?;
                 let stat = s.param("static", *static_, unit, Check::Positive)?;
+                s.require("static", Order::AtLeast, "kinetic")?;
                 let w_s = s.param("w_s", *w_s, "1/s", Check::Positive)?;
                 let delta = s.param("delta", *delta, "1", Check::AtLeast(1.0))?;
                 let viscous = s.param("viscous", *viscous, unit, Check::NonNegative)?;

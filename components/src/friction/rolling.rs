@@ -1,6 +1,6 @@
 //! Rolling resistance with static and dynamic coefficients.
 
-use clutchwork_core::{Check, Component, Domain, ModelError, Scope};
+use clutchwork_core::{Check, Component, Domain, ModelError, Order, Scope};
 use serde::{Deserialize, Serialize};
 
 use super::machine::{Directions, Sliding, StickSlip};
@@ -64,15 +64,8 @@ impl Component for RollingResistance {
         let mass = s.param("mass", self.mass, "kg", Check::Positive)?;
         let g = s.param("g", self.g, "m/s2", Check::Positive)?;
         let f_dynamic = s.param("f_dynamic", self.f_dynamic, "1", Check::Positive)?;
-        if self.f_static < self.f_dynamic {
-            return Err(invalid(
-                s,
-                "f_static",
-                self.f_static,
-                "it must be at least f_dynamic",
-            ));
-        }
         let f_static = s.param("f_static", self.f_static, "1", Check::Positive)?;
+        s.require("f_static", Order::AtLeast, "f_dynamic")?;
         let right = std::f64::consts::FRAC_PI_2;
         let grade = s.param("grade", self.grade, "rad", Check::Within(-right, right))?;
         if self.grade.abs() >= right {
