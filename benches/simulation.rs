@@ -3,7 +3,7 @@
 
 use criterion::{criterion_group, criterion_main, Criterion};
 
-use clutchwork::core::ModelError;
+use clutchwork::modeling::ModelError;
 use clutchwork::models::benchmarks::{
     chain_burst_case, chain_case, coupled_clutches_case, idle_sweep, vehicle_case, Case,
 };

@@ -4,7 +4,7 @@
 
 use std::time::Instant;
 
-use clutchwork::core::ModelError;
+use clutchwork::modeling::ModelError;
 use clutchwork::models::benchmarks::{
     chain_burst_case, chain_case, coupled_clutches_case, idle_sweep, vehicle_case, Case,
 };

@@ -7,7 +7,7 @@
 
 use std::time::Instant;
 
-use clutchwork::core::HybridSystem;
+use clutchwork::modeling::HybridSystem;
 use clutchwork::models::benchmarks::spring_ring;
 
 fn median(mut t: Vec<f64>) -> f64 {

@@ -5,7 +5,7 @@
 
 use std::process::ExitCode;
 
-use clutchwork::core::HybridSystem;
+use clutchwork::modeling::HybridSystem;
 use clutchwork::models::msl::coupled_clutches::{compare, coupled_clutches};
 use clutchwork::solvers::simulate;
 

@@ -5,7 +5,7 @@
 
 use std::error::Error;
 
-use clutchwork::core::HybridSystem;
+use clutchwork::modeling::HybridSystem;
 use clutchwork::models::msl::dcpm_start::{compare, dcpm_start, TUBE};
 use clutchwork::solvers::simulate;
 

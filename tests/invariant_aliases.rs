@@ -4,7 +4,7 @@
 //! scratch in every mode instead. Adding such a part, unconnected, to a model therefore runs
 //! the rest of it through the other path: how the rest moves must not change.
 
-use clutchwork::core::{Component, Expr, HybridSystem, Model, ModelError, Scope};
+use clutchwork::modeling::{Component, Expr, HybridSystem, Model, ModelError, Scope};
 use clutchwork::models::msl::coupled_clutches::coupled_clutches;
 use clutchwork::models::paper::params::Vehicle;
 use clutchwork::models::paper::run::{options, Start};

@@ -8,8 +8,8 @@ use std::path::Path;
 use clutchwork::components::rotational::{
     Damper, Inertia, QuadraticSpeedDependentTorque, SpeedSensor, SpeedSource, Spring,
 };
-use clutchwork::core::tape::TapeArgs;
-use clutchwork::core::{HybridSystem, Model};
+use clutchwork::modeling::tape::TapeArgs;
+use clutchwork::modeling::{HybridSystem, Model};
 use clutchwork::solvers::{simulate, OutputGrid, SimOptions, SimResult};
 
 const N: usize = 20_000;

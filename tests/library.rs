@@ -5,12 +5,12 @@
 use std::path::Path;
 
 use clutchwork::components::friction::FrictionLaw;
-use clutchwork::core::Model;
 use clutchwork::file::build::build_model;
 use clutchwork::file::de::enum_variants;
 use clutchwork::file::library::{library, ComponentType};
 use clutchwork::file::read::load_str;
 use clutchwork::file::units::parse_unit;
+use clutchwork::modeling::Model;
 
 /// Valid values of each friction law, to build every kind.
 fn law_base(kind: &str) -> Vec<(String, String)> {

@@ -4,8 +4,8 @@
 
 use std::path::Path;
 
-use clutchwork::core::{HybridSystem, Model};
 use clutchwork::file::{open, Built, Override};
+use clutchwork::modeling::{HybridSystem, Model};
 use clutchwork::models::paper::params::{Rig, Vehicle};
 use clutchwork::models::paper::run::{options, Bases, Paths, Start};
 use clutchwork::models::paper::study::{rig_bases, vehicle_bases};

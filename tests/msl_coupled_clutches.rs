@@ -3,7 +3,7 @@
 //! every event time within 1e-4 s. `cargo test --test msl_coupled_clutches -- --nocapture`
 //! prints the largest deviation of each signal and the event-time differences.
 
-use clutchwork::core::HybridSystem;
+use clutchwork::modeling::HybridSystem;
 use clutchwork::models::msl::coupled_clutches::{compare, coupled_clutches, CLUTCHES};
 use clutchwork::models::reference::{reference_dir, Table};
 use clutchwork::solvers::{simulate, SimResult};

@@ -4,7 +4,7 @@
 
 use std::error::Error;
 
-use clutchwork::core::HybridSystem;
+use clutchwork::modeling::HybridSystem;
 use clutchwork::models::msl::dcpm_start::{
     compare, dcpm_start, COMPARED, JR, J_LOAD, TUBE, T_LOAD, T_RAMP, VA,
 };

@@ -4,7 +4,7 @@
 //! mode sequences identical and the event times within 1e-4 s.
 //! `cargo test --test msl_simple_gear_shift -- --nocapture` prints the deviations.
 
-use clutchwork::core::HybridSystem;
+use clutchwork::modeling::HybridSystem;
 use clutchwork::models::msl::simple_gear_shift::{compare, simple_gear_shift};
 use clutchwork::models::reference::{reference_dir, Table};
 use clutchwork::solvers::{simulate, SimResult};

@@ -8,10 +8,10 @@ use std::alloc::{GlobalAlloc, Layout, System};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
-use clutchwork::cli::metric::Metric;
 use clutchwork::file::check_text;
 use clutchwork::file::library::library;
 use clutchwork::file::read::MAX_PARTS;
+use clutchwork::metric::Metric;
 use clutchwork::solvers::SimResult;
 
 /// The largest single allocation the tests ask for. Reading `/dev/zero`, or any file

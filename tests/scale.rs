@@ -4,7 +4,7 @@
 //! inertias than the dense block solver takes: a slipping clutch's torque decelerates the
 //! locked group through the sparse LU, and any error there breaks the momentum balance.
 
-use clutchwork::core::linalg::SPARSE_ABOVE;
+use clutchwork::modeling::linalg::SPARSE_ABOVE;
 use clutchwork::models::benchmarks::{chain_burst_case, chain_case, Case};
 
 /// The final speed of every inertia of the chain, after checking that the total momentum

@@ -17,6 +17,7 @@ use crate::impulse::{ImpulseReport, ImpulseSystem};
 use crate::ledger::LedgerSpec;
 use crate::mode::CompiledMode;
 use crate::model::{DiscreteKind, Model};
+use crate::params::Params;
 use crate::table::Table1d;
 use crate::tape::{InputLayout, Instant, Tape, TapeArgs};
 
@@ -117,6 +118,11 @@ impl HybridSystem {
     /// The model.
     pub fn model(&self) -> &Model {
         &self.model
+    }
+
+    /// The model's default parameter values, to change by name for a run.
+    pub fn params(&self) -> Params<'_> {
+        Params::of(self.model())
     }
 
     /// The cache key of a discrete vector: the mode values, with segments cleared.

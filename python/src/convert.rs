@@ -1,7 +1,7 @@
 //! A run's result as the plain Python values `clutchwork.SimResult` wraps: numpy arrays
 //! for the samples (moved, not copied), dicts for the events and statistics.
 
-use clutchwork::core::Model;
+use clutchwork::modeling::Model;
 use clutchwork::solvers::{ComponentEnergy, EnergyLedger, EventKind, EventRecord, SimResult};
 use numpy::IntoPyArray;
 use pyo3::prelude::*;

@@ -3,7 +3,6 @@
 use std::any::Any;
 use std::path::Path;
 
-use clutchwork::cli::run_failed;
 use clutchwork::file::node::Origin;
 use clutchwork::file::Built;
 use clutchwork::file::Diagnostic;
@@ -72,11 +71,11 @@ pub enum Failure {
 }
 
 impl Failure {
-    /// The run's error as the command line words it (`run_failed`), at the place in the
+    /// The run's error as the command line words it (`Built::run_failed`), at the place in the
     /// model file it names, if any.
     pub fn diagnostic(&self, built: &Built, file: &Path) -> Diagnostic {
         match self {
-            Failure::Sim(e) => run_failed(e, built, file),
+            Failure::Sim(e) => built.run_failed(e, file),
             Failure::Panic(m) => Diagnostic::file(file, m.clone()),
         }
     }

@@ -11,7 +11,7 @@ mod sweep;
 use std::path::PathBuf;
 use std::time::Instant;
 
-use clutchwork::cli::{run as run_cli, run_warning, Terminal};
+use clutchwork::cli::{run as run_cli, Terminal};
 use clutchwork::file::library::library;
 use clutchwork::file::read::read_model_text;
 use clutchwork::file::{build, compile_initial, read, Built, Diagnostic, Override};
@@ -156,7 +156,7 @@ impl System {
         let result = py
             .detach(|| c.run(&p, &opts))
             .map_err(|f| f.to_py(py, &c.built, &c.path))?;
-        warned.extend((result.warnings.iter()).map(|w| run_warning(w, &c.built, &c.path)));
+        warned.extend((result.warnings.iter()).map(|w| c.built.run_warning(w, &c.path)));
         let warnings: Vec<String> = warned.iter().map(Diagnostic::report).collect();
         convert::result(py, c.built.system.model(), result, warnings)
     }

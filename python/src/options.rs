@@ -1,7 +1,7 @@
 //! Run options and parameter values given from Python, over a model file's own.
 
-use clutchwork::core::Model;
 use clutchwork::file::error::did_you_mean;
+use clutchwork::modeling::Model;
 use clutchwork::solvers::{Method, OutputGrid, SimOptions};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;

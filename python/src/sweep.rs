@@ -5,8 +5,8 @@
 //! (`simulate_with`), so the compiled modes are shared by every run and thread. A run that
 //! fails gives its error instead of metrics, worded as in the command line's `sweep.csv`.
 
-use clutchwork::cli::metric::Metric;
-use clutchwork::core::ParamId;
+use clutchwork::metric::Metric;
+use clutchwork::modeling::ParamId;
 use clutchwork::solvers::SimOptions;
 use rayon::prelude::*;
 

@@ -16,7 +16,7 @@ use clutchwork_solvers::{simulate, OutputGrid, SimResult};
 
 use clutchwork_core::error::number;
 
-use super::{preflight, run_failed, say, CliError};
+use super::{preflight, say, CliError};
 use crate::file::Built;
 
 /// The modes a run passed through: the initial one, then each mode the events led to, with
@@ -108,7 +108,7 @@ pub(crate) fn check(
         opts.stop = t;
     }
     let locate = |e: &clutchwork_core::ModelError| built.places.diagnose(e, file, None);
-    let result = simulate(sys, &opts).map_err(|e| run_failed(&e, built, file))?;
+    let result = simulate(sys, &opts).map_err(|e| built.run_failed(&e, file))?;
     let modes = reached_modes(sys, opts.start, &result);
     for (k, (d, t)) in modes.iter().enumerate() {
         let mode = sys.mode(d).map_err(|e| locate(&e))?;

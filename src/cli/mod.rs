@@ -3,11 +3,10 @@
 //! The binary only parses its arguments and prints what [`run`] returns, so every command
 //! can be run (and tested) from here.
 
-pub mod args;
+pub(crate) mod args;
 mod check;
 mod figures;
 mod list;
-pub mod metric;
 mod output;
 mod simulate;
 mod sweep;
@@ -15,10 +14,7 @@ mod sweep;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-use clutchwork_solvers::SimError;
-
 use crate::file::error::printable;
-use crate::file::node::Origin;
 use crate::file::read::{load, Setting};
 use crate::file::{build, compile_initial, Built, Diagnostic, Override};
 use args::{Command, LIMIT_OPTIONS};
@@ -198,43 +194,10 @@ fn preflight(
     Ok(())
 }
 
-/// A failed run as a diagnostic: at the part of the file it names, or at the limit of its
-/// `[simulation]` that stopped it, if any.
-pub fn run_failed(e: &SimError, built: &Built, file: &Path) -> Diagnostic {
-    let span = match e {
-        SimError::Model { source, .. } => built.places.locate(source),
-        // A limit given on the command line is named by the message: the fault is the run's.
-        _ => e
-            .limit()
-            .and_then(|key| built.simulation.as_ref()?.key(key))
-            .map(|k| &k.span)
-            .filter(|s| matches!(s.source.origin, Origin::File(_)))
-            // Else the parameter the integrator's failure points at.
-            .or_else(|| {
-                let (path, ..) = e.suspects().first()?;
-                let (component, parameter) = clutchwork_core::model::split_path(path);
-                built.places.key(component, parameter)
-            }),
-    };
-    Diagnostic::at_or_file(span, file, format!("the simulation failed: {e}"))
-}
-
 /// Prints what a run did that its options did not ask for, at the file's `solver` key if
 /// it has one.
 fn run_warnings(warnings: &[String], built: &Built, file: &Path) {
     for w in warnings {
-        eprintln!("warning: {}", run_warning(w, built, file).report());
+        eprintln!("warning: {}", built.run_warning(w, file).report());
     }
-}
-
-/// A warning of a completed run (a failed method retried) as a diagnostic: at the file's
-/// `solver` key, if it gives one.
-pub fn run_warning(warning: &str, built: &Built, file: &Path) -> Diagnostic {
-    let solver = built
-        .simulation
-        .as_ref()
-        .and_then(|s| s.key("solver"))
-        .map(|k| &k.span)
-        .filter(|s| matches!(s.source.origin, Origin::File(_)));
-    Diagnostic::at_or_file(solver, file, warning)
 }

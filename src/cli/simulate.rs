@@ -21,7 +21,7 @@ use clutchwork_core::error::number;
 
 use super::args::ResultFormat;
 use super::output::{check_dir, Output, Staged};
-use super::{json_bytes, preflight, run_failed, run_warnings, say, CliError};
+use super::{json_bytes, preflight, run_warnings, say, CliError};
 use crate::file::{Built, Diagnostic};
 
 /// A figure of `vars` against time, one panel each.
@@ -99,7 +99,7 @@ pub(crate) fn simulate(
             let mut result = match outcome {
                 Ok(r) => r,
                 Err(SimError::Output { message, .. }) => return Err(csv.error(message)),
-                Err(e) => return Err(run_failed(&e, built, file).into()),
+                Err(e) => return Err(built.run_failed(&e, file).into()),
             };
             csv.finish()?;
             let finals: Vec<Option<f64>> = last.into_iter().map(Some).collect();
@@ -111,7 +111,7 @@ pub(crate) fn simulate(
         }
         ResultFormat::Json => {
             let result =
-                simulate_with(sys, &params, &opts).map_err(|e| run_failed(&e, built, file))?;
+                simulate_with(sys, &params, &opts).map_err(|e| built.run_failed(&e, file))?;
             let elapsed = clock.elapsed().as_secs_f64();
             let mut json = staged.create("results.json")?;
             serde_json::to_writer_pretty(json.writer(), &result).map_err(|e| json.error(e))?;

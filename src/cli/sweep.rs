@@ -23,14 +23,14 @@ use clutchwork_solvers::simulate_with;
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 
-use super::metric::Metric;
 use super::output::{check_dir, Staged};
-use super::{json_bytes, run_failed, run_warnings, say, warn, CliError, Terminal};
+use super::{json_bytes, run_warnings, say, warn, CliError, Terminal};
 use crate::file::de::Reading;
 use crate::file::node::{Origin, Source, Span};
 use crate::file::read::check_unit;
 use crate::file::units::{parse_quantity, Quantity};
 use crate::file::{Built, Diagnostic};
+use crate::metric::Metric;
 
 /// What `sweep` was asked to do.
 pub(crate) struct Request<'a> {
@@ -249,7 +249,7 @@ pub(crate) fn sweep(
                             .map(|m| m.evaluate(&result).map_err(|e| e.to_string()))
                             .collect()
                     }
-                    Err(e) => Err(run_failed(&e, built, req.file).message),
+                    Err(e) => Err(built.run_failed(&e, req.file).message),
                 };
                 bar.inc(1);
                 Point {

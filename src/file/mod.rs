@@ -54,6 +54,7 @@ pub mod library;
 pub mod node;
 pub mod preflight;
 pub mod read;
+pub mod run_report;
 pub mod source;
 pub mod units;
 
