@@ -14,32 +14,8 @@ use clutchwork_core::model::Check;
 use clutchwork_core::{der, Component, Domain, Expr, ModelError, Scope};
 use serde::{Deserialize, Serialize};
 
-use crate::checked;
+use crate::interfaces::{checked, one_port, pins, OnePort};
 use crate::rotational::Inertia;
-
-/// The voltage across and the current through a two-pin component.
-struct OnePort {
-    v: Expr,
-    i: Expr,
-}
-
-/// Declares the pins `p`, `n` of a one-port whose voltage and current are `v` and `i`:
-/// `v = p.v − n.v`, `i = p.i`, `p.i + n.i = 0`.
-fn pins(s: &mut Scope, p: &str, n: &str, v: Expr, i: Expr) -> Result<OnePort, ModelError> {
-    let pin_p = s.pin(p)?;
-    let pin_n = s.pin(n)?;
-    s.eq(&v, pin_p.v() - pin_n.v())?;
-    s.eq(&i, pin_p.i())?;
-    s.eq(pin_p.i() + pin_n.i(), 0.0)?;
-    Ok(OnePort { v, i })
-}
-
-/// A one-port on pins `p`, `n` with fresh variables `v` and `i`.
-fn one_port(s: &mut Scope) -> Result<OnePort, ModelError> {
-    let v = s.var("v", "V")?;
-    let i = s.var("i", "A")?;
-    pins(s, "p", "n", v, i)
-}
 
 /// The electromechanical coupling of a DC air gap with flux linkage `flux` (V·s/rad) on the
 /// armature one-port: `v = flux·w`, `tau = flux·i`, `flange.tau = −tau` (the stator is the

@@ -8,6 +8,8 @@ use clutchwork_core::model::Check;
 use clutchwork_core::{der, Component, Domain, Expr, ModelError, Scope};
 use serde::{Deserialize, Serialize};
 
+use crate::interfaces::{compliant, Compliant};
+
 /// A rigid rotating body: `J·der(w) = flange_a.tau + flange_b.tau`, `der(phi) = w`,
 /// `a = der(w)`. Stores `½·J·w²`.
 #[derive(Clone, Debug, Serialize, Deserialize)]
@@ -129,7 +131,7 @@ impl Component for TorqueStep {
     fn build(&self, s: &mut Scope) -> Result<(), ModelError> {
         let step = s.param("step_torque", self.step_torque, "N.m", Check::Finite)?;
         let offset = s.param("offset_torque", self.offset_torque, "N.m", Check::Finite)?;
-        crate::signals::check_time(s, "start", self.start)?;
+        crate::interfaces::check_time(s, "start", self.start)?;
         let unit = s.time_table("jump", vec![self.start, self.start], vec![0.0, 1.0])?;
         let f = s.flange("flange")?;
         let tau = s.var("tau", "N.m")?;
@@ -279,26 +281,6 @@ impl Component for PowerSensor {
         s.eq(a.tau() + b.tau(), 0.0)?;
         s.eq(y, a.tau() * a.w())
     }
-}
-
-/// The relative motion of a two-flange element and the torque `tau` it transmits (MSL
-/// `PartialCompliant`): `w_rel = flange_b.w − flange_a.w`, `flange_b.tau = tau`,
-/// `flange_a.tau = −tau` (`tau` acts on the element at `flange_b`, so a positive `tau`
-/// resists a positive `w_rel` and drags `flange_a` forwards).
-struct Compliant {
-    w_rel: Expr,
-    tau: Expr,
-}
-
-fn compliant(s: &mut Scope) -> Result<Compliant, ModelError> {
-    let a = s.flange("flange_a")?;
-    let b = s.flange("flange_b")?;
-    let w_rel = s.var("w_rel", "rad/s")?;
-    let tau = s.var("tau", "N.m")?;
-    s.eq(&w_rel, b.w() - a.w())?;
-    s.eq(b.tau(), &tau)?;
-    s.eq(a.tau(), -&tau)?;
-    Ok(Compliant { w_rel, tau })
 }
 
 /// The spring part of a compliant element: the relative angle `phi_rel` as a state,

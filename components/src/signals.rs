@@ -11,6 +11,8 @@ use serde::{Deserialize, Serialize};
 pub const SIGNAL: &str = "";
 use clutchwork_core::{Component, Domain, Expr, ModelError, Order, Scope};
 
+use crate::interfaces::{check_time, invalid};
+
 /// A constant: `y = k`.
 #[derive(Clone, Debug, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -377,23 +379,5 @@ impl Component for Limiter {
         let u = s.input("u", Domain::Real)?;
         let y = s.output("y", Domain::Real)?;
         s.eq(y, u.clamp(lo, hi))
-    }
-}
-
-/// Rejects a non-finite time.
-pub(crate) fn check_time(s: &Scope, name: &str, t: f64) -> Result<(), ModelError> {
-    match Check::Finite.violation(t) {
-        None => Ok(()),
-        Some(reason) => Err(invalid(s, name, t, &reason)),
-    }
-}
-
-/// An invalid-parameter error for the component being built.
-pub(crate) fn invalid(s: &Scope, parameter: &str, value: f64, reason: &str) -> ModelError {
-    ModelError::InvalidParameter {
-        component: s.path(),
-        parameter: parameter.into(),
-        value,
-        reason: reason.into(),
     }
 }

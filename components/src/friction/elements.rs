@@ -1,57 +1,12 @@
 //! The friction elements of the Modelica Standard Library's Rotational package: clutch,
 //! brake, bearing friction and one-way clutch.
 
-use clutchwork_core::{der, Check, Component, Domain, Expr, ModelError, Scope};
+use clutchwork_core::{Check, Component, Domain, Expr, ModelError, Scope};
 use serde::{Deserialize, Serialize};
 
 use super::law::FrictionLaw;
 use super::machine::{Directions, Sliding, StickSlip};
-
-/// The relative motion of an element between `flange_a` and `flange_b`.
-pub(crate) struct Relative {
-    /// `flange_b.w − flange_a.w` in flange speeds (the constraint while stuck).
-    pub slip: Expr,
-    /// The variable `w_rel`.
-    pub w_rel: Expr,
-    /// The variable `tau`.
-    pub tau: Expr,
-}
-
-/// Declares `flange_a`, `flange_b`, `phi_rel` (a state from 0), `w_rel` and `tau` with
-/// `w_rel = flange_b.w − flange_a.w`, `der(phi_rel) = w_rel`, `flange_b.tau = tau`,
-/// `flange_a.tau = −tau`.
-pub(crate) fn relative_flanges(s: &mut Scope) -> Result<Relative, ModelError> {
-    let a = s.flange("flange_a")?;
-    let b = s.flange("flange_b")?;
-    let phi_rel = s.var_start("phi_rel", "rad", 0.0)?;
-    let w_rel = s.var("w_rel", "rad/s")?;
-    let tau = s.var("tau", "N.m")?;
-    let slip = b.w() - a.w();
-    s.eq(&w_rel, &slip)?;
-    s.eq(der(&phi_rel), &w_rel)?;
-    s.eq(b.tau(), &tau)?;
-    s.eq(a.tau(), -&tau)?;
-    s.dissipation(&tau * &w_rel);
-    Ok(Relative { slip, w_rel, tau })
-}
-
-/// Declares `flange_a` and `flange_b` (one rigid shaft of speed `w`), `support`, `w_rel`
-/// and `tau` with `w_rel = w − support.w`, `flange_a.tau + flange_b.tau = tau`,
-/// `support.tau = −tau`.
-fn supported_shaft(s: &mut Scope) -> Result<Relative, ModelError> {
-    let w = s.var("w", "rad/s")?;
-    let a = s.port_on("flange_a", Domain::Rotational, &w)?;
-    let b = s.port_on("flange_b", Domain::Rotational, &w)?;
-    let support = s.flange("support")?;
-    let w_rel = s.var("w_rel", "rad/s")?;
-    let tau = s.var("tau", "N.m")?;
-    let slip = &w - support.w();
-    s.eq(&w_rel, &slip)?;
-    s.eq(a.tau() + b.tau(), &tau)?;
-    s.eq(support.tau(), -&tau)?;
-    s.dissipation(&tau * &w_rel);
-    Ok(Relative { slip, w_rel, tau })
-}
+use crate::interfaces::{relative_flanges, supported_shaft, Compliant};
 
 /// Declares `fn_max`, `cgeo`, the input `f_normalized` and `fn = fn_max·f_normalized`;
 /// returns `(fn, cgeo)`.
@@ -134,7 +89,7 @@ impl Component for Clutch {
 /// [`Brake`], which differ only in what slides against what).
 fn pressed_friction(
     s: &mut Scope,
-    r: Relative,
+    r: Compliant,
     fnv: Expr,
     cgeo: Expr,
     peak: f64,

@@ -3,8 +3,8 @@
 use clutchwork_core::{Check, Component, Domain, ModelError, Scope};
 use serde::{Deserialize, Serialize};
 
-use super::elements::relative_flanges;
 use super::machine::{Directions, Engage, Sliding, StickSlip};
+use crate::interfaces::relative_flanges;
 
 /// An ideal clutch between `flange_a` and `flange_b`, switched by the boolean input
 /// `engaged` (connect a [`BooleanSchedule`](crate::signals::BooleanSchedule)).

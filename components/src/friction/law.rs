@@ -4,7 +4,7 @@
 use clutchwork_core::{Check, Expr, ModelError, Order, Scope};
 use serde::{Deserialize, Serialize};
 
-use crate::signals::invalid;
+use crate::interfaces::invalid;
 
 /// A friction characteristic, pluggable into every friction element of this module.
 ///

@@ -4,7 +4,7 @@ use clutchwork_core::{Check, Component, Domain, ModelError, Order, Scope};
 use serde::{Deserialize, Serialize};
 
 use super::machine::{Directions, Sliding, StickSlip};
-use crate::signals::invalid;
+use crate::interfaces::invalid;
 
 /// Rolling resistance of a vehicle on the ground (the paper's `f_s` / `f_r` model), on one
 /// translational `flange` (velocity `v` relative to the ground, force `f`).
