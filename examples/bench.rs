@@ -118,8 +118,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     report("build_vehicle", t, None, "");
     // The chain at ten engagements per simulated second, for every size (the largest only
     // without --quick), and with every clutch engaging within the second, for the sizes
-    // whose events stay affordable (their cost per event grows with N: README); medians of
-    // three runs from fresh models (one with --quick).
+    // whose events stay affordable (their cost per event grows with N: docs/limitations.md);
+    // medians of three runs from fresh models (one with --quick).
     let runs = if quick { 1 } else { 3 };
     let sizes: &[usize] = if quick {
         &[10, 100, 1000]

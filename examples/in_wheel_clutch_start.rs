@@ -66,7 +66,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     }
     let agree = all.iter().filter(|c| c.verdict == Verdict::Agrees).count();
     println!(
-        "{agree} of {} claims agree within ±25 % (README: why the others differ)",
+        "{agree} of {} claims agree within ±25 % (docs/paper.md: why the others differ)",
         all.len()
     );
 

@@ -1,6 +1,6 @@
 //! Each mode's flattening starts from the aliases of the equations active in every mode, found
-//! once per model, and rewrites only the equations its own aliases touch (README, Design). A
-//! model one of whose every-mode equations reads a mode through a select is flattened from
+//! once per model, and rewrites only the equations its own aliases touch (docs/architecture.md).
+//! A model one of whose every-mode equations reads a mode through a select is flattened from
 //! scratch in every mode instead. Adding such a part, unconnected, to a model therefore runs
 //! the rest of it through the other path: how the rest moves must not change.
 

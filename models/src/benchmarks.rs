@@ -98,7 +98,7 @@ pub fn chain_case(n: usize) -> Result<Case, ModelError> {
 /// The same chain with every clutch closing within the first 0.9 s (clutch k at
 /// 0.9·k / n s), the first inertia at 10 rad/s: the number of events in the simulated second
 /// grows with `n`, and so, with every event a new mode of the whole model, does the cost per
-/// event (README, Limitations).
+/// event (docs/limitations.md).
 pub fn chain_burst_case(n: usize) -> Result<Case, ModelError> {
     chain(n, 10.0, |k| 0.9 * k as f64 / n as f64)
 }

@@ -1,4 +1,4 @@
-"""Benchmarks of the Python package (figures for the README; not a test): build the wheel
+"""Benchmarks of the Python package (figures for docs/performance.md; not a test): build the wheel
 with `--release` first (`pip install ./python`, or `maturin build --release`).
 
     python python/benchmarks/bench.py [RUNS]
