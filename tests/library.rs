@@ -187,16 +187,55 @@ fn an_optional_key_sets_the_parameter_it_declares_in_its_unit() {
     assert_eq!(ty.key_units, [("capacity", "N.m")]);
 }
 
+/// The names of the types `impl Component for …` in the component library's sources.
+fn component_impls() -> Vec<String> {
+    let mut names = Vec::new();
+    let mut dirs = vec![std::path::PathBuf::from("components/src")];
+    while let Some(dir) = dirs.pop() {
+        for entry in std::fs::read_dir(&dir).unwrap() {
+            let path = entry.unwrap().path();
+            if path.is_dir() {
+                dirs.push(path);
+            } else if path.extension().is_some_and(|e| e == "rs") {
+                let text = std::fs::read_to_string(&path).unwrap();
+                names.extend(text.split("impl Component for ").skip(1).map(|rest| {
+                    rest.split(|c: char| !c.is_alphanumeric() && c != '_')
+                        .next()
+                        .unwrap_or_default()
+                        .to_string()
+                }));
+            }
+        }
+    }
+    names.sort();
+    names
+}
+
 #[test]
-fn every_type_is_registered_once_under_its_own_name() {
-    let names: Vec<&str> = library().iter().map(|t| t.name).collect();
-    for (i, n) in names.iter().enumerate() {
-        assert!(!names[..i].contains(n), "{n} is registered twice");
-    }
+fn every_component_of_the_library_is_registered_once_and_reads_back_as_itself() {
+    // Every type the library implements is registered (a new one forgotten in
+    // src/file/library.rs fails here), under one name each.
+    let mut registered: Vec<&str> = library().iter().map(|t| t.name).collect();
+    registered.sort();
+    assert_eq!(
+        registered,
+        component_impls(),
+        "the registry and the library differ"
+    );
+    // A file's `type = "…"` with no keys reads the registered type's default (its reader
+    // and its default are of one type, which `list` describes).
     for ty in library() {
-        let mut m = Model::new("m");
-        ty.default_instance().add_to(&mut m.root(), "x").unwrap();
-        assert_eq!(m.instances()[1].type_name, ty.name);
+        let read = build_one(ty, "");
+        let mut default = Model::new("m");
+        ty.default_instance()
+            .add_to(&mut default.root(), "x")
+            .unwrap();
+        assert_eq!(read.instances()[1].type_name, ty.name);
+        assert_eq!(
+            format!("{:?}", read.params()),
+            format!("{:?}", default.params()),
+            "{}",
+            ty.name
+        );
     }
-    assert_eq!(names.len(), 50);
 }

@@ -358,6 +358,15 @@ impl Component for DcPmMachine {
     fn type_name(&self) -> &'static str {
         "DcPmMachine"
     }
+    fn key_units(&self) -> &'static [(&'static str, &'static str)] {
+        &[
+            ("r_a", "Ohm"),
+            ("l_a", "H"),
+            ("k", "V.s/rad"),
+            ("j_r", "kg.m2"),
+            ("w0", "rad/s"),
+        ]
+    }
     fn build(&self, s: &mut Scope) -> Result<(), ModelError> {
         let r_a = checked(s, "r_a", self.r_a, Check::Positive)?;
         let l_a = checked(s, "l_a", self.l_a, Check::Positive)?;
@@ -456,6 +465,18 @@ impl DcSeMachine {
 impl Component for DcSeMachine {
     fn type_name(&self) -> &'static str {
         "DcSeMachine"
+    }
+    fn key_units(&self) -> &'static [(&'static str, &'static str)] {
+        &[
+            ("r_a", "Ohm"),
+            ("l_a", "H"),
+            ("r_f", "Ohm"),
+            ("l_f", "H"),
+            ("k_f", "H"),
+            ("j_r", "kg.m2"),
+            ("w0", "rad/s"),
+            ("i_f0", "A"),
+        ]
     }
     fn build(&self, s: &mut Scope) -> Result<(), ModelError> {
         let r_a = checked(s, "r_a", self.r_a, Check::Positive)?;

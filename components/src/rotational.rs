@@ -128,6 +128,9 @@ impl Component for TorqueStep {
     fn type_name(&self) -> &'static str {
         "TorqueStep"
     }
+    fn key_units(&self) -> &'static [(&'static str, &'static str)] {
+        &[("start", "s")]
+    }
     fn build(&self, s: &mut Scope) -> Result<(), ModelError> {
         let step = s.param("step_torque", self.step_torque, "N.m", Check::Finite)?;
         let offset = s.param("offset_torque", self.offset_torque, "N.m", Check::Finite)?;
@@ -183,6 +186,55 @@ impl Component for QuadraticSpeedDependentTorque {
             &ratio * &ratio
         } else {
             &ratio * ratio.abs()
+        };
+        s.eq(&tau, tau_nominal * shape)?;
+        s.supply(&tau * f.w());
+        s.eq(f.tau(), -tau)
+    }
+}
+
+/// A torque linear in its flange's speed (MSL `LinearSpeedDependentTorque`), reacting on a
+/// fixed support: `tau = tau_nominal·|w|/w_nominal`, or with `same_direction = false`
+/// `tau = tau_nominal·w/w_nominal` (a viscous load when `tau_nominal` is negative: an
+/// inertia `J` spinning at `w0` then slows as `w0·exp(tau_nominal·t/(J·w_nominal))`);
+/// `flange.tau = −tau`. `w_nominal` must be positive.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct LinearSpeedDependentTorque {
+    /// The torque at `w_nominal` (N·m).
+    pub tau_nominal: f64,
+    /// The speed at which the torque is `tau_nominal` (rad/s).
+    pub w_nominal: f64,
+    /// The same sign of torque in both directions of rotation (the library's
+    /// `TorqueDirection`).
+    pub same_direction: bool,
+}
+
+impl Default for LinearSpeedDependentTorque {
+    /// A load of 1 N·m at 1 rad/s, the same in both directions.
+    fn default() -> Self {
+        LinearSpeedDependentTorque {
+            tau_nominal: -1.0,
+            w_nominal: 1.0,
+            same_direction: true,
+        }
+    }
+}
+
+impl Component for LinearSpeedDependentTorque {
+    fn type_name(&self) -> &'static str {
+        "LinearSpeedDependentTorque"
+    }
+    fn build(&self, s: &mut Scope) -> Result<(), ModelError> {
+        let tau_nominal = s.param("tau_nominal", self.tau_nominal, "N.m", Check::Finite)?;
+        let w_nominal = s.param("w_nominal", self.w_nominal, "rad/s", Check::Positive)?;
+        let f = s.flange("flange")?;
+        let tau = s.var("tau", "N.m")?;
+        let ratio = f.w() / w_nominal;
+        let shape = if self.same_direction {
+            ratio.abs()
+        } else {
+            ratio
         };
         s.eq(&tau, tau_nominal * shape)?;
         s.supply(&tau * f.w());

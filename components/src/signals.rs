@@ -66,6 +66,9 @@ impl Component for Step {
     fn type_name(&self) -> &'static str {
         "Step"
     }
+    fn key_units(&self) -> &'static [(&'static str, &'static str)] {
+        &[("start", "s")]
+    }
     fn build(&self, s: &mut Scope) -> Result<(), ModelError> {
         let height = s.param("height", self.height, SIGNAL, Check::Finite)?;
         let offset = s.param("offset", self.offset, SIGNAL, Check::Finite)?;
@@ -105,6 +108,9 @@ impl Default for Ramp {
 impl Component for Ramp {
     fn type_name(&self) -> &'static str {
         "Ramp"
+    }
+    fn key_units(&self) -> &'static [(&'static str, &'static str)] {
+        &[("start", "s"), ("duration", "s")]
     }
     fn build(&self, s: &mut Scope) -> Result<(), ModelError> {
         let height = s.param("height", self.height, SIGNAL, Check::Finite)?;
@@ -170,6 +176,9 @@ impl Component for Sine {
     fn type_name(&self) -> &'static str {
         "Sine"
     }
+    fn key_units(&self) -> &'static [(&'static str, &'static str)] {
+        &[("start", "s")]
+    }
     fn build(&self, s: &mut Scope) -> Result<(), ModelError> {
         let a = s.param("amplitude", self.amplitude, SIGNAL, Check::Finite)?;
         let f = s.param("frequency", self.frequency, "Hz", Check::NonNegative)?;
@@ -212,6 +221,9 @@ impl Component for TimeTable {
     fn type_name(&self) -> &'static str {
         "TimeTable"
     }
+    fn key_units(&self) -> &'static [(&'static str, &'static str)] {
+        &[("times", "s"), ("values", "")]
+    }
     fn build(&self, s: &mut Scope) -> Result<(), ModelError> {
         let table = s.time_table("table", self.times.clone(), self.values.clone())?;
         let y = s.output("y", Domain::Real)?;
@@ -252,6 +264,9 @@ impl BooleanSchedule {
 impl Component for BooleanSchedule {
     fn type_name(&self) -> &'static str {
         "BooleanSchedule"
+    }
+    fn key_units(&self) -> &'static [(&'static str, &'static str)] {
+        &[("times", "s")]
     }
     fn build(&self, s: &mut Scope) -> Result<(), ModelError> {
         let y = s.output("y", Domain::Boolean)?;

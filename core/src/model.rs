@@ -27,6 +27,13 @@ pub trait Component {
     /// States the component's parameters, connectors, variables, equations, modes and
     /// sub-components.
     fn build(&self, s: &mut Scope) -> Result<(), ModelError>;
+    /// The units of its settings that declare no parameter of their own name (a machine's
+    /// ratings, a schedule's times), as `(field, unit)`: what a model file checks a quantity
+    /// written for that field against. A setting that declares a parameter of its name has
+    /// that parameter's unit, and needs no entry.
+    fn key_units(&self) -> &'static [(&'static str, &'static str)] {
+        &[]
+    }
 }
 
 /// The range a parameter value must lie in. Every check also requires a finite value.

@@ -2,9 +2,10 @@
 //!
 //! What a file may write for a type comes from the type itself: its keys are the fields its
 //! derived `Deserialize` reads, their defaults are its `Default` value, and their units are
-//! those of the parameters its `build` declares under the same names. Only keys that set no
-//! parameter of their own name (a machine's ratings, a schedule's times) state a unit here;
-//! the tests check that these and the built parameters agree.
+//! those of the parameters its `build` declares under the same names, or for keys that set
+//! no parameter of their own name (a machine's ratings, a schedule's times) its
+//! [`Component::key_units`]; the tests check that these and the built parameters agree.
+//! Adding a type to the library is one line here.
 
 use std::cell::RefCell;
 use std::sync::OnceLock;
@@ -104,15 +105,15 @@ fn default_of<T: Component + Clone + Serialize + Default + 'static>() -> Box<dyn
     Box::new(T::default())
 }
 
-/// Registers each type once: `module::Type { "key": "unit", … }` (units only for keys that
-/// set no parameter of their own name).
+/// Registers each type once, by its path in the library: everything else comes from the
+/// type ([`Component::type_name`], [`Component::key_units`], its fields and defaults).
 macro_rules! library {
-    ($($module:ident :: $ty:ident $({ $($key:literal : $unit:literal),* $(,)? })?),* $(,)?) => {
+    ($($module:ident :: $ty:ident),* $(,)?) => {
         vec![$(ComponentType {
             name: <$module::$ty as Default>::default().type_name(),
             module: stringify!($module),
             keys: field_names::<$module::$ty>(),
-            key_units: &[$($(($key, $unit)),*)?],
+            key_units: <$module::$ty as Default>::default().key_units(),
             read: read::<$module::$ty>,
             default: default_of::<$module::$ty>,
         }),*]
@@ -133,18 +134,14 @@ pub fn library() -> &'static [ComponentType] {
             electrical::IdealSwitch,
             electrical::Emf,
             electrical::AirGapDc,
-            electrical::DcPmMachine {
-                "r_a": "Ohm", "l_a": "H", "k": "V.s/rad", "j_r": "kg.m2", "w0": "rad/s",
-            },
-            electrical::DcSeMachine {
-                "r_a": "Ohm", "l_a": "H", "r_f": "Ohm", "l_f": "H", "k_f": "H",
-                "j_r": "kg.m2", "w0": "rad/s", "i_f0": "A",
-            },
+            electrical::DcPmMachine,
+            electrical::DcSeMachine,
             rotational::Inertia,
             rotational::Fixed,
             rotational::TorqueSource,
-            rotational::TorqueStep { "start": "s" },
+            rotational::TorqueStep,
             rotational::QuadraticSpeedDependentTorque,
+            rotational::LinearSpeedDependentTorque,
             rotational::SpeedSource,
             rotational::SpeedSensor,
             rotational::AngleSensor,
@@ -155,11 +152,11 @@ pub fn library() -> &'static [ComponentType] {
             rotational::SpringDamper,
             rotational::IdealPlanetary,
             rotational::IdealGear,
-            friction::IdealClutch { "capacity": "N.m" },
-            friction::Clutch { "speeds": "rad/s", "values": "1" },
-            friction::Brake { "speeds": "rad/s", "values": "1" },
-            friction::BearingFriction { "speeds": "rad/s", "values": "N.m" },
-            friction::OneWayClutch { "speeds": "rad/s", "values": "1" },
+            friction::IdealClutch,
+            friction::Clutch,
+            friction::Brake,
+            friction::BearingFriction,
+            friction::OneWayClutch,
             friction::RollingResistance,
             translational::Mass,
             translational::FixedTranslational,
@@ -168,11 +165,11 @@ pub fn library() -> &'static [ComponentType] {
             translational::GradeForce,
             translational::AerodynamicDrag,
             signals::Constant,
-            signals::Step { "start": "s" },
-            signals::Ramp { "start": "s", "duration": "s" },
-            signals::Sine { "start": "s" },
-            signals::TimeTable { "times": "s", "values": "" },
-            signals::BooleanSchedule { "times": "s" },
+            signals::Step,
+            signals::Ramp,
+            signals::Sine,
+            signals::TimeTable,
+            signals::BooleanSchedule,
             signals::Gain,
             signals::Add,
             signals::Feedback,

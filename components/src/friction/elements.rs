@@ -77,6 +77,9 @@ impl Component for Clutch {
     fn type_name(&self) -> &'static str {
         "Clutch"
     }
+    fn key_units(&self) -> &'static [(&'static str, &'static str)] {
+        &[("speeds", "rad/s"), ("values", "1")]
+    }
     fn build(&self, s: &mut Scope) -> Result<(), ModelError> {
         let (fnv, cgeo) = normal_force(s, self.fn_max, self.cgeo)?;
         let r = relative_flanges(s)?;
@@ -163,6 +166,9 @@ impl Component for Brake {
     fn type_name(&self) -> &'static str {
         "Brake"
     }
+    fn key_units(&self) -> &'static [(&'static str, &'static str)] {
+        &[("speeds", "rad/s"), ("values", "1")]
+    }
     fn build(&self, s: &mut Scope) -> Result<(), ModelError> {
         let (fnv, cgeo) = normal_force(s, self.fn_max, self.cgeo)?;
         let r = supported_shaft(s)?;
@@ -203,6 +209,9 @@ impl Default for BearingFriction {
 impl Component for BearingFriction {
     fn type_name(&self) -> &'static str {
         "BearingFriction"
+    }
+    fn key_units(&self) -> &'static [(&'static str, &'static str)] {
+        &[("speeds", "rad/s"), ("values", "N.m")]
     }
     fn build(&self, s: &mut Scope) -> Result<(), ModelError> {
         let r = supported_shaft(s)?;
@@ -269,6 +278,9 @@ impl Default for OneWayClutch {
 impl Component for OneWayClutch {
     fn type_name(&self) -> &'static str {
         "OneWayClutch"
+    }
+    fn key_units(&self) -> &'static [(&'static str, &'static str)] {
+        &[("speeds", "rad/s"), ("values", "1")]
     }
     fn build(&self, s: &mut Scope) -> Result<(), ModelError> {
         let (fnv, cgeo) = normal_force(s, self.fn_max, self.cgeo)?;

@@ -45,6 +45,9 @@ impl Component for IdealClutch {
     fn type_name(&self) -> &'static str {
         "IdealClutch"
     }
+    fn key_units(&self) -> &'static [(&'static str, &'static str)] {
+        &[("capacity", "N.m")]
+    }
     fn build(&self, s: &mut Scope) -> Result<(), ModelError> {
         let engaged = s.input("engaged", Domain::Boolean)?;
         let r = relative_flanges(s)?;
