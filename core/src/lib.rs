@@ -11,6 +11,7 @@
 pub mod blocks;
 pub mod causal;
 pub mod connector;
+#[cfg(feature = "dae")]
 pub mod dae;
 pub mod diff;
 pub mod dump;
