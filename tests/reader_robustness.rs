@@ -1,6 +1,7 @@
 //! Random bytes, random edits of good files (and of the files they include, on disk) and
 //! random model documents never make the reader panic, hang or allocate without bound:
-//! each is a model or an error, found with a bounded amount of work. (The cargo-fuzz target
+//! each is a model or an error that names its file, line and column, found with a bounded
+//! amount of work. (The cargo-fuzz target
 //! in `fuzz/` explores the same entry point without bounds.) Nor do random metric
 //! expressions of `sweep`, parsed and evaluated, whose values are finite or errors.
 
@@ -8,9 +9,10 @@ use std::alloc::{GlobalAlloc, Layout, System};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
-use clutchwork::file::check_text;
 use clutchwork::file::library::library;
+use clutchwork::file::node::Origin;
 use clutchwork::file::read::MAX_PARTS;
+use clutchwork::file::{check_text, Diagnostic};
 use clutchwork::metric::Metric;
 use clutchwork::solvers::SimResult;
 
@@ -76,8 +78,19 @@ impl Rng {
 
 fn check_both(text: &str) {
     for name in ["random.toml", "random.json"] {
-        let _ = check_text(Path::new(name), text.to_string());
+        if let Err(e) = check_text(Path::new(name), text.to_string()) {
+            assert_placed(&e, text);
+        }
     }
+}
+
+/// An error of a model file names the file, and the line and column at fault.
+fn assert_placed(e: &Diagnostic, text: &str) {
+    assert!(
+        matches!(e.origin, Some(Origin::File(_))) && e.position.is_some(),
+        "an error without its place: {}\nof:\n{text}",
+        e.report()
+    );
 }
 
 #[test]
@@ -146,7 +159,10 @@ fn random_edits_of_good_files_never_panic() {
             } else {
                 "edit.toml"
             };
-            built += usize::from(check_text(Path::new(name), text).is_ok());
+            match check_text(Path::new(name), text.clone()) {
+                Ok(_) => built += 1,
+                Err(e) => assert_placed(&e, &text),
+            }
         }
     }
     assert!(built > 50, "{built} edited files still built");
@@ -260,7 +276,10 @@ fn hostile_edits_of_good_files_and_their_includes_stay_bounded() {
         }
         for (name, text) in INCLUDING.iter().zip(&texts).take(3) {
             checks += 1;
-            built += usize::from(check_text(&dir.join(name), text.clone()).is_ok());
+            match check_text(&dir.join(name), text.clone()) {
+                Ok(_) => built += 1,
+                Err(e) => assert_placed(&e, text),
+            }
         }
     }
     // The edits reach past the reader into building (an edit that leaves a file valid
@@ -339,7 +358,10 @@ fn random_models_never_panic() {
             ]);
             doc.push_str(&format!("\n[simulation]\n{key} = {}\n", value(&mut rng, 0)));
         }
-        built += usize::from(check_text(Path::new("random.toml"), doc).is_ok());
+        match check_text(Path::new("random.toml"), doc.clone()) {
+            Ok(_) => built += 1,
+            Err(e) => assert_placed(&e, &doc),
+        }
     }
     // The generator reaches past the reader into building and structural analysis.
     assert!(built >= 10, "{built} random models built");
