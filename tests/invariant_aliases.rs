@@ -29,8 +29,15 @@ impl Component for SelectRamp {
     }
 }
 
-fn run(model: Model, opts: &SimOptions) -> SimResult {
-    simulate(&HybridSystem::new(model).unwrap(), opts).unwrap()
+/// The run of `model`, which takes the path of flattening `shared` says.
+fn run(model: Model, opts: &SimOptions, shared: bool) -> SimResult {
+    let sys = HybridSystem::new(model).unwrap();
+    assert_eq!(
+        sys.shares_invariant_aliases(),
+        shared,
+        "the other flattening path"
+    );
+    simulate(&sys, opts).unwrap()
 }
 
 /// Runs `build`'s model as it is and with a select part beside it, and checks that both give
@@ -39,10 +46,10 @@ fn run(model: Model, opts: &SimOptions) -> SimResult {
 /// for a class of aliases: the equations are the same, their rounding is not, and so the
 /// integrator's steps may differ within its tolerance.
 fn same_motion(build: impl Fn() -> Model, opts: &SimOptions, tol: f64) {
-    let plain = run(build(), opts);
+    let plain = run(build(), opts, true);
     let mut probed_model = build();
     probed_model.add("select_probe", SelectRamp).unwrap();
-    let probed = run(probed_model, opts);
+    let probed = run(probed_model, opts, false);
 
     let changes = |r: &SimResult| -> Vec<(String, String, String)> {
         r.events

@@ -95,6 +95,13 @@ impl Equations {
         let invariant = InvariantAliases::find(model, &sources);
         Ok(Equations { sources, invariant })
     }
+
+    /// Whether each mode's flattening starts from the aliases found once for every mode
+    /// (`false`: an every-mode equation reads a mode, so each mode is flattened from
+    /// scratch).
+    pub(crate) fn shares_invariant_aliases(&self) -> bool {
+        self.invariant.is_some()
+    }
 }
 
 /// The aliases eliminated from the equations active in every mode. They are the same in every

@@ -120,6 +120,14 @@ impl HybridSystem {
         &self.model
     }
 
+    /// Whether its modes are flattened from the aliases of the equations active in every
+    /// mode, found once (`true` unless such an equation reads a mode through a `select`, when
+    /// each mode is flattened from scratch): the two paths must give the same motion, and
+    /// tests compare them.
+    pub fn shares_invariant_aliases(&self) -> bool {
+        self.equations.shares_invariant_aliases()
+    }
+
     /// The model's default parameter values, to change by name for a run.
     pub fn params(&self) -> Params<'_> {
         Params::of(self.model())
