@@ -19,7 +19,7 @@ use clutchwork_core::error::number;
 use clutchwork_core::expr::Node as ExprNode;
 use clutchwork_core::{Model, ParamId};
 use clutchwork_models::plot::{Figure, Panel, Series};
-use clutchwork_solvers::simulate_with;
+use clutchwork_solvers::{simulate_with, SimOptions};
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 
@@ -156,119 +156,33 @@ pub(crate) fn sweep(
     out: &mut dyn Write,
     terminal: Terminal,
 ) -> Result<(), CliError> {
-    let sys = &built.system;
-    let model = sys.model();
-    let (path, range) = req
-        .vary
-        .split_once('=')
-        .ok_or_else(|| usage(format!("--vary {}: write PATH=START:STOP:STEP", req.vary)))?;
-    let path = path.trim();
-    let id = varied_param(model, path, req.vary)?;
-    let param = &model.params()[id.index()];
-    let values = grid(req.vary, path, range, param.unit)?;
-    let mut p = model.param_values();
-    for &v in &values {
-        p[id.index()] = v;
-        model
-            .check_params(&p)
-            .map_err(|e| Diagnostic::argument(format!("--vary {}", req.vary), e.to_string()))?;
-    }
-    let mut opts = built.options.clone();
-    let texts: Vec<String> = if req.metrics.is_empty() {
-        opts.record.iter().map(|v| format!("final({v})")).collect()
-    } else {
-        req.metrics.to_vec()
-    };
-    if texts.is_empty() {
-        return Err(usage(
-            "sweep: give --metric EXPR (the file records no variables to default to)".into(),
-        ));
-    }
-    let metrics = texts
-        .iter()
-        .map(|t| {
-            Metric::parse(t)
-                .and_then(|m| m.check_times(opts.start, opts.stop).map(|()| m))
-                .map_err(|e| usage(format!("--metric {t}: {}", e.message)))
-        })
-        .collect::<Result<Vec<_>, CliError>>()?;
-    opts.record.clear();
-    for m in &metrics {
-        for v in m.variables() {
-            model
-                .var_id(&v)
-                .map_err(|e| Diagnostic::argument(format!("--metric {m}"), e.to_string()))?;
-            if !opts.record.contains(&v) {
-                opts.record.push(v);
-            }
-        }
-    }
-    if opts.record.is_empty() {
-        // Metrics of constants only: record one variable so the run stays small.
-        opts.record
-            .extend(model.vars().first().map(|v| v.path.clone()));
-    }
-
+    let plan = Plan::new(req, built)?;
+    let model = built.system.model();
+    let param = &model.params()[plan.id.index()];
     // Checked with the largest value of the parameter, which a frequency is worst at.
-    let base = model.param_values();
-    let mut largest = base.clone();
-    largest[id.index()] = values.iter().copied().fold(f64::MIN, f64::max);
-    built.output_budget(req.file, &opts)?;
+    let mut largest = model.param_values();
+    largest[plan.id.index()] = plan.values.iter().copied().fold(f64::MIN, f64::max);
+    built.output_budget(req.file, &plan.opts)?;
     let argument = format!("--vary {}", req.vary);
-    warn(&built.signals(req.file, &opts, &largest, Some((id.index(), &argument)))?);
+    let varied = Some((plan.id.index(), argument.as_str()));
+    warn(&built.signals(req.file, &plan.opts, &largest, varied)?);
     check_dir(req.dir)?;
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(built.limits.threads.unwrap_or(0))
         .build()
         .map_err(|e| usage(format!("--threads: {e}")))?;
-    let bar = if terminal.progress {
-        let bar = ProgressBar::new(values.len() as u64);
-        if let Ok(style) =
-            ProgressStyle::with_template("{prefix} [{bar:30}] {pos}/{len} runs, {eta} left")
-        {
-            bar.set_style(style.progress_chars("=> "));
-        }
-        bar.set_prefix(format!("sweeping {path}"));
-        bar
-    } else {
-        ProgressBar::hidden()
-    };
+    let bar = progress_bar(terminal, plan.values.len(), plan.path);
     let clock = Instant::now();
-    let points: Vec<Point> = pool.install(|| {
-        values
-            .par_iter()
-            .map(|&value| {
-                let mut p = base.clone();
-                p[id.index()] = value;
-                let mut warnings = Vec::new();
-                let outcome = match simulate_with(sys, &p, &opts) {
-                    Ok(result) => {
-                        warnings = result.warnings.clone();
-                        metrics
-                            .iter()
-                            .map(|m| m.evaluate(&result).map_err(|e| e.to_string()))
-                            .collect()
-                    }
-                    Err(e) => Err(built.run_failed(&e, req.file).message),
-                };
-                bar.inc(1);
-                Point {
-                    value,
-                    outcome,
-                    thread: rayon::current_thread_index(),
-                    warnings,
-                }
-            })
-            .collect()
-    });
+    let points = pool.install(|| plan.run(built, req.file, &bar));
     bar.finish_and_clear();
     let elapsed = clock.elapsed().as_secs_f64();
     let warned: Vec<&Point> = points.iter().filter(|p| !p.warnings.is_empty()).collect();
     if let Some(first) = warned.first() {
         let w = format!(
-            "{} of the {} runs: the first, {path} = {}: {}",
+            "{} of the {} runs: the first, {} = {}: {}",
             warned.len(),
             points.len(),
+            plan.path,
             number(first.value),
             first.warnings.join("; ")
         );
@@ -290,28 +204,7 @@ pub(crate) fn sweep(
     let threads: BTreeSet<usize> = points.iter().filter_map(|p| p.thread).collect();
 
     let mut staged = Staged::new(req.dir)?;
-    let mut csv = format!("\"{path}\"");
-    for m in &metrics {
-        csv.push_str(&format!(",\"{}\"", m.text.replace('"', "'")));
-    }
-    csv.push_str(",\"error\"\n");
-    for p in &points {
-        csv.push_str(&p.value.to_string());
-        match &p.outcome {
-            Ok(ms) => {
-                for x in ms {
-                    csv.push(',');
-                    csv.push_str(&x.to_string());
-                }
-                csv.push_str(",\n");
-            }
-            Err(e) => {
-                csv.push_str(&",".repeat(metrics.len()));
-                csv.push_str(&format!(",\"{}\"\n", e.replace('"', "'")));
-            }
-        }
-    }
-    staged.write("sweep.csv", csv.as_bytes())?;
+    staged.write("sweep.csv", sweep_csv(&plan, &points).as_bytes())?;
     let rows: Vec<serde_json::Value> = points
         .iter()
         .map(|p| match &p.outcome {
@@ -322,9 +215,9 @@ pub(crate) fn sweep(
     let summary = serde_json::json!({
         "model": model.name(),
         "file": req.file.display().to_string(),
-        "parameter": path,
+        "parameter": plan.path,
         "unit": param.unit,
-        "metrics": texts,
+        "metrics": plan.texts,
         "runs": points.len(),
         "failed": failed,
         "workers": pool.current_num_threads(),
@@ -333,13 +226,180 @@ pub(crate) fn sweep(
         "points": rows,
     });
     staged.write("sweep.json", &json_bytes(&summary))?;
-    let x_label = if param.unit.is_empty() {
-        path.to_string()
+    staged.figure(&metrics_figure(model.name(), &plan, param.unit, &points))?;
+    let written = staged.commit()?;
+    say!(
+        out,
+        "{}: swept {} over {} values on {} thread{} in {elapsed:.2} s; {failed} run{} failed",
+        req.file.display(),
+        plan.path,
+        points.len(),
+        threads.len(),
+        if threads.len() == 1 { "" } else { "s" },
+        if failed == 1 { "" } else { "s" },
+    )?;
+    for p in written {
+        say!(out, "  wrote {}", p.display())?;
+    }
+    Ok(())
+}
+
+/// What a sweep runs, checked before any run: the parameter, its values, the metrics and
+/// the options (recording only what the metrics read).
+struct Plan<'r> {
+    /// The varied parameter's path, as written.
+    path: &'r str,
+    id: ParamId,
+    values: Vec<f64>,
+    /// The metrics' texts, as written or the defaults (`final` of what the file records).
+    texts: Vec<String>,
+    metrics: Vec<Metric>,
+    opts: SimOptions,
+}
+
+impl<'r> Plan<'r> {
+    fn new(req: &'r Request, built: &Built) -> Result<Plan<'r>, CliError> {
+        let model = built.system.model();
+        let (path, range) = req
+            .vary
+            .split_once('=')
+            .ok_or_else(|| usage(format!("--vary {}: write PATH=START:STOP:STEP", req.vary)))?;
+        let path = path.trim();
+        let id = varied_param(model, path, req.vary)?;
+        let values = grid(req.vary, path, range, model.params()[id.index()].unit)?;
+        let mut p = model.param_values();
+        for &v in &values {
+            p[id.index()] = v;
+            model
+                .check_params(&p)
+                .map_err(|e| Diagnostic::argument(format!("--vary {}", req.vary), e.to_string()))?;
+        }
+        let mut opts = built.options.clone();
+        let texts: Vec<String> = if req.metrics.is_empty() {
+            opts.record.iter().map(|v| format!("final({v})")).collect()
+        } else {
+            req.metrics.to_vec()
+        };
+        if texts.is_empty() {
+            return Err(usage(
+                "sweep: give --metric EXPR (the file records no variables to default to)".into(),
+            ));
+        }
+        let metrics = texts
+            .iter()
+            .map(|t| {
+                Metric::parse(t)
+                    .and_then(|m| m.check_times(opts.start, opts.stop).map(|()| m))
+                    .map_err(|e| usage(format!("--metric {t}: {}", e.message)))
+            })
+            .collect::<Result<Vec<_>, CliError>>()?;
+        opts.record.clear();
+        for m in &metrics {
+            for v in m.variables() {
+                model
+                    .var_id(&v)
+                    .map_err(|e| Diagnostic::argument(format!("--metric {m}"), e.to_string()))?;
+                if !opts.record.contains(&v) {
+                    opts.record.push(v);
+                }
+            }
+        }
+        if opts.record.is_empty() {
+            // Metrics of constants only: record one variable so the run stays small.
+            opts.record
+                .extend(model.vars().first().map(|v| v.path.clone()));
+        }
+        Ok(Plan {
+            path,
+            id,
+            values,
+            texts,
+            metrics,
+            opts,
+        })
+    }
+
+    /// Runs every value on the current thread pool, in order, advancing `bar`.
+    fn run(&self, built: &Built, file: &Path, bar: &ProgressBar) -> Vec<Point> {
+        let sys = &built.system;
+        let base = sys.model().param_values();
+        self.values
+            .par_iter()
+            .map(|&value| {
+                let mut p = base.clone();
+                p[self.id.index()] = value;
+                let mut warnings = Vec::new();
+                let outcome = match simulate_with(sys, &p, &self.opts) {
+                    Ok(result) => {
+                        warnings = result.warnings.clone();
+                        (self.metrics.iter())
+                            .map(|m| m.evaluate(&result).map_err(|e| e.to_string()))
+                            .collect()
+                    }
+                    Err(e) => Err(built.run_failed(&e, file).message),
+                };
+                bar.inc(1);
+                Point {
+                    value,
+                    outcome,
+                    thread: rayon::current_thread_index(),
+                    warnings,
+                }
+            })
+            .collect()
+    }
+}
+
+/// A progress bar on a terminal, none when piped.
+fn progress_bar(terminal: Terminal, runs: usize, path: &str) -> ProgressBar {
+    if !terminal.progress {
+        return ProgressBar::hidden();
+    }
+    let bar = ProgressBar::new(runs as u64);
+    if let Ok(style) =
+        ProgressStyle::with_template("{prefix} [{bar:30}] {pos}/{len} runs, {eta} left")
+    {
+        bar.set_style(style.progress_chars("=> "));
+    }
+    bar.set_prefix(format!("sweeping {path}"));
+    bar
+}
+
+/// `sweep.csv`: the value, each metric and the error of every run.
+fn sweep_csv(plan: &Plan, points: &[Point]) -> String {
+    let mut csv = format!("\"{}\"", plan.path);
+    for m in &plan.metrics {
+        csv.push_str(&format!(",\"{}\"", m.text.replace('"', "'")));
+    }
+    csv.push_str(",\"error\"\n");
+    for p in points {
+        csv.push_str(&p.value.to_string());
+        match &p.outcome {
+            Ok(ms) => {
+                for x in ms {
+                    csv.push(',');
+                    csv.push_str(&x.to_string());
+                }
+                csv.push_str(",\n");
+            }
+            Err(e) => {
+                csv.push_str(&",".repeat(plan.metrics.len()));
+                csv.push_str(&format!(",\"{}\"\n", e.replace('"', "'")));
+            }
+        }
+    }
+    csv
+}
+
+/// `sweep_metrics`: one panel per metric over the varied parameter (the runs that failed
+/// left out).
+fn metrics_figure(model: &str, plan: &Plan, unit: &str, points: &[Point]) -> Figure {
+    let x_label = if unit.is_empty() {
+        plan.path.to_string()
     } else {
-        format!("{path} ({})", param.unit)
+        format!("{} ({unit})", plan.path)
     };
-    let panels = metrics
-        .iter()
+    let panels = (plan.metrics.iter())
         .enumerate()
         .map(|(k, m)| {
             let (xs, ys): (Vec<f64>, Vec<f64>) = points
@@ -355,25 +415,10 @@ pub(crate) fn sweep(
             }
         })
         .collect::<Vec<_>>();
-    let fig = Figure {
+    Figure {
         name: "sweep_metrics".into(),
-        title: format!("{}: sweep of {path}", model.name()),
+        title: format!("{model}: sweep of {}", plan.path),
         columns: if panels.len() > 1 { 2 } else { 1 },
         panels,
-    };
-    staged.figure(&fig)?;
-    let written = staged.commit()?;
-    say!(
-        out,
-        "{}: swept {path} over {} values on {} thread{} in {elapsed:.2} s; {failed} run{} failed",
-        req.file.display(),
-        points.len(),
-        threads.len(),
-        if threads.len() == 1 { "" } else { "s" },
-        if failed == 1 { "" } else { "s" },
-    )?;
-    for p in written {
-        say!(out, "  wrote {}", p.display())?;
     }
-    Ok(())
 }
