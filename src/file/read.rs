@@ -558,6 +558,47 @@ fn set_key(node: &mut Node, path: &[String], value: &Node, span: &Span) -> Resul
     set_key(&mut entries[i].1, rest, value, span)
 }
 
+/// A file's `[expose]`: the connectors it offers an including file, each exposed once.
+fn exposes(e: &Node) -> Result<Vec<(Named, Named)>, Diagnostic> {
+    let mut exposes: Vec<(Named, Named)> = Vec::new();
+    for (key, inner) in table(e, "'expose'")? {
+        let name = Named {
+            name: key.name.clone(),
+            span: key.span.clone(),
+        };
+        let inner = string(inner, "an exposed connector")?;
+        if let Some((first, _)) = exposes.iter().find(|(_, i)| i.name == inner.name) {
+            return Err(Diagnostic::at(
+                &inner.span,
+                format!(
+                    "'{}' is exposed twice, as '{}' and as '{}': expose it once and connect to that name",
+                    inner.name, first.name, name.name
+                ),
+            ));
+        }
+        exposes.push((name, inner));
+    }
+    Ok(exposes)
+}
+
+/// A file's `[initial]`: start values of variables, by name.
+fn initials(init: &Node) -> Result<Vec<Initial>, Diagnostic> {
+    let mut initial = Vec::new();
+    for (key, v) in table(init, "'initial'")? {
+        let readings = RefCell::new(Vec::new());
+        let value: f64 = from_node(v, &readings).map_err(|e| de_error(e, &v.span))?;
+        initial.push(Initial {
+            var: Named {
+                name: key.name.clone(),
+                span: key.span.clone(),
+            },
+            value,
+            reading: readings.into_inner().pop(),
+        });
+    }
+    Ok(initial)
+}
+
 impl Reader {
     /// Counts components and includes, refusing more than [`MAX_PARTS`] at the first key
     /// past the limit.
@@ -641,10 +682,46 @@ impl Reader {
         // All counted before any is read, so that a file of too many fails at once.
         self.count_parts(includes.iter().chain(components).map(|(k, _)| k))?;
         let mut overrides = overrides;
+        doc.items = self.items(path, includes, components, &mut overrides, prefix)?;
+        if doc.items.is_empty() {
+            return Err(Diagnostic::at(
+                &root.span,
+                "the model has no components: name them under [components] (`clutchwork list` \
+                 prints the types), or include another file",
+            ));
+        }
+        self.unclaimed(path, &doc.items, overrides, prefix)?;
+        if let Some(c) = root.get("connections") {
+            doc.connections = connections(c)?;
+        }
+        if let Some(e) = root.get("expose") {
+            doc.exposes = exposes(e)?;
+        }
+        if let Some(init) = root.get("initial") {
+            doc.initial = initials(init)?;
+        }
+        if let Some(sim) = root.get("simulation") {
+            table(sim, "'simulation'")?;
+            doc.simulation = Some((read_simulation(sim)?, sim.clone()));
+        }
+        Ok(doc)
+    }
+
+    /// The includes, then the components of a file, each read with the overrides addressed
+    /// to it (taken out of `overrides`).
+    fn items(
+        &mut self,
+        path: &Path,
+        includes: &[(Key, Node)],
+        components: &[(Key, Node)],
+        overrides: &mut Vec<Override>,
+        prefix: &str,
+    ) -> Result<Vec<Item>, Diagnostic> {
+        let mut items = Vec::new();
         for (key, spec) in includes {
             // Addressed to the included file: drop the include's name from the path.
             let mut mine = Vec::new();
-            for o in take_overrides(&mut overrides, &key.name) {
+            for o in take_overrides(overrides, &key.name) {
                 match o.path.split_first() {
                     Some((_, rest)) if !rest.is_empty() => mine.push(Override {
                         path: rest.to_vec(),
@@ -653,8 +730,7 @@ impl Reader {
                     _ => self.unaddressed(o, prefix)?,
                 }
             }
-            let item = self.include(path, key, spec, mine, prefix)?;
-            doc.items.push(item);
+            items.push(self.include(path, key, spec, mine, prefix)?);
         }
         let included: HashSet<&str> = includes.iter().map(|(k, _)| k.name.as_str()).collect();
         for (key, spec) in components {
@@ -667,18 +743,22 @@ impl Reader {
                     ),
                 ));
             }
-            let mine = take_overrides(&mut overrides, &key.name);
-            doc.items.push(self.component(key, spec, mine, prefix)?);
+            let mine = take_overrides(overrides, &key.name);
+            items.push(self.component(key, spec, mine, prefix)?);
         }
-        if doc.items.is_empty() {
-            return Err(Diagnostic::at(
-                &root.span,
-                "the model has no components: name them under [components] (`clutchwork list` \
-                 prints the types), or include another file",
-            ));
-        }
+        Ok(items)
+    }
+
+    /// The overrides no item of the file took: a parameter of the built model if they may
+    /// be one (checked when built), else an error naming the nearest item.
+    fn unclaimed(
+        &mut self,
+        path: &Path,
+        items: &[Item],
+        overrides: Vec<Override>,
+        prefix: &str,
+    ) -> Result<(), Diagnostic> {
         for o in overrides {
-            let first = &o.path[0];
             if o.may_be_parameter {
                 self.parameter_overrides.push(Override {
                     path: prefixed_path(prefix, &o.path),
@@ -686,7 +766,8 @@ impl Reader {
                 });
                 continue;
             }
-            let names = doc.items.iter().map(|i| i.name.name.as_str());
+            let first = &o.path[0];
+            let names = items.iter().map(|i| i.name.name.as_str());
             let hint = did_you_mean(first, names).unwrap_or_default();
             return Err(Diagnostic::at(
                 &o.span,
@@ -697,47 +778,7 @@ impl Reader {
                 ),
             ));
         }
-        if let Some(c) = root.get("connections") {
-            doc.connections = connections(c)?;
-        }
-        if let Some(e) = root.get("expose") {
-            for (key, inner) in table(e, "'expose'")? {
-                let name = Named {
-                    name: key.name.clone(),
-                    span: key.span.clone(),
-                };
-                let inner = string(inner, "an exposed connector")?;
-                if let Some((first, _)) = doc.exposes.iter().find(|(_, i)| i.name == inner.name) {
-                    return Err(Diagnostic::at(
-                        &inner.span,
-                        format!(
-                            "'{}' is exposed twice, as '{}' and as '{}': expose it once and connect to that name",
-                            inner.name, first.name, name.name
-                        ),
-                    ));
-                }
-                doc.exposes.push((name, inner));
-            }
-        }
-        if let Some(init) = root.get("initial") {
-            for (key, v) in table(init, "'initial'")? {
-                let readings = RefCell::new(Vec::new());
-                let value: f64 = from_node(v, &readings).map_err(|e| de_error(e, &v.span))?;
-                doc.initial.push(Initial {
-                    var: Named {
-                        name: key.name.clone(),
-                        span: key.span.clone(),
-                    },
-                    value,
-                    reading: readings.into_inner().pop(),
-                });
-            }
-        }
-        if let Some(sim) = root.get("simulation") {
-            table(sim, "'simulation'")?;
-            doc.simulation = Some((read_simulation(sim)?, sim.clone()));
-        }
-        Ok(doc)
+        Ok(())
     }
 
     fn include(
