@@ -9,6 +9,30 @@ use clutchwork_core::model::Check;
 use clutchwork_core::{der, Component, Domain, HybridSystem, Model, ModelError, Scope};
 use clutchwork_solvers::{simulate, EventKind, EventRecord, SimOptions, SimResult};
 
+type TestResult = Result<(), Box<dyn std::error::Error>>;
+
+/// A named part of a test model.
+fn part(name: &str, c: impl Component + 'static) -> (&str, Box<dyn Component>) {
+    (name, Box::new(c))
+}
+
+/// The model of `parts` joined by `wires`: every test model is built here, so that a part
+/// or wire that fails is an error naming it, not a panic.
+fn model(
+    name: &str,
+    parts: Vec<(&str, Box<dyn Component>)>,
+    wires: &[(&str, &str)],
+) -> Result<Model, ModelError> {
+    let mut m = Model::new(name);
+    for (name, c) in parts {
+        m.add(name, c)?;
+    }
+    for (a, b) in wires {
+        m.connect(a, b)?;
+    }
+    Ok(m)
+}
+
 fn run(m: Model, stop: f64, dt: f64) -> SimResult {
     let sys = HybridSystem::new(m).unwrap();
     simulate(
@@ -41,21 +65,26 @@ fn pair(from: &str, to: &str) -> (String, String) {
 /// A body spinning at `w0` held back by a bearing with a Coulomb torque `t_c`: it
 /// decelerates uniformly, stops at `J·w0/t_c` and then stays stuck.
 #[test]
-fn coulomb_friction_stops_a_spinning_inertia_and_holds_it() {
+fn coulomb_friction_stops_a_spinning_inertia_and_holds_it() -> TestResult {
     let (j, w0, t_c) = (2.0, 3.0, 1.5);
-    let mut m = Model::new("coast");
-    m.add("body", Inertia::spinning(j, w0)).unwrap();
-    m.add(
-        "bearing",
-        BearingFriction {
-            peak: 1.0,
-            law: FrictionLaw::Coulomb { mu: t_c },
-        },
-    )
-    .unwrap();
-    m.add("ground", Fixed).unwrap();
-    m.connect("body.flange_b", "bearing.flange_a").unwrap();
-    m.connect("bearing.support", "ground.flange").unwrap();
+    let m = model(
+        "coast",
+        vec![
+            part("body", Inertia::spinning(j, w0)),
+            part(
+                "bearing",
+                BearingFriction {
+                    peak: 1.0,
+                    law: FrictionLaw::Coulomb { mu: t_c },
+                },
+            ),
+            part("ground", Fixed),
+        ],
+        &[
+            ("body.flange_b", "bearing.flange_a"),
+            ("bearing.support", "ground.flange"),
+        ],
+    )?;
     let res = run(m, 6.0, 0.25);
     let t_stop = j * w0 / t_c;
     let events = mode_changes(&res, "bearing");
@@ -87,43 +116,50 @@ fn coulomb_friction_stops_a_spinning_inertia_and_holds_it() {
             assert_eq!(tau[k], 0.0);
         }
     }
+    Ok(())
+}
+
+/// A torque ramp `4·t` (N·m) driving an inertia `j` against a bearing of friction `law`.
+fn ramp_against_bearing(j: f64, law: FrictionLaw) -> Result<Model, ModelError> {
+    model(
+        "breakaway",
+        vec![
+            part(
+                "torque",
+                Ramp {
+                    height: 40.0,
+                    duration: 10.0,
+                    offset: 0.0,
+                    start: 0.0,
+                },
+            ),
+            part("drive", TorqueSource),
+            part("body", Inertia::new(j)),
+            part("bearing", BearingFriction { peak: 1.0, law }),
+            part("ground", Fixed),
+        ],
+        &[
+            ("torque.y", "drive.tau"),
+            ("drive.flange", "body.flange_a"),
+            ("body.flange_b", "bearing.flange_a"),
+            ("bearing.support", "ground.flange"),
+        ],
+    )
 }
 
 /// A ramp torque `k·t` against static friction: the body stays put while `k·t ≤ T_s`,
 /// breaks away exactly at `t = T_s/k` and then accelerates against the kinetic torque:
 /// `J·w = k(t² − t_b²)/2 − T_k(t − t_b)`.
 #[test]
-fn stiction_breaks_away_exactly_at_the_static_limit() {
+fn stiction_breaks_away_exactly_at_the_static_limit() -> TestResult {
     let (j, k, t_s, t_k) = (0.5, 4.0, 3.0, 1.0);
-    let mut m = Model::new("breakaway");
-    m.add(
-        "torque",
-        Ramp {
-            height: 40.0,
-            duration: 10.0,
-            offset: 0.0,
-            start: 0.0,
+    let m = ramp_against_bearing(
+        j,
+        FrictionLaw::StaticKinetic {
+            mu_static: t_s,
+            mu_kinetic: t_k,
         },
-    )
-    .unwrap();
-    m.add("drive", TorqueSource).unwrap();
-    m.add("body", Inertia::new(j)).unwrap();
-    m.add(
-        "bearing",
-        BearingFriction {
-            peak: 1.0,
-            law: FrictionLaw::StaticKinetic {
-                mu_static: t_s,
-                mu_kinetic: t_k,
-            },
-        },
-    )
-    .unwrap();
-    m.add("ground", Fixed).unwrap();
-    m.connect("torque.y", "drive.tau").unwrap();
-    m.connect("drive.flange", "body.flange_a").unwrap();
-    m.connect("body.flange_b", "bearing.flange_a").unwrap();
-    m.connect("bearing.support", "ground.flange").unwrap();
+    )?;
     let res = run(m, 1.5, 0.05);
     let t_b = t_s / k;
     let events = mode_changes(&res, "bearing");
@@ -151,48 +187,27 @@ fn stiction_breaks_away_exactly_at_the_static_limit() {
             assert_eq!(tau[i], t_k, "the torque drops to the kinetic value");
         }
     }
+    Ok(())
 }
 
 /// A ramp torque against a Stribeck bearing: it breaks away when the torque reaches the
 /// curve's value at rest, and the friction torque then follows the curve, continuous at
 /// the breakaway (no drop, unlike the static-kinetic law).
 #[test]
-fn a_stribeck_bearing_breaks_away_at_its_value_at_rest() {
+fn a_stribeck_bearing_breaks_away_at_its_value_at_rest() -> TestResult {
     let (j, k) = (0.5, 4.0);
     let (st, kin, w_s, delta, visc) = (3.0, 1.0, 0.5, 2.0, 0.2);
     let curve = |w: f64| kin + (st - kin) * (-(w / w_s).powf(delta)).exp() + visc * w;
-    let mut m = Model::new("breakaway");
-    m.add(
-        "torque",
-        Ramp {
-            height: 40.0,
-            duration: 10.0,
-            offset: 0.0,
-            start: 0.0,
+    let m = ramp_against_bearing(
+        j,
+        FrictionLaw::Stribeck {
+            static_: st,
+            kinetic: kin,
+            w_s,
+            delta,
+            viscous: visc,
         },
-    )
-    .unwrap();
-    m.add("drive", TorqueSource).unwrap();
-    m.add("body", Inertia::new(j)).unwrap();
-    m.add(
-        "bearing",
-        BearingFriction {
-            peak: 1.0,
-            law: FrictionLaw::Stribeck {
-                static_: st,
-                kinetic: kin,
-                w_s,
-                delta,
-                viscous: visc,
-            },
-        },
-    )
-    .unwrap();
-    m.add("ground", Fixed).unwrap();
-    m.connect("torque.y", "drive.tau").unwrap();
-    m.connect("drive.flange", "body.flange_a").unwrap();
-    m.connect("body.flange_b", "bearing.flange_a").unwrap();
-    m.connect("bearing.support", "ground.flange").unwrap();
+    )?;
     let res = run(m, 1.5, 0.05);
     let events = mode_changes(&res, "bearing");
     assert_eq!(events.len(), 1, "{:#?}", res.events);
@@ -217,38 +232,43 @@ fn a_stribeck_bearing_breaks_away_at_its_value_at_rest() {
             assert!((tau[i] - curve(w[i])).abs() < 1e-12);
         }
     }
+    Ok(())
 }
 
 /// A brake applied at `t_on` to a coasting inertia: free (no torque) before, then a
 /// uniform deceleration by `cgeo·fn·mu` to rest at `t_on + J·w0/(cgeo·fn·mu)`.
 #[test]
-fn a_brake_stops_an_inertia() {
+fn a_brake_stops_an_inertia() -> TestResult {
     let (j, w0, fn_max, cgeo, mu, t_on) = (1.5, 8.0, 40.0, 0.5, 0.3, 0.5);
-    let mut m = Model::new("braking");
-    m.add("body", Inertia::spinning(j, w0)).unwrap();
-    m.add(
-        "pedal",
-        Step {
-            height: 1.0,
-            offset: 0.0,
-            start: t_on,
-        },
-    )
-    .unwrap();
-    m.add(
-        "brake",
-        Brake {
-            fn_max,
-            cgeo,
-            peak: 1.2,
-            law: FrictionLaw::Coulomb { mu },
-        },
-    )
-    .unwrap();
-    m.add("ground", Fixed).unwrap();
-    m.connect("body.flange_b", "brake.flange_a").unwrap();
-    m.connect("pedal.y", "brake.f_normalized").unwrap();
-    m.connect("brake.support", "ground.flange").unwrap();
+    let m = model(
+        "braking",
+        vec![
+            part("body", Inertia::spinning(j, w0)),
+            part(
+                "pedal",
+                Step {
+                    height: 1.0,
+                    offset: 0.0,
+                    start: t_on,
+                },
+            ),
+            part(
+                "brake",
+                Brake {
+                    fn_max,
+                    cgeo,
+                    peak: 1.2,
+                    law: FrictionLaw::Coulomb { mu },
+                },
+            ),
+            part("ground", Fixed),
+        ],
+        &[
+            ("body.flange_b", "brake.flange_a"),
+            ("pedal.y", "brake.f_normalized"),
+            ("brake.support", "ground.flange"),
+        ],
+    )?;
     let res = run(m, 4.0, 0.1);
     let torque = cgeo * fn_max * mu;
     let t_stop = t_on + j * w0 / torque;
@@ -265,34 +285,40 @@ fn a_brake_stops_an_inertia() {
     assert!((phi - phi_end).abs() < 1e-8, "{phi} vs {phi_end}");
     assert_eq!(res.value_at("body.w", 4.0).unwrap(), 0.0);
     assert!((res.value_at("brake.fn", 1.0).unwrap() - fn_max).abs() < 1e-12);
+    Ok(())
 }
 
 /// A brake sliding forward against a drive torque larger than its static limit: when the
 /// body stops, the same event finds the holding torque too large and slides backward.
 #[test]
-fn a_friction_that_cannot_hold_reverses_in_the_same_event() {
+fn a_friction_that_cannot_hold_reverses_in_the_same_event() -> TestResult {
     let (j, w0, t_d, t_k) = (1.0, 2.0, 3.0, 1.0);
-    let mut m = Model::new("reverse");
-    m.add("torque", Constant { k: -t_d }).unwrap();
-    m.add("drive", TorqueSource).unwrap();
-    m.add("body", Inertia::spinning(j, w0)).unwrap();
-    m.add("pedal", Constant { k: 1.0 }).unwrap();
-    m.add(
-        "brake",
-        Brake {
-            fn_max: 2.0,
-            cgeo: 1.0,
-            peak: 1.25,
-            law: FrictionLaw::Coulomb { mu: 0.5 },
-        },
-    )
-    .unwrap();
-    m.add("ground", Fixed).unwrap();
-    m.connect("torque.y", "drive.tau").unwrap();
-    m.connect("drive.flange", "body.flange_a").unwrap();
-    m.connect("body.flange_b", "brake.flange_a").unwrap();
-    m.connect("pedal.y", "brake.f_normalized").unwrap();
-    m.connect("brake.support", "ground.flange").unwrap();
+    let m = model(
+        "reverse",
+        vec![
+            part("torque", Constant { k: -t_d }),
+            part("drive", TorqueSource),
+            part("body", Inertia::spinning(j, w0)),
+            part("pedal", Constant { k: 1.0 }),
+            part(
+                "brake",
+                Brake {
+                    fn_max: 2.0,
+                    cgeo: 1.0,
+                    peak: 1.25,
+                    law: FrictionLaw::Coulomb { mu: 0.5 },
+                },
+            ),
+            part("ground", Fixed),
+        ],
+        &[
+            ("torque.y", "drive.tau"),
+            ("drive.flange", "body.flange_a"),
+            ("body.flange_b", "brake.flange_a"),
+            ("pedal.y", "brake.f_normalized"),
+            ("brake.support", "ground.flange"),
+        ],
+    )?;
     let res = run(m, 2.0, 0.1);
     let t_stop = j * w0 / (t_d + t_k);
     let events = mode_changes(&res, "brake");
@@ -305,22 +331,29 @@ fn a_friction_that_cannot_hold_reverses_in_the_same_event() {
     let w_end = -(t_d - t_k) / j * (2.0 - t_stop);
     let w = res.value_at("body.w", 2.0).unwrap();
     assert!((w - w_end).abs() < 1e-9, "{w} vs {w_end}");
+    Ok(())
 }
 
 /// A spinning motor inertia and a wheel at rest, joined by an ideal clutch at `t = 1`:
 /// the paper's eq. (12), `ω₁ = J_e·ω₀/(J_e + J_v)`, and the energy lost
 /// `½·J_e·J_v/(J_e + J_v)·ω₀²`.
 #[test]
-fn ideal_clutch_lock_up_is_the_inelastic_collision_of_eq_12() {
+fn ideal_clutch_lock_up_is_the_inelastic_collision_of_eq_12() -> TestResult {
     let (je, jv, w0) = (0.05, 1.8, 40.0);
-    let mut m = Model::new("lockup");
-    m.add("motor", Inertia::spinning(je, w0)).unwrap();
-    m.add("wheel", Inertia::new(jv)).unwrap();
-    m.add("clutch", IdealClutch::default()).unwrap();
-    m.add("command", BooleanSchedule::on_at(1.0)).unwrap();
-    m.connect("motor.flange_b", "clutch.flange_a").unwrap();
-    m.connect("clutch.flange_b", "wheel.flange_a").unwrap();
-    m.connect("command.y", "clutch.engaged").unwrap();
+    let m = model(
+        "lockup",
+        vec![
+            part("motor", Inertia::spinning(je, w0)),
+            part("wheel", Inertia::new(jv)),
+            part("clutch", IdealClutch::default()),
+            part("command", BooleanSchedule::on_at(1.0)),
+        ],
+        &[
+            ("motor.flange_b", "clutch.flange_a"),
+            ("clutch.flange_b", "wheel.flange_a"),
+            ("command.y", "clutch.engaged"),
+        ],
+    )?;
     let res = run(m, 2.0, 0.5);
     let events = mode_changes(&res, "clutch");
     assert_eq!(events.len(), 1, "{:#?}", res.events);
@@ -347,6 +380,7 @@ fn ideal_clutch_lock_up_is_the_inelastic_collision_of_eq_12() {
     }
     // Open before: the wheel stayed at rest.
     assert_eq!(res.value_at("wheel.w", 0.5).unwrap(), 0.0);
+    Ok(())
 }
 
 /// Two unit inertias locked by a clutch of capacity C = 2, the first driven by a torque
@@ -354,39 +388,42 @@ fn ideal_clutch_lock_up_is_the_inelastic_collision_of_eq_12() {
 /// breaks into slip at t = 0.4; it slips with ±C until the speeds meet again at t = 1.45
 /// (w = 2.5), and then stays locked.
 #[test]
-fn a_capacity_limited_clutch_slips_and_locks_again() {
-    let mut m = Model::new("capacity");
-    m.add(
-        "torque",
-        TimeTable {
-            times: vec![0.0, 1.0, 1.0],
-            values: vec![0.0, 10.0, 0.0],
-        },
-    )
-    .unwrap();
-    m.add("drive", TorqueSource).unwrap();
-    m.add("motor", Inertia::new(1.0)).unwrap();
-    m.add("load", Inertia::new(1.0)).unwrap();
-    m.add(
-        "clutch",
-        IdealClutch {
-            capacity: Some(2.0),
-        },
-    )
-    .unwrap();
-    m.add(
-        "command",
-        BooleanSchedule {
-            initial: true,
-            times: vec![],
-        },
-    )
-    .unwrap();
-    m.connect("torque.y", "drive.tau").unwrap();
-    m.connect("drive.flange", "motor.flange_a").unwrap();
-    m.connect("motor.flange_b", "clutch.flange_a").unwrap();
-    m.connect("clutch.flange_b", "load.flange_a").unwrap();
-    m.connect("command.y", "clutch.engaged").unwrap();
+fn a_capacity_limited_clutch_slips_and_locks_again() -> TestResult {
+    let m = model(
+        "capacity",
+        vec![
+            part(
+                "torque",
+                TimeTable {
+                    times: vec![0.0, 1.0, 1.0],
+                    values: vec![0.0, 10.0, 0.0],
+                },
+            ),
+            part("drive", TorqueSource),
+            part("motor", Inertia::new(1.0)),
+            part("load", Inertia::new(1.0)),
+            part(
+                "clutch",
+                IdealClutch {
+                    capacity: Some(2.0),
+                },
+            ),
+            part(
+                "command",
+                BooleanSchedule {
+                    initial: true,
+                    times: vec![],
+                },
+            ),
+        ],
+        &[
+            ("torque.y", "drive.tau"),
+            ("drive.flange", "motor.flange_a"),
+            ("motor.flange_b", "clutch.flange_a"),
+            ("clutch.flange_b", "load.flange_a"),
+            ("command.y", "clutch.engaged"),
+        ],
+    )?;
     let res = run(m, 2.0, 0.05);
     assert_eq!(steps(&res.events[0], "clutch"), [pair("open", "locked")]);
     let events = mode_changes(&res, "clutch");
@@ -414,42 +451,47 @@ fn a_capacity_limited_clutch_slips_and_locks_again() {
     }
     // The speeds met by themselves: no impulse worth reporting.
     assert_eq!(events[1].energy_lost, 0.0);
+    Ok(())
 }
 
 /// A freewheel: the driving side pushes the driven side along (locked) while it
 /// accelerates it, and lets it run on when it slows down; with the clutch pressed the
 /// driven side is dragged down by the sliding torque.
 #[test]
-fn a_one_way_clutch_drives_forward_and_freewheels() {
+fn a_one_way_clutch_drives_forward_and_freewheels() -> TestResult {
     for pressed in [0.0, 1.0] {
-        let mut m = Model::new("freewheel");
-        m.add(
-            "torque",
-            TimeTable {
-                times: vec![1.0, 1.0],
-                values: vec![2.0, -2.0],
-            },
-        )
-        .unwrap();
-        m.add("drive", TorqueSource).unwrap();
-        m.add("a", Inertia::new(1.0)).unwrap();
-        m.add("b", Inertia::new(1.0)).unwrap();
-        m.add("pedal", Constant { k: pressed }).unwrap();
-        m.add(
+        let m = model(
             "freewheel",
-            OneWayClutch {
-                fn_max: 1.0,
-                cgeo: 1.0,
-                peak: 1.1,
-                law: FrictionLaw::Coulomb { mu: 0.5 },
-            },
-        )
-        .unwrap();
-        m.connect("torque.y", "drive.tau").unwrap();
-        m.connect("drive.flange", "a.flange_a").unwrap();
-        m.connect("a.flange_b", "freewheel.flange_a").unwrap();
-        m.connect("freewheel.flange_b", "b.flange_a").unwrap();
-        m.connect("pedal.y", "freewheel.f_normalized").unwrap();
+            vec![
+                part(
+                    "torque",
+                    TimeTable {
+                        times: vec![1.0, 1.0],
+                        values: vec![2.0, -2.0],
+                    },
+                ),
+                part("drive", TorqueSource),
+                part("a", Inertia::new(1.0)),
+                part("b", Inertia::new(1.0)),
+                part("pedal", Constant { k: pressed }),
+                part(
+                    "freewheel",
+                    OneWayClutch {
+                        fn_max: 1.0,
+                        cgeo: 1.0,
+                        peak: 1.1,
+                        law: FrictionLaw::Coulomb { mu: 0.5 },
+                    },
+                ),
+            ],
+            &[
+                ("torque.y", "drive.tau"),
+                ("drive.flange", "a.flange_a"),
+                ("a.flange_b", "freewheel.flange_a"),
+                ("freewheel.flange_b", "b.flange_a"),
+                ("pedal.y", "freewheel.f_normalized"),
+            ],
+        )?;
         let res = run(m, 2.0, 0.1);
         assert_eq!(steps(&res.events[0], "freewheel"), [pair("free", "stuck")]);
         // Locked, pushing b: both at t (the freewheel holds a negative torque).
@@ -467,29 +509,35 @@ fn a_one_way_clutch_drives_forward_and_freewheels() {
         assert!((res.value_at("b.w", t).unwrap() - w_b).abs() < 1e-9);
         assert!((res.value_at("a.w", t).unwrap() - w_a).abs() < 1e-9);
     }
+    Ok(())
 }
 
 /// A freewheel whose driven side starts slower than the driver locks at once: the
 /// momentum is shared (an inelastic collision).
 #[test]
-fn a_one_way_clutch_starting_backward_locks_with_an_impulse() {
-    let mut m = Model::new("freewheel");
-    m.add("a", Inertia::spinning(1.0, 2.0)).unwrap();
-    m.add("b", Inertia::new(3.0)).unwrap();
-    m.add("pedal", Constant { k: 0.0 }).unwrap();
-    m.add(
+fn a_one_way_clutch_starting_backward_locks_with_an_impulse() -> TestResult {
+    let m = model(
         "freewheel",
-        OneWayClutch {
-            fn_max: 1.0,
-            cgeo: 1.0,
-            peak: 1.0,
-            law: FrictionLaw::Coulomb { mu: 0.5 },
-        },
-    )
-    .unwrap();
-    m.connect("a.flange_b", "freewheel.flange_a").unwrap();
-    m.connect("freewheel.flange_b", "b.flange_a").unwrap();
-    m.connect("pedal.y", "freewheel.f_normalized").unwrap();
+        vec![
+            part("a", Inertia::spinning(1.0, 2.0)),
+            part("b", Inertia::new(3.0)),
+            part("pedal", Constant { k: 0.0 }),
+            part(
+                "freewheel",
+                OneWayClutch {
+                    fn_max: 1.0,
+                    cgeo: 1.0,
+                    peak: 1.0,
+                    law: FrictionLaw::Coulomb { mu: 0.5 },
+                },
+            ),
+        ],
+        &[
+            ("a.flange_b", "freewheel.flange_a"),
+            ("freewheel.flange_b", "b.flange_a"),
+            ("pedal.y", "freewheel.f_normalized"),
+        ],
+    )?;
     let res = run(m, 1.0, 0.5);
     let init = &res.events[0];
     assert_eq!(steps(init, "freewheel"), [pair("free", "stuck")]);
@@ -500,6 +548,7 @@ fn a_one_way_clutch_starting_backward_locks_with_an_impulse() {
     for body in ["a.w", "b.w"] {
         assert!((res.value_at(body, 1.0).unwrap() - 0.5).abs() < 1e-12);
     }
+    Ok(())
 }
 
 /// A test mass on a translational flange: `m·der(v) = flange.f`.
@@ -541,32 +590,36 @@ impl Component for Push {
 /// A vehicle of 1200 kg pushed by a force rising at 100 N/s on a 5° road: it stays put
 /// while the force is within `f_s·m·g·cos(5°)`, then rolls against `f_r·m·g·cos(5°)`.
 #[test]
-fn rolling_resistance_holds_then_breaks_away() {
+fn rolling_resistance_holds_then_breaks_away() -> TestResult {
     let (mass, f_s, f_r, k, grade) = (1200.0, 0.03, 0.01, 100.0, 5f64.to_radians());
-    let mut m = Model::new("vehicle");
-    m.add(
-        "force",
-        Ramp {
-            height: 1000.0,
-            duration: 10.0,
-            offset: 0.0,
-            start: 0.0,
-        },
-    )
-    .unwrap();
-    m.add("push", Push).unwrap();
-    m.add("car", Body { m: mass }).unwrap();
-    m.add(
-        "rolling",
-        RollingResistance {
-            grade,
-            ..RollingResistance::new(mass, f_s, f_r)
-        },
-    )
-    .unwrap();
-    m.connect("force.y", "push.f").unwrap();
-    m.connect("push.flange", "car.flange").unwrap();
-    m.connect("car.flange", "rolling.flange").unwrap();
+    let m = model(
+        "vehicle",
+        vec![
+            part(
+                "force",
+                Ramp {
+                    height: 1000.0,
+                    duration: 10.0,
+                    offset: 0.0,
+                    start: 0.0,
+                },
+            ),
+            part("push", Push),
+            part("car", Body { m: mass }),
+            part(
+                "rolling",
+                RollingResistance {
+                    grade,
+                    ..RollingResistance::new(mass, f_s, f_r)
+                },
+            ),
+        ],
+        &[
+            ("force.y", "push.f"),
+            ("push.flange", "car.flange"),
+            ("car.flange", "rolling.flange"),
+        ],
+    )?;
     let res = run(m, 6.0, 0.25);
     let n = mass * 9.81 * grade.cos();
     let t_b = f_s * n / k;
@@ -597,6 +650,7 @@ fn rolling_resistance_holds_then_breaks_away() {
             assert!((f[i] - f_r * n).abs() < 1e-9);
         }
     }
+    Ok(())
 }
 
 /// The time a bearing with friction torque `T(w)` takes to stop an inertia `J` from `w0`:
@@ -615,7 +669,7 @@ fn time_to_stop(j: f64, w0: f64, torque: impl Fn(f64) -> f64) -> f64 {
 /// Coasting down against a speed-dependent friction curve: the torque follows the law at
 /// every sample and the body stops when the integral `∫ J/T(w) dw` says.
 #[test]
-fn stribeck_and_table_laws_shape_the_coast_down() {
+fn stribeck_and_table_laws_shape_the_coast_down() -> TestResult {
     let (j, w0) = (0.2, 6.0);
     let stribeck = |w: f64| 1.0 + (2.5 - 1.0) * (-(w / 0.8f64).powf(1.5)).exp() + 0.1 * w;
     let speeds = vec![0.0, 1.0, 3.0];
@@ -642,19 +696,24 @@ fn stribeck_and_table_laws_shape_the_coast_down() {
         (FrictionLaw::Table { speeds, values }, &table),
     ];
     for (law, curve) in cases {
-        let mut m = Model::new("coast");
-        m.add("body", Inertia::spinning(j, w0)).unwrap();
-        m.add(
-            "bearing",
-            BearingFriction {
-                peak: 1.0,
-                law: law.clone(),
-            },
-        )
-        .unwrap();
-        m.add("ground", Fixed).unwrap();
-        m.connect("body.flange_b", "bearing.flange_a").unwrap();
-        m.connect("bearing.support", "ground.flange").unwrap();
+        let m = model(
+            "coast",
+            vec![
+                part("body", Inertia::spinning(j, w0)),
+                part(
+                    "bearing",
+                    BearingFriction {
+                        peak: 1.0,
+                        law: law.clone(),
+                    },
+                ),
+                part("ground", Fixed),
+            ],
+            &[
+                ("body.flange_b", "bearing.flange_a"),
+                ("bearing.support", "ground.flange"),
+            ],
+        )?;
         let res = run(m, 2.0, 0.01);
         let t_stop = time_to_stop(j, w0, curve);
         let events = mode_changes(&res, "bearing");
@@ -674,6 +733,7 @@ fn stribeck_and_table_laws_shape_the_coast_down() {
             }
         }
     }
+    Ok(())
 }
 
 /// The `(component, parameter)` an invalid-parameter error names (out of its range, or of
@@ -911,16 +971,19 @@ fn bad_parameters_are_named_errors() {
 }
 
 #[test]
-fn bad_wiring_is_a_named_error() {
+fn bad_wiring_is_a_named_error() -> TestResult {
     // A clutch whose normal force is not connected.
-    let mut m = Model::new("open_input");
-    m.add("a", Inertia::spinning(1.0, 1.0)).unwrap();
-    m.add(
-        "clutch",
-        Clutch::new(10.0, FrictionLaw::Coulomb { mu: 0.5 }),
-    )
-    .unwrap();
-    m.connect("a.flange_b", "clutch.flange_a").unwrap();
+    let m = model(
+        "open_input",
+        vec![
+            part("a", Inertia::spinning(1.0, 1.0)),
+            part(
+                "clutch",
+                Clutch::new(10.0, FrictionLaw::Coulomb { mu: 0.5 }),
+            ),
+        ],
+        &[("a.flange_b", "clutch.flange_a")],
+    )?;
     let e = HybridSystem::new(m).unwrap_err();
     assert_eq!(
         e,
@@ -929,10 +992,14 @@ fn bad_wiring_is_a_named_error() {
         }
     );
     // A rolling resistance on a rotational flange.
-    let mut m = Model::new("domains");
-    m.add("a", Inertia::new(1.0)).unwrap();
-    m.add("rolling", RollingResistance::new(1000.0, 0.03, 0.01))
-        .unwrap();
+    let mut m = model(
+        "domains",
+        vec![
+            part("a", Inertia::new(1.0)),
+            part("rolling", RollingResistance::new(1000.0, 0.03, 0.01)),
+        ],
+        &[],
+    )?;
     let e = m.connect("a.flange_b", "rolling.flange").unwrap_err();
     assert!(
         matches!(&e, ModelError::DomainMismatch { a, b, .. } if a == "a.flange_b" && b == "rolling.flange"),
@@ -940,13 +1007,18 @@ fn bad_wiring_is_a_named_error() {
     );
     // A brake with nothing to react on: its support's torque is both 0 (unconnected) and
     // the brake torque, so its support's speed is free and the unconnected support named.
-    let mut m = Model::new("no_support");
-    m.add("body", Inertia::spinning(1.0, 1.0)).unwrap();
-    m.add("pedal", Constant { k: 1.0 }).unwrap();
-    m.add("brake", Brake::new(1.0, FrictionLaw::Coulomb { mu: 0.5 }))
-        .unwrap();
-    m.connect("body.flange_b", "brake.flange_a").unwrap();
-    m.connect("pedal.y", "brake.f_normalized").unwrap();
+    let m = model(
+        "no_support",
+        vec![
+            part("body", Inertia::spinning(1.0, 1.0)),
+            part("pedal", Constant { k: 1.0 }),
+            part("brake", Brake::new(1.0, FrictionLaw::Coulomb { mu: 0.5 })),
+        ],
+        &[
+            ("body.flange_b", "brake.flange_a"),
+            ("pedal.y", "brake.f_normalized"),
+        ],
+    )?;
     let sys = HybridSystem::new(m).unwrap();
     let e = simulate(&sys, &SimOptions::until(1.0))
         .unwrap_err()
@@ -956,14 +1028,20 @@ fn bad_wiring_is_a_named_error() {
         "{e}"
     );
     // A misspelt connector names what the clutch offers.
-    let mut m = Model::new("typo");
-    m.add("clutch", IdealClutch::default()).unwrap();
-    m.add("command", BooleanSchedule::on_at(1.0)).unwrap();
+    let mut m = model(
+        "typo",
+        vec![
+            part("clutch", IdealClutch::default()),
+            part("command", BooleanSchedule::on_at(1.0)),
+        ],
+        &[],
+    )?;
     let e = m
         .connect("command.y", "clutch.engage")
         .unwrap_err()
         .to_string();
     assert!(e.contains("engaged") && e.contains("clutch"), "{e}");
+    Ok(())
 }
 
 /// An idling motor inertia engaged onto a wheel inertia by a clutch of capacity C: the sides
@@ -971,16 +1049,22 @@ fn bad_wiring_is_a_named_error() {
 /// with no motor or load torque), at the momentum-weighted speed of eq. (12), having
 /// dissipated the same energy as the impulsive lock.
 #[test]
-fn a_capacity_limited_clutch_synchronises_in_finite_time() {
+fn a_capacity_limited_clutch_synchronises_in_finite_time() -> TestResult {
     let (je, jv, w0, c, t_engage) = (0.5, 90.0, 3.0, 20.0, 0.5);
-    let mut m = Model::new("sync");
-    m.add("motor", Inertia::spinning(je, w0)).unwrap();
-    m.add("wheel", Inertia::new(jv)).unwrap();
-    m.add("clutch", IdealClutch { capacity: Some(c) }).unwrap();
-    m.add("command", BooleanSchedule::on_at(t_engage)).unwrap();
-    m.connect("motor.flange_b", "clutch.flange_a").unwrap();
-    m.connect("clutch.flange_b", "wheel.flange_a").unwrap();
-    m.connect("command.y", "clutch.engaged").unwrap();
+    let m = model(
+        "sync",
+        vec![
+            part("motor", Inertia::spinning(je, w0)),
+            part("wheel", Inertia::new(jv)),
+            part("clutch", IdealClutch { capacity: Some(c) }),
+            part("command", BooleanSchedule::on_at(t_engage)),
+        ],
+        &[
+            ("motor.flange_b", "clutch.flange_a"),
+            ("clutch.flange_b", "wheel.flange_a"),
+            ("command.y", "clutch.engaged"),
+        ],
+    )?;
     let res = run(m, 1.0, 0.01);
     let changes = mode_changes(&res, "clutch");
     assert_eq!(
@@ -1007,6 +1091,7 @@ fn a_capacity_limited_clutch_synchronises_in_finite_time() {
         let w = res.value_at(body, 1.0).unwrap();
         assert!(((w - w1) / w1).abs() < 1e-9, "{body}: {w} vs {w1}");
     }
+    Ok(())
 }
 
 /// The paper's clutch start in its simplest form: an idling motor inertia locks impulsively
@@ -1014,18 +1099,22 @@ fn a_capacity_limited_clutch_synchronises_in_finite_time() {
 /// force and carries no impulse, so the wheel takes the momentum-weighted speed of eq. (12)
 /// and the rolling resistance breaks away under the impact (it does not stop the motor).
 #[test]
-fn an_impulsive_lock_breaks_static_rolling_resistance_away() {
+fn an_impulsive_lock_breaks_static_rolling_resistance_away() -> TestResult {
     use clutchwork_components::friction::RollingResistance;
     use clutchwork_components::translational::{IdealWheel, Mass};
     let (je, w0, mass, r) = (0.5, 3.0, 1000.0, 0.3);
-    let mut m = Model::new("start");
-    m.add("motor", Inertia::spinning(je, w0)).unwrap();
-    m.add("clutch", IdealClutch::default()).unwrap();
-    m.add("command", BooleanSchedule::on_at(0.5)).unwrap();
-    m.add("wheel", IdealWheel { radius: r }).unwrap();
-    m.add("body", Mass::new(mass)).unwrap();
-    m.add("road", RollingResistance::new(mass, 0.03, 0.01))
-        .unwrap();
+    let mut m = model(
+        "start",
+        vec![
+            part("motor", Inertia::spinning(je, w0)),
+            part("clutch", IdealClutch::default()),
+            part("command", BooleanSchedule::on_at(0.5)),
+            part("wheel", IdealWheel { radius: r }),
+            part("body", Mass::new(mass)),
+            part("road", RollingResistance::new(mass, 0.03, 0.01)),
+        ],
+        &[],
+    )?;
     for (a, b) in [
         ("motor.flange_b", "clutch.flange_a"),
         ("clutch.flange_b", "wheel.flange_a"),
@@ -1059,4 +1148,5 @@ fn an_impulsive_lock_breaks_static_rolling_resistance_away() {
         "{}",
         lock.energy_lost
     );
+    Ok(())
 }

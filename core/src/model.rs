@@ -36,6 +36,20 @@ pub trait Component {
     }
 }
 
+/// A boxed component is one, so that components of different types can be listed together
+/// (`Vec<(&str, Box<dyn Component>)>`) and added in a loop.
+impl<C: Component + ?Sized> Component for Box<C> {
+    fn type_name(&self) -> &'static str {
+        (**self).type_name()
+    }
+    fn build(&self, s: &mut Scope) -> Result<(), ModelError> {
+        (**self).build(s)
+    }
+    fn key_units(&self) -> &'static [(&'static str, &'static str)] {
+        (**self).key_units()
+    }
+}
+
 /// The range a parameter value must lie in. Every check also requires a finite value.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Check {
