@@ -3,12 +3,15 @@
 //! constraints give way in as many rounds as there are discrete variables, so a lone element
 //! breaking away in one round is not a non-settling event iteration.
 //!
+//! A model whose holding constraints give way to one another without end is stopped there,
+//! naming the component, rather than looping.
+//!
 //! The element here starts stuck on purpose (the library's elements start free), which is the one way
 //! a model with a single discrete variable reaches that bound: the projection of the start
 //! values releases it in the first round.
 
 use clutchwork_core::{der, Component, Condition, HybridSystem, Model, ModelError, Scope};
-use clutchwork_solvers::{simulate, EventKind, SimOptions, SimResult};
+use clutchwork_solvers::{simulate, EventKind, SimError, SimOptions, SimResult};
 
 /// A body of inertia `j` spinning from `w0` on a bearing with static and sliding torque `t`,
 /// stuck at the start: modes `stuck` (`w = 0`, held by a bounded torque), `forward`
@@ -124,4 +127,54 @@ fn of_two_stuck_elements_only_the_slipping_one_breaks_away() {
     assert_eq!(initial_steps(&res, "resting"), [], "{:#?}", res.events[0]);
     let w = res.column("resting.w").unwrap();
     assert!(w.iter().all(|&w| w == 0.0), "{w:?}");
+}
+
+/// A body of inertia 1 spinning from `w0`, held in either of two modes by a holding
+/// constraint `w = 0` that gives way into the other mode: a (faulty) component whose
+/// breakaways never settle.
+struct Flipper {
+    w0: f64,
+}
+
+impl Component for Flipper {
+    fn type_name(&self) -> &'static str {
+        "Flipper"
+    }
+    fn build(&self, s: &mut Scope) -> Result<(), ModelError> {
+        let w = s.var_start("w", "rad/s", self.w0)?;
+        let tau = s.var("tau", "N.m")?;
+        let mode = s.modes("mode", &["left", "right"], 0)?;
+        s.eq(der(&w), -&tau)?;
+        s.holding_constraint_in(mode.is(&[0]), w.clone(), &tau, mode, 1, 1)?;
+        s.holding_constraint_in(mode.is(&[1]), w.clone(), &tau, mode, 0, 0)?;
+        Ok(())
+    }
+}
+
+/// Breakaways that keep giving way to one another end the run after one round more than
+/// there are discrete variables, with an event-iteration error naming the component (the
+/// run is watched from another thread, so that a loop fails the test instead of hanging).
+#[test]
+fn breakaways_that_never_settle_stop_the_run_and_name_the_component() {
+    let (tx, rx) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
+        let mut m = Model::new("flip");
+        m.add("flipper", Flipper { w0: 1.0 }).unwrap();
+        let sys = HybridSystem::new(m).unwrap();
+        let _ = tx.send(simulate(&sys, &SimOptions::until(1.0)).map(|_| ()));
+    });
+    let outcome = rx
+        .recv_timeout(std::time::Duration::from_secs(30))
+        .expect("the run did not stop within 30 s");
+    let err = outcome.expect_err("breakaways that never settle must stop the run");
+    let SimError::EventIteration {
+        time,
+        passes,
+        components,
+    } = &err
+    else {
+        panic!("expected an event-iteration error, got {err}");
+    };
+    assert_eq!((*time, *passes), (0.0, 2), "{err}");
+    assert_eq!(components, &vec!["flipper".to_string()], "{err}");
 }
