@@ -170,4 +170,84 @@ mod tests {
         assert_eq!(side_ahead(&[0.0, f64::NAN, 1.0, 0.0, 0.0], 1e-9), 0.0);
         assert_eq!(side_ahead(&[0.0, 2.0, f64::NAN, 0.0, 0.0], 1e-9), 1.0);
     }
+
+    use clutchwork_core::{der, Component, Condition, HybridSystem, Model, ModelError, Scope};
+
+    /// A guard on `x`, with `der(x) = y` and `der(y) = 2·c`: its leaf is `x`, of rate `y` and
+    /// second-order coefficient `c`.
+    struct Guard {
+        c: f64,
+    }
+
+    impl Component for Guard {
+        fn type_name(&self) -> &'static str {
+            "Guard"
+        }
+        fn build(&self, s: &mut Scope) -> Result<(), ModelError> {
+            let x = s.var_start("x", "1", 0.0)?;
+            let y = s.var_start("y", "1", 0.0)?;
+            s.eq(der(&x), &y)?;
+            s.eq(der(&y), 2.0 * self.c)?;
+            let mode = s.modes("mode", &["below", "above"], 0)?;
+            s.transition(mode, &[0], 1, Condition::gt(x.clone()), "rises")
+        }
+    }
+
+    /// The side of zero the guard's leaf `x` takes just after `t`, with `x` and its rate
+    /// `y` given at `t` and second-order coefficient `c`.
+    fn side(t: f64, x: f64, y: f64, c: f64) -> f64 {
+        let mut m = Model::new("probe");
+        m.add("g", Guard { c }).unwrap();
+        let sys = HybridSystem::new(m).unwrap();
+        let p = sys.model().param_values();
+        let d = sys.initial_discretes(t);
+        let mode = sys.mode(&d).unwrap();
+        let vars = sys.model().vars();
+        let mut values = vec![0.0; vars.len()];
+        for (name, v) in [("g.x", x), ("g.y", y)] {
+            let k = vars.iter().position(|var| var.path == name).unwrap();
+            values[k] = v;
+        }
+        let state = crate::events::gather(&mode, &values);
+        let mut probe = Probe::new(&mode, &p, &d, vars.len(), &[]).unwrap();
+        probe.sides(t, &state).unwrap();
+        assert_eq!(probe.sides.len(), 1);
+        probe.sides[0]
+    }
+
+    /// A leaf farther from zero than its rate covers in `1e-12·max(|t|, 1)` keeps its own
+    /// sign, whatever its rate says.
+    #[test]
+    fn a_leaf_off_zero_keeps_its_sign() {
+        assert_eq!(side(0.0, -0.5, 1.0, 0.0), -1.0);
+        assert_eq!(side(0.0, 0.5, -1.0, 0.0), 1.0);
+        assert_eq!(side(1000.0, -2e-9, 1.0, 0.0), -1.0);
+    }
+
+    /// Within what its rate covers in `1e-12·max(|t|, 1)`, a leaf sits on zero and takes
+    /// the side its rate heads to: at `t = 1000` that reach is `1e-9` per unit rate.
+    #[test]
+    fn a_leaf_within_its_rate_s_reach_of_zero_takes_the_side_it_heads_to() {
+        assert_eq!(side(1000.0, -0.5e-9, 1.0, 0.0), 1.0);
+        assert_eq!(side(1000.0, 0.5e-9, -1.0, 0.0), -1.0);
+        assert_eq!(side(0.0, 0.0, -1.0, 0.0), -1.0);
+    }
+
+    /// On zero with no rate, the second order decides.
+    #[test]
+    fn a_leaf_on_zero_without_rate_takes_the_side_of_its_curvature() {
+        assert_eq!(side(0.0, 0.0, 0.0, 1.0), 1.0);
+        assert_eq!(side(0.0, 0.0, 0.0, -1.0), -1.0);
+        assert_eq!(side(0.0, 0.0, 0.0, 0.0), 0.0);
+    }
+
+    /// The side is judged `AHEAD·max(|t|, 1)` after the instant: a small rate against a
+    /// curvature of the other sign decides at `t = 0` (`1e-9` ahead, the rate's term
+    /// dominates) and loses at `t = 1000` (`1e-6` ahead, the curvature's does).
+    #[test]
+    fn the_side_is_judged_ahead_in_proportion_to_the_time() {
+        assert_eq!(side(0.0, 0.0, -1e-3, 1.0), -1.0);
+        assert_eq!(side(1000.0, 0.0, -1e-7, 1.0), 1.0);
+        assert_eq!(side(1000.0, 0.0, -1e-5, 1.0), -1.0);
+    }
 }
