@@ -1150,3 +1150,63 @@ fn an_impulsive_lock_breaks_static_rolling_resistance_away() -> TestResult {
     );
     Ok(())
 }
+
+/// A bearing whose support is not fixed but turns with a housing of its own: the friction
+/// acts between shaft and housing, so their momentum `J1·w1 + J2·w2` is conserved, they
+/// close at `T·(1/J1 + 1/J2)` and lock at the common speed. (Every other test fixes the
+/// support, where its speed and reaction torque cannot show.)
+#[test]
+fn a_bearing_on_a_turning_housing_acts_between_the_two() -> TestResult {
+    let (j1, w1, j2, w2, t_c) = (1.0, 4.0, 3.0, 0.0, 1.5);
+    let m = model(
+        "housing",
+        vec![
+            part("shaft", Inertia::spinning(j1, w1)),
+            part(
+                "bearing",
+                BearingFriction {
+                    peak: 1.0,
+                    law: FrictionLaw::Coulomb { mu: t_c },
+                },
+            ),
+            part("housing", Inertia::spinning(j2, w2)),
+        ],
+        &[
+            ("shaft.flange_b", "bearing.flange_a"),
+            ("bearing.support", "housing.flange_a"),
+        ],
+    )?;
+    let res = run(m, 3.0, 0.25);
+    let t_lock = (w1 - w2) / (t_c * (1.0 / j1 + 1.0 / j2));
+    let common = (j1 * w1 + j2 * w2) / (j1 + j2);
+    let events = mode_changes(&res, "bearing");
+    assert_eq!(events.len(), 1, "{:#?}", res.events);
+    assert!(
+        (events[0].time - t_lock).abs() < 1e-9 * t_lock,
+        "{}",
+        events[0].time
+    );
+    let (a, b) = (
+        res.column("shaft.w").ok_or("shaft.w")?,
+        res.column("housing.w").ok_or("housing.w")?,
+    );
+    for (k, &t) in res.time.iter().enumerate() {
+        assert!(
+            (j1 * a[k] + j2 * b[k] - (j1 * w1 + j2 * w2)).abs() < 1e-9,
+            "momentum at {t}"
+        );
+        if t < events[0].time {
+            assert!(
+                (a[k] - (w1 - t_c / j1 * t)).abs() < 1e-9,
+                "shaft.w({t}) = {}",
+                a[k]
+            );
+        } else if t > events[0].time {
+            assert!(
+                (a[k] - common).abs() < 1e-9 && (b[k] - common).abs() < 1e-9,
+                "at {t}"
+            );
+        }
+    }
+    Ok(())
+}
