@@ -177,20 +177,30 @@ impl Component for QuadraticSpeedDependentTorque {
         "QuadraticSpeedDependentTorque"
     }
     fn build(&self, s: &mut Scope) -> Result<(), ModelError> {
-        let tau_nominal = s.param("tau_nominal", self.tau_nominal, "N.m", Check::Finite)?;
-        let w_nominal = s.param("w_nominal", self.w_nominal, "rad/s", Check::Positive)?;
-        let f = s.flange("flange")?;
-        let tau = s.var("tau", "N.m")?;
-        let ratio = f.w() / w_nominal;
-        let shape = if self.same_direction {
-            &ratio * &ratio
-        } else {
-            &ratio * ratio.abs()
-        };
-        s.eq(&tau, tau_nominal * shape)?;
-        s.supply(&tau * f.w());
-        s.eq(f.tau(), -tau)
+        let same = self.same_direction;
+        speed_dependent_torque(s, self.tau_nominal, self.w_nominal, |r| match same {
+            true => &r * &r,
+            false => &r * r.abs(),
+        })
     }
+}
+
+/// The torque of a speed-dependent source on a fixed support: the parameters `tau_nominal`
+/// and `w_nominal`, `tau = tau_nominal·shape(w/w_nominal)` supplied to the model, and
+/// `flange.tau = −tau`.
+fn speed_dependent_torque(
+    s: &mut Scope,
+    tau_nominal: f64,
+    w_nominal: f64,
+    shape: impl Fn(Expr) -> Expr,
+) -> Result<(), ModelError> {
+    let tau_nominal = s.param("tau_nominal", tau_nominal, "N.m", Check::Finite)?;
+    let w_nominal = s.param("w_nominal", w_nominal, "rad/s", Check::Positive)?;
+    let f = s.flange("flange")?;
+    let tau = s.var("tau", "N.m")?;
+    s.eq(&tau, tau_nominal * shape(f.w() / w_nominal))?;
+    s.supply(&tau * f.w());
+    s.eq(f.tau(), -tau)
 }
 
 /// A torque linear in its flange's speed (MSL `LinearSpeedDependentTorque`), reacting on a
@@ -226,19 +236,11 @@ impl Component for LinearSpeedDependentTorque {
         "LinearSpeedDependentTorque"
     }
     fn build(&self, s: &mut Scope) -> Result<(), ModelError> {
-        let tau_nominal = s.param("tau_nominal", self.tau_nominal, "N.m", Check::Finite)?;
-        let w_nominal = s.param("w_nominal", self.w_nominal, "rad/s", Check::Positive)?;
-        let f = s.flange("flange")?;
-        let tau = s.var("tau", "N.m")?;
-        let ratio = f.w() / w_nominal;
-        let shape = if self.same_direction {
-            ratio.abs()
-        } else {
-            ratio
-        };
-        s.eq(&tau, tau_nominal * shape)?;
-        s.supply(&tau * f.w());
-        s.eq(f.tau(), -tau)
+        let same = self.same_direction;
+        speed_dependent_torque(s, self.tau_nominal, self.w_nominal, |r| match same {
+            true => r.abs(),
+            false => r,
+        })
     }
 }
 
