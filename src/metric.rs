@@ -28,7 +28,7 @@
 use std::fmt;
 use std::sync::Arc;
 
-use clutchwork_core::error::number;
+use clutchwork_core::model::error::number;
 use clutchwork_solvers::SimResult;
 
 /// The most numbers, variables, operators and function calls in one metric.

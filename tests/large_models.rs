@@ -8,7 +8,7 @@ use std::path::Path;
 use clutchwork::components::rotational::{
     Damper, Inertia, QuadraticSpeedDependentTorque, SpeedSensor, SpeedSource, Spring,
 };
-use clutchwork::modeling::tape::TapeArgs;
+use clutchwork::modeling::compile::tape::TapeArgs;
 use clutchwork::modeling::{HybridSystem, Model};
 use clutchwork::solvers::{simulate, OutputGrid, SimOptions, SimResult};
 

@@ -4,8 +4,8 @@
 //! inertias than the dense block solver takes: a slipping clutch's torque decelerates the
 //! locked group through the sparse LU, and any error there breaks the momentum balance.
 
-use clutchwork::modeling::linalg::SPARSE_ABOVE;
 use clutchwork::models::benchmarks::{chain_burst_case, chain_case, Case};
+use clutchwork_core::inspect::SPARSE_ABOVE;
 
 /// The final speed of every inertia of the chain, after checking that the total momentum
 /// (unit inertias: the sum of the speeds) stays `momentum` at every recorded instant.

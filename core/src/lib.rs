@@ -1,43 +1,25 @@
-//! clutchwork-core: the modelling language of clutchwork.
+//! clutchwork-core: the modelling language of clutchwork and its compiler.
 //!
-//! Components state symbolic equations ([`expr`]) on connectors ([`connector`]) inside a
-//! [`model::Model`] graph. For each discrete mode the model is flattened ([`flatten`]),
-//! checked structurally ([`structure`]), solved block by block into an explicit ODE over its
-//! states ([`causal`]) and compiled to allocation-free tapes ([`tape`], [`mode`]). Entering a
-//! mode with new kinematic constraints applies the impulse equations ([`impulse`]). A
-//! [`system::HybridSystem`] bundles all of this for an integrator; no time integration
-//! happens here.
+//! Two halves. [`model`] is what components and users write: symbolic equations
+//! ([`model::expr`]) on connectors ([`model::connector`]) inside a [`Model`] graph, built by
+//! adding [`Component`]s through a [`Scope`]. [`compile`] turns a model into what an
+//! integrator runs: for each discrete mode it flattens the model, checks it structurally,
+//! solves it block by block into an explicit ODE over its states and compiles it to
+//! allocation-free tapes; entering a mode with new kinematic constraints applies the impulse
+//! equations. A [`HybridSystem`] ([`system`]) bundles all of this for an integrator; no time
+//! integration happens here.
 
-pub mod blocks;
-pub mod causal;
-pub mod connector;
-#[cfg(feature = "dae")]
-pub mod dae;
-pub mod diff;
-pub mod dump;
-pub mod error;
-pub mod eval;
-pub mod expr;
-pub mod flatten;
-pub mod hybrid;
-pub mod ids;
-pub mod impulse;
-pub mod ledger;
-pub mod linalg;
-pub mod mode;
+pub mod compile;
+#[cfg(feature = "inspect")]
+pub mod inspect;
 pub mod model;
-pub mod params;
-pub mod structure;
 pub mod system;
-pub mod table;
-pub mod tape;
-mod walk;
 
-pub use connector::{Causality, Domain, Flange, Port};
-pub use error::ModelError;
-pub use expr::{der, Expr};
-pub use hybrid::{Condition, Direction, Relation};
-pub use ids::{DiscreteId, ParamId, VarId};
+pub use model::connector::{Causality, Domain, Flange, Port};
+pub use model::error::ModelError;
+pub use model::expr::{der, Expr};
+pub use model::hybrid::{Condition, Direction, Relation};
+pub use model::ids::{DiscreteId, ParamId, VarId};
+pub use model::params::Params;
 pub use model::{Check, Component, ModeVar, Model, Order, Scope};
-pub use params::Params;
 pub use system::HybridSystem;

@@ -8,18 +8,18 @@
 use rustc_hash::FxHashMap as HashMap;
 use std::sync::{Arc, Mutex};
 
-use crate::error::ModelError;
-use crate::expr::Expr;
-use crate::flatten::Equations;
-use crate::hybrid::LeafKind;
-use crate::ids::{DiscreteId, VarId};
-use crate::impulse::{ImpulseReport, ImpulseSystem};
-use crate::ledger::LedgerSpec;
-use crate::mode::CompiledMode;
+use crate::compile::flatten::Equations;
+use crate::compile::impulse::{ImpulseReport, ImpulseSystem};
+use crate::compile::ledger::LedgerSpec;
+use crate::compile::mode::CompiledMode;
+use crate::compile::tape::{InputLayout, Instant, Tape, TapeArgs};
+use crate::model::error::ModelError;
+use crate::model::expr::Expr;
+use crate::model::hybrid::LeafKind;
+use crate::model::ids::{DiscreteId, VarId};
+use crate::model::params::Params;
+use crate::model::table::Table1d;
 use crate::model::{DiscreteKind, Model};
-use crate::params::Params;
-use crate::table::Table1d;
-use crate::tape::{InputLayout, Instant, Tape, TapeArgs};
 
 /// Mode-keyed caches, shared by every run and thread.
 type Cache<T> = Mutex<HashMap<Vec<u32>, Arc<T>>>;
@@ -229,7 +229,7 @@ impl HybridSystem {
     }
 
     /// The tables of time, with their discrete variables.
-    pub fn time_tables(&self) -> impl Iterator<Item = (DiscreteId, &Arc<Table1d>)> {
+    pub(crate) fn time_tables(&self) -> impl Iterator<Item = (DiscreteId, &Arc<Table1d>)> {
         self.model
             .discretes()
             .iter()
@@ -394,7 +394,7 @@ fn unbound(
     model: &Model,
     owner: Option<crate::model::InstanceId>,
     what: &str,
-    e: &crate::tape::UnboundInput,
+    e: &crate::compile::tape::UnboundInput,
 ) -> ModelError {
     let name = model.vars().get(e.var.index()).map_or_else(
         || "a variable of another model".to_string(),

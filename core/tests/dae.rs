@@ -3,8 +3,8 @@
 
 mod common;
 
-use clutchwork_core::dae::Dae;
-use clutchwork_core::tape::TapeArgs;
+use clutchwork_core::compile::tape::TapeArgs;
+use clutchwork_core::inspect::Dae;
 use clutchwork_core::HybridSystem;
 use common::*;
 
@@ -30,7 +30,7 @@ fn dae_form_is_consistent_with_the_explicit_ode() {
         .eval_into(&args, &mut mode.values.workspace(), &mut full)
         .unwrap();
 
-    let dae = Dae::new(sys.model(), &mode.flat).unwrap();
+    let dae = Dae::new(sys.model(), mode.flat()).unwrap();
     let compiled = dae.compile("test").unwrap();
     let y: Vec<f64> = dae.unknowns.iter().map(|v| full[v.index()]).collect();
     let mut dy = vec![0.0; y.len()];

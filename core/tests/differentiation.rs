@@ -30,12 +30,12 @@ use std::cell::RefCell;
 use std::rc::Rc;
 use std::sync::Arc;
 
-use clutchwork_core::diff::{diff, time_derivative, Wrt};
-use clutchwork_core::eval::eval;
-use clutchwork_core::expr::Expr;
+use clutchwork_core::compile::tape::{InputLayout, Tape, TapeArgs};
+use clutchwork_core::inspect::eval;
+use clutchwork_core::inspect::{diff, time_derivative, Wrt};
+use clutchwork_core::model::expr::Expr;
+use clutchwork_core::model::table::Table1d;
 use clutchwork_core::model::DiscreteKind;
-use clutchwork_core::table::Table1d;
-use clutchwork_core::tape::{InputLayout, Tape, TapeArgs};
 use clutchwork_core::{der, Component, DiscreteId, Model, ModelError, ParamId, Scope, VarId};
 use common::{assert_tape_matches_tree, Rng};
 

@@ -5,11 +5,11 @@ mod common;
 
 use std::sync::Arc;
 
-use clutchwork_core::diff::{diff, time_derivative, Wrt};
-use clutchwork_core::eval::eval;
-use clutchwork_core::expr::{Expr, LinearSystem, SparseMatrix};
-use clutchwork_core::table::Table1d;
-use clutchwork_core::tape::{InputLayout, Tape, TapeArgs};
+use clutchwork_core::compile::tape::{InputLayout, Tape, TapeArgs};
+use clutchwork_core::inspect::eval;
+use clutchwork_core::inspect::{diff, time_derivative, Wrt};
+use clutchwork_core::model::expr::{Expr, LinearSystem, SparseMatrix};
+use clutchwork_core::model::table::Table1d;
 use clutchwork_core::{DiscreteId, ParamId, VarId};
 use common::{assert_tape_matches_tree, Rng};
 
@@ -38,7 +38,7 @@ fn cases() -> Vec<(&'static str, Expr)> {
     });
     // An arrow system larger than the dense solver takes (a locked chain's shape), so that
     // the tape solves it with the sparse LU and the tree walk densely.
-    let n = clutchwork_core::linalg::SPARSE_ABOVE + 6;
+    let n = clutchwork_core::inspect::SPARSE_ABOVE + 6;
     let mut entries = Vec::new();
     for k in 0..n {
         entries.push((k, k, 3.0 + &a * &a + 0.1 * k as f64));

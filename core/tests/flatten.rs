@@ -3,7 +3,6 @@
 
 mod common;
 
-use clutchwork_core::dump::dump;
 use clutchwork_core::{HybridSystem, Model, ModelError};
 use common::*;
 
@@ -22,13 +21,18 @@ fn open_clutch_flattens_to_three_states_with_aliases_merged() {
     assert_eq!(names(model, &mode.states), ["la.i", "motor.w", "wheel.w"]);
     // Square: one equation per unknown (the derivatives and the algebraic variables).
     assert_eq!(
-        mode.flat.equations.len(),
-        mode.flat.states.len() + mode.flat.algebraics.len()
+        mode.flat().equations.len(),
+        mode.flat().states.len() + mode.flat().algebraics.len()
     );
     // Every connection equality and two-pin current balance became an alias.
     let aliased = names(
         model,
-        &mode.flat.aliases.iter().map(|a| a.var).collect::<Vec<_>>(),
+        &mode
+            .flat()
+            .aliases
+            .iter()
+            .map(|a| a.var)
+            .collect::<Vec<_>>(),
     );
     for v in [
         "ra.p.v",
@@ -42,7 +46,7 @@ fn open_clutch_flattens_to_three_states_with_aliases_merged() {
             "{v} should be an alias: {aliased:?}"
         );
     }
-    insta::assert_snapshot!("drive_open", dump(model, &mode.flat, Some(&mode.blt)));
+    insta::assert_snapshot!("drive_open", mode.dump(model));
 }
 
 #[test]
@@ -58,10 +62,7 @@ fn locked_clutch_merges_the_two_speeds() {
     d[clutch] = 1;
     let mode = sys.mode(&d).unwrap();
     assert_eq!(names(sys.model(), &mode.states), ["la.i", "motor.w"]);
-    insta::assert_snapshot!(
-        "drive_locked",
-        dump(sys.model(), &mode.flat, Some(&mode.blt))
-    );
+    insta::assert_snapshot!("drive_locked", mode.dump(sys.model()));
 }
 
 fn expect_err(model: Model) -> ModelError {
@@ -154,7 +155,7 @@ fn one_prescribed_speed_drives_an_inertia() {
     let mut ws = mode.values.workspace();
     let n = sys.model().vars().len();
     let mut out = vec![0.0; n + mode.n_states()];
-    let args = clutchwork_core::tape::TapeArgs {
+    let args = clutchwork_core::compile::tape::TapeArgs {
         t: 0.5,
         x: &[2.0],
         dx: &[],
@@ -274,9 +275,9 @@ fn a_mode_read_by_a_select_flattens_like_an_equation_per_mode() {
         let (a, b) = (select.mode(&d).unwrap(), per_mode.mode(&d).unwrap());
         assert_eq!(names(model, &a.states), names(model, &b.states), "{d:?}");
         let x: Vec<f64> = (0..a.n_states()).map(|k| 1.0 + 0.5 * k as f64).collect();
-        let rates = |m: &clutchwork_core::mode::CompiledMode| {
+        let rates = |m: &clutchwork_core::compile::mode::CompiledMode| {
             let mut ws = m.rhs.workspace();
-            let args = clutchwork_core::tape::TapeArgs {
+            let args = clutchwork_core::compile::tape::TapeArgs {
                 t: 0.7,
                 x: &x,
                 dx: &[],
@@ -359,12 +360,12 @@ fn observed_variables_are_computed_from_the_solution_and_never_unknowns() {
             .map(|n| model.var_id(n).unwrap())
             .collect();
         for v in &observed {
-            assert!(!mode.flat.algebraics.contains(v) && !mode.states.contains(v));
+            assert!(!mode.flat().algebraics.contains(v) && !mode.states.contains(v));
         }
         // The mode's code and the slip, from states chosen freely.
         let x: Vec<f64> = (0..mode.n_states()).map(|k| 1.0 + k as f64).collect();
         let mut values = vec![0.0; mode.values.n_outputs()];
-        let args = clutchwork_core::tape::Instant {
+        let args = clutchwork_core::compile::tape::Instant {
             t: 0.0,
             p: &p,
             d: &d,

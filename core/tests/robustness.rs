@@ -114,8 +114,8 @@ impl clutchwork_core::Component for Meddler {
 
 #[test]
 fn calls_with_out_of_range_arguments_are_errors() {
-    use clutchwork_core::eval::eval;
-    use clutchwork_core::tape::{EvalError, InputLayout, Tape, TapeArgs};
+    use clutchwork_core::compile::tape::{EvalError, InputLayout, Tape, TapeArgs};
+    use clutchwork_core::inspect::eval;
     use clutchwork_core::{Expr, ParamId, VarId};
 
     let sys = HybridSystem::new(drive(false)).unwrap();

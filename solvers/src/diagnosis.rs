@@ -4,10 +4,10 @@
 use std::collections::HashMap;
 use std::fmt;
 
-use clutchwork_core::error::number;
-use clutchwork_core::mode::CompiledMode;
+use clutchwork_core::compile::mode::CompiledMode;
+use clutchwork_core::compile::tape::TapeArgs;
+use clutchwork_core::model::error::number;
 use clutchwork_core::model::{InstanceId, Model};
-use clutchwork_core::tape::TapeArgs;
 use clutchwork_core::HybridSystem;
 
 use crate::options::Method;

@@ -3,8 +3,8 @@
 
 use std::cell::RefCell;
 
-use clutchwork_core::mode::CompiledMode;
-use clutchwork_core::tape::{EvalError, Instant};
+use clutchwork_core::compile::mode::CompiledMode;
+use clutchwork_core::compile::tape::{EvalError, Instant};
 use clutchwork_core::{HybridSystem, VarId};
 use diffsol::error::DiffsolError;
 use diffsol::matrix::MatrixRef;
@@ -792,7 +792,7 @@ impl<'s> Run<'s> {
         t: f64,
         detail: Option<String>,
     ) -> SimError {
-        let mode_name = self.sys.model().describe_mode(&mode.flat.discretes);
+        let mode_name = self.sys.model().describe_mode(mode.discretes());
         match e {
             StepFailure::Solver(e, _) => SimError::Integrator {
                 time: t,

@@ -4,8 +4,8 @@
 
 use std::cell::{Cell, RefCell};
 
-use clutchwork_core::mode::CompiledMode;
-use clutchwork_core::tape::{EvalError, TapeArgs, TapeWorkspace};
+use clutchwork_core::compile::mode::CompiledMode;
+use clutchwork_core::compile::tape::{EvalError, TapeArgs, TapeWorkspace};
 use diffsol::matrix::sparsity::MatrixSparsity;
 use diffsol::op::OpStatistics;
 use diffsol::{

@@ -1,8 +1,8 @@
 //! Errors of a simulation run. Each names the time and the components involved.
 
-use clutchwork_core::error::number;
-use clutchwork_core::mode::CompiledMode;
-use clutchwork_core::tape::EvalError;
+use clutchwork_core::compile::mode::CompiledMode;
+use clutchwork_core::compile::tape::EvalError;
+use clutchwork_core::model::error::number;
 use clutchwork_core::{HybridSystem, ModelError};
 
 use crate::diagnosis::Diagnosis;
@@ -259,7 +259,7 @@ impl SimError {
     ) -> SimError {
         SimError::Integrator {
             time,
-            mode: sys.model().describe_mode(&mode.flat.discretes),
+            mode: sys.model().describe_mode(mode.discretes()),
             message: "cannot evaluate the mode".into(),
             detail: Some(e.to_string()),
             diagnosis: None,

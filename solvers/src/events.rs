@@ -4,9 +4,9 @@
 use std::collections::VecDeque;
 use std::sync::Arc;
 
-use clutchwork_core::impulse::ImpulseReport;
-use clutchwork_core::mode::CompiledMode;
-use clutchwork_core::tape::Instant;
+use clutchwork_core::compile::impulse::ImpulseReport;
+use clutchwork_core::compile::mode::CompiledMode;
+use clutchwork_core::compile::tape::Instant;
 use clutchwork_core::{HybridSystem, VarId};
 
 use crate::error::SimError;

@@ -2,7 +2,7 @@
 //! the work taken in at its connectors, supplied from outside the model and dissipated, the
 //! energy lost at events, and the residual of its balance.
 //!
-//! The powers the components declare ([`clutchwork_core::ledger`]) are integrated over each
+//! The powers the components declare ([`clutchwork_core::compile::ledger`]) are integrated over each
 //! accepted step by two-point Gauss–Legendre quadrature on the integrator's dense output
 //! (exact for cubics; three points gave the same residuals to 1 % at half again the cost),
 //! so the quadrature adds nothing that matters to the integration error. An impulse `ẑ` through a connector whose across
@@ -12,10 +12,10 @@
 //! component is the strongest general check of a run: of the integration, the event
 //! handling and each component's equations against its declarations.
 
-use clutchwork_core::ledger::{
+use clutchwork_core::compile::ledger::{
     LedgerSpec, DISSIPATED_POWER, PORT_POWER, POWERS_PER_ELEMENT, SUPPLIED_POWER,
 };
-use clutchwork_core::tape::{EvalError, Instant, Tape, TapeWorkspace};
+use clutchwork_core::compile::tape::{EvalError, Instant, Tape, TapeWorkspace};
 use clutchwork_core::VarId;
 use serde::{Deserialize, Serialize};
 use std::sync::Arc;

@@ -4,8 +4,8 @@
 
 use std::sync::Arc;
 
-use clutchwork_core::mode::{CompiledMode, SeriesBuffers};
-use clutchwork_core::tape::{EvalError, Instant, Series, Tape, TapeWorkspace, SERIES_LEN};
+use clutchwork_core::compile::mode::{CompiledMode, SeriesBuffers};
+use clutchwork_core::compile::tape::{EvalError, Instant, Series, Tape, TapeWorkspace, SERIES_LEN};
 use clutchwork_core::VarId;
 
 /// Evaluates a mode at `(t, x)` for fixed parameters and discrete values.

@@ -2,8 +2,8 @@
 //! they had last time they were non-zero; a crossing is located on the dense output by the
 //! Illinois method, and every guard that crossed by then belongs to the same event.
 
-use clutchwork_core::mode::{CompiledMode, Guard};
-use clutchwork_core::tape::EvalError;
+use clutchwork_core::compile::mode::{CompiledMode, Guard};
+use clutchwork_core::compile::tape::EvalError;
 use clutchwork_core::Direction;
 
 use crate::probe::Probe;

@@ -104,7 +104,7 @@ fn limits_help(command: &str) -> String {
             _ => None,
         };
         let default = default.map_or(String::new(), |d| {
-            format!(" (default {})", clutchwork_core::error::number(d))
+            format!(" (default {})", clutchwork_core::model::error::number(d))
         });
         let value = if key == "zeno_window" { "T" } else { "N" };
         text.push_str(&format!(

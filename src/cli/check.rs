@@ -10,11 +10,10 @@
 use std::io::Write;
 use std::path::Path;
 
-use clutchwork_core::dump::dump;
 use clutchwork_core::HybridSystem;
 use clutchwork_solvers::{simulate, OutputGrid, SimResult};
 
-use clutchwork_core::error::number;
+use clutchwork_core::model::error::number;
 
 use super::{preflight, say, CliError};
 use crate::file::Built;
@@ -121,11 +120,11 @@ pub(crate) fn check(
             "  mode [{}] ({when}): {} states, {} algebraic variables, {} equations: ok",
             model.describe_mode(d),
             mode.states.len(),
-            mode.flat.algebraics.len(),
-            mode.flat.equations.len()
+            mode.n_algebraics(),
+            mode.n_equations()
         ));
         if equations {
-            let text = dump(model, &mode.flat, Some(&mode.blt));
+            let text = mode.dump(model);
             report.extend(text.lines().map(|line| format!("    {line}")));
         }
     }

@@ -4,7 +4,7 @@
 use std::io::Write;
 
 use clutchwork_components::friction::FrictionLaw;
-use clutchwork_core::connector::Causality;
+use clutchwork_core::model::connector::Causality;
 use clutchwork_core::Model;
 
 use super::{say, CliError};

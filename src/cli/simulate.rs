@@ -17,7 +17,7 @@ use clutchwork_solvers::{
     SimOptions, SimResult,
 };
 
-use clutchwork_core::error::number;
+use clutchwork_core::model::error::number;
 
 use super::args::ResultFormat;
 use super::output::{check_dir, Output, Staged};
@@ -174,7 +174,7 @@ pub(crate) fn simulate(
 /// `x` to four significant digits, as messages print numbers (`2232`, not `2232.3629…`).
 fn four_digits(x: f64) -> String {
     let rounded: f64 = format!("{x:.3e}").parse().unwrap_or(x);
-    clutchwork_core::error::number(rounded)
+    clutchwork_core::model::error::number(rounded)
 }
 
 /// The names of the variables a run of `opts` records, in its order.

@@ -15,8 +15,8 @@ use std::path::Path;
 use std::sync::Arc;
 use std::time::Instant;
 
-use clutchwork_core::error::number;
-use clutchwork_core::expr::Node as ExprNode;
+use clutchwork_core::model::error::number;
+use clutchwork_core::model::expr::Node as ExprNode;
 use clutchwork_core::{Model, ParamId};
 use clutchwork_models::plot::{Figure, Panel, Series};
 use clutchwork_solvers::{simulate_with, SimOptions};

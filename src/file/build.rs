@@ -9,8 +9,8 @@ use std::collections::HashMap;
 use std::path::Path;
 use std::rc::Rc;
 
-use clutchwork_core::error::number;
-use clutchwork_core::expr::Node as ExprNode;
+use clutchwork_core::model::error::number;
+use clutchwork_core::model::expr::Node as ExprNode;
 use clutchwork_core::{Component, HybridSystem, Model, ModelError, Scope};
 use clutchwork_solvers::{Method, OutputGrid, SimOptions};
 
@@ -98,7 +98,7 @@ impl Places {
 
     /// What is wrong with the `times` (and `values`) keys that made the table `table`, in
     /// the file's words and at the key at fault; `None` if it is none of the checks of
-    /// [`clutchwork_core::table::Table1d::new`] as the keys give them.
+    /// [`clutchwork_core::model::table::Table1d::new`] as the keys give them.
     fn table_fault(&self, table: &str) -> Option<(&Span, String)> {
         let (component, place) = self.owner(table)?;
         let times: Vec<Option<f64>> = place

@@ -11,7 +11,8 @@ pub fn did_you_mean<'a>(
     name: &str,
     candidates: impl IntoIterator<Item = &'a str>,
 ) -> Option<String> {
-    clutchwork_core::error::nearest(name, candidates).map(|n| format!(" (did you mean '{n}'?)"))
+    clutchwork_core::model::error::nearest(name, candidates)
+        .map(|n| format!(" (did you mean '{n}'?)"))
 }
 
 /// Whether `c` must not reach a terminal as it is: a control character (an ANSI escape

@@ -3,7 +3,7 @@
 
 use std::path::Path;
 
-use clutchwork_core::error::number;
+use clutchwork_core::model::error::number;
 use clutchwork_solvers::{OutputGrid, SimOptions};
 
 use super::build::Built;

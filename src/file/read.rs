@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 use std::rc::Rc;
 use std::sync::Arc;
 
-use clutchwork_core::error::number;
+use clutchwork_core::model::error::number;
 use clutchwork_core::Model;
 use clutchwork_solvers::SimOptions;
 use serde::{Deserialize, Serialize};

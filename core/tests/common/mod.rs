@@ -1,9 +1,9 @@
 //! Small test components for core's tests (the real library lives in clutchwork-components).
 #![allow(dead_code)]
 
-use clutchwork_core::eval::eval;
+use clutchwork_core::compile::tape::{InputLayout, Tape, TapeArgs, TapeWorkspace};
+use clutchwork_core::inspect::eval;
 use clutchwork_core::model::Check;
-use clutchwork_core::tape::{InputLayout, Tape, TapeArgs, TapeWorkspace};
 use clutchwork_core::{der, Component, Condition, Domain, Expr, Model, ModelError, Scope};
 
 /// J·der(w) = flange_a.tau + flange_b.tau.

@@ -19,14 +19,14 @@ impl fmt::Display for QuotedEquation {
 
 /// A number as messages print it: the shortest digits that read back to it, in e-notation
 /// from a billion up and below 1e-5 (`1e12`, `2.5e-12`; never 300 digits), and integral
-/// values as integers ([`crate::expr::format_number`]) otherwise. Every error message of
+/// values as integers ([`crate::model::expr::format_number`]) otherwise. Every error message of
 /// the workspace prints its numbers through this.
 pub fn number(x: f64) -> String {
     let magnitude = x.abs();
     if magnitude.is_finite() && magnitude != 0.0 && !(1e-5..1e9).contains(&magnitude) {
         format!("{x:e}")
     } else {
-        crate::expr::format_number(x)
+        crate::model::expr::format_number(x)
     }
 }
 

@@ -1,12 +1,12 @@
 //! A sparse square linear solver by block lower-triangular decomposition: the pattern is
 //! matched and ordered once (Hopcroft–Karp, Tarjan); each solve factorises the diagonal
-//! blocks ([`Lu`]: densely, sparsely above [`crate::linalg::SPARSE_ABOVE`] unknowns) and
+//! blocks ([`Lu`]: densely, sparsely above [`crate::compile::linalg::SPARSE_ABOVE`] unknowns) and
 //! substitutes forward. The impulse equations of a model are mostly
 //! one-unknown rows, with a few coupled blocks where constraints meet: this costs what those
 //! blocks cost, not the cube of the whole system.
 
-use crate::linalg::Lu;
-use crate::structure::{block_order, perfect_matching};
+use crate::compile::linalg::Lu;
+use crate::compile::structure::{block_order, perfect_matching};
 
 /// One diagonal block: its rows, the columns they solve for, and its factors.
 #[derive(Debug, Clone)]
@@ -78,11 +78,6 @@ impl BlockSolver {
         })
     }
 
-    /// The number of diagonal blocks.
-    pub fn n_blocks(&self) -> usize {
-        self.blocks.len()
-    }
-
     /// Clears every entry before a new assembly.
     pub fn clear(&mut self) {
         for b in &mut self.blocks {
@@ -147,7 +142,7 @@ mod tests {
         // Rows: x0 = 1; 2 x1 + x2 = 5, x1 − x2 = x0 (a 2×2 block after x0); x3 = x2 + x1.
         let adj = vec![vec![0], vec![1, 2], vec![0, 1, 2], vec![1, 2, 3]];
         let mut s = BlockSolver::new(&adj).unwrap();
-        assert_eq!(s.n_blocks(), 3);
+        assert_eq!(s.blocks.len(), 3);
         s.clear();
         s.set(0, 0, 1.0);
         s.set(1, 1, 2.0);

@@ -4,7 +4,7 @@ use std::fmt;
 
 use serde::{Deserialize, Serialize};
 
-use crate::expr::Expr;
+use crate::model::expr::Expr;
 
 /// The physical domain of a connector, which fixes its across and through variables.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]

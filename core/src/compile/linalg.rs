@@ -11,7 +11,7 @@ use faer::sparse::linalg::lu::{factorize_symbolic_lu, LuRef, NumericLu, Symbolic
 use faer::sparse::{SparseColMat, SymbolicSparseColMat};
 use faer::{Conj, MatMut, Par};
 
-/// Systems larger than this are factorised sparsely by [`Lu`].
+/// Systems larger than this are factorised sparsely (by `Lu`).
 pub const SPARSE_ABOVE: usize = 24;
 
 /// An LU factorisation with a fixed sparsity pattern: dense for small systems, sparse above
@@ -210,11 +210,6 @@ impl DenseLu {
             perm: (0..n).collect(),
             scratch: vec![0.0; n],
         }
-    }
-
-    /// The dimension.
-    pub fn n(&self) -> usize {
-        self.n
     }
 
     /// Resets every entry to zero.

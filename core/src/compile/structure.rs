@@ -8,12 +8,12 @@ use std::collections::{BTreeSet, VecDeque};
 
 use rustc_hash::FxHashMap as HashMap;
 
-use crate::connector::Domain;
-use crate::error::ModelError;
-use crate::eval::parametric_value;
-use crate::expr::Expr;
-use crate::flatten::{var_domain, FlatMode, Origin};
-use crate::ids::VarId;
+use crate::compile::eval::parametric_value;
+use crate::compile::flatten::{var_domain, FlatMode, Origin};
+use crate::model::connector::Domain;
+use crate::model::error::ModelError;
+use crate::model::expr::Expr;
+use crate::model::ids::VarId;
 use crate::model::{InstanceId, Model};
 
 /// An unknown of a mode's algebraic problem.

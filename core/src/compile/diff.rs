@@ -4,9 +4,11 @@ use rustc_hash::FxHashMap as HashMap;
 use std::convert::Infallible;
 use std::sync::Arc;
 
-use crate::expr::{BinaryOp, Expr, LinearSystem, Node, NonlinearSystem, SparseMatrix, UnaryOp};
-use crate::ids::VarId;
-use crate::walk::{all_children, PostOrder, Walker};
+use crate::model::expr::{
+    BinaryOp, Expr, LinearSystem, Node, NonlinearSystem, SparseMatrix, UnaryOp,
+};
+use crate::model::ids::VarId;
+use crate::model::walk::{all_children, PostOrder, Walker};
 
 /// What to differentiate with respect to.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -15,7 +17,9 @@ pub enum Wrt {
     Var(VarId),
     /// The derivative `der(v)` of a variable.
     Der(VarId),
-    /// Time, treating variables as constants.
+    /// Time, treating variables as constants (for tools and tests, through
+    /// `inspect`; the compiler differentiates in time with [`time_derivative`]).
+    #[cfg_attr(not(feature = "inspect"), allow(dead_code))]
     Time,
 }
 

@@ -1,6 +1,6 @@
 //! Piecewise-linear tables: the data behind table signals, schedules and friction curves.
 
-use crate::error::ModelError;
+use crate::model::error::ModelError;
 
 /// A piecewise-linear function given by breakpoints, held constant outside them.
 ///

@@ -2,8 +2,8 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::expr::Expr;
-use crate::ids::{DiscreteId, VarId};
+use crate::model::expr::Expr;
+use crate::model::ids::{DiscreteId, VarId};
 
 /// The direction of a zero crossing.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]

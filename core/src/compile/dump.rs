@@ -3,14 +3,14 @@
 
 use std::fmt::Write;
 
-use crate::flatten::FlatMode;
+use crate::compile::flatten::FlatMode;
+use crate::compile::structure::Blt;
 use crate::model::Model;
-use crate::structure::Blt;
 
-/// Prints a flattened mode (and its block order if analysed).
-pub fn dump(model: &Model, flat: &FlatMode, blt: Option<&Blt>) -> String {
+/// Prints a flattened mode and its block order.
+pub(crate) fn dump(model: &Model, flat: &FlatMode, blt: &Blt) -> String {
     let mut s = String::new();
-    let name = |v: &crate::ids::VarId| model.vars()[v.index()].path.clone();
+    let name = |v: &crate::model::ids::VarId| model.vars()[v.index()].path.clone();
     let mode = model.describe_mode(&flat.discretes);
     let _ = writeln!(s, "model {}, mode [{}]", model.name(), mode);
     let _ = writeln!(
@@ -49,22 +49,21 @@ pub fn dump(model: &Model, flat: &FlatMode, blt: Option<&Blt>) -> String {
         }
         let _ = writeln!(s);
     }
-    if let Some(blt) = blt {
-        let _ = writeln!(s, "blocks in evaluation order ({}):", blt.blocks.len());
-        for (k, b) in blt.blocks.iter().enumerate() {
-            let unknowns: Vec<String> = b
-                .iter()
-                .map(|&e| blt.unknowns[blt.matching[e]].describe(model))
-                .collect();
-            let eqs: Vec<String> = b.iter().map(|e| format!("({})", e + 1)).collect();
-            let _ = writeln!(
-                s,
-                "  {}: {} from {}",
-                k + 1,
-                unknowns.join(", "),
-                eqs.join(" ")
-            );
-        }
+    let _ = writeln!(s, "blocks in evaluation order ({}):", blt.blocks.len());
+    for (k, b) in blt.blocks.iter().enumerate() {
+        let unknowns: Vec<String> = b
+            .iter()
+            .map(|&e| blt.unknowns[blt.matching[e]].describe(model))
+            .collect();
+        let eqs: Vec<String> = b.iter().map(|e| format!("({})", e + 1)).collect();
+        let _ = writeln!(
+            s,
+            "  {}: {} from {}",
+            k + 1,
+            unknowns.join(", "),
+            eqs.join(" ")
+        );
     }
+
     s
 }

@@ -11,15 +11,15 @@
 use rustc_hash::FxHashMap as HashMap;
 use std::sync::Arc;
 
-use crate::diff::{diff, Wrt};
-use crate::error::ModelError;
-use crate::eval::parametric_value;
-use crate::expr::{Expr, LinearSystem, Node, NonlinearSystem, SparseMatrix};
-use crate::flatten::{FlatMode, Origin};
-use crate::ids::VarId;
-use crate::linalg::Lu;
+use crate::compile::diff::{diff, Wrt};
+use crate::compile::eval::parametric_value;
+use crate::compile::flatten::{FlatMode, Origin};
+use crate::compile::linalg::Lu;
+use crate::compile::structure::{Blt, Unknown};
+use crate::model::error::ModelError;
+use crate::model::expr::{Expr, LinearSystem, Node, NonlinearSystem, SparseMatrix};
+use crate::model::ids::VarId;
 use crate::model::Model;
-use crate::structure::{Blt, Unknown};
 
 /// The solution of a mode: every unknown as an expression of `t`, the states and parameters.
 #[derive(Clone, Debug)]
@@ -137,7 +137,7 @@ pub fn solve(model: &Model, flat: &FlatMode, blt: &Blt) -> Result<Solution, Mode
     // Observed variables: their expressions over the others' solutions, in this mode.
     for (k, info) in model.vars().iter().enumerate() {
         if let Some(observed) = &info.observed {
-            let resolved = crate::flatten::resolve_modes(observed, model, &flat.discretes);
+            let resolved = crate::compile::flatten::resolve_modes(observed, model, &flat.discretes);
             values[k] = resolved.map_leaves(&mut |n| match n {
                 Node::Var(v) => Some(values[v.index()].clone()),
                 _ => None,
@@ -289,7 +289,9 @@ impl Solution {
             Node::Der(v) => Some(match self.state_index.get(v) {
                 Some(&i) => self.derivatives[i].clone(),
                 // The derivative of an algebraic variable, through its solution.
-                None => state_ders(&crate::diff::time_derivative(&self.values[v.index()])),
+                None => state_ders(&crate::compile::diff::time_derivative(
+                    &self.values[v.index()],
+                )),
             }),
             _ => None,
         })

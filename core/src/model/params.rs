@@ -3,7 +3,7 @@
 
 use std::ops::Deref;
 
-use crate::error::ModelError;
+use crate::model::error::ModelError;
 use crate::model::Model;
 
 /// Parameter values for one run of a model, starting from its defaults. Passed where a

@@ -10,9 +10,9 @@ use std::fmt;
 use std::ops;
 use std::sync::Arc;
 
-use crate::ids::{DiscreteId, ParamId, VarId};
-use crate::table::Table1d;
-use crate::walk::{all_children, PostOrder, Walker};
+use crate::model::ids::{DiscreteId, ParamId, VarId};
+use crate::model::table::Table1d;
+use crate::model::walk::{all_children, PostOrder, Walker};
 
 /// A symbolic scalar expression (cheap to clone: a shared pointer to a node).
 #[derive(Clone)]
@@ -1177,5 +1177,5 @@ fn take_children(node: &mut Node, pending: &mut Vec<Expr>) {
 /// The time derivative of an expression, by the chain rule:
 /// `d/dt e = Σ ∂e/∂v · der(v) + ∂e/∂t`.
 pub fn der(e: &Expr) -> Expr {
-    crate::diff::time_derivative(e)
+    crate::compile::diff::time_derivative(e)
 }

@@ -7,18 +7,18 @@
 //! `ω⁺ = (J_a ω_a + J_b ω_b)/(J_a + J_b)`; for any network of inertias, clutches, gears and
 //! brakes it conserves the momentum the constraints allow and dissipates the rest.
 
-use crate::diff::{diff, Wrt};
-use crate::error::ModelError;
-use crate::expr::Expr;
-use crate::flatten::{flatten, AliasLevel, Equations, FlatMode};
-use crate::ids::{DiscreteId, VarId};
+use crate::compile::diff::{diff, Wrt};
+use crate::compile::flatten::{flatten, AliasLevel, Equations, FlatMode};
+use crate::model::error::ModelError;
+use crate::model::expr::Expr;
+use crate::model::ids::{DiscreteId, VarId};
 use rustc_hash::FxHashMap as HashMap;
 use std::sync::{Mutex, OnceLock};
 
-use crate::blocks::BlockSolver;
-use crate::ledger::LedgerSpec;
+use crate::compile::blocks::BlockSolver;
+use crate::compile::ledger::LedgerSpec;
+use crate::compile::tape::{InputLayout, Instant, Tape, TapeWorkspace};
 use crate::model::{Model, VarKind};
-use crate::tape::{InputLayout, Instant, Tape, TapeWorkspace};
 
 /// An unknown of the impulse problem.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -55,7 +55,7 @@ struct ReleaseCheck {
 /// changes (a clutch starting to slip, a friction breaking away) add none, and then the state
 /// does not jump.
 #[derive(Debug)]
-pub struct ImpulseSystem {
+pub(crate) struct ImpulseSystem {
     mode: String,
     /// The mode flattened with the aliases valid on both sides of the instant.
     flat: FlatMode,
@@ -112,7 +112,7 @@ impl ImpulseReport {
 
 /// Reusable buffers for [`ImpulseSystem::apply`].
 #[derive(Debug)]
-pub struct ImpulseWorkspace {
+pub(crate) struct ImpulseWorkspace {
     constraints: TapeWorkspace,
     aliases: TapeWorkspace,
     releases: TapeWorkspace,
@@ -282,7 +282,7 @@ impl ImpulseSystem {
     /// Runs `f` with buffers from this system's pool (fresh ones if every pooled set is in
     /// use), and returns them to the pool: an event reuses the block solver's storage instead
     /// of copying the whole model's pattern.
-    pub fn with_workspace<R>(&self, f: impl FnOnce(&mut ImpulseWorkspace) -> R) -> R {
+    pub(crate) fn with_workspace<R>(&self, f: impl FnOnce(&mut ImpulseWorkspace) -> R) -> R {
         let pooled = self.pool.lock().unwrap_or_else(|p| p.into_inner()).pop();
         let mut ws = pooled.unwrap_or_else(|| self.workspace());
         let out = f(&mut ws);
@@ -526,7 +526,7 @@ impl ImpulseSystem {
     /// Checks that variables merged as aliases were not given different start values: an
     /// eliminated variable's start must be what its representative's start (in `values`)
     /// implies, or one of them would be silently dropped.
-    pub fn check_starts(
+    pub(crate) fn check_starts(
         &self,
         model: &Model,
         ws: &mut ImpulseWorkspace,

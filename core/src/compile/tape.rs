@@ -10,17 +10,16 @@
 use rustc_hash::FxHashMap as HashMap;
 use std::sync::Arc;
 
-use crate::expr::{pow, sign, BinaryOp, Expr, LinearSystem, Node, UnaryOp};
-use crate::ids::VarId;
-use crate::linalg::Lu;
-use crate::table::Table1d;
-use crate::walk::{all_children, PostOrder, Walker};
+use crate::compile::linalg::Lu;
+use crate::model::expr::{pow, sign, BinaryOp, Expr, LinearSystem, Node, UnaryOp};
+use crate::model::ids::VarId;
+use crate::model::table::Table1d;
+use crate::model::walk::{all_children, PostOrder, Walker};
 
 mod newton;
 mod series;
-pub use series::{
-    constant as constant_series, side, Series, SeriesArgs, SeriesWorkspace, SERIES_LEN,
-};
+pub use series::{constant as constant_series, side, Series, SERIES_LEN};
+pub(crate) use series::{SeriesArgs, SeriesWorkspace};
 
 /// Where the tape reads each variable and derivative from.
 #[derive(Debug, Clone, Default)]
@@ -57,9 +56,9 @@ pub struct TapeArgs<'a> {
     pub x: &'a [f64],
     /// Derivative values, indexed by the layout.
     pub dx: &'a [f64],
-    /// Parameter values, indexed by [`crate::ids::ParamId`].
+    /// Parameter values, indexed by [`crate::model::ids::ParamId`].
     pub p: &'a [f64],
-    /// Discrete values, indexed by [`crate::ids::DiscreteId`].
+    /// Discrete values, indexed by [`crate::model::ids::DiscreteId`].
     pub d: &'a [u32],
 }
 
@@ -68,9 +67,9 @@ pub struct TapeArgs<'a> {
 pub struct Instant<'a> {
     /// Time.
     pub t: f64,
-    /// Parameter values, indexed by [`crate::ids::ParamId`].
+    /// Parameter values, indexed by [`crate::model::ids::ParamId`].
     pub p: &'a [f64],
-    /// Discrete values, indexed by [`crate::ids::DiscreteId`].
+    /// Discrete values, indexed by [`crate::model::ids::DiscreteId`].
     pub d: &'a [u32],
 }
 

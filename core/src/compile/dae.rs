@@ -2,13 +2,13 @@
 //! unknowns `y` (states, then algebraic variables), with the mass matrix, `f` and the
 //! Jacobian `∂f/∂y` compiled to tapes.
 
-use crate::diff::{diff, jacobian, Wrt};
-use crate::error::ModelError;
-use crate::expr::{Expr, Node};
-use crate::flatten::FlatMode;
-use crate::ids::VarId;
+use crate::compile::diff::{diff, jacobian, Wrt};
+use crate::compile::flatten::FlatMode;
+use crate::compile::tape::{InputLayout, Tape};
+use crate::model::error::ModelError;
+use crate::model::expr::{Expr, Node};
+use crate::model::ids::VarId;
 use crate::model::Model;
-use crate::tape::{InputLayout, Tape};
 
 /// `M(t, y)·y' = f(t, y)`.
 #[derive(Clone, Debug)]
@@ -83,7 +83,7 @@ impl Dae {
     pub fn compile(&self, label: &str) -> Result<CompiledDae, ModelError> {
         let layout = InputLayout::from_vars(&self.unknowns);
         // Every variable `f` and `M` read is an unknown, a parameter or time.
-        let unbound = |e: crate::tape::UnboundInput| ModelError::InvalidEquation {
+        let unbound = |e: crate::compile::tape::UnboundInput| ModelError::InvalidEquation {
             component: label.into(),
             equation: "the DAE".into(),
             reason: e.to_string(),

@@ -7,8 +7,8 @@ use std::sync::Arc;
 
 use super::series::{Series, SeriesArgs, SeriesWorkspace, SERIES_LEN};
 use super::{Compiler, EvalError, InputLayout, Op, Tape, TapeArgs, TapeWorkspace, UnboundInput};
-use crate::expr::{Expr, Node, NonlinearSystem};
-use crate::linalg::Lu;
+use crate::compile::linalg::Lu;
+use crate::model::expr::{Expr, Node, NonlinearSystem};
 
 /// Newton iterations before a loop counts as not converging.
 const MAX_ITERATIONS: usize = 60;
@@ -347,8 +347,8 @@ pub(super) fn loops_read(sys: &NonlinearSystem) -> Vec<&Expr> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::diff::{diff, Wrt};
-    use crate::ids::VarId;
+    use crate::compile::diff::{diff, Wrt};
+    use crate::model::ids::VarId;
 
     /// `z² − x = 0` from `z = 1`: `z = √x`.
     fn root_of_input() -> Expr {

@@ -12,8 +12,8 @@
 
 use super::newton::NewtonWorkspace;
 use super::{EvalError, Op, Tape, NONE};
-use crate::expr::pow;
-use crate::linalg::Lu;
+use crate::compile::linalg::Lu;
+use crate::model::expr::pow;
 
 /// The number of coefficients carried: orders `0 ..= 4` in `h`.
 pub const SERIES_LEN: usize = 5;
@@ -45,7 +45,7 @@ pub fn side(s: &Series) -> f64 {
 
 /// Reusable buffers for [`Tape::eval_series`].
 #[derive(Debug, Clone)]
-pub struct SeriesWorkspace {
+pub(crate) struct SeriesWorkspace {
     regs: Vec<Series>,
     lus: Vec<Lu>,
     solutions: Vec<Vec<Series>>,
@@ -56,7 +56,7 @@ pub struct SeriesWorkspace {
 /// What a series evaluation reads: the instant, the series of each input, parameters and
 /// discrete values.
 #[derive(Debug, Clone, Copy)]
-pub struct SeriesArgs<'a> {
+pub(crate) struct SeriesArgs<'a> {
     /// The instant `t` (time is the series `t + h`).
     pub t: f64,
     /// The series of each input, indexed by the layout.
@@ -216,7 +216,7 @@ fn larger_is_a(a: &Series, b: &Series, n: usize) -> bool {
 
 impl Tape {
     /// Fresh buffers for [`Tape::eval_series`].
-    pub fn series_workspace(&self) -> SeriesWorkspace {
+    pub(crate) fn series_workspace(&self) -> SeriesWorkspace {
         SeriesWorkspace {
             regs: vec![[0.0; SERIES_LEN]; self.ops.len()],
             lus: self.lus.clone(),
@@ -237,7 +237,7 @@ impl Tape {
     /// Evaluates every instruction on series, computing the first `n` coefficients
     /// (`1 ≤ n ≤ SERIES_LEN`; coefficient `k` of an output reads coefficients `≤ k` of the
     /// inputs). Derivative inputs are not supported: a tape reading them is an error.
-    pub fn eval_series(
+    pub(crate) fn eval_series(
         &self,
         a: &SeriesArgs,
         n: usize,
@@ -416,7 +416,7 @@ impl Tape {
     }
 
     /// Output `k`'s series after [`Tape::eval_series`].
-    pub fn output_series(&self, ws: &SeriesWorkspace, k: usize) -> Series {
+    pub(crate) fn output_series(&self, ws: &SeriesWorkspace, k: usize) -> Series {
         ws.regs[self.outputs[k] as usize]
     }
 }
@@ -424,9 +424,9 @@ impl Tape {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::expr::Expr;
-    use crate::ids::VarId;
-    use crate::tape::InputLayout;
+    use crate::compile::tape::InputLayout;
+    use crate::model::expr::Expr;
+    use crate::model::ids::VarId;
 
     /// The series of `e(x(t + h))` for `x = [x0, x1, …]`'s series of one input.
     fn series_of(e: &Expr, x: Series) -> Series {

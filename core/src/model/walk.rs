@@ -4,7 +4,7 @@
 
 use std::convert::Infallible;
 
-use crate::expr::{Expr, Node};
+use crate::model::expr::{Expr, Node};
 
 /// A computation of one value per node, children before parents, run by a [`Walker`].
 pub(crate) trait PostOrder<'a> {

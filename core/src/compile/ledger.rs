@@ -10,31 +10,11 @@
 //! dissipated: a component that forgets a declaration, or whose equations break the balance,
 //! shows a residual. The integration over the run is the engine's.
 
-use crate::error::ModelError;
-use crate::expr::Expr;
-use crate::ids::VarId;
-use crate::model::{InstanceId, Model};
-use crate::tape::{EvalError, InputLayout, Instant, Tape, TapeWorkspace};
-
-/// Which way a declared power flows.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum PowerKind {
-    /// Delivered into the model from outside it (a source's work, gravity's).
-    Supplied,
-    /// Turned into heat (never negative for a passive element).
-    Dissipated,
-}
-
-/// A power stated by a component.
-#[derive(Clone, Debug)]
-pub struct PowerTerm {
-    /// The instance.
-    pub owner: InstanceId,
-    /// Supplied or dissipated.
-    pub kind: PowerKind,
-    /// The power (W) as an expression of its variables.
-    pub power: Expr,
-}
+use crate::compile::tape::{EvalError, InputLayout, Instant, Tape, TapeWorkspace};
+use crate::model::error::ModelError;
+use crate::model::expr::Expr;
+use crate::model::ids::VarId;
+use crate::model::{InstanceId, Model, PowerKind};
 
 /// A physical connector of a ledger element: its across and through variables.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -83,7 +63,7 @@ impl LedgerSpec {
     /// cannot be evaluated from values (it reads a derivative).
     pub(crate) fn new(
         model: &Model,
-        unbound: impl Fn(InstanceId, &crate::tape::UnboundInput) -> ModelError,
+        unbound: impl Fn(InstanceId, &crate::compile::tape::UnboundInput) -> ModelError,
     ) -> Result<LedgerSpec, ModelError> {
         let n = model.instances().len();
         let mut ports: Vec<Vec<PortVars>> = vec![Vec::new(); n];
@@ -171,7 +151,7 @@ impl LedgerSpec {
     }
 
     /// The total stored energy for `values`; NaN where it cannot be evaluated.
-    pub fn total_stored(&self, at: Instant, values: &[f64], ws: &mut TapeWorkspace) -> f64 {
+    pub(crate) fn total_stored(&self, at: Instant, values: &[f64], ws: &mut TapeWorkspace) -> f64 {
         match self.stored.eval(&at.args(values), ws) {
             Ok(()) => (0..self.stored.n_outputs())
                 .map(|k| self.stored.output(ws, k))

@@ -17,13 +17,13 @@ use rustc_hash::FxHashMap as HashMap;
 
 use petgraph::unionfind::UnionFind;
 
-use crate::connector::{Causality, Domain};
-use crate::diff::time_derivative;
-use crate::error::{ModelError, QuotedEquation};
-use crate::expr::{Expr, Node};
-use crate::ids::{DiscreteId, VarId};
+use crate::compile::diff::time_derivative;
+use crate::model::connector::{Causality, Domain};
+use crate::model::error::{ModelError, QuotedEquation};
+use crate::model::expr::{Expr, Node};
+use crate::model::ids::{DiscreteId, VarId};
+use crate::model::walk::{all_children, PostOrder, Walker};
 use crate::model::{ConnectorId, InstanceId, Model, Release};
-use crate::walk::{all_children, PostOrder, Walker};
 
 /// Where an equation comes from.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -378,14 +378,6 @@ pub struct FlatMode {
 }
 
 impl FlatMode {
-    /// The equations that were differentiated from velocity-level constraints, in their
-    /// velocity-level form.
-    pub fn invariants(&self) -> impl Iterator<Item = (&Expr, &FlatEquation)> {
-        self.equations
-            .iter()
-            .filter_map(|e| e.stated.as_ref().map(|s| (s, e)))
-    }
-
     /// Quotes an equation with its origins, for errors.
     pub fn quote(&self, model: &Model, e: &FlatEquation) -> QuotedEquation {
         let origin: Vec<String> = e.origins.iter().map(|o| o.describe(model)).collect();
@@ -628,7 +620,7 @@ impl<'a> PostOrder<'a> for AffineForms {
         remember: bool,
         kids: &mut [NodeForm],
     ) -> Result<NodeForm, Infallible> {
-        use crate::expr::BinaryOp::*;
+        use crate::model::expr::BinaryOp::*;
         let out = if kids.iter().all(|k| k.parametric) {
             NodeForm {
                 parametric: true,
@@ -636,7 +628,7 @@ impl<'a> PostOrder<'a> for AffineForms {
             }
         } else {
             let form = match e.node() {
-                Node::Unary(crate::expr::UnaryOp::Neg, _) => {
+                Node::Unary(crate::model::expr::UnaryOp::Neg, _) => {
                     kids[0].form.take().map(|f| f.map(|k| -k))
                 }
                 Node::Binary(op @ (Add | Sub), _, _) => {
@@ -1168,7 +1160,7 @@ fn eliminate(
     // such an equation stays, and the mode's analysis reports the loop it makes singular.
     let divisible = |k: &Expr| match k.as_const() {
         Some(c) => c != 0.0,
-        None => crate::eval::parametric_value(k, params) != Some(0.0),
+        None => crate::compile::eval::parametric_value(k, params) != Some(0.0),
     };
     // The root stays; the other is divided by its coefficient, best a non-zero constant.
     let prefer = |v: VarId, k_other: &Expr| {

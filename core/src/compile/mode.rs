@@ -4,19 +4,19 @@
 use rustc_hash::FxHashMap as HashMap;
 use std::sync::{Arc, Mutex, OnceLock};
 
-use crate::causal::{solve, Solution};
-use crate::diff::jacobian;
-use crate::error::ModelError;
-use crate::expr::Expr;
-use crate::flatten::{flatten, AliasLevel, Equations, FlatMode};
-use crate::hybrid::{Direction, LeafKind};
-use crate::ids::VarId;
-use crate::model::Model;
-use crate::structure::{analyse, Blt};
-use crate::tape::{
+use crate::compile::causal::{solve, Solution};
+use crate::compile::diff::jacobian;
+use crate::compile::flatten::{flatten, AliasLevel, Equations, FlatMode};
+use crate::compile::structure::{analyse, Blt};
+use crate::compile::tape::{
     constant_series, EvalError, InputLayout, Instant, Series, SeriesArgs, SeriesWorkspace, Tape,
     UnboundInput,
 };
+use crate::model::error::ModelError;
+use crate::model::expr::Expr;
+use crate::model::hybrid::{Direction, LeafKind};
+use crate::model::ids::VarId;
+use crate::model::Model;
 
 /// A transition condition leaf monitored as a zero crossing.
 #[derive(Clone, Debug)]
@@ -54,9 +54,9 @@ pub struct SeriesBuffers {
 #[derive(Debug)]
 pub struct CompiledMode {
     /// The flattened equations.
-    pub flat: FlatMode,
+    pub(crate) flat: FlatMode,
     /// The block lower-triangular form.
-    pub blt: Blt,
+    pub(crate) blt: Blt,
     /// The states, in the order of the ODE's state vector.
     pub states: Vec<VarId>,
     /// `x' = g(t, x)`.
@@ -127,7 +127,7 @@ impl CompiledMode {
                 first_leaf: leaf_exprs.len(),
             });
             for leaf in t.when.leaves() {
-                let resolved = crate::flatten::resolve_modes(leaf.expr, model, d);
+                let resolved = crate::compile::flatten::resolve_modes(leaf.expr, model, d);
                 let s = sol.in_states(&resolved);
                 if leaf.is_watched() && !s.is_parametric() {
                     guards.push(Guard {
@@ -163,9 +163,40 @@ impl CompiledMode {
         self.states.len()
     }
 
+    /// The values of the discrete variables this mode was compiled for, in the model's
+    /// order ([`Model::describe_mode`] names them).
+    pub fn discretes(&self) -> &[u32] {
+        &self.flat.discretes
+    }
+
+    /// The number of algebraic variables the mode's equations solve for.
+    pub fn n_algebraics(&self) -> usize {
+        self.flat.algebraics.len()
+    }
+
+    /// The number of equations of the flattened mode.
+    pub fn n_equations(&self) -> usize {
+        self.flat.equations.len()
+    }
+
+    /// The flattened equations and their blocks in evaluation order, as text
+    /// (`clutchwork check --equations`).
+    pub fn dump(&self, model: &Model) -> String {
+        crate::compile::dump::dump(model, &self.flat, &self.blt)
+    }
+
+    /// The flattened mode, for tools and tests.
+    #[cfg(feature = "inspect")]
+    pub fn flat(&self) -> &FlatMode {
+        &self.flat
+    }
+
     /// A tape evaluating only the variables `vars` (in that order), cached: recording a few
     /// variables at every output time costs their share of the mode, not all of it.
-    pub fn recorder(&self, vars: &[VarId]) -> Result<Arc<Tape>, crate::tape::UnboundInput> {
+    pub fn recorder(
+        &self,
+        vars: &[VarId],
+    ) -> Result<Arc<Tape>, crate::compile::tape::UnboundInput> {
         let mut cache = self.recorders.lock().unwrap_or_else(|p| p.into_inner());
         if let Some(t) = cache.get(vars) {
             return Ok(t.clone());
@@ -181,7 +212,7 @@ impl CompiledMode {
     }
 
     /// A tape evaluating `powers` (expressions of the model's variables, such as the energy
-    /// ledger's [`LedgerSpec::powers`](crate::ledger::LedgerSpec::powers)) from the states,
+    /// ledger's [`LedgerSpec::powers`](crate::compile::ledger::LedgerSpec::powers)) from the states,
     /// compiled on the first call: later calls return it whatever they pass.
     pub fn power_tape(&self, model: &Model, powers: &[Expr]) -> Result<Arc<Tape>, UnboundInput> {
         self.powers
@@ -190,7 +221,7 @@ impl CompiledMode {
                 let exprs: Vec<Expr> = powers
                     .iter()
                     .map(|e| {
-                        let resolved = crate::flatten::resolve_modes(e, model, d);
+                        let resolved = crate::compile::flatten::resolve_modes(e, model, d);
                         self.solution.in_states(&resolved)
                     })
                     .collect();
@@ -205,8 +236,8 @@ impl CompiledMode {
         SeriesBuffers {
             rhs: self.rhs.series_workspace(),
             leaves: self.leaves.series_workspace(),
-            states: vec![[0.0; crate::tape::SERIES_LEN]; self.n_states()],
-            out: vec![[0.0; crate::tape::SERIES_LEN]; self.leaves.n_outputs()],
+            states: vec![[0.0; crate::compile::tape::SERIES_LEN]; self.n_states()],
+            out: vec![[0.0; crate::compile::tape::SERIES_LEN]; self.leaves.n_outputs()],
         }
     }
 
@@ -221,7 +252,7 @@ impl CompiledMode {
         n: usize,
         ws: &mut SeriesBuffers,
     ) -> Result<(), EvalError> {
-        let n = n.clamp(1, crate::tape::SERIES_LEN);
+        let n = n.clamp(1, crate::compile::tape::SERIES_LEN);
         for (s, &xi) in ws.states.iter_mut().zip(x) {
             *s = constant_series(xi);
         }

@@ -1,14 +1,14 @@
 //! Reference evaluation of an expression by walking the DAG (memoised). Slower than a
-//! [`crate::tape::Tape`]; used to check tapes and for one-off evaluations (a coefficient at
+//! [`crate::compile::tape::Tape`]; used to check tapes and for one-off evaluations (a coefficient at
 //! the parameters' values, when a mode is compiled).
 
 use rustc_hash::FxHashMap as HashMap;
 use std::sync::Arc;
 
-use crate::expr::{Expr, Node};
-use crate::linalg::Lu;
-use crate::tape::{EvalError, InputLayout, TapeArgs};
-use crate::walk::{all_children, PostOrder, Walker};
+use crate::compile::linalg::Lu;
+use crate::compile::tape::{EvalError, InputLayout, TapeArgs};
+use crate::model::expr::{Expr, Node};
+use crate::model::walk::{all_children, PostOrder, Walker};
 
 /// The value of a parametric expression (one of parameters and constants, modes resolved)
 /// at the parameter values `p`; `None` if it reads anything else or cannot be evaluated.
@@ -77,10 +77,11 @@ impl TreeWalk<'_> {
             Node::Invalid(_) | Node::Unknown(_) => f64::NAN,
             // A nonlinear loop is solved by the program the tapes use, so that both agree.
             Node::Newton(..) => {
-                let tape = crate::tape::Tape::compile(std::slice::from_ref(e), layout, "a loop")
-                    .map_err(|u| EvalError::Singular {
-                        label: u.to_string(),
-                    })?;
+                let tape =
+                    crate::compile::tape::Tape::compile(std::slice::from_ref(e), layout, "a loop")
+                        .map_err(|u| EvalError::Singular {
+                            label: u.to_string(),
+                        })?;
                 let mut ws = tape.workspace();
                 tape.eval(a, &mut ws)?;
                 tape.output(&ws, 0)
