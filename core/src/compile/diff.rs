@@ -8,7 +8,7 @@ use crate::model::expr::{
     BinaryOp, Expr, LinearSystem, Node, NonlinearSystem, SparseMatrix, UnaryOp,
 };
 use crate::model::ids::VarId;
-use crate::model::walk::{all_children, PostOrder, Walker};
+use crate::model::walk::{all_children, Memo, PostOrder, Walker};
 
 /// What to differentiate with respect to.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -93,7 +93,7 @@ pub fn time_derivative(e: &Expr) -> Expr {
 /// Forward differentiation over the DAG with memoisation, for a given leaf rule.
 struct Differentiator<'a> {
     leaf: &'a dyn Fn(&Node) -> Option<Expr>,
-    memo: HashMap<usize, Expr>,
+    memo: Memo<Expr>,
     systems: HashMap<usize, Option<Arc<LinearSystem>>>,
     loops: HashMap<usize, Option<Arc<LinearSystem>>>,
 }
@@ -108,10 +108,8 @@ impl<'e> PostOrder<'e> for Differentiator<'_> {
         remember: bool,
         children: &mut Vec<&'e Expr>,
     ) -> Result<Option<Expr>, Infallible> {
-        if remember {
-            if let Some(d) = self.memo.get(&e.id()) {
-                return Ok(Some(d.clone()));
-            }
+        if let Some(d) = self.memo.recall(e, remember) {
+            return Ok(Some(d));
         }
         match e.node() {
             // A system is differentiated once, for all of its nodes.
@@ -131,10 +129,7 @@ impl<'e> PostOrder<'e> for Differentiator<'_> {
 
     fn exit(&mut self, e: &'e Expr, remember: bool, kids: &mut [Expr]) -> Result<Expr, Infallible> {
         let d = self.node(e, kids);
-        if remember {
-            self.memo.insert(e.id(), d.clone());
-        }
-        Ok(d)
+        Ok(self.memo.keep(e, remember, d))
     }
 }
 
@@ -146,7 +141,7 @@ impl<'a> Differentiator<'a> {
     fn new(leaf: &'a dyn Fn(&Node) -> Option<Expr>) -> Self {
         Differentiator {
             leaf,
-            memo: HashMap::default(),
+            memo: Memo::new(),
             systems: HashMap::default(),
             loops: HashMap::default(),
         }

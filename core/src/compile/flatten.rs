@@ -22,7 +22,7 @@ use crate::model::connector::{Causality, Domain};
 use crate::model::error::{ModelError, QuotedEquation};
 use crate::model::expr::{Expr, Node};
 use crate::model::ids::{DiscreteId, VarId};
-use crate::model::walk::{all_children, PostOrder, Walker};
+use crate::model::walk::{all_children, Memo, PostOrder, Walker};
 use crate::model::{ConnectorId, InstanceId, Model, Release};
 
 /// Where an equation comes from.
@@ -403,7 +403,7 @@ pub(crate) fn resolve_modes(e: &Expr, model: &Model, d: &[u32]) -> Expr {
 fn rewrite_selects(e: &Expr, value: &dyn Fn(DiscreteId) -> Option<u32>) -> Expr {
     let mut rewrite = RewriteSelects {
         value,
-        memo: HashMap::default(),
+        memo: Memo::new(),
     };
     Walker::new().value(&mut rewrite, e)
 }
@@ -412,7 +412,7 @@ fn rewrite_selects(e: &Expr, value: &dyn Fn(DiscreteId) -> Option<u32>) -> Expr 
 /// is above it (each shared node once).
 struct RewriteSelects<'v> {
     value: &'v dyn Fn(DiscreteId) -> Option<u32>,
-    memo: HashMap<usize, Expr>,
+    memo: Memo<Expr>,
 }
 
 impl<'a> PostOrder<'a> for RewriteSelects<'_> {
@@ -425,10 +425,8 @@ impl<'a> PostOrder<'a> for RewriteSelects<'_> {
         remember: bool,
         children: &mut Vec<&'a Expr>,
     ) -> Result<Option<Expr>, Infallible> {
-        if remember {
-            if let Some(r) = self.memo.get(&e.id()) {
-                return Ok(Some(r.clone()));
-            }
+        if let Some(r) = self.memo.recall(e, remember) {
+            return Ok(Some(r));
         }
         match e.node() {
             Node::Select(d, cases) => match (self.value)(*d) {
@@ -455,10 +453,7 @@ impl<'a> PostOrder<'a> for RewriteSelects<'_> {
             Node::Interp(i) => Expr::interp(i.table.clone(), kids[0].clone(), i.segment),
             _ => e.clone(),
         };
-        if remember {
-            self.memo.insert(e.id(), out.clone());
-        }
-        Ok(out)
+        Ok(self.memo.keep(e, remember, out))
     }
 }
 
@@ -467,9 +462,7 @@ type LinearForm = (Vec<(VarId, Expr)>, Expr);
 
 /// The affine form of `e`, if it has one.
 fn linear_form(e: &Expr) -> Option<LinearForm> {
-    let mut forms = AffineForms {
-        memo: HashMap::default(),
-    };
+    let mut forms = AffineForms { memo: Memo::new() };
     let found = Walker::new().value(&mut forms, e);
     found.form.map(|f| (f.terms, f.constant))
 }
@@ -568,7 +561,7 @@ struct NodeForm {
 
 /// Finds affine forms bottom-up, each shared node once.
 struct AffineForms {
-    memo: HashMap<usize, NodeForm>,
+    memo: Memo<NodeForm>,
 }
 
 impl<'a> PostOrder<'a> for AffineForms {
@@ -581,10 +574,8 @@ impl<'a> PostOrder<'a> for AffineForms {
         remember: bool,
         children: &mut Vec<&'a Expr>,
     ) -> Result<Option<NodeForm>, Infallible> {
-        if remember {
-            if let Some(done) = self.memo.get(&e.id()) {
-                return Ok(Some(done.clone()));
-            }
+        if let Some(done) = self.memo.recall(e, remember) {
+            return Ok(Some(done));
         }
         let leaf = match e.node() {
             Node::Const(_) | Node::Param(_) | Node::Invalid(_) => NodeForm {
@@ -665,10 +656,7 @@ impl<'a> PostOrder<'a> for AffineForms {
 
 impl AffineForms {
     fn done(&mut self, e: &Expr, remember: bool, out: NodeForm) -> Result<NodeForm, Infallible> {
-        if remember {
-            self.memo.insert(e.id(), out.clone());
-        }
-        Ok(out)
+        Ok(self.memo.keep(e, remember, out))
     }
 }
 

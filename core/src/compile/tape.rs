@@ -14,7 +14,7 @@ use crate::compile::linalg::Lu;
 use crate::model::expr::{pow, sign, BinaryOp, Expr, LinearSystem, Node, UnaryOp};
 use crate::model::ids::VarId;
 use crate::model::table::Table1d;
-use crate::model::walk::{all_children, PostOrder, Walker};
+use crate::model::walk::{all_children, Memo, PostOrder, Walker};
 
 mod newton;
 mod series;
@@ -239,7 +239,8 @@ type MatrixKey = (usize, Vec<(u32, u32, u32)>);
 struct Compiler<'a> {
     layout: &'a InputLayout,
     tape: Tape,
-    regs: HashMap<usize, u32>,
+    /// The register of each node that can be reached again.
+    regs: Memo<u32>,
     keys: HashMap<Key, u32>,
     tables: HashMap<usize, u32>,
     matrices: HashMap<MatrixKey, u32>,
@@ -291,7 +292,7 @@ impl Tape {
                 label,
                 needs: [0; 4],
             },
-            regs: HashMap::default(),
+            regs: Memo::new(),
             keys: HashMap::default(),
             tables: HashMap::default(),
             matrices: HashMap::default(),
@@ -738,16 +739,11 @@ impl<'a> PostOrder<'a> for Compiler<'_> {
     ) -> Result<Option<u32>, UnboundInput> {
         // Only nodes that can be reached again are remembered (value numbering merges the
         // rest).
-        if remember {
-            if let Some(&r) = self.regs.get(&e.id()) {
-                return Ok(Some(r));
-            }
+        if let Some(r) = self.regs.recall(e, remember) {
+            return Ok(Some(r));
         }
         if let Some(r) = self.leaf(e)? {
-            if remember {
-                self.regs.insert(e.id(), r);
-            }
-            return Ok(Some(r));
+            return Ok(Some(self.regs.keep(e, remember, r)));
         }
         match e.node() {
             Node::Solve(sys, _) => {
@@ -763,9 +759,6 @@ impl<'a> PostOrder<'a> for Compiler<'_> {
 
     fn exit(&mut self, e: &'a Expr, remember: bool, kids: &mut [u32]) -> Result<u32, UnboundInput> {
         let r = self.node(e, kids)?;
-        if remember {
-            self.regs.insert(e.id(), r);
-        }
-        Ok(r)
+        Ok(self.regs.keep(e, remember, r))
     }
 }

@@ -12,7 +12,7 @@ use std::sync::Arc;
 
 use crate::model::ids::{DiscreteId, ParamId, VarId};
 use crate::model::table::Table1d;
-use crate::model::walk::{all_children, PostOrder, Walker};
+use crate::model::walk::{all_children, Memo, PostOrder, Walker};
 
 /// A symbolic scalar expression (cheap to clone: a shared pointer to a node).
 #[derive(Clone)]
@@ -693,7 +693,7 @@ impl Expr {
         }
         let mut map = MapLeaves {
             f,
-            memo: HashMap::default(),
+            memo: Memo::new(),
             systems: HashMap::default(),
             loops: HashMap::default(),
         };
@@ -705,7 +705,7 @@ impl Expr {
 /// (and each system) mapped once.
 struct MapLeaves<'f> {
     f: &'f mut dyn FnMut(&Node) -> Option<Expr>,
-    memo: HashMap<usize, Expr>,
+    memo: Memo<Expr>,
     systems: HashMap<usize, Arc<LinearSystem>>,
     loops: HashMap<usize, Arc<NonlinearSystem>>,
 }
@@ -720,10 +720,8 @@ impl<'a> PostOrder<'a> for MapLeaves<'_> {
         remember: bool,
         children: &mut Vec<&'a Expr>,
     ) -> Result<Option<Expr>, Infallible> {
-        if remember {
-            if let Some(done) = self.memo.get(&e.id()) {
-                return Ok(Some(done.clone()));
-            }
+        if let Some(done) = self.memo.recall(e, remember) {
+            return Ok(Some(done));
         }
         let mapped = match e.node() {
             Node::Solve(sys, _) => self.systems.contains_key(&(Arc::as_ptr(sys) as usize)),
@@ -806,10 +804,7 @@ impl<'a> PostOrder<'a> for MapLeaves<'_> {
                 }
             }
         };
-        if remember {
-            self.memo.insert(e.id(), out.clone());
-        }
-        Ok(out)
+        Ok(self.memo.keep(e, remember, out))
     }
 }
 

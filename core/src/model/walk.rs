@@ -2,6 +2,7 @@
 //! set of 100,000 flanges sums 100,000 torques in a chain of that depth), a walk keeps its
 //! stack on the heap, never on the thread's stack.
 
+use rustc_hash::FxHashMap as HashMap;
 use std::convert::Infallible;
 
 use crate::model::expr::{Expr, Node};
@@ -114,4 +115,33 @@ impl<'a, V> Walker<'a, V> {
 /// Pushes every direct child of `e` onto `children` (see [`Expr::for_each_child`]).
 pub(crate) fn all_children<'a>(e: &'a Expr, children: &mut Vec<&'a Expr>) {
     e.for_each_child(|c| children.push(c));
+}
+
+/// The values of the nodes a walk may reach again, by node: what a [`PostOrder`] looks up in
+/// `enter` and keeps in `exit`, for the nodes the walker says to `remember` (a node reached
+/// only once is never looked up, so it is not kept).
+pub(crate) struct Memo<V>(HashMap<usize, V>);
+
+impl<V: Clone> Memo<V> {
+    /// Nothing remembered.
+    pub(crate) fn new() -> Self {
+        Memo(HashMap::default())
+    }
+
+    /// The value kept for `e`, if it is to be remembered and was.
+    pub(crate) fn recall(&self, e: &Expr, remember: bool) -> Option<V> {
+        if remember {
+            self.0.get(&e.id()).cloned()
+        } else {
+            None
+        }
+    }
+
+    /// `v`, kept for `e` first if `e` is to be remembered.
+    pub(crate) fn keep(&mut self, e: &Expr, remember: bool, v: V) -> V {
+        if remember {
+            self.0.insert(e.id(), v.clone());
+        }
+        v
+    }
 }
