@@ -2,6 +2,8 @@
 //! declares can be set by its name from a file, every numeric key has a unit, and every
 //! unit is one the reader understands.
 
+mod support;
+
 use std::path::Path;
 
 use clutchwork::components::friction::FrictionLaw;
@@ -11,21 +13,7 @@ use clutchwork::file::library::{library, ComponentType};
 use clutchwork::file::read::load_str;
 use clutchwork::file::units::parse_unit;
 use clutchwork::modeling::Model;
-
-/// Valid values of each friction law, to build every kind.
-fn law_base(kind: &str) -> Vec<(String, String)> {
-    let pairs: &[(&str, &str)] = match kind {
-        "coulomb" => &[("mu", "0.5")],
-        "static_kinetic" => &[("mu_static", "0.6"), ("mu_kinetic", "0.4")],
-        "stribeck" => &[("static", "0.6"), ("kinetic", "0.4"), ("w_s", "0.1")],
-        "table" => &[("speeds", "[0, 1]"), ("values", "[0.5, 0.4]")],
-        other => panic!("no valid values for the friction law '{other}': add them here"),
-    };
-    pairs
-        .iter()
-        .map(|(k, v)| (k.to_string(), v.to_string()))
-        .collect()
-}
+use support::law_base;
 
 /// `k = v, …` with `name = value` set (replaced or added).
 fn keys_with(pairs: &[(String, String)], name: &str, value: f64) -> String {
