@@ -19,7 +19,7 @@ use diffsol::{
 use crate::diagnosis::diagnose;
 use crate::equations::{Counters, EngineMatrix, Failure, ModeEquations};
 use crate::error::SimError;
-use crate::events::{evaluate_all, event_iteration, gather, EventLimits, ZenoGuard};
+use crate::events::{evaluate_all, gather, EventIteration, Trigger, ZenoGuard};
 use crate::ledger::{LedgerRun, PowerProbe};
 use crate::options::{Grid, LinearSolver, Method, OutputGrid, SimOptions};
 use crate::probe::Probe;
@@ -264,30 +264,27 @@ impl<'s> Run<'s> {
         })
     }
 
+    /// The event iteration of this run.
+    fn events(&mut self) -> EventIteration<'_, 's> {
+        EventIteration {
+            sys: self.sys,
+            p: self.p,
+            max_iterations: self.opts.max_event_iterations,
+            ledger: &mut self.ledger,
+        }
+    }
+
     fn run(mut self) -> Result<SimResult, SimError> {
         let sys = self.sys;
         let (p, opts) = (self.p, self.opts);
-        let limits = EventLimits {
-            max_iterations: opts.max_event_iterations,
-        };
         let mut t = opts.start;
         let mut d = sys.initial_discretes(t);
         let mut values = sys
             .start_values(p)
             .map_err(|e| SimError::Model { time: t, source: e })?;
-        let initial = event_iteration(
-            sys,
-            t,
-            p,
-            &mut d,
-            &mut values,
-            &|_| false,
-            false,
-            EventKind::Initial,
-            Vec::new(),
-            &limits,
-            &mut self.ledger,
-        )?;
+        let initial = self
+            .events()
+            .run(t, &mut d, &mut values, Trigger::initial())?;
         self.rec.result.events.push(initial);
         let mut mode = sys
             .mode(&d)
@@ -342,19 +339,13 @@ impl<'s> Run<'s> {
                 }
             };
             let segments_changed = !sys.advance_segments(t, &mut d).is_empty();
-            let record = event_iteration(
-                sys,
-                t,
-                p,
-                &mut d,
-                &mut values,
-                &|k| crossed.contains(&k),
-                segments_changed,
+            let trigger = Trigger {
                 kind,
                 causes,
-                &limits,
-                &mut self.ledger,
-            )?;
+                crossed: &|k| crossed.contains(&k),
+                segments_changed,
+            };
+            let record = self.events().run(t, &mut d, &mut values, trigger)?;
             self.zeno.record(&record)?;
             self.rec.result.events.push(record);
             if self.rec.result.events.len() > opts.max_events {

@@ -14,124 +14,155 @@ use crate::ledger::LedgerRun;
 use crate::probe::Probe;
 use crate::results::{EventKind, EventRecord, TransitionRecord};
 
-/// Limits on the discrete part of a run.
-pub(crate) struct EventLimits {
-    pub max_iterations: usize,
-}
-
 fn model_error(time: f64, source: clutchwork_core::ModelError) -> SimError {
     SimError::Model { time, source }
 }
 
-/// Runs the event iteration at `t`: fires transitions until none fires, applying
-/// re-initialisations and impulses after each pass. `values` (every variable) and `d` are
-/// updated in place; `crossed(k)` tells whether leaf `k` of the mode in force before the
-/// event crossed its guard; `segments_changed` whether `d` was moved to new time-table
-/// segments before the call, so that the mode is entered (its constraints may have jumped)
-/// even if no transition fires. The energy `ledger` accounts the event's impulses and
-/// stored-energy jumps. Returns the event's record.
-#[allow(clippy::too_many_arguments)]
-pub(crate) fn event_iteration(
-    sys: &HybridSystem,
-    t: f64,
-    p: &[f64],
-    d: &mut [u32],
-    values: &mut [f64],
-    crossed: &dyn Fn(usize) -> bool,
-    segments_changed: bool,
-    kind: EventKind,
-    causes: Vec<String>,
-    limits: &EventLimits,
-    ledger: &mut LedgerRun,
-) -> Result<EventRecord, SimError> {
-    let n_vars = sys.model().vars().len();
-    let mut record = EventRecord {
-        time: t,
-        kind,
-        causes,
-        transitions: Vec::new(),
-        impulses: Vec::new(),
-        energy_lost: 0.0,
-    };
-    let mut mode = sys.mode(d).map_err(|e| model_error(t, e))?;
-    // At the start the values are raw start values: make them consistent with the mode first.
-    // Start values that violate a constraint are projected onto it; that is making them
-    // consistent, not a collision, so no impulse or energy is reported for it.
-    if record.kind == EventKind::Initial {
-        let mut projection = record.clone();
-        mode = enter(sys, t, p, d, values, &mut projection, None)?;
-        record.transitions = projection.transitions;
-    }
-    let energy_before = sys.stored_energy(t, p, d, values);
-    let stored = |e| SimError::unevaluable(sys, &mode, t, e);
-    ledger
-        .event_begins(Instant { t, p, d }, values)
-        .map_err(stored)?;
-    if segments_changed {
-        // A prescribed signal jumped: a constraint it feeds may now be violated, which the
-        // impulse of entering the mode resolves.
-        mode = enter(sys, t, p, d, values, &mut record, Some(ledger))?;
-    }
-    let mut pass = 0;
-    loop {
-        let x = gather(&mode, values);
-        let fail = |e| SimError::unevaluable(sys, &mode, t, e);
-        let mut probe = Probe::new(&mode, p, d, n_vars, &[]).map_err(fail)?;
-        probe.sides(t, &x).map_err(fail)?;
-        let first = pass == 0;
-        let firings = sys.firings(
-            &mode,
-            d,
-            &probe.leaves,
-            &probe.sides,
-            &|k| first && crossed(k),
-            first,
-        );
-        if firings.is_empty() {
-            break;
+/// What brings a run to an event instant, as the event log reports it.
+pub(crate) struct Trigger<'a> {
+    /// Initial, time or state event.
+    pub kind: EventKind,
+    /// The transitions whose guards were crossed, described (empty for other events).
+    pub causes: Vec<String>,
+    /// Whether leaf `k` of the mode in force before the event crossed its guard.
+    pub crossed: &'a dyn Fn(usize) -> bool,
+    /// Whether the discrete state was moved to new time-table segments before the event, so
+    /// that the mode is entered (its constraints may have jumped) even if no transition fires.
+    pub segments_changed: bool,
+}
+
+impl Trigger<'_> {
+    /// The start of a run: the start values are made consistent with the initial mode.
+    pub(crate) fn initial() -> Self {
+        Trigger {
+            kind: EventKind::Initial,
+            causes: Vec::new(),
+            crossed: &|_| false,
+            segments_changed: false,
         }
-        pass += 1;
-        if pass > limits.max_iterations {
-            let mut components: Vec<String> = firings
-                .iter()
-                .map(|f| sys.transition_owner(f.transition))
-                .collect();
-            components.sort();
-            components.dedup();
-            return Err(SimError::EventIteration {
-                time: t,
-                passes: pass - 1,
-                components,
-            });
-        }
-        for f in &firings {
-            let info = &sys.model().discretes()[f.discrete.index()];
-            record.transitions.push(TransitionRecord {
-                component: sys.transition_owner(f.transition),
-                transition: sys.model().transitions()[f.transition].1.label.clone(),
-                from: info.value_name(f.from),
-                to: info.value_name(f.to),
-            });
-            d[f.discrete.index()] = f.to;
-        }
-        // Simultaneous re-initialisations all read the values from before any of them.
-        let pre = values.to_vec();
-        for f in &firings {
-            sys.reinit(f.transition, t, p, d, &pre, values)
-                .map_err(|e| model_error(t, e))?;
-        }
-        mode = enter(sys, t, p, d, values, &mut record, Some(ledger))?;
     }
-    let stored = |e| SimError::unevaluable(sys, &mode, t, e);
-    ledger
-        .event_ends(Instant { t, p, d }, values)
-        .map_err(stored)?;
-    let lost = energy_before - sys.stored_energy(t, p, d, values);
-    // Round-off of an event that changed no energy is not a loss worth reporting.
-    if lost.abs() > 1e-12 * energy_before.abs() {
-        record.energy_lost = lost;
+}
+
+/// The event iteration of a run: what stays the same from one event to the next.
+pub(crate) struct EventIteration<'a, 'l> {
+    /// The system run.
+    pub sys: &'a HybridSystem,
+    /// The parameter values.
+    pub p: &'a [f64],
+    /// At most this many passes of firing transitions at one instant.
+    pub max_iterations: usize,
+    /// Accounts the events' impulses and stored-energy jumps.
+    pub ledger: &'a mut LedgerRun<'l>,
+}
+
+impl EventIteration<'_, '_> {
+    /// Runs the event iteration at `t`: fires transitions until none fires, applying
+    /// re-initialisations and impulses after each pass. `values` (every variable) and `d`
+    /// are updated in place. Returns the event's record.
+    pub(crate) fn run(
+        &mut self,
+        t: f64,
+        d: &mut [u32],
+        values: &mut [f64],
+        trigger: Trigger,
+    ) -> Result<EventRecord, SimError> {
+        let (sys, p) = (self.sys, self.p);
+        let ledger = &mut *self.ledger;
+        let Trigger {
+            kind,
+            causes,
+            crossed,
+            segments_changed,
+        } = trigger;
+        let n_vars = sys.model().vars().len();
+        let mut record = EventRecord {
+            time: t,
+            kind,
+            causes,
+            transitions: Vec::new(),
+            impulses: Vec::new(),
+            energy_lost: 0.0,
+        };
+        let mut mode = sys.mode(d).map_err(|e| model_error(t, e))?;
+        // At the start the values are raw start values: make them consistent with the mode
+        // first. Start values that violate a constraint are projected onto it; that is making
+        // them consistent, not a collision, so no impulse or energy is reported for it.
+        if record.kind == EventKind::Initial {
+            let mut projection = record.clone();
+            mode = enter(sys, t, p, d, values, &mut projection, None)?;
+            record.transitions = projection.transitions;
+        }
+        let energy_before = sys.stored_energy(t, p, d, values);
+        let stored = |e| SimError::unevaluable(sys, &mode, t, e);
+        ledger
+            .event_begins(Instant { t, p, d }, values)
+            .map_err(stored)?;
+        if segments_changed {
+            // A prescribed signal jumped: a constraint it feeds may now be violated, which
+            // the impulse of entering the mode resolves.
+            mode = enter(sys, t, p, d, values, &mut record, Some(ledger))?;
+        }
+        let mut pass = 0;
+        loop {
+            let x = gather(&mode, values);
+            let fail = |e| SimError::unevaluable(sys, &mode, t, e);
+            let mut probe = Probe::new(&mode, p, d, n_vars, &[]).map_err(fail)?;
+            probe.sides(t, &x).map_err(fail)?;
+            let first = pass == 0;
+            let firings = sys.firings(
+                &mode,
+                d,
+                &probe.leaves,
+                &probe.sides,
+                &|k| first && crossed(k),
+                first,
+            );
+            if firings.is_empty() {
+                break;
+            }
+            pass += 1;
+            if pass > self.max_iterations {
+                let mut components: Vec<String> = firings
+                    .iter()
+                    .map(|f| sys.transition_owner(f.transition))
+                    .collect();
+                components.sort();
+                components.dedup();
+                return Err(SimError::EventIteration {
+                    time: t,
+                    passes: pass - 1,
+                    components,
+                });
+            }
+            for f in &firings {
+                let info = &sys.model().discretes()[f.discrete.index()];
+                record.transitions.push(TransitionRecord {
+                    component: sys.transition_owner(f.transition),
+                    transition: sys.model().transitions()[f.transition].1.label.clone(),
+                    from: info.value_name(f.from),
+                    to: info.value_name(f.to),
+                });
+                d[f.discrete.index()] = f.to;
+            }
+            // Simultaneous re-initialisations all read the values from before any of them.
+            let pre = values.to_vec();
+            for f in &firings {
+                sys.reinit(f.transition, t, p, d, &pre, values)
+                    .map_err(|e| model_error(t, e))?;
+            }
+            mode = enter(sys, t, p, d, values, &mut record, Some(ledger))?;
+        }
+        let stored = |e| SimError::unevaluable(sys, &mode, t, e);
+        ledger
+            .event_ends(Instant { t, p, d }, values)
+            .map_err(stored)?;
+        let lost = energy_before - sys.stored_energy(t, p, d, values);
+        // Round-off of an event that changed no energy is not a loss worth reporting.
+        if lost.abs() > 1e-12 * energy_before.abs() {
+            record.energy_lost = lost;
+        }
+        Ok(record)
     }
-    Ok(record)
 }
 
 /// Enters the mode `d`: applies its impulse, lets holding constraints the impulse left
