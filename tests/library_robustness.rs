@@ -10,14 +10,13 @@
 
 mod support;
 
-use std::cell::RefCell;
 use std::fmt::Write as _;
 use std::panic::{catch_unwind, resume_unwind, AssertUnwindSafe};
 use std::sync::{Arc, OnceLock};
 
 use clutchwork::components::friction::FrictionLaw;
 use clutchwork::components::signals::{BooleanSchedule, Constant, Step};
-use clutchwork::file::de::enum_variants;
+use clutchwork::file::de::{enum_variants, Numbers};
 use clutchwork::file::library::{library, ComponentType};
 use clutchwork::file::node::{parse_toml_value, Origin, Source};
 use clutchwork::modeling::{Causality, Domain, HybridSystem, Model};
@@ -276,10 +275,7 @@ impl Builder<'_> {
         });
         let r = parse_toml_value(&source)
             .map_err(|e| e.message)
-            .and_then(|node| {
-                ty.read(&node, &RefCell::new(Vec::new()))
-                    .map_err(|e| e.to_string())
-            })
+            .and_then(|node| ty.read(&node, &Numbers::plain()).map_err(|e| e.to_string()))
             .and_then(|c| {
                 c.add_to(&mut self.m.root(), name)
                     .map_err(|e| e.to_string())

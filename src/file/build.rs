@@ -14,10 +14,11 @@ use clutchwork_core::model::expr::Node as ExprNode;
 use clutchwork_core::{Component, HybridSystem, Model, ModelError, Scope};
 use clutchwork_solvers::{Method, OutputGrid, SimOptions};
 
-use super::de::{from_node, Reading};
+use super::de::{from_node, Numbers, Reading};
 use super::error::Diagnostic;
 use super::node::Span;
 use super::node::{Node, Origin};
+use super::params::Parameters;
 use super::read::{check_unit, Connection, Document, ItemKind, Loaded, Named, Simulation, Solver};
 
 /// A model built from a file: the system, the run options of its `[simulation]` table, and
@@ -35,6 +36,8 @@ pub struct Built {
     pub places: Places,
     /// What the file gives but the model does not use ([`Loaded::warnings`]).
     pub warnings: Vec<Diagnostic>,
+    /// The `[parameters]` of the file (not of the files it includes).
+    pub parameters: Parameters,
 }
 
 /// Where each instance is defined.
@@ -335,6 +338,7 @@ pub fn build(loaded: &Loaded) -> Result<Built, Diagnostic> {
         simulation: loaded.document.simulation.as_ref().map(|(_, n)| n.clone()),
         places,
         warnings: loaded.warnings.clone(),
+        parameters: loaded.document.parameters.clone(),
     })
 }
 
@@ -356,15 +360,16 @@ pub fn build_model(loaded: &Loaded) -> Result<(Model, SimOptions, Places), Diagn
     apply_initial(&mut model, doc, "")?;
     for o in &loaded.parameter_overrides {
         let path = o.path.join(".");
-        let readings = RefCell::new(Vec::new());
+        // Written on the command line: in the terms of the file a run starts from.
+        let numbers = Numbers::new(&doc.parameters);
         let value: f64 =
-            from_node(&o.value, &readings).map_err(|e| Diagnostic::at(&o.span, e.message))?;
+            from_node(&o.value, &numbers).map_err(|e| Diagnostic::at(&o.span, e.message))?;
         let what = format!("parameter '{path}'");
         set_param(
             &mut model,
             &path,
             value,
-            readings.into_inner().pop(),
+            numbers.into_readings().pop(),
             (&o.span, &what),
         )?;
     }

@@ -13,7 +13,8 @@ use serde::de::{self, DeserializeSeed, IntoDeserializer, Visitor};
 
 use super::error::did_you_mean;
 use super::node::{Key, Node, Span, Value};
-use super::units::{parse_quantity, Unit};
+use super::params::{Parameters, Written, NONE};
+use super::units::Unit;
 
 /// A deserialization error and where it happened.
 #[derive(Debug, Clone)]
@@ -78,15 +79,41 @@ pub struct Reading {
     pub unit: (String, Unit),
 }
 
-/// Deserializes `T` from `node`, noting the quantities with units in `readings`.
-pub fn from_node<T: de::DeserializeOwned>(
-    node: &Node,
-    readings: &RefCell<Vec<Reading>>,
-) -> Result<T, DeError> {
+/// What the numbers of a table are read with (the file's parameters, for expressions) and
+/// noted in (each written with a unit, or computed with one, for the reader to check).
+pub struct Numbers<'p> {
+    /// The parameters of the file the table is written in.
+    pub params: &'p Parameters,
+    /// The numbers read that have a dimension, in the order read.
+    pub readings: RefCell<Vec<Reading>>,
+}
+
+impl<'p> Numbers<'p> {
+    /// Numbers read with `params`.
+    pub fn new(params: &'p Parameters) -> Numbers<'p> {
+        Numbers {
+            params,
+            readings: RefCell::new(Vec::new()),
+        }
+    }
+
+    /// Numbers of a file without parameters.
+    pub fn plain() -> Numbers<'static> {
+        Numbers::new(&NONE)
+    }
+
+    /// The numbers noted.
+    pub fn into_readings(self) -> Vec<Reading> {
+        self.readings.into_inner()
+    }
+}
+
+/// Deserializes `T` from `node`, reading its numbers with `numbers`.
+pub fn from_node<T: de::DeserializeOwned>(node: &Node, numbers: &Numbers) -> Result<T, DeError> {
     T::deserialize(NodeDe {
         node,
         key: None,
-        readings,
+        numbers,
     })
 }
 
@@ -205,7 +232,7 @@ struct NodeDe<'a> {
     node: &'a Node,
     /// The key this node is the value of (inherited by array elements).
     key: Option<&'a str>,
-    readings: &'a RefCell<Vec<Reading>>,
+    numbers: &'a Numbers<'a>,
 }
 
 impl<'a> NodeDe<'a> {
@@ -213,7 +240,7 @@ impl<'a> NodeDe<'a> {
         NodeDe {
             node,
             key: key.or(self.key),
-            readings: self.readings,
+            numbers: self.numbers,
         }
     }
 
@@ -230,19 +257,32 @@ impl<'a> NodeDe<'a> {
             Value::Integer(i) => Ok(*i as f64),
             Value::Float(f) => Ok(*f),
             Value::String(s) => {
-                let q = parse_quantity(s).map_err(|e| {
+                let written = self.numbers.params.evaluate(s).map_err(|e| {
                     let name = self.key.map(|k| format!("'{k}': ")).unwrap_or_default();
                     DeError::at(format!("{name}{e}"), &self.node.span)
                 })?;
-                if let Some(unit) = q.unit {
-                    self.readings.borrow_mut().push(Reading {
+                let (si, unit) = match written {
+                    Written::Quantity(q) => (q.si, q.unit),
+                    Written::Expression(m) => (
+                        m.si,
+                        m.dimension.map(|d| {
+                            let unit = Unit {
+                                dimension: d,
+                                factor: 1.0,
+                            };
+                            (d.si_unit(), unit)
+                        }),
+                    ),
+                };
+                if let Some(unit) = unit {
+                    self.numbers.readings.borrow_mut().push(Reading {
                         key: self.key.unwrap_or("").to_string(),
                         span: self.node.span.clone(),
                         text: s.trim().to_string(),
                         unit,
                     });
                 }
-                Ok(q.si)
+                Ok(si)
             }
             _ => Err(self.expected("a number (or a quantity such as \"30 rpm\")")),
         }
@@ -596,12 +636,12 @@ mod tests {
 
     #[test]
     fn quantities_are_converted_and_noted() {
-        let readings = RefCell::new(Vec::new());
-        let i: Inertia = from_node(&tree("J = 2\nw0 = \"30 rpm\""), &readings).unwrap();
+        let numbers = Numbers::plain();
+        let i: Inertia = from_node(&tree("J = 2\nw0 = \"30 rpm\""), &numbers).unwrap();
         assert_eq!(i.j, 2.0);
         assert!((i.w0 - std::f64::consts::PI).abs() < 1e-12);
         assert_eq!(i.phi0, 0.0);
-        let r = readings.into_inner();
+        let r = numbers.into_readings();
         assert_eq!(r.len(), 1);
         assert_eq!(r[0].key, "w0");
         assert_eq!(r[0].span.line_column(), (2, 6));
@@ -609,7 +649,7 @@ mod tests {
 
     #[test]
     fn unknown_keys_and_kinds_are_named() {
-        let readings = RefCell::new(Vec::new());
+        let readings = Numbers::plain();
         let e = from_node::<Inertia>(&tree("Jj = 2"), &readings).unwrap_err();
         assert_eq!(e.message, "unknown key 'Jj' (did you mean 'J'?)");
         let e = from_node::<FrictionLaw>(&tree("columb = { mu = 1 }"), &readings).unwrap_err();

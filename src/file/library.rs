@@ -7,7 +7,6 @@
 //! [`Component::key_units`]; the tests check that these and the built parameters agree.
 //! Adding a type to the library is one line here.
 
-use std::cell::RefCell;
 use std::sync::OnceLock;
 
 use clutchwork_components::{
@@ -18,7 +17,7 @@ use clutchwork_core::{Component, Model, ModelError, Scope};
 use serde::de::DeserializeOwned;
 use serde::Serialize;
 
-use super::de::{field_names, from_node, DeError, Reading};
+use super::de::{field_names, from_node, DeError, Numbers};
 use super::node::Node;
 
 /// A component read from a file, ready to be added to a model.
@@ -39,7 +38,7 @@ impl<T: Component + Clone + Serialize> LibraryComponent for T {
 }
 
 /// A reader of one component type from its table in a file.
-type ReadFn = fn(&Node, &RefCell<Vec<Reading>>) -> Result<Box<dyn LibraryComponent>, DeError>;
+type ReadFn = fn(&Node, &Numbers) -> Result<Box<dyn LibraryComponent>, DeError>;
 
 /// A library component type as model files see it.
 pub struct ComponentType {
@@ -60,9 +59,9 @@ impl ComponentType {
     pub fn read(
         &self,
         table: &Node,
-        readings: &RefCell<Vec<Reading>>,
+        numbers: &Numbers,
     ) -> Result<Box<dyn LibraryComponent>, DeError> {
-        (self.read)(table, readings)
+        (self.read)(table, numbers)
     }
 
     /// An instance with every key at its default.
@@ -91,14 +90,11 @@ impl ComponentType {
     }
 }
 
-fn read<T>(
-    table: &Node,
-    readings: &RefCell<Vec<Reading>>,
-) -> Result<Box<dyn LibraryComponent>, DeError>
+fn read<T>(table: &Node, numbers: &Numbers) -> Result<Box<dyn LibraryComponent>, DeError>
 where
     T: Component + Clone + Serialize + DeserializeOwned + 'static,
 {
-    Ok(Box::new(from_node::<T>(table, readings)?))
+    Ok(Box::new(from_node::<T>(table, numbers)?))
 }
 
 fn default_of<T: Component + Clone + Serialize + Default + 'static>() -> Box<dyn LibraryComponent> {

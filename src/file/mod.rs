@@ -52,6 +52,7 @@ pub mod de;
 pub mod error;
 pub mod library;
 pub mod node;
+pub mod params;
 pub mod preflight;
 pub mod read;
 pub mod run_report;

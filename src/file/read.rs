@@ -2,7 +2,6 @@
 //! deserialized and its units checked, every connection and include resolved to names and
 //! places. Building the model from it is [`super::build()`]'s job.
 
-use std::cell::RefCell;
 use std::collections::{HashMap, HashSet};
 use std::path::{Path, PathBuf};
 use std::rc::Rc;
@@ -13,16 +12,18 @@ use clutchwork_core::Model;
 use clutchwork_solvers::SimOptions;
 use serde::{Deserialize, Serialize};
 
-use super::de::{from_node, unknown_key, DeError, Reading};
+use super::de::{from_node, unknown_key, DeError, Numbers, Reading};
 use super::error::{did_you_mean, Diagnostic};
 use super::library::{find, library, LibraryComponent};
 use super::node::{parse, parse_toml_value, Format, Key, Node, Origin, Source, Span, Value};
+use super::params::{Parameters, Written};
 use super::source::{read_text, TextError, MAX_TEXT_BYTES};
 use super::units::{angle_power, parse_quantity, parse_unit};
 
 /// The keys a model file may have at its top level.
-pub const TOP_KEYS: [&str; 7] = [
+pub const TOP_KEYS: [&str; 8] = [
     "name",
+    "parameters",
     "components",
     "connections",
     "include",
@@ -135,10 +136,10 @@ const SIMULATION_UNITS: [(&str, &str); 8] = [
 ];
 
 /// Reads a `[simulation]` table, checking the units it is written in.
-fn read_simulation(node: &Node) -> Result<Simulation, Diagnostic> {
-    let readings = RefCell::new(Vec::new());
-    let simulation: Simulation = from_node(node, &readings).map_err(|e| de_error(e, &node.span))?;
-    for r in readings.into_inner() {
+fn read_simulation(node: &Node, params: &Parameters) -> Result<Simulation, Diagnostic> {
+    let numbers = Numbers::new(params);
+    let simulation: Simulation = from_node(node, &numbers).map_err(|e| de_error(e, &node.span))?;
+    for r in numbers.into_readings() {
         let unit = SIMULATION_UNITS
             .iter()
             .find(|(k, _)| *k == r.key)
@@ -289,6 +290,8 @@ pub struct Document {
     pub initial: Vec<Initial>,
     /// The `[simulation]` table and its place, if given.
     pub simulation: Option<(Simulation, Node)>,
+    /// The file's `[parameters]`, evaluated.
+    pub parameters: Parameters,
 }
 
 impl Document {
@@ -313,7 +316,7 @@ impl Document {
                 &s.value.span,
             )?;
         }
-        self.simulation = Some((read_simulation(&node)?, node));
+        self.simulation = Some((read_simulation(&node, &self.parameters)?, node));
         Ok(())
     }
 }
@@ -582,18 +585,18 @@ fn exposes(e: &Node) -> Result<Vec<(Named, Named)>, Diagnostic> {
 }
 
 /// A file's `[initial]`: start values of variables, by name.
-fn initials(init: &Node) -> Result<Vec<Initial>, Diagnostic> {
+fn initials(init: &Node, params: &Parameters) -> Result<Vec<Initial>, Diagnostic> {
     let mut initial = Vec::new();
     for (key, v) in table(init, "'initial'")? {
-        let readings = RefCell::new(Vec::new());
-        let value: f64 = from_node(v, &readings).map_err(|e| de_error(e, &v.span))?;
+        let numbers = Numbers::new(params);
+        let value: f64 = from_node(v, &numbers).map_err(|e| de_error(e, &v.span))?;
         initial.push(Initial {
             var: Named {
                 name: key.name.clone(),
                 span: key.span.clone(),
             },
             value,
-            reading: readings.into_inner().pop(),
+            reading: numbers.into_readings().pop(),
         });
     }
     Ok(initial)
@@ -664,12 +667,30 @@ impl Reader {
             exposes: Vec::new(),
             initial: Vec::new(),
             simulation: None,
+            parameters: Parameters::default(),
         };
         if let Some((key, message)) = unknown_key(entries, &TOP_KEYS, "a model file") {
             return Err(Diagnostic::at(&key.span, message));
         }
         if let Some(n) = root.get("name") {
             doc.name = string(n, "'name'")?.name;
+        }
+        let mut overrides = overrides;
+        if let Some(table) = root.get("parameters") {
+            // An override of one name sets the parameter of that name (`--set M=1200kg`, an
+            // including file's `set = { M = "1200 kg" }`).
+            let declared: HashSet<&str> = table.entries().map_or_else(HashSet::new, |e| {
+                e.iter().map(|(k, _)| k.name.as_str()).collect()
+            });
+            let (mine, rest): (Vec<Override>, Vec<Override>) = overrides
+                .into_iter()
+                .partition(|o| o.path.len() == 1 && declared.contains(o.path[0].as_str()));
+            overrides = rest;
+            let set: Vec<(String, Node)> = mine
+                .into_iter()
+                .map(|o| (o.path[0].clone(), o.value))
+                .collect();
+            doc.parameters = Parameters::read(table, &set)?;
         }
         let includes = match root.get("include") {
             Some(inc) => table(inc, "'include'")?,
@@ -681,8 +702,8 @@ impl Reader {
         };
         // All counted before any is read, so that a file of too many fails at once.
         self.count_parts(includes.iter().chain(components).map(|(k, _)| k))?;
-        let mut overrides = overrides;
-        doc.items = self.items(path, includes, components, &mut overrides, prefix)?;
+        let params = &doc.parameters;
+        doc.items = self.items(path, includes, components, &mut overrides, prefix, params)?;
         if doc.items.is_empty() {
             return Err(Diagnostic::at(
                 &root.span,
@@ -698,11 +719,11 @@ impl Reader {
             doc.exposes = exposes(e)?;
         }
         if let Some(init) = root.get("initial") {
-            doc.initial = initials(init)?;
+            doc.initial = initials(init, &doc.parameters)?;
         }
         if let Some(sim) = root.get("simulation") {
             table(sim, "'simulation'")?;
-            doc.simulation = Some((read_simulation(sim)?, sim.clone()));
+            doc.simulation = Some((read_simulation(sim, &doc.parameters)?, sim.clone()));
         }
         Ok(doc)
     }
@@ -716,21 +737,24 @@ impl Reader {
         components: &[(Key, Node)],
         overrides: &mut Vec<Override>,
         prefix: &str,
+        params: &Parameters,
     ) -> Result<Vec<Item>, Diagnostic> {
         let mut items = Vec::new();
         for (key, spec) in includes {
-            // Addressed to the included file: drop the include's name from the path.
+            // Addressed to the included file: drop the include's name from the path, and
+            // evaluate the value here, where it is written.
             let mut mine = Vec::new();
             for o in take_overrides(overrides, &key.name) {
                 match o.path.split_first() {
                     Some((_, rest)) if !rest.is_empty() => mine.push(Override {
                         path: rest.to_vec(),
+                        value: resolved(&o.value, params)?,
                         ..o
                     }),
                     _ => self.unaddressed(o, prefix)?,
                 }
             }
-            items.push(self.include(path, key, spec, mine, prefix)?);
+            items.push(self.include(path, key, spec, mine, prefix, params)?);
         }
         let included: HashSet<&str> = includes.iter().map(|(k, _)| k.name.as_str()).collect();
         for (key, spec) in components {
@@ -744,7 +768,7 @@ impl Reader {
                 ));
             }
             let mine = take_overrides(overrides, &key.name);
-            items.push(self.component(key, spec, mine, prefix)?);
+            items.push(self.component(key, spec, mine, prefix, params)?);
         }
         Ok(items)
     }
@@ -769,13 +793,14 @@ impl Reader {
             let first = &o.path[0];
             let names = items.iter().map(|i| i.name.name.as_str());
             let hint = did_you_mean(first, names).unwrap_or_default();
+            let what = if o.path.len() == 1 {
+                "parameter, component or include"
+            } else {
+                "component or include"
+            };
             return Err(Diagnostic::at(
                 &o.span,
-                format!(
-                    "'{}' names no component or include of {}{hint}",
-                    first,
-                    path.display()
-                ),
+                format!("'{first}' names no {what} of {}{hint}", path.display()),
             ));
         }
         Ok(())
@@ -788,6 +813,7 @@ impl Reader {
         spec: &Node,
         outer: Vec<Override>,
         prefix: &str,
+        params: &Parameters,
     ) -> Result<Item, Diagnostic> {
         if !valid_name(&key.name) {
             return Err(invalid_name(key));
@@ -808,15 +834,19 @@ impl Reader {
         if let Some(set) = spec.get("set") {
             for (k, v) in table(set, "'set'")? {
                 let path: Vec<String> = k.name.split('.').map(String::from).collect();
-                if path.len() < 2 || path.iter().any(|p| p.is_empty()) {
+                if path.iter().any(|p| p.is_empty()) {
                     return Err(Diagnostic::at(
                         &k.span,
-                        format!("'{}' must name a component and a key, as 'motor.J'", k.name),
+                        format!(
+                            "'{}' must name a parameter, or a component and a key, as 'M' or \
+                             'motor.J'",
+                            k.name
+                        ),
                     ));
                 }
                 overrides.push(Override {
                     path,
-                    value: v.clone(),
+                    value: resolved(v, params)?,
                     span: k.span.clone(),
                     may_be_parameter: false,
                 });
@@ -906,6 +936,7 @@ impl Reader {
         spec: &Node,
         overrides: Vec<Override>,
         prefix: &str,
+        params: &Parameters,
     ) -> Result<Item, Diagnostic> {
         if !valid_name(&key.name) {
             return Err(invalid_name(key));
@@ -945,15 +976,15 @@ impl Reader {
             }
             set_key(&mut rest, inner, &o.value, &o.span)?;
         }
-        let readings = RefCell::new(Vec::new());
+        let numbers = Numbers::new(params);
         let value = ty
-            .read(&rest, &readings)
+            .read(&rest, &numbers)
             .map_err(|e| de_error(e, &spec.span))?;
         // The units of what it sets: those of the parameters an instance declares.
         let mut scratch = Model::new("scratch");
         let built = value.add_to(&mut scratch.root(), &key.name).is_ok();
         let what = format!("{} '{}'", ty.name, key.name);
-        for r in readings.into_inner() {
+        for r in numbers.into_readings() {
             let unit = if built {
                 ty.unit_of(&scratch, &key.name, &r.key)
             } else {
@@ -1020,6 +1051,35 @@ fn prefixed_path(prefix: &str, path: &[String]) -> Vec<String> {
 }
 
 /// Removes the overrides addressed to `name`, returning them.
+/// `value`, passed to an included file, with each expression in it evaluated with `params`
+/// (those of the file that writes it) and written as a quantity in SI base units, which
+/// the included file reads as it would any quantity.
+fn resolved(value: &Node, params: &Parameters) -> Result<Node, Diagnostic> {
+    let mut out = value.clone();
+    let mut todo = vec![&mut out];
+    while let Some(node) = todo.pop() {
+        match &mut node.value {
+            Value::String(text) => match params.evaluate(text) {
+                Ok(Written::Expression(m)) => {
+                    *text = match m.dimension {
+                        Some(d) => format!("{:?} {}", m.si, d.si_unit()),
+                        None => format!("{:?}", m.si),
+                    };
+                }
+                Err(e) if e.starts_with("unknown name") => {
+                    return Err(Diagnostic::at(&node.span, e));
+                }
+                // A quantity, or not a number: the included file says what it expected.
+                _ => {}
+            },
+            Value::Array(items) => todo.extend(items.iter_mut()),
+            Value::Table(entries) => todo.extend(entries.iter_mut().map(|(_, v)| v)),
+            _ => {}
+        }
+    }
+    Ok(out)
+}
+
 fn take_overrides(overrides: &mut Vec<Override>, name: &str) -> Vec<Override> {
     let (mine, others): (Vec<Override>, Vec<Override>) =
         overrides.drain(..).partition(|o| o.path[0] == name);

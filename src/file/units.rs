@@ -19,7 +19,7 @@ impl Dimension {
     pub const NONE: Dimension = Dimension([0; 5]);
 
     /// `self · other^power`, if the exponents stay within range.
-    fn times(self, other: Dimension, power: i8) -> Option<Dimension> {
+    pub(crate) fn times(self, other: Dimension, power: i8) -> Option<Dimension> {
         let mut d = self.0;
         for (a, b) in d.iter_mut().zip(other.0) {
             *a = a.checked_add(b.checked_mul(power)?)?;
@@ -27,52 +27,84 @@ impl Dimension {
         Some(Dimension(d))
     }
 
+    /// `self^power`, if every exponent stays whole and within range (`m2` to the power 0.5
+    /// is `m`; `m` to the power 0.5 is none).
+    pub(crate) fn power(self, power: f64) -> Option<Dimension> {
+        let mut d = self.0;
+        for e in &mut d {
+            let x = f64::from(*e) * power;
+            if (x - x.round()).abs() > 1e-9 || x.abs() > f64::from(i8::MAX) {
+                return None;
+            }
+            *e = x.round() as i8;
+        }
+        Some(Dimension(d))
+    }
+
     /// A name for messages: "an angular speed", or the SI base units when it has no name.
     pub fn describe(self) -> String {
-        const NAMES: &[([i8; 5], &str)] = &[
-            ([0, 0, 0, 0, 0], "a pure number"),
-            ([1, 0, 0, 0, 0], "a length"),
-            ([0, 1, 0, 0, 0], "a mass"),
-            ([0, 0, 1, 0, 0], "a time"),
-            ([0, 0, 0, 1, 0], "a current"),
-            ([0, 0, -1, 0, 0], "an angular speed"),
-            ([0, 0, -1, 0, 1], "a frequency in cycles"),
-            ([0, 0, -2, 0, 0], "an angular acceleration"),
-            ([1, 0, -1, 0, 0], "a speed"),
-            ([1, 0, -2, 0, 0], "an acceleration"),
-            ([1, 1, -2, 0, 0], "a force"),
-            ([2, 1, -2, 0, 0], "a torque or energy"),
-            ([2, 1, -1, 0, 0], "a rotational damping"),
-            ([2, 1, 0, 0, 0], "a moment of inertia"),
-            ([2, 1, -3, 0, 0], "a power"),
-            ([2, 1, -3, -1, 0], "a voltage"),
-            ([2, 1, -3, -2, 0], "a resistance"),
-            ([-2, -1, 3, 2, 0], "a conductance"),
-            ([2, 1, -2, -2, 0], "an inductance"),
-            ([-2, -1, 4, 2, 0], "a capacitance"),
-            ([2, 1, -2, -1, 0], "a flux linkage (V.s/rad)"),
-            ([2, 0, 0, 0, 0], "an area"),
-            ([-3, 1, 0, 0, 0], "a density"),
-        ];
-        if let Some((_, name)) = NAMES.iter().find(|(d, _)| *d == self.0) {
+        if let Some((_, name, _)) = NAMED.iter().find(|(d, _, _)| *d == self.0) {
             return (*name).to_string();
         }
-        let base = ["m", "kg", "s", "A", "cycle"];
-        let parts: Vec<String> = base
-            .iter()
-            .zip(self.0)
-            .filter(|(_, e)| *e != 0)
-            .map(|(b, e)| {
-                if e == 1 {
-                    b.to_string()
-                } else {
-                    format!("{b}^{e}")
-                }
-            })
-            .collect();
-        format!("a quantity in {}", parts.join("."))
+        format!("a quantity in {}", self.base_units())
+    }
+
+    /// The coherent SI unit of this dimension, as [`parse_unit`] reads it back with a
+    /// factor of 1: the usual one where it has a name (`rad/s`, `N.m`, `kg.m2`), else in
+    /// base units (`m^2.kg.s^-3`; cycles as `Hz.s`); `1` for a pure number.
+    pub fn si_unit(self) -> String {
+        match NAMED.iter().find(|(d, _, _)| *d == self.0) {
+            Some((_, _, unit)) => (*unit).to_string(),
+            None => self.base_units(),
+        }
+    }
+
+    fn base_units(self) -> String {
+        let [m, kg, s, a, cycle] = self.0;
+        let mut parts = Vec::new();
+        for (name, e) in [
+            ("m", m),
+            ("kg", kg),
+            ("s", s + cycle),
+            ("A", a),
+            ("Hz", cycle),
+        ] {
+            match e {
+                0 => {}
+                1 => parts.push(name.to_string()),
+                e => parts.push(format!("{name}^{e}")),
+            }
+        }
+        parts.join(".")
     }
 }
+
+/// The dimensions with a name, and their usual coherent unit.
+const NAMED: &[([i8; 5], &str, &str)] = &[
+    ([0, 0, 0, 0, 0], "a pure number", "1"),
+    ([1, 0, 0, 0, 0], "a length", "m"),
+    ([0, 1, 0, 0, 0], "a mass", "kg"),
+    ([0, 0, 1, 0, 0], "a time", "s"),
+    ([0, 0, 0, 1, 0], "a current", "A"),
+    ([0, 0, -1, 0, 0], "an angular speed", "rad/s"),
+    ([0, 0, -1, 0, 1], "a frequency in cycles", "Hz"),
+    ([0, 0, -2, 0, 0], "an angular acceleration", "rad/s2"),
+    ([1, 0, -1, 0, 0], "a speed", "m/s"),
+    ([1, 0, -2, 0, 0], "an acceleration", "m/s2"),
+    ([1, 1, -2, 0, 0], "a force", "N"),
+    ([2, 1, -2, 0, 0], "a torque or energy", "N.m"),
+    ([2, 1, -1, 0, 0], "a rotational damping", "N.m.s/rad"),
+    ([2, 1, 0, 0, 0], "a moment of inertia", "kg.m2"),
+    ([2, 1, -3, 0, 0], "a power", "W"),
+    ([2, 1, -3, -1, 0], "a voltage", "V"),
+    ([2, 1, -3, -2, 0], "a resistance", "Ohm"),
+    ([-2, -1, 3, 2, 0], "a conductance", "S"),
+    ([2, 1, -2, -2, 0], "an inductance", "H"),
+    ([-2, -1, 4, 2, 0], "a capacitance", "F"),
+    ([2, 1, -2, -1, 0], "a flux linkage (V.s/rad)", "V.s/rad"),
+    ([2, 0, 0, 0, 0], "an area", "m2"),
+    ([-3, 1, 0, 0, 0], "a density", "kg/m3"),
+];
 
 /// A unit: its dimension and its size in SI units.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -298,7 +330,7 @@ fn decimals(number: &str) -> u32 {
 }
 
 /// The length of the leading decimal number of `t`.
-fn number_end(t: &str) -> usize {
+pub(crate) fn number_end(t: &str) -> usize {
     let b = t.as_bytes();
     let mut i = 0;
     if i < b.len() && (b[i] == b'+' || b[i] == b'-') {
@@ -379,6 +411,38 @@ mod tests {
         assert_eq!(angle_power("N.m/rad"), -1);
         assert_eq!(angle_power("%"), 0);
         assert_eq!(angle_power("1"), 0);
+    }
+
+    #[test]
+    fn the_si_unit_of_a_dimension_reads_back_as_it() {
+        for unit in [
+            "kg.m2",
+            "V.s/rad",
+            "rpm",
+            "Hz",
+            "N.m.s/rad",
+            "F",
+            "kg/m3",
+            "Hz.s",
+            "1",
+        ] {
+            let d = parse_unit(unit).unwrap().dimension;
+            let back = parse_unit(&d.si_unit()).unwrap();
+            assert_eq!(
+                (back.dimension, back.factor),
+                (d, 1.0),
+                "{unit}: {}",
+                d.si_unit()
+            );
+        }
+        let si = |u: &str| parse_unit(u).unwrap().dimension.si_unit();
+        assert_eq!(si("kg.m2/s2"), "N.m");
+        assert_eq!(si("kg.m2/s"), "N.m.s/rad");
+        assert_eq!(si("kg.m3"), "m^3.kg");
+        assert_eq!(si("Hz/s"), "s^-1.Hz");
+        let m2 = parse_unit("m2").unwrap().dimension;
+        assert_eq!(m2.power(0.5), Some(parse_unit("m").unwrap().dimension));
+        assert_eq!(parse_unit("m").unwrap().dimension.power(0.5), None);
     }
 
     #[test]
