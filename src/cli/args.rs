@@ -24,8 +24,9 @@ const COMMANDS: [(&str, &str, &str, &str); 5] = [
         "clutchwork simulate FILE [--set PATH=VALUE]... [--out DIR] [--format csv|json]
                           [--plot VAR,VAR...]",
         "run the file's [simulation]; write results, a JSON summary and plots",
-        "  --set PATH=VALUE   a component's key (motor.J=0.6, clutch.capacity=\"150 N.m\") or a
-                     parameter of the built model (motor.ra.R=0.06); repeatable
+        "  --set PATH=VALUE   one of the file's [parameters] (w_idle=45rpm), a component's key
+                     (motor.J=0.6, clutch.capacity=\"150 N.m\") or a parameter of the
+                     built model (motor.ra.R=0.06); repeatable
   --out DIR          the output directory (default: out)
   --format csv|json  results.csv (Modelica-style, the default) or results.json
   --plot VAR,VAR     plot these variables against time (plot.svg, plot.png, plot.csv)
@@ -37,8 +38,9 @@ const COMMANDS: [(&str, &str, &str, &str); 5] = [
                        [--out DIR] [--threads N]",
         "run once per value of a parameter, in parallel; write the metrics and their plots",
         "  --vary PATH=START:STOP:STEP
-                     a parameter of the built model (the structure is built once), e.g.
-                     motor.rotor.w0=0:12:0.1 or clutch.capacity=\"50 N.m:150 N.m:10 N.m\"
+                     one of the file's [parameters] (everything computed from it follows),
+                     e.g. w_idle=0:60:0.5rpm, or a parameter of the built model (built once),
+                     e.g. motor.rotor.w0=0:12:0.1 or clutch.capacity=\"50:150:10 N.m\"
   --metric EXPR      e.g. max(abs(motor.la.i)), final(wheel.flange_a.w), time_above(x, 1);
                      repeatable (default: final() of each recorded variable)
   --set PATH=VALUE   change a key or a parameter first (see `clutchwork help simulate`)

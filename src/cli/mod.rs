@@ -106,12 +106,15 @@ pub fn run(args: &[String], out: &mut dyn Write, terminal: Terminal) -> Result<(
             out: dir,
             limits,
         } => {
-            let built = open_model(&file, &overrides(&set)?, &settings(&limits))?;
+            let (overrides, settings) = (overrides(&set)?, settings(&limits));
+            let built = open_model(&file, &overrides, &settings)?;
             let request = sweep::Request {
                 file: &file,
                 vary: &vary,
                 metrics: &metrics,
                 dir: &dir,
+                overrides: &overrides,
+                settings: &settings,
             };
             sweep::sweep(&request, &built, out, terminal)
         }
