@@ -312,7 +312,7 @@ fn an_included_files_simulation_is_reported_unused() {
     assert!(o.status.success(), "{}", stderr(&o));
     assert_eq!(
         stderr(&o),
-        "warning: tests/data/good/lockup.toml:18:1: this [simulation] is not used where the file \
+        "warning: tests/data/good/lockup.toml:22:1: this [simulation] is not used where the file \
          is included (by tests/data/good/two_axles.toml): a run follows the [simulation] of the \
          file it starts from\n    [simulation]\n    ^^^^^^^^^^^^\n"
     );
@@ -665,7 +665,7 @@ fn a_run_over_the_output_budget_fails_before_it_starts() {
         assert_eq!(o.status.code(), Some(1), "{command}: {}", stderr(&o));
         assert!(
             stderr(&o).contains(
-                "long.toml:20:1: the run records 100000001 samples of 22 variables (every \
+                "long.toml:24:1: the run records 100000001 samples of 22 variables (every \
                  variable), 2.200000022e9 values, more than its output budget of 10000000"
             ),
             "{command}: {}",

@@ -139,7 +139,7 @@ fn an_include_is_a_subsystem_with_hierarchical_names() {
     assert_eq!(
         warnings,
         [
-            "tests/data/good/lockup.toml:18:1: this [simulation] is not used where the file is \
+            "tests/data/good/lockup.toml:22:1: this [simulation] is not used where the file is \
           included (by tests/data/good/two_axles.toml): a run follows the [simulation] of the \
           file it starts from"
         ]

@@ -1,0 +1,144 @@
+//! A model file's `[parameters]`: expressions with units wherever a number is written, set
+//! from the command line and by an including file, and swept with everything computed from
+//! them following.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use clutchwork::file::{open, Override};
+use clutchwork::models::paper::params::{rpm, Vehicle};
+use clutchwork::models::paper::study::vehicle_search;
+
+const VEHICLE_CLUTCH: &str = "models/data/models/vehicle_clutch.toml";
+
+/// A fresh, empty directory for one test's files.
+fn scratch(name: &str) -> PathBuf {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR"))
+        .join("file_parameters")
+        .join(name);
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn param(built: &clutchwork::file::Built, path: &str) -> f64 {
+    let model = built.system.model();
+    model.params()[model.param_id(path).unwrap().index()].value
+}
+
+#[test]
+fn the_fig7_sweep_of_the_idle_speed_runs_from_the_command_line() {
+    // The sweep the README and `help sweep` suggest: the idle speed is a parameter of the
+    // file, and the supply voltage K·w_idle and the motor's initial speed follow it, as the
+    // Rust study's sweep sets both.
+    let dir = scratch("fig7");
+    let out = dir.join("out");
+    let o = Command::new(env!("CARGO_BIN_EXE_clutchwork"))
+        .args(["sweep", VEHICLE_CLUTCH, "--vary", "w_idle=0:60:10rpm"])
+        .args(["--metric", "max(motor.la.i)", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = std::fs::read_to_string(out.join("sweep.csv")).unwrap();
+    let rows: Vec<Vec<&str>> = text.lines().map(|l| l.split(',').collect()).collect();
+    assert_eq!(
+        rows[0],
+        ["\"w_idle (rpm)\"", "\"max(motor.la.i)\"", "\"error\""]
+    );
+    let grid: Vec<f64> = (0..=6).map(|k| 10.0 * k as f64).collect();
+    let study = vehicle_search(&Vehicle::table1(), &grid).unwrap();
+    let rated = Vehicle::table1().rated_current;
+    assert_eq!(rows.len(), 1 + grid.len());
+    for (row, point) in rows[1..].iter().zip(&study.points) {
+        // Values in the unit written.
+        assert_eq!(row[0].parse::<f64>().unwrap(), point.idle_rpm);
+        let ours: f64 = row[1].parse().unwrap();
+        let rust = point.metrics.peak_current_pu * rated;
+        assert!(
+            (ours - rust).abs() <= 1e-6 * rust.abs().max(1.0),
+            "w_idle = {} rpm: {ours} A from the file, {rust} A from the study",
+            point.idle_rpm
+        );
+    }
+    // The lock-up current rises with the idle speed (Fig. 7a).
+    let peaks: Vec<f64> = rows[1..].iter().map(|r| r[1].parse().unwrap()).collect();
+    assert!(peaks.windows(2).all(|w| w[1] > w[0]), "{peaks:?}");
+}
+
+#[test]
+fn a_parameter_set_on_the_command_line_moves_what_is_computed_from_it() {
+    let set = Override::from_argument("w_idle=45rpm").unwrap();
+    let built =
+        open(Path::new(VEHICLE_CLUTCH), vec![set]).unwrap_or_else(|e| panic!("{}", e.report()));
+    let p = Vehicle::table1();
+    let close = |a: f64, b: f64| (a - b).abs() <= 1e-12 * b.abs();
+    assert!(close(param(&built, "motor.rotor.w0"), rpm(45.0)));
+    assert!(close(param(&built, "supply.k"), p.k() * rpm(45.0)));
+    // A parameter written as an expression of others, set to a bare number: SI.
+    let set = Override::from_argument("K=2").unwrap();
+    let built = open(Path::new(VEHICLE_CLUTCH), vec![set]).unwrap();
+    assert!(close(param(&built, "supply.k"), 2.0 * rpm(30.0)));
+    assert!(close(param(&built, "motor.emf.k"), 2.0));
+}
+
+#[test]
+fn an_including_file_sets_the_parameters_of_the_file_it_includes() {
+    let dir = scratch("include");
+    std::fs::write(
+        dir.join("axle.toml"),
+        r#"
+[parameters]
+J = "0.5 kg.m2"
+w = "10 rad/s"
+[components]
+motor = { type = "Inertia", J = "J" }
+[initial]
+"motor.w" = "2 * w"
+"#,
+    )
+    .unwrap();
+    std::fs::write(
+        dir.join("car.toml"),
+        r#"
+[parameters]
+J_front = "1 kg.m2"
+t_end = "250 ms"
+[include.front]
+file = "axle.toml"
+set = { J = "2 * J_front" }
+[include.rear]
+file = "axle.toml"
+[simulation]
+stop = "2 * t_end"
+"#,
+    )
+    .unwrap();
+    let car = dir.join("car.toml");
+    let built = open(&car, Vec::new()).unwrap_or_else(|e| panic!("{}", e.report()));
+    // `J_front` is the including file's: evaluated there, then set in the included one.
+    assert_eq!(param(&built, "front.motor.J"), 2.0);
+    assert_eq!(param(&built, "rear.motor.J"), 0.5);
+    assert_eq!(param(&built, "front.motor.w0"), 20.0);
+    assert_eq!(built.options.stop, 0.5);
+    // The command line wins over the including file, and reaches the included one.
+    let set = Override::from_argument("front.J=3").unwrap();
+    let built = open(&car, vec![set]).unwrap();
+    assert_eq!(param(&built, "front.motor.J"), 3.0);
+    let set = Override::from_argument("J_front=4kg.m2").unwrap();
+    let built = open(&car, vec![set]).unwrap();
+    assert_eq!(param(&built, "front.motor.J"), 8.0);
+    // A name that is no parameter of the included file is an error at the `set`.
+    std::fs::write(
+        dir.join("typo.toml"),
+        "[include.front]\nfile = \"axle.toml\"\nset = { JJ = 1 }\n",
+    )
+    .unwrap();
+    let e = open(&dir.join("typo.toml"), Vec::new()).err().unwrap();
+    assert!(
+        e.to_string()
+            .contains("'JJ' names no parameter, component or include"),
+        "{}",
+        e.report()
+    );
+}
