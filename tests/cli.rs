@@ -386,7 +386,7 @@ fn a_sweep_of_121_runs_uses_every_core_without_progress_when_piped() {
     assert_eq!(
         rows[0],
         [
-            "motor.rotor.w0",
+            "motor.rotor.w0 (rad/s)",
             "max(abs(motor.la.i))",
             "final(wheel.flange_a.w)",
             "error"
@@ -1105,7 +1105,7 @@ fn a_run_that_bdf_fails_and_esdirk34_completes_warns_and_writes_its_results() {
     let warnings: Vec<&str> = err.lines().filter(|l| l.starts_with("warning: ")).collect();
     assert_eq!(warnings.len(), 1, "{err}");
     assert!(
-        warnings[0].contains("rl.toml: 3 of the 3 runs: the first, l.L = 1e-12: BDF failed"),
+        warnings[0].contains("rl.toml: 3 of the 3 runs: the first, l.L = 1e-12 H: BDF failed"),
         "{}",
         warnings[0]
     );

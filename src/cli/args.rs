@@ -34,13 +34,14 @@ const COMMANDS: [(&str, &str, &str, &str); 5] = [
     ),
     (
         "sweep",
-        "clutchwork sweep FILE --vary PATH=START:STOP:STEP [--metric EXPR]... [--set PATH=VALUE]...
+        "clutchwork sweep FILE --vary PATH=START:STOP:STEP... [--metric EXPR]... [--set PATH=VALUE]...
                        [--out DIR] [--threads N]",
-        "run once per value of a parameter, in parallel; write the metrics and their plots",
+        "run once per value of a parameter (or point of a grid), in parallel; write the metrics",
         "  --vary PATH=START:STOP:STEP
                      one of the file's [parameters] (everything computed from it follows),
                      e.g. w_idle=0:60:0.5rpm, or a parameter of the built model (built once),
-                     e.g. motor.rotor.w0=0:12:0.1 or clutch.capacity=\"50:150:10 N.m\"
+                     e.g. motor.rotor.w0=0:12:0.1 or clutch.capacity=\"50:150:10 N.m\";
+                     several --vary run every point of their grid
   --metric EXPR      e.g. max(abs(motor.la.i)), final(wheel.flange_a.w), time_above(x, 1);
                      repeatable (default: final() of each recorded variable)
   --set PATH=VALUE   change a key or a parameter first (see `clutchwork help simulate`)
@@ -208,8 +209,8 @@ pub enum Command {
     Sweep {
         /// The model file.
         file: PathBuf,
-        /// `PATH=START:STOP:STEP`.
-        vary: String,
+        /// Each `PATH=START:STOP:STEP`: the axes of a grid.
+        vary: Vec<String>,
         /// The metrics.
         metrics: Vec<String>,
         /// Overrides.
@@ -329,14 +330,16 @@ pub fn parse(args: &[String]) -> Result<Command, String> {
         }
         "sweep" => {
             let file = it.file()?;
-            let (mut vary, mut metrics, mut set, mut out, mut limits) =
-                (None, Vec::new(), Vec::new(), out_default(), Vec::new());
+            let (mut vary, mut metrics, mut set, mut out, mut limits) = (
+                Vec::new(),
+                Vec::new(),
+                Vec::new(),
+                out_default(),
+                Vec::new(),
+            );
             while let Some(opt) = it.next_option()? {
                 match opt {
-                    "--vary" if vary.is_some() => {
-                        return Err("sweep: give --vary once (one parameter per sweep)".into())
-                    }
-                    "--vary" => vary = Some(it.value(opt)?),
+                    "--vary" => vary.push(it.value(opt)?),
                     "--metric" => metrics.push(it.value(opt)?),
                     "--set" => set.push(it.value(opt)?),
                     "--out" => out = it.directory(opt)?,
@@ -346,7 +349,11 @@ pub fn parse(args: &[String]) -> Result<Command, String> {
             }
             Command::Sweep {
                 file,
-                vary: vary.ok_or("sweep: --vary PATH=START:STOP:STEP is required")?,
+                vary: if vary.is_empty() {
+                    return Err("sweep: --vary PATH=START:STOP:STEP is required".into());
+                } else {
+                    vary
+                },
                 metrics,
                 set,
                 out,
@@ -476,7 +483,7 @@ mod tests {
             .unwrap(),
             Command::Sweep {
                 file: "m.toml".into(),
-                vary: "a.J=1:2:1".into(),
+                vary: vec!["a.J=1:2:1".into()],
                 metrics: Vec::new(),
                 set: Vec::new(),
                 out: "out".into(),

@@ -1,16 +1,17 @@
-//! `sweep`: one run per value of a parameter, in parallel on every core, and the metrics
-//! of each run.
+//! `sweep`: one run per value of a parameter, or per point of a grid of several (each
+//! `--vary` an axis), in parallel on every core, and the metrics of each run.
 //!
 //! A parameter of the built model (`motor.rotor.w0`): the model is built once; each run
 //! sets the parameter in its own copy of the parameter vector (`simulate_with`), so the
 //! structure, the compiled modes and their caches are shared by every run and thread. A
 //! parameter of the file's `[parameters]` (`w_idle`): each run reads and builds the file
 //! with it set, so that every key, initial value and `[simulation]` setting computed from it
-//! follows; the file is built at the first and last values before any run. Into the output directory: `sweep.csv` (the parameter,
-//! then one column per metric, then the error of a run that failed), `sweep.json` (the
-//! same with the run statistics: the pool's `workers`, one per core unless `--threads`, and
-//! the `threads` that took runs) and `sweep_metrics.{svg,png,csv}` (each metric against the
-//! parameter). A progress bar is drawn on stderr when stdout and stderr are terminals.
+//! //! follows; the file is built at the first and last points before any run. Into the output
+//! directory: `sweep.csv` (the varied parameters in the units written, then one column per
+//! metric, then the error of a run that failed), `sweep.json` (the same in SI with the run
+//! statistics: the pool's `workers`, one per core unless `--threads`, and the `threads` that
+//! took runs) and `sweep_metrics.{svg,png,csv}` (each metric against the first parameter,
+//! a line for each value of the others). A progress bar is drawn on stderr when stdout and stderr are terminals.
 
 use std::collections::BTreeSet;
 use std::io::Write;
@@ -41,8 +42,8 @@ use crate::metric::Metric;
 pub(crate) struct Request<'a> {
     /// The model file.
     pub file: &'a Path,
-    /// `PATH=START:STOP:STEP`.
-    pub vary: &'a str,
+    /// Each `PATH=START:STOP:STEP`: the axes of the grid.
+    pub vary: &'a [String],
     /// The metrics' texts.
     pub metrics: &'a [String],
     /// The output directory.
@@ -58,7 +59,8 @@ const MAX_POINTS: usize = 100_000;
 
 /// One run's outcome: its metrics, or why it failed.
 struct Point {
-    value: f64,
+    /// The index of its value on each axis.
+    at: Vec<usize>,
     outcome: Result<Vec<f64>, String>,
     thread: Option<usize>,
     /// What the run did that its options did not ask for.
@@ -192,31 +194,14 @@ pub(crate) fn sweep(
 ) -> Result<(), CliError> {
     let plan = Plan::new(req, built)?;
     let model = built.system.model();
-    // Checked with the largest value of the parameter, which a frequency is worst at.
-    let top = plan.values.iter().copied().fold(f64::MIN, f64::max);
-    let argument = format!("--vary {}", req.vary);
-    match plan.varied {
-        Varied::Model(id) => {
-            let mut largest = model.param_values();
-            largest[id.index()] = top;
-            built.output_budget(req.file, &plan.opts)?;
-            let varied = Some((id.index(), argument.as_str()));
-            warn(&built.signals(req.file, &plan.opts, &largest, varied)?);
-        }
-        Varied::File => {
-            let at_top = plan.rebuild(req, top)?;
-            let opts = plan.options_of(&at_top);
-            at_top.output_budget(req.file, &opts)?;
-            let params = at_top.system.model().param_values();
-            warn(&at_top.signals(req.file, &opts, &params, None)?);
-        }
-    }
+    plan.check_before_runs(req, built)?;
     check_dir(req.dir)?;
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(built.limits.threads.unwrap_or(0))
         .build()
         .map_err(|e| usage(format!("--threads: {e}")))?;
-    let bar = progress_bar(terminal, plan.values.len(), plan.path);
+    let names = plan.names();
+    let bar = progress_bar(terminal, plan.points.len(), &names);
     let clock = Instant::now();
     let points = pool.install(|| plan.run(built, req, &bar));
     bar.finish_and_clear();
@@ -224,11 +209,10 @@ pub(crate) fn sweep(
     let warned: Vec<&Point> = points.iter().filter(|p| !p.warnings.is_empty()).collect();
     if let Some(first) = warned.first() {
         let w = format!(
-            "{} of the {} runs: the first, {} = {}: {}",
+            "{} of the {} runs: the first, {}: {}",
             warned.len(),
             points.len(),
-            plan.path,
-            number(first.value),
+            plan.describe(&first.at),
             first.warnings.join("; ")
         );
         run_warnings(&[w], built, req.file);
@@ -250,40 +234,26 @@ pub(crate) fn sweep(
 
     let mut staged = Staged::new(req.dir)?;
     staged.write("sweep.csv", sweep_csv(&plan, &points).as_bytes())?;
-    let rows: Vec<serde_json::Value> = (points.iter().enumerate())
-        .map(|(k, p)| {
-            let mut row = match &p.outcome {
-                Ok(ms) => serde_json::json!({ "value": p.value, "metrics": ms }),
-                Err(e) => serde_json::json!({ "value": p.value, "error": e }),
-            };
-            if let Some((_, w)) = &plan.written {
-                row["value_written"] = w[k].into();
-            }
-            row
-        })
-        .collect();
-    let summary = serde_json::json!({
+    let mut summary = sweep_json(&plan, &points);
+    let extra = serde_json::json!({
         "model": model.name(),
         "file": req.file.display().to_string(),
-        "parameter": plan.path,
-        "unit": plan.unit,
-        "unit_written": plan.written.as_ref().map(|(u, _)| u),
-        "metrics": plan.texts,
         "runs": points.len(),
         "failed": failed,
         "workers": pool.current_num_threads(),
         "threads": threads.len(),
         "elapsed_seconds": elapsed,
-        "points": rows,
     });
+    if let (Some(s), Some(e)) = (summary.as_object_mut(), extra.as_object()) {
+        s.extend(e.clone());
+    }
     staged.write("sweep.json", &json_bytes(&summary))?;
-    staged.figure(&metrics_figure(model.name(), &plan, &plan.unit, &points))?;
+    staged.figure(&metrics_figure(model.name(), &plan, &points))?;
     let written = staged.commit()?;
     say!(
         out,
-        "{}: swept {} over {} values on {} thread{} in {elapsed:.2} s; {failed} run{} failed",
+        "{}: swept {names} over {} values on {} thread{} in {elapsed:.2} s; {failed} run{} failed",
         req.file.display(),
-        plan.path,
         points.len(),
         threads.len(),
         if threads.len() == 1 { "" } else { "s" },
@@ -295,17 +265,48 @@ pub(crate) fn sweep(
     Ok(())
 }
 
-/// What a sweep runs, checked before any run: the parameter, its values, the metrics and
-/// the options (recording only what the metrics read).
-struct Plan<'r> {
-    /// The varied parameter's path, as written.
+/// One axis of a sweep: a parameter and its values.
+struct Axis<'r> {
+    /// The parameter's path, as written.
     path: &'r str,
+    /// The `--vary` argument.
+    argument: String,
     varied: Varied,
     /// Its unit (SI).
     unit: String,
-    values: Vec<f64>,
-    /// The values in the unit written, if one was.
-    written: Option<(String, Vec<f64>)>,
+    /// Its values.
+    grid: Grid,
+}
+
+impl Axis<'_> {
+    /// The value at `k` in the unit written (SI if none was).
+    fn written(&self, k: usize) -> f64 {
+        self.grid
+            .written
+            .as_ref()
+            .map_or(self.grid.si[k], |(_, w)| w[k])
+    }
+
+    /// Its name with the unit written, for a column or an axis: `w_idle (rpm)`.
+    fn label(&self) -> String {
+        let unit = self
+            .grid
+            .written
+            .as_ref()
+            .map_or(self.unit.as_str(), |(u, _)| u);
+        match unit_of_measure(unit) {
+            Some(u) => format!("{} ({u})", self.path),
+            None => self.path.to_string(),
+        }
+    }
+}
+
+/// What a sweep runs, checked before any run: the axes, the points of their grid, the
+/// metrics and the options (recording only what the metrics read).
+struct Plan<'r> {
+    axes: Vec<Axis<'r>>,
+    /// Every point of the grid: the index of its value on each axis, the last axis fastest.
+    points: Vec<Vec<usize>>,
     /// The metrics' texts, as written or the defaults (`final` of what the file records).
     texts: Vec<String>,
     metrics: Vec<Metric>,
@@ -315,32 +316,40 @@ struct Plan<'r> {
 impl<'r> Plan<'r> {
     fn new(req: &'r Request, built: &Built) -> Result<Plan<'r>, CliError> {
         let model = built.system.model();
-        let (path, range) = req
-            .vary
-            .split_once('=')
-            .ok_or_else(|| usage(format!("--vary {}: write PATH=START:STOP:STEP", req.vary)))?;
-        let path = path.trim();
-        let (varied, unit) = match built.parameters.get(path) {
-            Some(m) => (Varied::File, m.dimension.map_or(String::new(), unit_text)),
-            None => {
-                let id = varied_param(model, path, req.vary).map_err(|mut e| {
-                    // Perhaps one of the file's parameters, mistyped.
-                    let near = did_you_mean(path, built.parameters.names());
-                    if let (Some(hint), false) = (near, e.message.contains("did you mean")) {
-                        e.message = format!("{} nor in the file's [parameters]{hint}", e.message);
-                    }
-                    e
-                })?;
-                (
-                    Varied::Model(id),
-                    model.params()[id.index()].unit.to_string(),
-                )
+        let mut axes: Vec<Axis> = Vec::new();
+        for vary in req.vary {
+            let axis = Axis::new(vary, built)?;
+            if axes.iter().any(|a| a.path == axis.path) {
+                return Err(usage(format!(
+                    "--vary {vary}: '{}' is varied twice",
+                    axis.path
+                )));
             }
-        };
-        let Grid {
-            si: values,
-            written,
-        } = grid(req.vary, path, range, &unit)?;
+            axes.push(axis);
+        }
+        let runs = axes
+            .iter()
+            .try_fold(1usize, |n, a| n.checked_mul(a.grid.si.len()))
+            .filter(|&n| n <= MAX_POINTS)
+            .ok_or_else(|| {
+                usage(format!(
+                    "sweep: the grid of {} has more than {MAX_POINTS} points, the most a sweep \
+                     runs",
+                    req.vary.join(" by ")
+                ))
+            })?;
+        let mut points = Vec::with_capacity(runs);
+        let mut at = vec![0; axes.len()];
+        for _ in 0..runs {
+            points.push(at.clone());
+            for (k, a) in axes.iter().enumerate().rev() {
+                at[k] += 1;
+                if at[k] < a.grid.si.len() {
+                    break;
+                }
+                at[k] = 0;
+            }
+        }
         let mut opts = built.options.clone();
         let texts: Vec<String> = if req.metrics.is_empty() {
             opts.record.iter().map(|v| format!("final({v})")).collect()
@@ -376,60 +385,136 @@ impl<'r> Plan<'r> {
             opts.record
                 .extend(model.vars().first().map(|v| v.path.clone()));
         }
-        let plan = Plan {
-            path,
-            varied,
-            unit,
-            values,
-            written,
+        Ok(Plan {
+            axes,
+            points,
             texts,
             metrics,
             opts,
-        };
-        plan.check_values(req, model)?;
-        Ok(plan)
+        })
     }
 
-    /// Refuses a value the model rejects, before any run: every value of a parameter of
-    /// the built model against the relations of its component, or the file built at the
-    /// first and last values of one of its `[parameters]`.
-    fn check_values(&self, req: &Request, model: &Model) -> Result<(), CliError> {
-        let argument = format!("--vary {}", req.vary);
-        match self.varied {
-            Varied::Model(id) => {
-                let mut p = model.param_values();
-                for &v in &self.values {
-                    p[id.index()] = v;
-                    model
-                        .check_params(&p)
-                        .map_err(|e| Diagnostic::argument(&argument, e.to_string()))?;
+    /// The varied parameters' paths, for messages: `w_idle, road.f_r`.
+    fn names(&self) -> String {
+        let paths: Vec<&str> = self.axes.iter().map(|a| a.path).collect();
+        paths.join(", ")
+    }
+
+    /// A point, for messages: `w_idle = 30 rpm, M = 1200 kg`.
+    fn describe(&self, at: &[usize]) -> String {
+        let parts: Vec<String> = (self.axes.iter().zip(at))
+            .map(|(a, &k)| {
+                let unit = a.grid.written.as_ref().map_or(a.unit.as_str(), |(u, _)| u);
+                match unit_of_measure(unit) {
+                    Some(u) => format!("{} = {} {u}", a.path, number(a.written(k))),
+                    None => format!("{} = {}", a.path, number(a.written(k))),
                 }
+            })
+            .collect();
+        parts.join(", ")
+    }
+
+    /// Whether any axis is one of the file's `[parameters]`, so that each run builds the file.
+    fn rebuilds(&self) -> bool {
+        self.axes.iter().any(|a| matches!(a.varied, Varied::File))
+    }
+
+    /// Refuses, before any run, a value the model rejects (every point against the
+    /// relations between the built model's parameters; the file built at the first and the
+    /// last point, where one of its `[parameters]` is varied) and a run over its output
+    /// budget or with a signal above what its interval resolves (at the largest values, which
+    /// a frequency is worst at).
+    fn check_before_runs(&self, req: &Request, built: &Built) -> Result<(), CliError> {
+        let model = built.system.model();
+        if self.rebuilds() {
+            let ends = [self.points.first(), self.points.last()];
+            for at in ends.into_iter().flatten() {
+                self.point(req, built, at).map_err(|e| {
+                    let arguments: Vec<&str> =
+                        self.axes.iter().map(|a| a.argument.as_str()).collect();
+                    Diagnostic::argument(
+                        arguments.join(" "),
+                        format!("at {}: {e}", self.describe(at)),
+                    )
+                })?;
             }
-            Varied::File => {
-                let ends = [self.values.first(), self.values.last()];
-                for &v in ends.into_iter().flatten() {
-                    self.rebuild(req, v).map_err(|e| {
-                        let at = format!("{} = {}", self.path, number(v));
-                        Diagnostic::argument(&argument, format!("at {at}: {}", e.report()))
-                    })?;
+        } else {
+            let mut p = model.param_values();
+            for at in &self.points {
+                for (a, &k) in self.axes.iter().zip(at) {
+                    if let Varied::Model(id) = a.varied {
+                        p[id.index()] = a.grid.si[k];
+                    }
                 }
+                model.check_params(&p).map_err(|e| {
+                    let a = &self.axes[0];
+                    Diagnostic::argument(&a.argument, e.to_string())
+                })?;
             }
         }
+        // The largest value of every axis.
+        let top: Vec<usize> = self.axes.iter().map(|a| top_index(&a.grid.si)).collect();
+        let (at_top, params) = self
+            .point(req, built, &top)
+            .map_err(|e| Diagnostic::argument(&self.axes[0].argument, e))?;
+        let at_top = at_top.as_ref().unwrap_or(built);
+        let opts = self.options_of(at_top);
+        at_top.output_budget(req.file, &opts)?;
+        let varied = match (self.axes.as_slice(), self.rebuilds()) {
+            ([a], false) => match a.varied {
+                Varied::Model(id) => Some((id.index(), a.argument.as_str())),
+                Varied::File => None,
+            },
+            _ => None,
+        };
+        warn(&at_top.signals(req.file, &opts, &params, varied)?);
         Ok(())
     }
 
-    /// The file built with the varied parameter of its `[parameters]` at `value` (SI), and
-    /// the command line's other settings.
-    fn rebuild(&self, req: &Request, value: f64) -> Result<Built, Diagnostic> {
-        let text = match unit_of_measure(&self.unit) {
-            Some(unit) => format!("{value:?} {unit}"),
-            None => format!("{value:?}"),
+    /// The model of a point and its parameter values: the file built anew with the point's
+    /// values of its `[parameters]` (none if no axis is one of them), and the point's values
+    /// of the built model's parameters set in its parameter vector.
+    fn point(
+        &self,
+        req: &Request,
+        built: &Built,
+        at: &[usize],
+    ) -> Result<(Option<Built>, Vec<f64>), String> {
+        let rebuilt = if self.rebuilds() {
+            let mut overrides = req.overrides.to_vec();
+            for (a, &k) in self.axes.iter().zip(at) {
+                if let Varied::File = a.varied {
+                    let value = a.grid.si[k];
+                    let text = match unit_of_measure(&a.unit) {
+                        Some(unit) => format!("{value:?} {unit}"),
+                        None => format!("{value:?}"),
+                    };
+                    let set = Override::from_argument(&format!("{}={text}", a.path));
+                    overrides.push(set.map_err(|e| e.report())?);
+                }
+            }
+            let mut loaded = load(req.file, overrides).map_err(|e| e.report())?;
+            loaded
+                .document
+                .set_simulation(req.settings)
+                .map_err(|e| e.report())?;
+            Some(build(&loaded).map_err(|e| e.report())?)
+        } else {
+            None
         };
-        let mut overrides = req.overrides.to_vec();
-        overrides.push(Override::from_argument(&format!("{}={text}", self.path))?);
-        let mut loaded = load(req.file, overrides)?;
-        loaded.document.set_simulation(req.settings)?;
-        build(&loaded)
+        let model = rebuilt.as_ref().unwrap_or(built).system.model();
+        let mut p = model.param_values();
+        for (a, &k) in self.axes.iter().zip(at) {
+            if let Varied::Model(_) = a.varied {
+                // Looked up by path: a rebuilt model numbers its parameters anew.
+                let id = model.param_id(a.path).map_err(|e| e.to_string())?;
+                p[id.index()] = a.grid.si[k];
+            }
+        }
+        if rebuilt.is_some() {
+            model.check_params(&p).map_err(|e| e.to_string())?;
+        }
+        Ok((rebuilt, p))
     }
 
     /// The options of a run of `built`, recording what the metrics read.
@@ -439,37 +524,16 @@ impl<'r> Plan<'r> {
         opts
     }
 
-    /// Runs every value on the current thread pool, in order, advancing `bar`.
+    /// Runs every point on the current thread pool, in order, advancing `bar`.
     fn run(&self, built: &Built, req: &Request, bar: &ProgressBar) -> Vec<Point> {
-        let base = built.system.model().param_values();
-        self.values
+        self.points
             .par_iter()
-            .map(|&value| {
+            .map(|at| {
                 let mut warnings = Vec::new();
-                let run = |built: &Built, p: &[f64], opts: &SimOptions| match simulate_with(
-                    &built.system,
-                    p,
-                    opts,
-                ) {
-                    Ok(result) => Ok(result),
-                    Err(e) => Err(built.run_failed(&e, req.file).message),
-                };
-                let result = match self.varied {
-                    Varied::Model(id) => {
-                        let mut p = base.clone();
-                        p[id.index()] = value;
-                        run(built, &p, &self.opts)
-                    }
-                    Varied::File => {
-                        self.rebuild(req, value)
-                            .map_err(|e| e.report())
-                            .and_then(|b| {
-                                let p = b.system.model().param_values();
-                                run(&b, &p, &self.options_of(&b))
-                            })
-                    }
-                };
-                let outcome = result.and_then(|result| {
+                let outcome = self.point(req, built, at).and_then(|(rebuilt, p)| {
+                    let model = rebuilt.as_ref().unwrap_or(built);
+                    let result = simulate_with(&model.system, &p, &self.options_of(model))
+                        .map_err(|e| model.run_failed(&e, req.file).message)?;
                     warnings = result.warnings.clone();
                     (self.metrics.iter())
                         .map(|m| m.evaluate(&result).map_err(|e| e.to_string()))
@@ -477,7 +541,7 @@ impl<'r> Plan<'r> {
                 });
                 bar.inc(1);
                 Point {
-                    value,
+                    at: at.clone(),
                     outcome,
                     thread: rayon::current_thread_index(),
                     warnings,
@@ -485,6 +549,50 @@ impl<'r> Plan<'r> {
             })
             .collect()
     }
+}
+
+impl<'r> Axis<'r> {
+    /// The axis of one `--vary PATH=START:STOP:STEP`: one of the file's `[parameters]`, or
+    /// else a parameter of the built model.
+    fn new(vary: &'r str, built: &Built) -> Result<Axis<'r>, CliError> {
+        let model = built.system.model();
+        let (path, range) = vary
+            .split_once('=')
+            .ok_or_else(|| usage(format!("--vary {vary}: write PATH=START:STOP:STEP")))?;
+        let path = path.trim();
+        let (varied, unit) = match built.parameters.get(path) {
+            Some(m) => (Varied::File, m.dimension.map_or(String::new(), unit_text)),
+            None => {
+                let id = varied_param(model, path, vary).map_err(|mut e| {
+                    // Perhaps one of the file's parameters, mistyped.
+                    let near = did_you_mean(path, built.parameters.names());
+                    if let (Some(hint), false) = (near, e.message.contains("did you mean")) {
+                        e.message = format!("{} nor in the file's [parameters]{hint}", e.message);
+                    }
+                    e
+                })?;
+                (
+                    Varied::Model(id),
+                    model.params()[id.index()].unit.to_string(),
+                )
+            }
+        };
+        let grid = grid(vary, path, range, &unit)?;
+        Ok(Axis {
+            path,
+            argument: format!("--vary {vary}"),
+            varied,
+            unit,
+            grid,
+        })
+    }
+}
+
+/// The index of the largest of `values` (the first, for an empty list).
+fn top_index(values: &[f64]) -> usize {
+    (0..values.len())
+        .max_by(|&a, &b| values[a].total_cmp(&values[b]))
+        .unwrap_or(0)
 }
 
 /// What a sweep varies.
@@ -525,19 +633,20 @@ fn progress_bar(terminal: Terminal, runs: usize, path: &str) -> ProgressBar {
     bar
 }
 
-/// `sweep.csv`: the value, each metric and the error of every run.
+/// `sweep.csv`: each varied parameter in the unit written, each metric and the error of
+/// every run.
 fn sweep_csv(plan: &Plan, points: &[Point]) -> String {
-    let mut csv = match &plan.written {
-        Some((unit, _)) => format!("\"{} ({unit})\"", plan.path),
-        None => format!("\"{}\"", plan.path),
-    };
-    for m in &plan.metrics {
-        csv.push_str(&format!(",\"{}\"", m.text.replace('"', "'")));
-    }
-    csv.push_str(",\"error\"\n");
-    for (k, p) in points.iter().enumerate() {
-        let value = plan.written.as_ref().map_or(p.value, |(_, w)| w[k]);
-        csv.push_str(&value.to_string());
+    let mut columns: Vec<String> = plan.axes.iter().map(Axis::label).collect();
+    columns.extend(plan.metrics.iter().map(|m| m.text.replace('"', "'")));
+    columns.push("error".into());
+    let quoted: Vec<String> = columns.iter().map(|c| format!("\"{c}\"")).collect();
+    let mut csv = quoted.join(",");
+    csv.push('\n');
+    for p in points {
+        let values: Vec<String> = (plan.axes.iter().zip(&p.at))
+            .map(|(a, &k)| a.written(k).to_string())
+            .collect();
+        csv.push_str(&values.join(","));
         match &p.outcome {
             Ok(ms) => {
                 for x in ms {
@@ -555,34 +664,97 @@ fn sweep_csv(plan: &Plan, points: &[Point]) -> String {
     csv
 }
 
-/// `sweep_metrics`: one panel per metric over the varied parameter (the runs that failed
-/// left out).
-fn metrics_figure(model: &str, plan: &Plan, unit: &str, points: &[Point]) -> Figure {
-    let unit = plan.written.as_ref().map_or(unit, |(u, _)| u.as_str());
-    let x_label = if unit.is_empty() {
-        plan.path.to_string()
-    } else {
-        format!("{} ({unit})", plan.path)
+/// `sweep.json`'s parameters and points: in SI (`value`, `unit`: the first parameter's, as
+/// for a sweep of one; `values`, `units`: every parameter's), with the values as written.
+fn sweep_json(plan: &Plan, points: &[Point]) -> serde_json::Value {
+    let rows: Vec<serde_json::Value> = points
+        .iter()
+        .map(|p| {
+            let si: Vec<f64> = (plan.axes.iter().zip(&p.at))
+                .map(|(a, &k)| a.grid.si[k])
+                .collect();
+            let written: Vec<f64> = (plan.axes.iter().zip(&p.at))
+                .map(|(a, &k)| a.written(k))
+                .collect();
+            let mut row =
+                serde_json::json!({ "value": si[0], "values": si, "values_written": written });
+            match &p.outcome {
+                Ok(ms) => row["metrics"] = serde_json::json!(ms),
+                Err(e) => row["error"] = serde_json::json!(e),
+            }
+            row
+        })
+        .collect();
+    let written_unit = |a: &Axis| a.grid.written.as_ref().map(|(u, _)| u.clone());
+    serde_json::json!({
+        "parameter": plan.axes[0].path,
+        "unit": plan.axes[0].unit,
+        "parameters": plan.axes.iter().map(|a| a.path).collect::<Vec<_>>(),
+        "units": plan.axes.iter().map(|a| a.unit.clone()).collect::<Vec<_>>(),
+        "units_written": plan.axes.iter().map(written_unit).collect::<Vec<_>>(),
+        "metrics": plan.texts,
+        "points": rows,
+    })
+}
+
+/// The most lines a panel of `sweep_metrics` draws, one for each value of the other
+/// parameters; a larger grid is drawn as one line.
+const MAX_LINES: usize = 12;
+
+/// `sweep_metrics`: one panel per metric over the first parameter, a line for each value of
+/// the others (the runs that failed left out).
+fn metrics_figure(model: &str, plan: &Plan, points: &[Point]) -> Figure {
+    let first = &plan.axes[0];
+    let others = &plan.axes[1..];
+    let lines = others.iter().map(|a| a.grid.si.len()).product::<usize>();
+    let by_line = |p: &Point| {
+        if lines <= MAX_LINES {
+            p.at[1..].to_vec()
+        } else {
+            Vec::new()
+        }
     };
-    let x = |k: usize| plan.written.as_ref().map_or(points[k].value, |(_, w)| w[k]);
+    let mut keys: Vec<Vec<usize>> = points.iter().map(by_line).collect();
+    keys.sort();
+    keys.dedup();
     let panels = (plan.metrics.iter())
         .enumerate()
         .map(|(k, m)| {
-            let (xs, ys): (Vec<f64>, Vec<f64>) = (points.iter().enumerate())
-                .filter_map(|(i, p)| p.outcome.as_ref().ok().map(|ms| (x(i), ms[k])))
-                .unzip();
+            let series = keys
+                .iter()
+                .map(|key| {
+                    let (xs, ys): (Vec<f64>, Vec<f64>) = points
+                        .iter()
+                        .filter(|p| by_line(p) == *key)
+                        .filter_map(|p| {
+                            let x = first.written(p.at[0]);
+                            p.outcome.as_ref().ok().map(|ms| (x, ms[k]))
+                        })
+                        .unzip();
+                    let name = if key.is_empty() {
+                        m.text.clone()
+                    } else {
+                        let mut at = vec![0];
+                        at.extend(key);
+                        let all = plan.describe(&at);
+                        all.split_once(", ")
+                            .map_or(all.clone(), |(_, rest)| rest.to_string())
+                    };
+                    Series::new(name, &xs, &ys)
+                })
+                .collect();
             Panel {
                 title: m.text.clone(),
-                x_label: x_label.clone(),
+                x_label: first.label(),
                 y_label: m.text.clone(),
-                series: vec![Series::new(m.text.clone(), &xs, &ys)],
+                series,
                 markers: Vec::new(),
             }
         })
         .collect::<Vec<_>>();
     Figure {
         name: "sweep_metrics".into(),
-        title: format!("{model}: sweep of {}", plan.path),
+        title: format!("{model}: sweep of {}", plan.names()),
         columns: if panels.len() > 1 { 2 } else { 1 },
         panels,
     }
