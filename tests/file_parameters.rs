@@ -142,3 +142,77 @@ stop = "2 * t_end"
         e.report()
     );
 }
+
+/// A number rounded to `digits` significant digits, for a table that must not depend on the
+/// last bits of a run.
+fn significant(x: f64, digits: i32) -> String {
+    if x == 0.0 {
+        return "0".into();
+    }
+    let scale = 10f64.powi(digits - 1 - x.abs().log10().floor() as i32);
+    format!("{}", (x * scale).round() / scale)
+}
+
+#[test]
+fn the_geared_ev_on_a_slope_sweeps_a_grid_of_idle_speed_and_mass() {
+    // The README's grid: every combination of three idle speeds and three masses.
+    let dir = scratch("grid");
+    let out = dir.join("out");
+    let o = Command::new(env!("CARGO_BIN_EXE_clutchwork"))
+        .args(["sweep", "models/data/models/ev_geared_slope.toml"])
+        .args([
+            "--vary",
+            "w_m=1000:2000:500rpm",
+            "--vary",
+            "M=1000:1400:200kg",
+        ])
+        .args([
+            "--metric",
+            "max(motor.la.i)",
+            "--metric",
+            "final(body.v)",
+            "--out",
+        ])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = std::fs::read_to_string(out.join("sweep.csv")).unwrap();
+    let rows: Vec<Vec<&str>> = text.lines().map(|l| l.split(',').collect()).collect();
+    // Each final speed is the steady climb of the closed form (to the 0.5 % the car has not
+    // yet settled by 8 s): the motor's voltage K·w_m = K·G·v/r_w + R_a·I with K·I·G/r_w the
+    // force against the slope, rolling resistance and drag.
+    let (k, g, r_w, r_a) = ((96.0 - 120.0 * 0.04) / rpm(3000.0), 8.0, 0.3, 0.04);
+    let theta = 0.05f64.atan();
+    for row in &rows[1..] {
+        let (w_m, mass): (f64, f64) = (row[0].parse().unwrap(), row[1].parse().unwrap());
+        let force = |v: f64| {
+            mass * 9.80665 * (theta.sin() + 0.01 * theta.cos()) + 0.5 * 1.2 * 0.3 * 2.2 * v * v
+        };
+        let excess = |v: f64| k * g * v / r_w + r_a * force(v) * r_w / (g * k) - k * rpm(w_m);
+        let (mut lo, mut hi) = (0.0, 50.0);
+        for _ in 0..100 {
+            let mid = 0.5 * (lo + hi);
+            if excess(mid) > 0.0 {
+                hi = mid
+            } else {
+                lo = mid
+            }
+        }
+        let v: f64 = row[3].parse().unwrap();
+        assert!((v - lo).abs() < 5e-3 * lo, "{row:?}: steady {lo} m/s");
+    }
+    let table: Vec<String> = rows
+        .iter()
+        .map(|r| {
+            r.iter()
+                .map(|c| {
+                    c.parse::<f64>()
+                        .map_or(c.to_string(), |x| significant(x, 4))
+                })
+                .collect::<Vec<_>>()
+                .join(",")
+        })
+        .collect();
+    insta::assert_snapshot!(table.join("\n"));
+}
