@@ -216,3 +216,58 @@ fn the_geared_ev_on_a_slope_sweeps_a_grid_of_idle_speed_and_mass() {
         .collect();
     insta::assert_snapshot!(table.join("\n"));
 }
+
+/// The varied values of each run of a sweep (`sweep.csv`'s first `axes` columns).
+fn swept_values(args: &[&str], out: &Path, axes: usize) -> Vec<Vec<f64>> {
+    let o = Command::new(env!("CARGO_BIN_EXE_clutchwork"))
+        .args(["sweep", "models/data/models/ev_geared_slope.toml"])
+        .args(args)
+        .args(["--metric", "final(body.v)", "--out"])
+        .arg(out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = std::fs::read_to_string(out.join("sweep.csv")).unwrap();
+    text.lines()
+        .skip(1)
+        .map(|l| {
+            let cells: Vec<&str> = l.split(',').collect();
+            assert!(cells[axes].parse::<f64>().is_ok(), "a run failed: {l}");
+            cells[..axes].iter().map(|c| c.parse().unwrap()).collect()
+        })
+        .collect()
+}
+
+#[test]
+fn a_latin_hypercube_draws_each_stratum_of_each_range_once_and_its_seed_repeats_it() {
+    let dir = scratch("lhs");
+    let vary = ["--vary", "w_m=1000:2000rpm", "--vary", "M=1000:1400kg"];
+    let run = |seed: &str, name: &str| {
+        let args = [&vary[..], &["--samples", "10", "--seed", seed]].concat();
+        swept_values(&args, &dir.join(name), 2)
+    };
+    let points = run("7", "a");
+    assert_eq!(points.len(), 10);
+    for (axis, (lo, hi)) in [(1000.0, 2000.0), (1000.0, 1400.0)].into_iter().enumerate() {
+        let mut strata: Vec<usize> = points
+            .iter()
+            .map(|p| ((p[axis] - lo) / (hi - lo) * 10.0).floor() as usize)
+            .collect();
+        strata.sort();
+        assert_eq!(
+            strata,
+            (0..10).collect::<Vec<_>>(),
+            "axis {axis}: {points:?}"
+        );
+    }
+    assert_eq!(run("7", "b"), points);
+    assert_ne!(run("8", "c"), points);
+    // Independent draws stay in their ranges.
+    let args = [&vary[..], &["--samples", "20", "--design", "random"]].concat();
+    for p in swept_values(&args, &dir.join("random"), 2) {
+        assert!(
+            (1000.0..2000.0).contains(&p[0]) && (1000.0..1400.0).contains(&p[1]),
+            "{p:?}"
+        );
+    }
+}

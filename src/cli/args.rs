@@ -2,6 +2,8 @@
 
 use std::path::PathBuf;
 
+use super::sweep::{Design, Sampling};
+
 /// Each command: its name, its synopsis, what it does and its options.
 const COMMANDS: [(&str, &str, &str, &str); 5] = [
     (
@@ -42,6 +44,9 @@ const COMMANDS: [(&str, &str, &str, &str); 5] = [
                      e.g. w_idle=0:60:0.5rpm, or a parameter of the built model (built once),
                      e.g. motor.rotor.w0=0:12:0.1 or clutch.capacity=\"50:150:10 N.m\";
                      several --vary run every point of their grid
+  --samples N        N runs drawn within each --vary PATH=START:STOP instead of a grid
+  --design lhs|random  a Latin hypercube (the default) or independent uniform draws
+  --seed S           the seed of the draws (default 1): the same seed, the same runs
   --metric EXPR      e.g. max(abs(motor.la.i)), final(wheel.flange_a.w), time_above(x, 1);
                      repeatable (default: final() of each recorded variable)
   --set PATH=VALUE   change a key or a parameter first (see `clutchwork help simulate`)
@@ -209,8 +214,10 @@ pub enum Command {
     Sweep {
         /// The model file.
         file: PathBuf,
-        /// Each `PATH=START:STOP:STEP`: the axes of a grid.
+        /// Each `PATH=START:STOP:STEP`: the axes of a grid (`PATH=START:STOP` when sampled).
         vary: Vec<String>,
+        /// A sampled design instead of the grid.
+        samples: Option<Sampling>,
         /// The metrics.
         metrics: Vec<String>,
         /// Overrides.
@@ -337,9 +344,29 @@ pub fn parse(args: &[String]) -> Result<Command, String> {
                 out_default(),
                 Vec::new(),
             );
+            let (mut samples, mut design, mut seed) = (None, Design::LatinHypercube, None);
             while let Some(opt) = it.next_option()? {
                 match opt {
                     "--vary" => vary.push(it.value(opt)?),
+                    "--samples" => {
+                        let n = it.value(opt)?;
+                        samples = Some(n.parse::<usize>().map_err(|_| {
+                            format!("--samples {n}: give the number of runs, as --samples 200")
+                        })?);
+                    }
+                    "--design" => {
+                        design = match it.value(opt)?.as_str() {
+                            "lhs" => Design::LatinHypercube,
+                            "random" => Design::Random,
+                            other => return Err(format!("--design {other}: lhs or random")),
+                        }
+                    }
+                    "--seed" => {
+                        let s = it.value(opt)?;
+                        seed = Some(s.parse::<u64>().map_err(|_| {
+                            format!("--seed {s}: a whole number from 0 to 2^64 - 1")
+                        })?);
+                    }
                     "--metric" => metrics.push(it.value(opt)?),
                     "--set" => set.push(it.value(opt)?),
                     "--out" => out = it.directory(opt)?,
@@ -353,6 +380,17 @@ pub fn parse(args: &[String]) -> Result<Command, String> {
                     return Err("sweep: --vary PATH=START:STOP:STEP is required".into());
                 } else {
                     vary
+                },
+                samples: match samples {
+                    Some(samples) => Some(Sampling {
+                        samples,
+                        design,
+                        seed: seed.unwrap_or(1),
+                    }),
+                    None if seed.is_some() => {
+                        return Err("sweep: --seed draws a sampled design: give --samples N".into())
+                    }
+                    None => None,
                 },
                 metrics,
                 set,
@@ -461,6 +499,55 @@ mod tests {
     }
 
     #[test]
+    fn a_sampled_sweep() {
+        let sweep = |line: &str| match parse(&args(line)) {
+            Ok(Command::Sweep { vary, samples, .. }) => Ok((vary, samples)),
+            Ok(other) => panic!("{other:?}"),
+            Err(e) => Err(e),
+        };
+        let (vary, samples) =
+            sweep("sweep m.toml --vary a=1:2 --vary b=3:4 --samples 5 --design random --seed 3")
+                .unwrap();
+        assert_eq!(vary, ["a=1:2", "b=3:4"]);
+        let design = Design::Random;
+        assert_eq!(
+            samples,
+            Some(Sampling {
+                samples: 5,
+                design,
+                seed: 3
+            })
+        );
+        let (_, samples) = sweep("sweep m.toml --vary a=1:2 --samples 5").unwrap();
+        let design = Design::LatinHypercube;
+        assert_eq!(
+            samples,
+            Some(Sampling {
+                samples: 5,
+                design,
+                seed: 1
+            })
+        );
+        for (line, message) in [
+            (
+                "sweep m.toml --vary a=1:2 --samples many",
+                "--samples many: give the number",
+            ),
+            (
+                "sweep m.toml --vary a=1:2 --samples 5 --design sobol",
+                "--design sobol: lhs or random",
+            ),
+            (
+                "sweep m.toml --vary a=1:2 --seed 5",
+                "--seed draws a sampled design",
+            ),
+        ] {
+            let e = sweep(line).unwrap_err();
+            assert!(e.to_string().contains(message), "{line}: {e}");
+        }
+    }
+
+    #[test]
     fn commands_and_options() {
         assert_eq!(
             parse(&args(
@@ -484,6 +571,7 @@ mod tests {
             Command::Sweep {
                 file: "m.toml".into(),
                 vary: vec!["a.J=1:2:1".into()],
+                samples: None,
                 metrics: Vec::new(),
                 set: Vec::new(),
                 out: "out".into(),

@@ -101,6 +101,7 @@ pub fn run(args: &[String], out: &mut dyn Write, terminal: Terminal) -> Result<(
         Command::Sweep {
             file,
             vary,
+            samples,
             metrics,
             set,
             out: dir,
@@ -115,6 +116,7 @@ pub fn run(args: &[String], out: &mut dyn Write, terminal: Terminal) -> Result<(
                 dir: &dir,
                 overrides: &overrides,
                 settings: &settings,
+                samples,
             };
             sweep::sweep(&request, &built, out, terminal)
         }

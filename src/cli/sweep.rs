@@ -52,6 +52,19 @@ pub(crate) struct Request<'a> {
     pub overrides: &'a [Override],
     /// The command line's `[simulation]` settings (`--max-steps`, …).
     pub settings: &'a [Setting],
+    /// A sampled design instead of a grid, if asked for.
+    pub samples: Option<Sampling>,
+}
+
+/// A sampled design: how many points, how they are drawn, and the seed.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) struct Sampling {
+    /// The number of runs.
+    pub samples: usize,
+    /// How each point is drawn.
+    pub design: Design,
+    /// The seed: the same seed draws the same points.
+    pub seed: u64,
 }
 
 /// The largest number of runs in one sweep.
@@ -71,16 +84,10 @@ fn usage(message: String) -> CliError {
     CliError::Usage(message)
 }
 
-/// The values of `--vary PATH=START:STOP:STEP` (`range` is what follows the `=`) for the
-/// parameter `path` in `unit`. Each value is START + k·STEP computed in the unit written and
-/// rounded to the decimals written, so that `0:12:0.1` gives 0.3, not 0.30000000000000004.
-fn grid(vary: &str, path: &str, range: &str, unit: &str) -> Result<Grid, CliError> {
-    let parts: Vec<&str> = range.split(':').collect();
-    let [start, stop, step] = parts[..] else {
-        return Err(usage(format!(
-            "--vary {vary}: write PATH=START:STOP:STEP, as clutch.capacity=50:150:10"
-        )));
-    };
+/// The parts of the range of `--vary PATH=…` (`range` is what follows the `=`), each
+/// checked against the parameter's `unit`; a bare number takes the unit written in another
+/// part (`0:60:0.5rpm` is in r/min throughout), read once that unit is known to fit.
+fn range_parts(vary: &str, path: &str, range: &str, unit: &str) -> Result<Vec<Quantity>, CliError> {
     let source = Arc::new(Source {
         origin: Origin::Argument(format!("--vary {vary}")),
         text: range.to_string(),
@@ -105,21 +112,33 @@ fn grid(vary: &str, path: &str, range: &str, unit: &str) -> Result<Grid, CliErro
         }
         Ok(q)
     };
-    let at = [0, start.len() + 1, start.len() + stop.len() + 2];
-    let parts = [start, stop, step];
-    let (a, b, h) = (read(start, at[0])?, read(stop, at[1])?, read(step, at[2])?);
-    // A bare number takes the unit written elsewhere in the range (`0:60:0.5rpm` is in
-    // r/min throughout), read once that unit is known to fit.
-    let unit_written = [&h, &b, &a]
+    let mut parts = Vec::new();
+    let mut at = 0;
+    for text in range.split(':') {
+        parts.push((text, at, read(text, at)?));
+        at += text.len() + 1;
+    }
+    let unit_written =
+        (parts.iter().rev()).find_map(|(_, _, q)| q.unit.as_ref().map(|(u, _)| u.clone()));
+    parts
         .into_iter()
-        .find_map(|q| q.unit.as_ref().map(|(u, _)| u.clone()));
-    let with_unit = |q: Quantity, k: usize| -> Result<Quantity, CliError> {
-        match (&unit_written, &q.unit) {
-            (Some(u), None) => read(&format!("{} {u}", parts[k].trim()), at[k]),
+        .map(|(text, at, q)| match (&unit_written, &q.unit) {
+            (Some(u), None) => read(&format!("{} {u}", text.trim()), at),
             _ => Ok(q),
-        }
+        })
+        .collect()
+}
+
+/// The values of `--vary PATH=START:STOP:STEP` for the parameter `path` in `unit`. Each
+/// value is START + k·STEP computed in the unit written and rounded to the decimals written,
+/// so that `0:12:0.1` gives 0.3, not 0.30000000000000004.
+fn grid(vary: &str, path: &str, range: &str, unit: &str) -> Result<Grid, CliError> {
+    let parts = range_parts(vary, path, range, unit)?;
+    let [a, b, h] = &parts[..] else {
+        return Err(usage(format!(
+            "--vary {vary}: write PATH=START:STOP:STEP, as clutch.capacity=50:150:10"
+        )));
     };
-    let (a, b, h) = (with_unit(a, 0)?, with_unit(b, 1)?, with_unit(h, 2)?);
     if !(h.si > 0.0 && b.si >= a.si && a.si.is_finite() && b.si.is_finite()) {
         return Err(usage(format!(
             "--vary {vary}: the step must be positive and STOP at least START"
@@ -133,7 +152,7 @@ fn grid(vary: &str, path: &str, range: &str, unit: &str) -> Result<Grid, CliErro
         )));
     }
     let written = |q: &Quantity| q.unit.as_ref().map(|(text, _)| text.clone());
-    let same_unit = written(&a) == written(&h);
+    let same_unit = written(a) == written(h);
     let factor = a.unit.as_ref().map_or(1.0, |(_, u)| u.factor);
     let places = a.decimals.max(h.decimals);
     let numbers: Vec<f64> = (0..n as usize)
@@ -149,8 +168,84 @@ fn grid(vary: &str, path: &str, range: &str, unit: &str) -> Result<Grid, CliErro
         .collect();
     Ok(Grid {
         si: numbers.iter().map(|x| x * factor).collect(),
-        written: written(&a).map(|unit| (unit, numbers)),
+        written: written(a).map(|unit| (unit, numbers)),
     })
+}
+
+/// How a sampled sweep draws its points within each `--vary PATH=START:STOP`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Design {
+    /// Each value uniform in its range, independently.
+    Random,
+    /// A Latin hypercube: each range cut into as many strata as samples, each stratum drawn
+    /// once, the strata of the axes paired at random.
+    LatinHypercube,
+}
+
+/// `samples` values of `--vary PATH=START:STOP` drawn by `design` from `rng`.
+fn sample(
+    vary: &str,
+    path: &str,
+    range: &str,
+    unit: &str,
+    samples: usize,
+    design: Design,
+    rng: &mut SplitMix,
+) -> Result<Grid, CliError> {
+    let parts = range_parts(vary, path, range, unit)?;
+    let [a, b] = &parts[..] else {
+        return Err(usage(format!(
+            "--vary {vary}: with --samples, write PATH=START:STOP (the range to draw from), \
+             as road.f_r=0.008:0.012"
+        )));
+    };
+    if !(b.si >= a.si && a.si.is_finite() && b.si.is_finite()) {
+        return Err(usage(format!("--vary {vary}: STOP must be at least START")));
+    }
+    let factor = a.unit.as_ref().map_or(1.0, |(_, u)| u.factor);
+    let (lo, hi) = (a.si / factor, b.si / factor);
+    let mut strata: Vec<usize> = (0..samples).collect();
+    for k in (1..samples).rev() {
+        strata.swap(k, rng.below(k + 1));
+    }
+    let numbers: Vec<f64> = (0..samples)
+        .map(|k| {
+            let u = rng.unit();
+            let x = match design {
+                Design::Random => u,
+                Design::LatinHypercube => (strata[k] as f64 + u) / samples as f64,
+            };
+            lo + x * (hi - lo)
+        })
+        .collect();
+    Ok(Grid {
+        si: numbers.iter().map(|x| x * factor).collect(),
+        written: a.unit.as_ref().map(|(unit, _)| (unit.clone(), numbers)),
+    })
+}
+
+/// SplitMix64: a small, seeded generator, so that a sampled sweep is the same on every
+/// machine for its seed.
+struct SplitMix(u64);
+
+impl SplitMix {
+    fn next(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        z ^ (z >> 31)
+    }
+
+    /// Uniform in [0, 1).
+    fn unit(&mut self) -> f64 {
+        (self.next() >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    /// Uniform in `0..n`.
+    fn below(&mut self, n: usize) -> usize {
+        ((self.unit() * n as f64) as usize).min(n - 1)
+    }
 }
 
 /// The values of a sweep.
@@ -234,7 +329,7 @@ pub(crate) fn sweep(
 
     let mut staged = Staged::new(req.dir)?;
     staged.write("sweep.csv", sweep_csv(&plan, &points).as_bytes())?;
-    let mut summary = sweep_json(&plan, &points);
+    let mut summary = sweep_json(&plan, &points, req.samples);
     let extra = serde_json::json!({
         "model": model.name(),
         "file": req.file.display().to_string(),
@@ -317,8 +412,17 @@ impl<'r> Plan<'r> {
     fn new(req: &'r Request, built: &Built) -> Result<Plan<'r>, CliError> {
         let model = built.system.model();
         let mut axes: Vec<Axis> = Vec::new();
+        if let Some(s) = req.samples {
+            if s.samples == 0 || s.samples > MAX_POINTS {
+                return Err(usage(format!(
+                    "--samples {}: a sampled sweep makes 1 to {MAX_POINTS} runs",
+                    s.samples
+                )));
+            }
+        }
+        let mut rng = SplitMix(req.samples.map_or(0, |s| s.seed));
         for vary in req.vary {
-            let axis = Axis::new(vary, built)?;
+            let axis = Axis::new(vary, built, req.samples, &mut rng)?;
             if axes.iter().any(|a| a.path == axis.path) {
                 return Err(usage(format!(
                     "--vary {vary}: '{}' is varied twice",
@@ -330,6 +434,7 @@ impl<'r> Plan<'r> {
         let runs = axes
             .iter()
             .try_fold(1usize, |n, a| n.checked_mul(a.grid.si.len()))
+            .map(|n| req.samples.map_or(n, |s| s.samples))
             .filter(|&n| n <= MAX_POINTS)
             .ok_or_else(|| {
                 usage(format!(
@@ -339,15 +444,20 @@ impl<'r> Plan<'r> {
                 ))
             })?;
         let mut points = Vec::with_capacity(runs);
-        let mut at = vec![0; axes.len()];
-        for _ in 0..runs {
-            points.push(at.clone());
-            for (k, a) in axes.iter().enumerate().rev() {
-                at[k] += 1;
-                if at[k] < a.grid.si.len() {
-                    break;
+        if req.samples.is_some() {
+            // Sample k of every axis.
+            points.extend((0..runs).map(|k| vec![k; axes.len()]));
+        } else {
+            let mut at = vec![0; axes.len()];
+            for _ in 0..runs {
+                points.push(at.clone());
+                for (k, a) in axes.iter().enumerate().rev() {
+                    at[k] += 1;
+                    if at[k] < a.grid.si.len() {
+                        break;
+                    }
+                    at[k] = 0;
                 }
-                at[k] = 0;
             }
         }
         let mut opts = built.options.clone();
@@ -552,9 +662,15 @@ impl<'r> Plan<'r> {
 }
 
 impl<'r> Axis<'r> {
-    /// The axis of one `--vary PATH=START:STOP:STEP`: one of the file's `[parameters]`, or
-    /// else a parameter of the built model.
-    fn new(vary: &'r str, built: &Built) -> Result<Axis<'r>, CliError> {
+    /// The axis of one `--vary PATH=START:STOP:STEP` (`PATH=START:STOP` when `samples`
+    /// are drawn, from `rng`): one of the file's `[parameters]`, or else a parameter of the
+    /// built model.
+    fn new(
+        vary: &'r str,
+        built: &Built,
+        samples: Option<Sampling>,
+        rng: &mut SplitMix,
+    ) -> Result<Axis<'r>, CliError> {
         let model = built.system.model();
         let (path, range) = vary
             .split_once('=')
@@ -577,7 +693,10 @@ impl<'r> Axis<'r> {
                 )
             }
         };
-        let grid = grid(vary, path, range, &unit)?;
+        let grid = match samples {
+            Some(s) => sample(vary, path, range, &unit, s.samples, s.design, rng)?,
+            None => grid(vary, path, range, &unit)?,
+        };
         Ok(Axis {
             path,
             argument: format!("--vary {vary}"),
@@ -666,7 +785,7 @@ fn sweep_csv(plan: &Plan, points: &[Point]) -> String {
 
 /// `sweep.json`'s parameters and points: in SI (`value`, `unit`: the first parameter's, as
 /// for a sweep of one; `values`, `units`: every parameter's), with the values as written.
-fn sweep_json(plan: &Plan, points: &[Point]) -> serde_json::Value {
+fn sweep_json(plan: &Plan, points: &[Point], samples: Option<Sampling>) -> serde_json::Value {
     let rows: Vec<serde_json::Value> = points
         .iter()
         .map(|p| {
@@ -692,6 +811,12 @@ fn sweep_json(plan: &Plan, points: &[Point]) -> serde_json::Value {
         "parameters": plan.axes.iter().map(|a| a.path).collect::<Vec<_>>(),
         "units": plan.axes.iter().map(|a| a.unit.clone()).collect::<Vec<_>>(),
         "units_written": plan.axes.iter().map(written_unit).collect::<Vec<_>>(),
+        "design": match samples.map(|s| s.design) {
+            None => "grid",
+            Some(Design::Random) => "random",
+            Some(Design::LatinHypercube) => "lhs",
+        },
+        "seed": samples.map(|s| s.seed),
         "metrics": plan.texts,
         "points": rows,
     })
@@ -723,14 +848,17 @@ fn metrics_figure(model: &str, plan: &Plan, points: &[Point]) -> Figure {
             let series = keys
                 .iter()
                 .map(|key| {
-                    let (xs, ys): (Vec<f64>, Vec<f64>) = points
+                    let mut line: Vec<(f64, f64)> = points
                         .iter()
                         .filter(|p| by_line(p) == *key)
                         .filter_map(|p| {
                             let x = first.written(p.at[0]);
                             p.outcome.as_ref().ok().map(|ms| (x, ms[k]))
                         })
-                        .unzip();
+                        .collect();
+                    // A sampled design's points come in no order.
+                    line.sort_by(|a, b| a.0.total_cmp(&b.0));
+                    let (xs, ys): (Vec<f64>, Vec<f64>) = line.into_iter().unzip();
                     let name = if key.is_empty() {
                         m.text.clone()
                     } else {
