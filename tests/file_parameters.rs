@@ -271,3 +271,49 @@ fn a_latin_hypercube_draws_each_stratum_of_each_range_once_and_its_seed_repeats_
         );
     }
 }
+
+#[test]
+fn recorded_variables_are_written_in_the_units_record_asks_for() {
+    let dir = scratch("units");
+    let out = dir.join("out");
+    let file = "models/data/models/ev_geared_slope.toml";
+    let o = Command::new(env!("CARGO_BIN_EXE_clutchwork"))
+        .args(["simulate", file, "--units", "--format", "csv", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = std::fs::read_to_string(out.join("results.csv")).unwrap();
+    let mut lines = text.lines();
+    assert_eq!(
+        lines.next(),
+        Some(
+            "\"time\",\"motor.la.i (A)\",\"motor.rotor.w (rpm)\",\"body.v (km/h)\",\
+             \"clutch.w_rel (rad/s)\""
+        )
+    );
+    // The motor idles at w_m = 1500 rpm: written in rpm, its slip in rad/s.
+    let first: Vec<f64> = lines
+        .next()
+        .unwrap()
+        .split(',')
+        .map(|c| c.parse().unwrap())
+        .collect();
+    assert!(
+        (first[2] - 1500.0).abs() < 1e-9 && (first[4] + rpm(1500.0)).abs() < 1e-9,
+        "{first:?}"
+    );
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["units"]["body.v"], "km/h");
+    assert_eq!(summary["units"]["motor.la.i"], "A");
+    // The final speed in km/h is the run's in m/s times 3.6.
+    let built = open(Path::new(file), Vec::new()).unwrap();
+    let run = clutchwork::solvers::simulate(&built.system, &built.options).unwrap();
+    let v = run.column("body.v").unwrap().last().copied().unwrap();
+    let shown = summary["final"]["body.v"].as_f64().unwrap();
+    assert!(
+        (shown - 3.6 * v).abs() < 1e-9 * shown,
+        "{shown} km/h, {v} m/s"
+    );
+}

@@ -24,13 +24,14 @@ const COMMANDS: [(&str, &str, &str, &str); 5] = [
     (
         "simulate",
         "clutchwork simulate FILE [--set PATH=VALUE]... [--out DIR] [--format csv|json]
-                          [--plot VAR,VAR...]",
+                          [--plot VAR,VAR...] [--units]",
         "run the file's [simulation]; write results, a JSON summary and plots",
         "  --set PATH=VALUE   one of the file's [parameters] (w_idle=45rpm), a component's key
                      (motor.J=0.6, clutch.capacity=\"150 N.m\") or a parameter of the
                      built model (motor.ra.R=0.06); repeatable
   --out DIR          the output directory (default: out)
   --format csv|json  results.csv (Modelica-style, the default) or results.json
+  --units            each variable's unit in results.csv's header (\"motor.rotor.w (rpm)\")
   --plot VAR,VAR     plot these variables against time (plot.svg, plot.png, plot.csv)
 ",
     ),
@@ -207,6 +208,8 @@ pub enum Command {
         format: ResultFormat,
         /// Variables to plot.
         plot: Vec<String>,
+        /// Units in the CSV header (`"motor.rotor.w (rpm)"`).
+        units: bool,
         /// Limits of the run: (option, value).
         limits: Vec<(String, String)>,
     },
@@ -304,10 +307,12 @@ pub fn parse(args: &[String]) -> Result<Command, String> {
                 Vec::new(),
                 Vec::new(),
             );
+            let mut units = false;
             while let Some(opt) = it.next_option()? {
                 match opt {
                     "--set" => set.push(it.value(opt)?),
                     "--out" => out = it.directory(opt)?,
+                    "--units" => units = true,
                     "--format" => {
                         format = match it.value(opt)?.as_str() {
                             "csv" => ResultFormat::Csv,
@@ -332,6 +337,7 @@ pub fn parse(args: &[String]) -> Result<Command, String> {
                 out,
                 format,
                 plot,
+                units,
                 limits,
             }
         }
@@ -560,6 +566,7 @@ mod tests {
                 out: "out".into(),
                 format: ResultFormat::Json,
                 plot: vec!["a.w".into(), "b.w".into()],
+                units: false,
                 limits: Vec::new(),
             }
         );

@@ -93,10 +93,11 @@ pub fn run(args: &[String], out: &mut dyn Write, terminal: Terminal) -> Result<(
             out: dir,
             format,
             plot,
+            units,
             limits,
         } => {
             let built = open_model(&file, &overrides(&set)?, &settings(&limits))?;
-            simulate::simulate(&file, &built, &dir, format, &plot, out)
+            simulate::simulate(&file, &built, &dir, format, &plot, units, out)
         }
         Command::Sweep {
             file,

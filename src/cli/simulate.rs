@@ -66,17 +66,16 @@ pub(crate) fn simulate(
     dir: &Path,
     format: ResultFormat,
     plot_vars: &[String],
+    units_in_header: bool,
     out: &mut dyn Write,
 ) -> Result<(), CliError> {
     let sys = &built.system;
     let model = sys.model();
     let mut opts = built.options.clone();
-    let mut units = Vec::new();
     for v in plot_vars {
-        let id = model
+        model
             .var_id(v)
             .map_err(|e| Diagnostic::argument(format!("--plot {v}"), e.to_string()))?;
-        units.push(model.vars()[id.index()].unit);
         if !opts.record.is_empty() && !opts.record.contains(v) {
             opts.record.push(v.clone());
         }
@@ -86,13 +85,28 @@ pub(crate) fn simulate(
     check_dir(dir)?;
     let mut staged = Staged::new(dir)?;
     let recorded = recorded_names(built, &opts);
+    let shown = Shown::of(built, &recorded);
+    let header: Vec<String> = if units_in_header {
+        (recorded.iter().zip(&shown.units))
+            .map(|(v, u)| {
+                if u.is_empty() {
+                    v.clone()
+                } else {
+                    format!("{v} ({u})")
+                }
+            })
+            .collect()
+    } else {
+        recorded.clone()
+    };
     let clock = Instant::now();
     let (result, elapsed, samples, finals) = match format {
         // Streamed: the run holds one sample at a time, and the plotted series.
         ResultFormat::Csv => {
             let mut csv = staged.create("results.csv")?;
-            write_csv_header(csv.writer(), &recorded).map_err(|e| csv.error(e))?;
-            let mut sink = CsvSink::new(&mut csv, recorded.clone(), plot_vars);
+            write_csv_header(csv.writer(), &header).map_err(|e| csv.error(e))?;
+            let mut sink = CsvSink::new(&mut csv, header.clone(), &recorded, plot_vars);
+            sink.factors = shown.factors.clone();
             let outcome = simulate_streaming(sys, &params, &opts, &mut sink);
             let elapsed = clock.elapsed().as_secs_f64();
             let (count, last, plotted) = (sink.count, sink.last, sink.plotted);
@@ -110,11 +124,16 @@ pub(crate) fn simulate(
             (result, elapsed, count, finals)
         }
         ResultFormat::Json => {
-            let result =
+            let mut result =
                 simulate_with(sys, &params, &opts).map_err(|e| built.run_failed(&e, file))?;
             let elapsed = clock.elapsed().as_secs_f64();
+            for (column, factor) in result.columns.iter_mut().zip(&shown.factors) {
+                column.iter_mut().for_each(|x| *x /= factor);
+            }
             let mut json = staged.create("results.json")?;
-            serde_json::to_writer_pretty(json.writer(), &result).map_err(|e| json.error(e))?;
+            let mut value = serde_json::to_value(&result).map_err(|e| json.error(e))?;
+            value["units"] = shown.map(&recorded);
+            serde_json::to_writer_pretty(json.writer(), &value).map_err(|e| json.error(e))?;
             json.write_all(b"\n")?;
             json.finish()?;
             let finals = result.columns.iter().map(|c| c.last().copied()).collect();
@@ -137,11 +156,18 @@ pub(crate) fn simulate(
         "events": result.events,
         "energy": result.energy,
         "final": finals,
+        "units": shown.map(&recorded),
         "warnings": result.warnings,
         "elapsed_seconds": elapsed,
     });
     staged.write("summary.json", &json_bytes(&summary))?;
     if !plot_vars.is_empty() {
+        let units: Vec<&str> = (plot_vars.iter())
+            .map(|v| {
+                let k = recorded.iter().position(|r| r == v);
+                k.map_or("", |k| shown.units[k].as_str())
+            })
+            .collect();
         let figure = plot("plot", model.name(), &result, plot_vars, &units);
         staged.figure(&figure)?;
     }
@@ -187,6 +213,39 @@ fn recorded_names(built: &Built, opts: &SimOptions) -> Vec<String> {
     }
 }
 
+/// The unit each recorded variable is written in, and one of it in SI: the one `record`
+/// asks for (`"motor.rotor.w in rpm"`), else the variable's own.
+struct Shown {
+    units: Vec<String>,
+    factors: Vec<f64>,
+}
+
+impl Shown {
+    fn of(built: &Built, recorded: &[String]) -> Shown {
+        let model = built.system.model();
+        let (units, factors) = recorded
+            .iter()
+            .map(|v| match built.display.iter().find(|d| d.var == *v) {
+                Some(d) => (d.unit.clone(), d.factor),
+                None => {
+                    let id = model.var_id(v).ok();
+                    let unit = id.map_or("", |id| model.vars()[id.index()].unit);
+                    (unit.to_string(), 1.0)
+                }
+            })
+            .unzip();
+        Shown { units, factors }
+    }
+
+    /// `{variable: unit}`.
+    fn map(&self, recorded: &[String]) -> serde_json::Value {
+        let units: serde_json::Map<String, serde_json::Value> = (recorded.iter().zip(&self.units))
+            .map(|(v, u)| (v.clone(), u.clone().into()))
+            .collect();
+        units.into()
+    }
+}
+
 /// Series of a few variables.
 #[derive(Default)]
 struct Plotted {
@@ -199,7 +258,12 @@ struct Plotted {
 /// the last one (for the summary) and the series of the plotted variables.
 struct CsvSink<'o> {
     out: &'o mut Output,
-    recorded: Vec<String>,
+    /// The CSV header's names.
+    header: Vec<String>,
+    /// One of each recorded variable's unit written, in SI.
+    factors: Vec<f64>,
+    /// A sample in the units written.
+    row: Vec<f64>,
     /// Where each plotted variable is among the recorded ones.
     plot_at: Vec<usize>,
     count: usize,
@@ -208,7 +272,12 @@ struct CsvSink<'o> {
 }
 
 impl<'o> CsvSink<'o> {
-    fn new(out: &'o mut Output, recorded: Vec<String>, plot_vars: &[String]) -> CsvSink<'o> {
+    fn new(
+        out: &'o mut Output,
+        header: Vec<String>,
+        recorded: &[String],
+        plot_vars: &[String],
+    ) -> CsvSink<'o> {
         let plot_at: Vec<usize> = plot_vars
             .iter()
             .filter_map(|v| recorded.iter().position(|r| r == v))
@@ -220,7 +289,9 @@ impl<'o> CsvSink<'o> {
         };
         CsvSink {
             out,
-            recorded,
+            factors: vec![1.0; header.len()],
+            header,
+            row: Vec::new(),
             plot_at,
             count: 0,
             last: Vec::new(),
@@ -231,6 +302,10 @@ impl<'o> CsvSink<'o> {
 
 impl Samples for CsvSink<'_> {
     fn sample(&mut self, t: f64, values: &[f64]) -> std::io::Result<()> {
+        self.row.clear();
+        self.row
+            .extend(values.iter().zip(&self.factors).map(|(v, f)| v / f));
+        let values = &self.row;
         write_csv_row(self.out.writer(), t, values)?;
         self.count += 1;
         self.last.clear();
@@ -249,7 +324,7 @@ impl Samples for CsvSink<'_> {
         let w = self.out.writer();
         w.seek(SeekFrom::Start(0))?;
         w.get_ref().set_len(0)?;
-        write_csv_header(w, &self.recorded)?;
+        write_csv_header(w, &self.header)?;
         self.count = 0;
         self.last.clear();
         self.plotted.time.clear();

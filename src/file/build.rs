@@ -20,6 +20,7 @@ use super::node::Span;
 use super::node::{Node, Origin};
 use super::params::Parameters;
 use super::read::{check_unit, Connection, Document, ItemKind, Loaded, Named, Simulation, Solver};
+use super::units::parse_unit;
 
 /// A model built from a file: the system, the run options of its `[simulation]` table, and
 /// the places of its parts.
@@ -38,6 +39,8 @@ pub struct Built {
     pub warnings: Vec<Diagnostic>,
     /// The `[parameters]` of the file (not of the files it includes).
     pub parameters: Parameters,
+    /// The recorded variables shown in a unit of the file's choosing.
+    pub display: Vec<DisplayUnit>,
 }
 
 /// Where each instance is defined.
@@ -329,6 +332,7 @@ fn connection_fault(e: &ModelError, c: &Connection, prefix: &str) -> Span {
 pub fn build(loaded: &Loaded) -> Result<Built, Diagnostic> {
     let (model, options, places) = build_model(loaded)?;
     let limits = limits(&loaded.document)?;
+    let (_, display) = recorded(&model, &loaded.document)?;
     let system =
         HybridSystem::new(model).map_err(|e| places.diagnose(&e, &loaded.document.path, None))?;
     Ok(Built {
@@ -339,6 +343,7 @@ pub fn build(loaded: &Loaded) -> Result<Built, Diagnostic> {
         places,
         warnings: loaded.warnings.clone(),
         parameters: loaded.document.parameters.clone(),
+        display,
     })
 }
 
@@ -514,24 +519,76 @@ fn limits(doc: &Document) -> Result<RunLimits, Diagnostic> {
     })
 }
 
+/// A recorded variable shown in a unit of the file's choosing
+/// (`record = ["motor.rotor.w in rpm"]`).
+#[derive(Clone, Debug, PartialEq)]
+pub struct DisplayUnit {
+    /// The variable.
+    pub var: String,
+    /// The unit, as written.
+    pub unit: String,
+    /// One of it in the variable's SI unit.
+    pub factor: f64,
+}
+
+/// The variables `[simulation]`'s `record` names, and the units it shows some in (`"VAR in
+/// UNIT"`), each checked against the variable's unit at its place.
+pub(crate) fn recorded(
+    model: &Model,
+    doc: &Document,
+) -> Result<(Vec<String>, Vec<DisplayUnit>), Diagnostic> {
+    let table = SimulationTable::of(doc);
+    let (sim, node) = (&table.simulation, table.node);
+    let (mut names, mut display) = (Vec::new(), Vec::new());
+    for (k, entry) in sim.record.iter().enumerate() {
+        let span = node
+            .and_then(|n| n.get("record"))
+            .and_then(|r| match &r.value {
+                super::node::Value::Array(items) => items.get(k),
+                _ => None,
+            })
+            .map(|n| &n.span);
+        let fault = |message: String| Diagnostic::at_or_file(span, &doc.path, message);
+        let (name, shown) = match entry.split_once(" in ") {
+            Some((name, unit)) => (name.trim(), Some(unit.trim())),
+            None => (entry.trim(), None),
+        };
+        let id = model.var_id(name).map_err(|e| fault(e.to_string()))?;
+        if let Some(unit) = shown {
+            let own = model.vars()[id.index()].unit;
+            if own.is_empty() {
+                return Err(fault(format!(
+                    "'{name}' has no unit (a signal is in whatever it carries), so it cannot \
+                     be shown in {unit}"
+                )));
+            }
+            let want = parse_unit(unit).map_err(|e| fault(e.to_string()))?;
+            let have = parse_unit(own).map_err(|e| fault(e.to_string()))?;
+            if want.dimension != have.dimension {
+                return Err(fault(format!(
+                    "'{name}' is in {own} ({}), so it cannot be shown in {unit} ({})",
+                    have.dimension.describe(),
+                    want.dimension.describe()
+                )));
+            }
+            display.push(DisplayUnit {
+                var: name.to_string(),
+                unit: unit.to_string(),
+                factor: want.factor / have.factor,
+            });
+        }
+        names.push(name.to_string());
+    }
+    Ok((names, display))
+}
+
 /// The run options of a file's `[simulation]` table, each key at fault named at its place.
 fn options(model: &Model, doc: &Document) -> Result<SimOptions, Diagnostic> {
     let table = SimulationTable::of(doc);
-    let (sim, node) = (&table.simulation, table.node);
+    let sim = &table.simulation;
     let at = |key: &str| table.at(key);
     let fault = |key: &str, message: String| table.fault(key, message);
-    for (k, name) in sim.record.iter().enumerate() {
-        if let Err(e) = model.var_id(name) {
-            let span = node
-                .and_then(|n| n.get("record"))
-                .and_then(|r| match &r.value {
-                    super::node::Value::Array(items) => items.get(k),
-                    _ => None,
-                })
-                .map(|n| &n.span);
-            return Err(Diagnostic::at_or_file(span, &doc.path, e.to_string()));
-        }
-    }
+    let (record, _) = recorded(model, doc)?;
     let positive = [
         ("rtol", Some(sim.rtol)),
         ("atol", Some(sim.atol)),
@@ -646,7 +703,7 @@ fn options(model: &Model, doc: &Document) -> Result<SimOptions, Diagnostic> {
             Solver::Esdirk34 => Method::Esdirk34,
             Solver::TrBdf2 => Method::TrBdf2,
         },
-        record: sim.record.clone(),
+        record,
         max_events: count("max_events", sim.max_events)?,
         max_event_iterations: count("max_event_iterations", sim.max_event_iterations)?,
         zeno_events: count("zeno_events", sim.zeno_events)?,
