@@ -286,7 +286,7 @@ fn rated_emf_constant(u_n: f64, i_n: f64, n_n_rpm: f64, r_a: f64) -> f64 {
 /// The armature path and rotor common to the DC machines: pins `p` → `ra` (R_a) → `la`
 /// (L_a, starting without current) → the air gap `gap` (already added under that name) → `n`;
 /// the gap's flange drives `rotor` (J_r, starting at `w0`), whose far flange is the machine's
-/// `flange`.
+/// `flange`. The machine's keys `r_a`, `l_a`, `j_r` and `w0` name its parts' parameters.
 fn armature_and_rotor(
     s: &mut Scope,
     gap: &str,
@@ -303,7 +303,16 @@ fn armature_and_rotor(
     s.connect("la.n", &format!("{gap}.p"))?;
     s.expose("n", &format!("{gap}.n"))?;
     s.connect(&format!("{gap}.flange"), "rotor.flange_a")?;
-    s.expose("flange", "rotor.flange_b")
+    s.expose("flange", "rotor.flange_b")?;
+    for (key, part) in [
+        ("r_a", "ra.R"),
+        ("l_a", "la.L"),
+        ("j_r", "rotor.J"),
+        ("w0", "rotor.w0"),
+    ] {
+        s.expose_param(key, part)?;
+    }
+    Ok(())
 }
 
 /// A permanent-magnet DC machine (MSL `DC_PermanentMagnet` without losses other than the
@@ -358,15 +367,6 @@ impl Component for DcPmMachine {
     fn type_name(&self) -> &'static str {
         "DcPmMachine"
     }
-    fn key_units(&self) -> &'static [(&'static str, &'static str)] {
-        &[
-            ("r_a", "Ohm"),
-            ("l_a", "H"),
-            ("k", "V.s/rad"),
-            ("j_r", "kg.m2"),
-            ("w0", "rad/s"),
-        ]
-    }
     fn build(&self, s: &mut Scope) -> Result<(), ModelError> {
         let r_a = checked(s, "r_a", self.r_a, Check::Positive)?;
         let l_a = checked(s, "l_a", self.l_a, Check::Positive)?;
@@ -374,7 +374,8 @@ impl Component for DcPmMachine {
         let j_r = checked(s, "j_r", self.j_r, Check::Positive)?;
         let w0 = checked(s, "w0", self.w0, Check::Finite)?;
         s.add("emf", Emf { k })?;
-        armature_and_rotor(s, "emf", r_a, l_a, j_r, w0)
+        armature_and_rotor(s, "emf", r_a, l_a, j_r, w0)?;
+        s.expose_param("k", "emf.k")
     }
 }
 
@@ -466,18 +467,6 @@ impl Component for DcSeMachine {
     fn type_name(&self) -> &'static str {
         "DcSeMachine"
     }
-    fn key_units(&self) -> &'static [(&'static str, &'static str)] {
-        &[
-            ("r_a", "Ohm"),
-            ("l_a", "H"),
-            ("r_f", "Ohm"),
-            ("l_f", "H"),
-            ("k_f", "H"),
-            ("j_r", "kg.m2"),
-            ("w0", "rad/s"),
-            ("i_f0", "A"),
-        ]
-    }
     fn build(&self, s: &mut Scope) -> Result<(), ModelError> {
         let r_a = checked(s, "r_a", self.r_a, Check::Positive)?;
         let l_a = checked(s, "l_a", self.l_a, Check::Positive)?;
@@ -494,6 +483,15 @@ impl Component for DcSeMachine {
         s.connect("rf.n", "lf.p")?;
         s.connect("lf.n", "airgap.fp")?;
         s.expose("fn", "airgap.fn")?;
-        armature_and_rotor(s, "airgap", r_a, l_a, j_r, w0)
+        armature_and_rotor(s, "airgap", r_a, l_a, j_r, w0)?;
+        for (key, part) in [
+            ("r_f", "rf.R"),
+            ("l_f", "lf.L"),
+            ("k_f", "airgap.k_f"),
+            ("i_f0", "lf.i0"),
+        ] {
+            s.expose_param(key, part)?;
+        }
+        Ok(())
     }
 }

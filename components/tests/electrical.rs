@@ -557,3 +557,35 @@ fn a_voltage_step_across_a_capacitor_charges_it_at_once() -> TestResult {
     );
     Ok(())
 }
+
+#[test]
+fn a_machines_keys_name_its_parts_parameters() -> TestResult {
+    let mut m = Model::new("keys");
+    m.add("pm", DcPmMachine::default())?;
+    m.add("se", DcSeMachine::default())?;
+    for (key, part) in [
+        ("pm.r_a", "pm.ra.R"),
+        ("pm.l_a", "pm.la.L"),
+        ("pm.k", "pm.emf.k"),
+        ("pm.j_r", "pm.rotor.J"),
+        ("pm.w0", "pm.rotor.w0"),
+        ("se.r_f", "se.rf.R"),
+        ("se.l_f", "se.lf.L"),
+        ("se.k_f", "se.airgap.k_f"),
+        ("se.i_f0", "se.lf.i0"),
+    ] {
+        assert_eq!(m.param_id(key)?, m.param_id(part)?, "{key}");
+    }
+    // Set through the key, the part's parameter changes.
+    m.set_param("pm.k", 2.0)?;
+    assert_eq!(m.params()[m.param_id("pm.emf.k")?.index()].value, 2.0);
+    // A mistyped key finds the machine's key for the same part parameter, not the nearest
+    // spelling (`pm.k`).
+    match m.param_id("pm.J") {
+        Err(ModelError::UnknownParameter { nearest, .. }) => {
+            assert_eq!(nearest.as_deref(), Some("pm.j_r"))
+        }
+        other => panic!("{other:?}"),
+    }
+    Ok(())
+}

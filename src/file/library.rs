@@ -70,14 +70,12 @@ impl ComponentType {
     }
 
     /// The unit of `key` for an instance added to `scratch` as `name`: that of the built
-    /// parameter of the same name, else the one registered here.
+    /// parameter it names, else the one registered here.
     pub fn unit_of(&self, scratch: &Model, name: &str, key: &str) -> Option<&'static str> {
+        // A key names the instance's parameter, or one of its parts' (a machine's `w0`).
         let path = format!("{name}.{key}");
-        scratch
-            .params()
-            .iter()
-            .find(|p| p.path == path)
-            .map(|p| p.unit)
+        (scratch.param_id(&path).ok())
+            .map(|id| scratch.params()[id.index()].unit)
             .or_else(|| self.key_unit(key))
     }
 

@@ -234,6 +234,9 @@ pub struct Model {
     pub(crate) connections: Vec<(ConnectorId, ConnectorId)>,
     pub(crate) graph: UnGraph<InstanceId, (ConnectorId, ConnectorId)>,
     pub(super) connector_paths: HashMap<String, ConnectorId>,
+    /// Other names of parameters: a component's key that sets a parameter of one of its
+    /// parts (`motor.w0` for `motor.rotor.w0`, [`Scope::expose_param`]).
+    pub(super) param_aliases: HashMap<String, ParamId>,
     pub(super) names: HashMap<String, ()>,
 }
 
@@ -262,6 +265,7 @@ impl Model {
             connections: Vec::new(),
             graph,
             connector_paths: HashMap::default(),
+            param_aliases: HashMap::default(),
             names: HashMap::default(),
         }
     }
@@ -373,14 +377,43 @@ impl Model {
 
     /// The parameter with this hierarchical name.
     pub fn param_id(&self, path: &str) -> Result<ParamId, ModelError> {
-        self.params
-            .iter()
-            .position(|p| p.path == path)
-            .map(|i| ParamId(i as u32))
-            .ok_or_else(|| ModelError::UnknownParameter {
-                path: path.into(),
-                nearest: nearest(path, self.params.iter().map(|p| p.path.as_str())),
+        if let Some(i) = self.params.iter().position(|p| p.path == path) {
+            return Ok(ParamId(i as u32));
+        }
+        if let Some(&id) = self.param_aliases.get(path) {
+            return Ok(id);
+        }
+        Err(ModelError::UnknownParameter {
+            path: path.into(),
+            nearest: self.nearest_param(path),
+        })
+    }
+
+    /// The parameter name nearest `path`: first a key of the same instance that sets a
+    /// parameter of the same name (`motor.J` finds `motor.j_r`, which sets `motor.rotor.J`),
+    /// else the nearest in spelling among parameters and keys.
+    fn nearest_param(&self, path: &str) -> Option<String> {
+        let (instance, name) = split_path(path);
+        let mut keys: Vec<&str> = (self.param_aliases.iter())
+            .filter(|(alias, id)| {
+                split_path(alias).0 == instance
+                    && split_path(&self.params[id.index()].path).1 == name
             })
+            .map(|(alias, _)| alias.as_str())
+            .collect();
+        keys.sort_unstable();
+        if let Some(key) = keys.first() {
+            return Some(key.to_string());
+        }
+        let names = (self.params.iter().map(|p| p.path.as_str()))
+            .chain(self.param_aliases.keys().map(String::as_str));
+        nearest(path, names)
+    }
+
+    /// The other names of parameters (a component's key that sets one of its parts'), with
+    /// the parameter each names.
+    pub fn param_aliases(&self) -> impl Iterator<Item = (&str, ParamId)> {
+        self.param_aliases.iter().map(|(a, id)| (a.as_str(), *id))
     }
 
     /// The current parameter values, indexed by [`ParamId`].

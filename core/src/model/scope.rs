@@ -716,6 +716,17 @@ impl<'m> Scope<'m> {
         Ok(())
     }
 
+    /// Makes the parameter `inner` of a part (a path relative to this instance) settable as
+    /// this instance's parameter `name` too: the way a component built from parts lets its
+    /// keys be used wherever a parameter path is (`--set motor.w0`, `--vary motor.k`).
+    pub fn expose_param(&mut self, name: &str, inner: &str) -> Result<(), ModelError> {
+        let path = self.full(name)?;
+        let id = self.model.param_id(&self.full_path(inner))?;
+        self.model.register_name(&path)?;
+        self.model.param_aliases.insert(path, id);
+        Ok(())
+    }
+
     /// The model being built (read-only), e.g. for printing expressions in errors.
     pub fn model(&self) -> &Model {
         self.model
@@ -790,5 +801,6 @@ impl Mark {
         let added = |name: &str| name == self.path || name.starts_with(&prefix);
         m.names.retain(|name, _| !added(name));
         m.connector_paths.retain(|name, _| !added(name));
+        m.param_aliases.retain(|name, _| !added(name));
     }
 }
