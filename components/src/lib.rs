@@ -5,10 +5,12 @@
 //! modes and guards. Parameters are checked when the component is added to a model, and a
 //! bad value is reported with the component's path and the parameter's name.
 
+pub mod continuous;
 pub mod controllers;
 pub mod electrical;
 pub mod friction;
 mod interfaces;
+pub mod math;
 pub mod rotational;
 pub mod signals;
 pub mod translational;

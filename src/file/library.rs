@@ -10,7 +10,7 @@
 use std::sync::OnceLock;
 
 use clutchwork_components::{
-    controllers, electrical, friction, rotational, signals, translational,
+    continuous, controllers, electrical, friction, math, rotational, signals, translational,
 };
 use clutchwork_core::model::InstanceId;
 use clutchwork_core::{Component, Model, ModelError, Scope};
@@ -168,6 +168,16 @@ pub fn library() -> &'static [ComponentType] {
             signals::Add,
             signals::Feedback,
             signals::Limiter,
+            math::Product,
+            math::Division,
+            math::Abs,
+            math::Sign,
+            math::Min,
+            math::Max,
+            math::DeadZone,
+            continuous::Integrator,
+            continuous::FirstOrder,
+            continuous::Derivative,
             controllers::PI,
             controllers::IdleSpeedController,
         ]
