@@ -51,6 +51,39 @@ fn json(path: &Path) -> serde_json::Value {
 }
 
 #[test]
+fn list_of_one_type_prints_its_ranges_relations_aliases_and_modes() {
+    let o = clutchwork(&["list", "Clutch"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = stdout(&o);
+    assert!(text.starts_with("Clutch (friction)\n"), "{text}");
+    assert!(text.contains("    fn_max = 1.0  [N]; > 0\n"), "{text}");
+    assert!(text.contains("    peak = 1.0  [1]; >= 1\n"), "{text}");
+    assert!(
+        text.contains(
+            "  modes (the variable 'mode'): free, stuck, forward, backward; at the start: free\n"
+        ),
+        "{text}"
+    );
+    let text = stdout(&clutchwork(&["list", "DcPmMachine"]));
+    assert!(
+        text.contains("    w0 = 0.0  [rad/s]; any finite number; sets rotor.w0\n"),
+        "{text}"
+    );
+    let text = stdout(&clutchwork(&["list", "Limiter"]));
+    assert!(
+        text.contains("  relation (checked on every change): min <= max\n"),
+        "{text}"
+    );
+    let o = clutchwork(&["list", "Cluth"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stderr(&o).contains("no component type 'Cluth' (did you mean 'Clutch'?)"),
+        "{}",
+        stderr(&o)
+    );
+}
+
+#[test]
 fn list_prints_every_registered_type_from_the_library() {
     let o = clutchwork(&["list"]);
     assert!(o.status.success(), "{}", stderr(&o));

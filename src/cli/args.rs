@@ -8,8 +8,9 @@ use super::sweep::{Design, Sampling};
 const COMMANDS: [(&str, &str, &str, &str); 5] = [
     (
         "list",
-        "clutchwork list",
-        "every component type with its connectors, keys, units and defaults",
+        "clutchwork list [TYPE]",
+        "every component type with its connectors, keys, units and defaults; or one in full:
+                       valid ranges, relations, modes",
         "",
     ),
     (
@@ -181,8 +182,11 @@ pub enum Command {
     Help(Option<String>),
     /// Print the version.
     Version,
-    /// List the component types.
-    List,
+    /// List the component types, or one in full.
+    List {
+        /// The type to describe in full, if one is named.
+        ty: Option<String>,
+    },
     /// Check a file.
     Check {
         /// The model file.
@@ -274,8 +278,14 @@ pub fn parse(args: &[String]) -> Result<Command, String> {
             Command::Version
         }
         "list" => {
+            let ty = it
+                .rest
+                .get(it.pos)
+                .filter(|a| !a.starts_with("--"))
+                .cloned();
+            it.pos += usize::from(ty.is_some());
             it.no_more()?;
-            Command::List
+            Command::List { ty }
         }
         "check" => {
             let file = it.file()?;

@@ -1,15 +1,20 @@
 //! `list`: every component type, generated from the library itself: a default instance is
 //! built into a scratch model and its connectors, parameters and variables read back.
+//! `list TYPE` prints one type in full: besides, each parameter's valid range, the relations
+//! between them, the keys that name its parts' parameters, and its modes.
 
 use std::io::Write;
 
 use clutchwork_components::friction::FrictionLaw;
 use clutchwork_core::model::connector::Causality;
-use clutchwork_core::Model;
+use clutchwork_core::model::{DiscreteKind, Order};
+use clutchwork_core::{Check, Model};
 
 use super::{say, CliError};
 use crate::file::de::enum_variants;
-use crate::file::library::library;
+use crate::file::error::did_you_mean;
+use crate::file::library::{find, library, ComponentType};
+use crate::file::Diagnostic;
 
 /// A default value as a model file writes it.
 fn toml(v: &serde_json::Value) -> String {
@@ -39,10 +44,49 @@ fn unit(u: Option<&str>) -> String {
     }
 }
 
-/// Runs `list`.
-pub(crate) fn list(out: &mut dyn Write) -> Result<(), CliError> {
-    const NAME: &str = "x";
+/// The values a parameter's check lets through.
+fn range(check: Check) -> String {
+    match check {
+        Check::Finite => "any finite number".into(),
+        Check::Positive => "> 0".into(),
+        Check::NonNegative => ">= 0".into(),
+        Check::NonZero => "not 0".into(),
+        Check::AtLeast(b) => format!(">= {b}"),
+        Check::Within(lo, hi) => format!("within [{lo}, {hi}]"),
+    }
+}
+
+/// The instance name types are built under.
+const NAME: &str = "x";
+
+/// Runs `list`, or `list TYPE`.
+pub(crate) fn list(ty: Option<&str>, out: &mut dyn Write) -> Result<(), CliError> {
+    if let Some(name) = ty {
+        let ty = find(name).ok_or_else(|| {
+            let hint = did_you_mean(name, library().iter().map(|t| t.name)).unwrap_or_default();
+            Diagnostic::argument(
+                format!("list {name}"),
+                format!("no component type '{name}'{hint} (`clutchwork list` prints them)"),
+            )
+        })?;
+        return describe(ty, true, out);
+    }
     for ty in library() {
+        describe(ty, false, out)?;
+    }
+    let kinds: Vec<String> = enum_variants::<FrictionLaw>()
+        .iter()
+        .map(|(name, fields)| format!("{name} = {{ {} }}", fields.join(", ")))
+        .collect();
+    say!(out, "")?;
+    say!(out, "friction laws (the key 'law'): {}", kinds.join("; "))?;
+    say!(out, "units: SI numbers, or strings such as \"30 rpm\", \"5 mH\", \"0.5 kg.m2\", \"36 km/h\", \"50 mOhm\", \"15 %\"")
+}
+
+/// Prints a type: its connectors, keys and defaults, other parameters and variables, and
+/// with `full` the checks, relations, key aliases and modes.
+fn describe(ty: &ComponentType, full: bool, out: &mut dyn Write) -> Result<(), CliError> {
+    {
         let instance = ty.default_instance();
         let mut scratch = Model::new("list");
         if let Err(e) = instance.add_to(&mut scratch.root(), NAME) {
@@ -52,7 +96,7 @@ pub(crate) fn list(out: &mut dyn Write) -> Result<(), CliError> {
                 ty.name,
                 ty.module
             )?;
-            continue;
+            return Ok(());
         }
         say!(out, "{} ({})", ty.name, ty.module)?;
         let local = |path: &str| -> Option<String> { path.strip_prefix("x.").map(String::from) };
@@ -86,9 +130,19 @@ pub(crate) fn list(out: &mut dyn Write) -> Result<(), CliError> {
         }
         for key in ty.keys {
             let default = settings.get(key).map(toml).unwrap_or_default();
+            let mut detail = String::new();
+            if full {
+                if let Ok(id) = scratch.param_id(&format!("{NAME}.{key}")) {
+                    let p = &scratch.params()[id.index()];
+                    detail = format!("; {}", range(p.check));
+                    if let Some(part) = local(&p.path).filter(|part| part != key) {
+                        detail.push_str(&format!("; sets {part}"));
+                    }
+                }
+            }
             say!(
                 out,
-                "    {key} = {default}{}",
+                "    {key} = {default}{}{detail}",
                 unit(ty.unit_of(&scratch, NAME, key))
             )?;
         }
@@ -114,12 +168,42 @@ pub(crate) fn list(out: &mut dyn Write) -> Result<(), CliError> {
             .filter_map(|v| local(&v.path))
             .collect();
         say!(out, "  variables: {}", vars.join(", "))?;
+        if full {
+            full_details(&scratch, out)?;
+        }
     }
-    let kinds: Vec<String> = enum_variants::<FrictionLaw>()
-        .iter()
-        .map(|(name, fields)| format!("{name} = {{ {} }}", fields.join(", ")))
-        .collect();
-    say!(out, "")?;
-    say!(out, "friction laws (the key 'law'): {}", kinds.join("; "))?;
-    say!(out, "units: SI numbers, or strings such as \"30 rpm\", \"5 mH\", \"0.5 kg.m2\", \"36 km/h\", \"50 mOhm\", \"15 %\"")
+    Ok(())
+}
+
+/// The relations between a type's parameters and its modes.
+fn full_details(scratch: &Model, out: &mut dyn Write) -> Result<(), CliError> {
+    let name = |id: clutchwork_core::ParamId| {
+        let path = &scratch.params()[id.index()].path;
+        path.strip_prefix("x.").unwrap_or(path).to_string()
+    };
+    for r in scratch.relations() {
+        let order = match r.order {
+            Order::AtLeast => ">=",
+            Order::AtMost => "<=",
+            Order::Below => "<",
+        };
+        say!(
+            out,
+            "  relation (checked on every change): {} {order} {}",
+            name(r.param),
+            name(r.other)
+        )?;
+    }
+    for d in scratch.discretes() {
+        if let DiscreteKind::Mode { names, initial } = &d.kind {
+            let path = d.path.strip_prefix("x.").unwrap_or(&d.path);
+            say!(
+                out,
+                "  modes (the variable '{path}'): {}; at the start: {}",
+                names.join(", "),
+                names.get(*initial as usize).map_or("?", String::as_str)
+            )?;
+        }
+    }
+    Ok(())
 }

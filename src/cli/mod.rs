@@ -76,7 +76,7 @@ pub fn run(args: &[String], out: &mut dyn Write, terminal: Terminal) -> Result<(
         Command::Help(None) => print(out, &args::usage()),
         Command::Help(Some(c)) => print(out, &args::command_help(&c).unwrap_or_else(args::usage)),
         Command::Version => print(out, args::VERSION),
-        Command::List => list::list(out),
+        Command::List { ty } => list::list(ty.as_deref(), out),
         Command::Check {
             file,
             equations,
