@@ -325,11 +325,14 @@ fn value(rng: &mut Rng, depth: usize) -> String {
 fn random_models_never_panic() {
     let names = ["a", "b", "c", "d"];
     let connectors = [
-        "flange_a", "flange_b", "flange", "p", "n", "y", "u", "v", "engaged", "support", "w", "tau",
+        "flange_a", "flange_b", "flange", "p", "n", "y", "u", "u1", "u2", "v", "engaged",
+        "support", "w", "tau",
     ];
     let mut rng = Rng(7);
     let mut built = 0;
-    for _ in 0..3000 {
+    // Enough models that some build among the library's 61 types, most of which need a
+    // connection a random wiring seldom makes.
+    for _ in 0..6000 {
         let mut doc = String::from("[components]\n");
         for name in &names[..1 + rng.below(names.len())] {
             let ty = rng.pick(library());
