@@ -598,6 +598,87 @@ fn guards_crossing_ulps_apart_are_one_event_and_a_resting_guard_fires_when_it_mo
     assert_eq!(names, ["0.1·3", "0.3"]);
 }
 
+/// `x = (t − 1)²` (from `x' = 2(t − 1)`, `x(0) = 1`) and a guard on `x` rising through 1/4:
+/// `x` starts above it, falls below it at `t = 1/2` (not the guard's direction) and rises
+/// through it at `t = 3/2`, all in one continuous phase.
+struct Parabola;
+
+impl Component for Parabola {
+    fn type_name(&self) -> &'static str {
+        "Parabola"
+    }
+    fn build(&self, s: &mut Scope) -> Result<(), ModelError> {
+        let x = s.var_start("x", "1", 1.0)?;
+        let m = s.modes("m", &["waiting", "risen"], 0)?;
+        s.eq(der(&x), 2.0 * (Expr::time() - 1.0))?;
+        s.transition(m, &[0], 1, Condition::rises(&x - 0.25), "rises")?;
+        Ok(())
+    }
+}
+
+#[test]
+fn a_guard_that_starts_past_its_crossing_fires_when_it_comes_back() {
+    let mut m = Model::new("parabola");
+    m.add("p", Parabola).unwrap();
+    let sys = HybridSystem::new(m).unwrap();
+    let res = simulate(&sys, &SimOptions::until(2.0).tolerances(1e-10, 1e-12)).unwrap();
+    let events = state_events(&res);
+    assert_eq!(events.len(), 1, "{events:#?}");
+    assert!((events[0].time - 1.5).abs() < 1e-9, "{events:#?}");
+    assert_eq!(events[0].transitions[0].to, "risen");
+}
+
+/// A counter `a = t` and two thresholds it rises through.
+struct TwoThresholds(f64, f64);
+
+impl Component for TwoThresholds {
+    fn type_name(&self) -> &'static str {
+        "TwoThresholds"
+    }
+    fn build(&self, s: &mut Scope) -> Result<(), ModelError> {
+        let a = s.var("a", "1")?;
+        let m1 = s.modes("m1", &["below", "above"], 0)?;
+        let m2 = s.modes("m2", &["below", "above"], 0)?;
+        s.eq(der(&a), 1.0)?;
+        s.transition(m1, &[0], 1, Condition::rises(&a - self.0), "first")?;
+        s.transition(m2, &[0], 1, Condition::rises(&a - self.1), "second")?;
+        Ok(())
+    }
+}
+
+/// The state events of a counter through `thresholds`, in steps of half a second (the
+/// counter's integration is exact in any step).
+fn threshold_events(thresholds: TwoThresholds) -> Vec<clutchwork_solvers::EventRecord> {
+    let mut m = Model::new("thresholds");
+    m.add("clocks", thresholds).unwrap();
+    let sys = HybridSystem::new(m).unwrap();
+    let mut opts = SimOptions::until(4.0);
+    opts.first_step = Some(0.5);
+    let res = simulate(&sys, &opts).unwrap();
+    state_events(&res).into_iter().cloned().collect()
+}
+
+#[test]
+fn guards_crossing_in_one_step_at_different_times_are_separate_events() {
+    let events = threshold_events(TwoThresholds(0.3, 0.4));
+    assert_eq!(events.len(), 2, "{events:#?}");
+    for (event, at) in events.iter().zip([0.3, 0.4]) {
+        assert!((event.time - at).abs() < 1e-12, "{events:#?}");
+        assert_eq!(event.transitions.len(), 1, "{events:#?}");
+    }
+}
+
+/// What counts as simultaneous scales with the time: at 3 s, thresholds 32 ulps apart
+/// (1.4e-14 s, a third of the window `64·ε·3 s`) are crossed in one event.
+#[test]
+fn guards_crossing_ulps_apart_late_in_a_run_are_one_event() {
+    let ulp = 2.0 * f64::EPSILON;
+    let events = threshold_events(TwoThresholds(3.0, 3.0 + 32.0 * ulp));
+    assert_eq!(events.len(), 1, "{events:#?}");
+    assert_eq!(events[0].transitions.len(), 2, "{events:#?}");
+    assert!((events[0].time - 3.0).abs() < 1e-12, "{events:#?}");
+}
+
 #[test]
 fn a_guard_exactly_on_zero_at_a_step_end_fires_just_after() {
     // With steps of 0.25, a = t lands exactly on the threshold 0.5 at a step's end, and only

@@ -4,7 +4,7 @@
 //! rate is zero too), never by firing and undoing a transition.
 
 use clutchwork_core::{der, Component, Condition, Expr, HybridSystem, Model, ModelError, Scope};
-use clutchwork_solvers::{simulate, EventRecord, SimOptions, SimResult};
+use clutchwork_solvers::{simulate, EventRecord, SimError, SimOptions, SimResult};
 
 /// `w' = a`, `a` a ramp of time starting at `t = 1` (so `w = (t − 1)²/2` after it), and a
 /// mode that leaves `waiting` when `w > 0`. At the ramp's start (a time event) `w`, its
@@ -74,4 +74,110 @@ fn an_expression_that_touches_zero_and_rises_does_not_hold_its_relation() {
     let res = run(Touching);
     assert!(with_transitions(&res).is_empty(), "{:#?}", res.events);
     assert!(res.events.iter().any(|e| e.time == 1.0));
+}
+
+/// `x = t⁶/6` (from `x' = t⁵`): on zero at the start with every Taylor coefficient the
+/// engine reads (up to the fourth) zero, so its side just after the start is neither; and
+/// three guards on it: `x` rising and `−x` falling, which leave zero the firing way at once,
+/// and `−x` rising, which leaves it the other way.
+struct Flat;
+
+impl Component for Flat {
+    fn type_name(&self) -> &'static str {
+        "Flat"
+    }
+    fn build(&self, s: &mut Scope) -> Result<(), ModelError> {
+        let t = Expr::time();
+        let x = s.var("x", "1")?;
+        s.eq(der(&x), &t * &t * &t * &t * &t)?;
+        let up = s.modes("up", &["resting", "risen"], 0)?;
+        let down = s.modes("down", &["resting", "fallen"], 0)?;
+        let wrong = s.modes("wrong", &["resting", "risen"], 0)?;
+        s.transition(up, &[0], 1, Condition::rises(x.clone()), "x rises")?;
+        s.transition(down, &[0], 1, Condition::falls(-&x), "-x falls")?;
+        s.transition(wrong, &[0], 1, Condition::rises(-&x), "-x rises")
+    }
+}
+
+/// A guard on zero that does not move counts as before its crossing: it fires as soon as it
+/// leaves zero the firing way (`t⁶/6 > 0` for every `t > 0`, so at the start, within the
+/// location's tolerance), and one leaving the other way never fires.
+#[test]
+fn a_guard_resting_on_zero_fires_as_soon_as_it_leaves_the_firing_way() {
+    let res = run(Flat);
+    let fired = with_transitions(&res);
+    assert_eq!(fired.len(), 1, "{:#?}", res.events);
+    assert!(fired[0].time < 1e-12, "{:#?}", res.events);
+    let names: Vec<&str> = fired[0]
+        .transitions
+        .iter()
+        .map(|t| t.transition.as_str())
+        .collect();
+    assert_eq!(names, ["x rises", "-x falls"], "{:#?}", res.events);
+    let x = res.value_at("c.x", 3.0).unwrap();
+    assert!((x - 3f64.powi(6) / 6.0).abs() < 1e-6 * x, "{x}");
+}
+
+/// A mode without states that leaves `waiting` when `(t − t₀)·(t − t₀ − width)` rises
+/// through zero: on zero at `t₀`, heading down, it crosses back up at `t₀ + width`.
+struct Dip {
+    t0: f64,
+    width: f64,
+}
+
+impl Component for Dip {
+    fn type_name(&self) -> &'static str {
+        "Dip"
+    }
+    fn build(&self, s: &mut Scope) -> Result<(), ModelError> {
+        let since = Expr::time() - self.t0;
+        let mode = s.modes("mode", &["waiting", "risen"], 0)?;
+        let guard = &since * (&since - self.width);
+        s.transition(mode, &[0], 1, Condition::rises(guard), "rises")
+    }
+}
+
+/// A run of `dip` from its `t₀` for 2 s, in one step (the phase has no states: its steps are
+/// `max_step`).
+fn dip_run(dip: Dip) -> Result<SimResult, SimError> {
+    let mut opts = SimOptions::until(dip.t0 + 2.0);
+    opts.start = dip.t0;
+    opts.max_step = Some(2.0);
+    let mut m = Model::new("m");
+    m.add("c", dip).unwrap();
+    simulate(&HybridSystem::new(m).unwrap(), &opts)
+}
+
+/// A guard on zero at the start that heads away from its crossing and comes back through
+/// zero within the same step fires where it comes back, not at the start nor as an
+/// unresolved return to zero; at any time of the run.
+#[test]
+fn a_guard_leaving_zero_the_other_way_fires_when_it_comes_back_in_the_same_step() {
+    for (t0, width) in [(0.0, 1.0), (10.0, 0.1)] {
+        let res = dip_run(Dip { t0, width }).unwrap();
+        let fired = with_transitions(&res);
+        assert_eq!(fired.len(), 1, "{:#?}", res.events);
+        let at = t0 + width;
+        assert!((fired[0].time - at).abs() < 1e-12, "{:#?}", res.events);
+    }
+}
+
+/// A return shorter than the engine samples a step with (1/32 of it) is either located or
+/// reported unresolved, naming the transition: never fired where the guard did not cross.
+#[test]
+fn a_guard_coming_back_too_fast_to_sample_is_located_or_reported() {
+    match dip_run(Dip {
+        t0: 10.0,
+        width: 0.01,
+    }) {
+        Ok(res) => {
+            let fired = with_transitions(&res);
+            assert_eq!(fired.len(), 1, "{:#?}", res.events);
+            assert!((fired[0].time - 10.01).abs() < 1e-12, "{:#?}", res.events);
+        }
+        Err(SimError::Unresolved { transition, .. }) => {
+            assert!(transition.contains("c: rises"), "{transition}")
+        }
+        Err(e) => panic!("{e}"),
+    }
 }
