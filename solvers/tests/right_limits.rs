@@ -1,7 +1,10 @@
 //! Conditions judged just after an event instant: a relation whose expression sits exactly
 //! on zero at an event holds or not by where the expression is heading, read from its
 //! Taylor coefficients along the mode's trajectory (the rate, or a higher one where the
-//! rate is zero too), never by firing and undoing a transition.
+//! rate is zero too), never by firing and undoing a transition. And guards that leave zero
+//! at the start of a phase: one that does not move fires as soon as it leaves zero the
+//! firing way, one heading away fires where it comes back, even within the same step, and
+//! one that is not a number until it appears past zero has not crossed it.
 
 use clutchwork_core::{der, Component, Condition, Expr, HybridSystem, Model, ModelError, Scope};
 use clutchwork_solvers::{simulate, EventRecord, SimError, SimOptions, SimResult};
@@ -118,11 +121,13 @@ fn a_guard_resting_on_zero_fires_as_soon_as_it_leaves_the_firing_way() {
     assert!((x - 3f64.powi(6) / 6.0).abs() < 1e-6 * x, "{x}");
 }
 
-/// A mode without states that leaves `waiting` when `(t − t₀)·(t − t₀ − width)` rises
-/// through zero: on zero at `t₀`, heading down, it crosses back up at `t₀ + width`.
+/// A mode without states that leaves `waiting` when `(t − t₀)·(t − t₀ − width) + lift`
+/// rises through zero: on zero at `t₀` (`lift` is within what its rate covers in 1e-12 s),
+/// heading down, it crosses back up at `t₀ + width` (less `lift / width`).
 struct Dip {
     t0: f64,
     width: f64,
+    lift: f64,
 }
 
 impl Component for Dip {
@@ -132,7 +137,7 @@ impl Component for Dip {
     fn build(&self, s: &mut Scope) -> Result<(), ModelError> {
         let since = Expr::time() - self.t0;
         let mode = s.modes("mode", &["waiting", "risen"], 0)?;
-        let guard = &since * (&since - self.width);
+        let guard = &since * (&since - self.width) + self.lift;
         s.transition(mode, &[0], 1, Condition::rises(guard), "rises")
     }
 }
@@ -150,11 +155,12 @@ fn dip_run(dip: Dip) -> Result<SimResult, SimError> {
 
 /// A guard on zero at the start that heads away from its crossing and comes back through
 /// zero within the same step fires where it comes back, not at the start nor as an
-/// unresolved return to zero; at any time of the run.
+/// unresolved return to zero; at any time of the run, and when it starts a hair's breadth on
+/// the firing side.
 #[test]
 fn a_guard_leaving_zero_the_other_way_fires_when_it_comes_back_in_the_same_step() {
-    for (t0, width) in [(0.0, 1.0), (10.0, 0.1)] {
-        let res = dip_run(Dip { t0, width }).unwrap();
+    for (t0, width, lift) in [(0.0, 1.0, 0.0), (10.0, 0.1, 0.0), (0.0, 1.0, 1e-15)] {
+        let res = dip_run(Dip { t0, width, lift }).unwrap();
         let fired = with_transitions(&res);
         assert_eq!(fired.len(), 1, "{:#?}", res.events);
         let at = t0 + width;
@@ -169,6 +175,7 @@ fn a_guard_coming_back_too_fast_to_sample_is_located_or_reported() {
     match dip_run(Dip {
         t0: 10.0,
         width: 0.01,
+        lift: 0.0,
     }) {
         Ok(res) => {
             let fired = with_transitions(&res);
@@ -179,5 +186,88 @@ fn a_guard_coming_back_too_fast_to_sample_is_located_or_reported() {
             assert!(transition.contains("c: rises"), "{transition}")
         }
         Err(e) => panic!("{e}"),
+    }
+}
+
+/// A mode without states that leaves `waiting` when `e^{k·(t − crossing)} − 1` rises
+/// through zero: from −1 it grows by `k` nepers a second, three hundred decades between the
+/// crossing and the end of its step.
+struct Explosive {
+    crossing: f64,
+    k: f64,
+}
+
+impl Component for Explosive {
+    fn type_name(&self) -> &'static str {
+        "Explosive"
+    }
+    fn build(&self, s: &mut Scope) -> Result<(), ModelError> {
+        let guard = ((Expr::time() - self.crossing) * self.k).exp() - 1.0;
+        let mode = s.modes("mode", &["waiting", "risen"], 0)?;
+        s.transition(mode, &[0], 1, Condition::rises(guard), "rises")
+    }
+}
+
+/// A guard too steep for the secant, which creeps from the side where it is −1, is still
+/// located: at its crossing, not at the end of the step that brackets it.
+#[test]
+fn a_guard_that_grows_by_hundreds_of_decades_in_a_step_is_located() {
+    let crossing = 0.3;
+    let mut opts = SimOptions::until(1.0);
+    opts.max_step = Some(1.0);
+    let mut m = Model::new("m");
+    m.add(
+        "c",
+        Explosive {
+            crossing,
+            k: 1000.0,
+        },
+    )
+    .unwrap();
+    let res = simulate(&HybridSystem::new(m).unwrap(), &opts).unwrap();
+    let fired = with_transitions(&res);
+    assert_eq!(fired.len(), 1, "{:#?}", res.events);
+    assert!(
+        (fired[0].time - crossing).abs() < 1e-12,
+        "{:#?}",
+        res.events
+    );
+}
+
+/// A mode without states with guards on `√(t − ½)`, undefined (NaN) before `t = ½`: `x`
+/// appears there at 0 and grows, `x − offset` rising through zero and `offset − x` falling.
+struct Appears {
+    offset: f64,
+}
+
+impl Component for Appears {
+    fn type_name(&self) -> &'static str {
+        "Appears"
+    }
+    fn build(&self, s: &mut Scope) -> Result<(), ModelError> {
+        let x = (Expr::time() - 0.5).sqrt();
+        let up = s.modes("up", &["waiting", "risen"], 0)?;
+        let down = s.modes("down", &["waiting", "fallen"], 0)?;
+        s.transition(up, &[0], 1, Condition::rises(&x - self.offset), "rises")?;
+        s.transition(down, &[0], 1, Condition::falls(self.offset - &x), "falls")
+    }
+}
+
+/// A guard that is not a number until it appears past zero has not crossed zero: it does
+/// not fire; one that appears before zero fires where it crosses (`√(t − ½) = ½` at
+/// `t = ¾`).
+#[test]
+fn a_guard_that_appears_past_zero_does_not_fire() {
+    for (offset, crossing) in [(-0.1, None), (0.5, Some(0.75))] {
+        let res = run(Appears { offset });
+        let fired = with_transitions(&res);
+        match crossing {
+            None => assert!(fired.is_empty(), "{:#?}", res.events),
+            Some(at) => {
+                assert_eq!(fired.len(), 1, "{:#?}", res.events);
+                assert_eq!(fired[0].transitions.len(), 2, "{:#?}", res.events);
+                assert!((fired[0].time - at).abs() < 1e-12, "{:#?}", res.events);
+            }
+        }
     }
 }
