@@ -233,6 +233,9 @@ fn signal_components_have_no_entry() -> TestResult {
     // ½·J·(τ·t/J)² = 2 J.
     let drive = res.energy.component("drive").ok_or("no drive entry")?;
     assert!(close(drive.supplied, 2.0, 1e-10), "{drive:?}");
+    // The run's total supply is the drive's: nothing else delivers energy.
+    let total = res.energy.supplied();
+    assert!(close(total, 2.0, 1e-10), "{total}");
     assert_closes(&res.energy, 1e-10);
     Ok(())
 }
