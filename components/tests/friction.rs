@@ -288,27 +288,22 @@ fn a_brake_stops_an_inertia() -> TestResult {
     Ok(())
 }
 
-/// A brake sliding forward against a drive torque larger than its static limit: when the
-/// body stops, the same event finds the holding torque too large and slides backward.
-#[test]
-fn a_friction_that_cannot_hold_reverses_in_the_same_event() -> TestResult {
-    let (j, w0, t_d, t_k) = (1.0, 2.0, 3.0, 1.0);
-    let m = model(
-        "reverse",
+/// `body`, driven by a torque source of the signal `torque`, braked to the ground by `brake`
+/// pressed fully from the start.
+fn driven_brake(
+    name: &str,
+    torque: impl Component + 'static,
+    body: Inertia,
+    brake: Brake,
+) -> Result<Model, ModelError> {
+    model(
+        name,
         vec![
-            part("torque", Constant { k: -t_d }),
+            part("torque", torque),
             part("drive", TorqueSource),
-            part("body", Inertia::spinning(j, w0)),
+            part("body", body),
             part("pedal", Constant { k: 1.0 }),
-            part(
-                "brake",
-                Brake {
-                    fn_max: 2.0,
-                    cgeo: 1.0,
-                    peak: 1.25,
-                    law: FrictionLaw::Coulomb { mu: 0.5 },
-                },
-            ),
+            part("brake", brake),
             part("ground", Fixed),
         ],
         &[
@@ -318,6 +313,53 @@ fn a_friction_that_cannot_hold_reverses_in_the_same_event() -> TestResult {
             ("pedal.y", "brake.f_normalized"),
             ("brake.support", "ground.flange"),
         ],
+    )
+}
+
+/// A pressed brake holding an inertia against a torque ramping up at 10 N·m/s: it holds
+/// until the torque exceeds its static limit `cgeo·fn·peak·mu` (7.2 N·m), at 0.72 s.
+#[test]
+fn a_brake_holds_up_to_its_static_limit() -> TestResult {
+    let (fn_max, cgeo, peak, mu) = (40.0, 0.5, 1.2, 0.3);
+    let ramp = Ramp {
+        height: 20.0,
+        duration: 2.0,
+        offset: 0.0,
+        start: 0.0,
+    };
+    let brake = Brake {
+        fn_max,
+        cgeo,
+        peak,
+        law: FrictionLaw::Coulomb { mu },
+    };
+    let m = driven_brake("holding", ramp, Inertia::new(1.0), brake)?;
+    let res = run(m, 1.0, 0.1);
+    let t_break = cgeo * fn_max * peak * mu / 10.0;
+    let events = mode_changes(&res, "brake");
+    assert_eq!(events.len(), 1, "{:#?}", res.events);
+    assert!((events[0].time - t_break).abs() < 1e-9, "{:#?}", res.events);
+    assert_eq!(steps(events[0], "brake"), [pair("stuck", "forward")]);
+    assert_eq!(res.value_at("body.w", 0.7).unwrap(), 0.0);
+    Ok(())
+}
+
+/// A brake sliding forward against a drive torque larger than its static limit: when the
+/// body stops, the same event finds the holding torque too large and slides backward.
+#[test]
+fn a_friction_that_cannot_hold_reverses_in_the_same_event() -> TestResult {
+    let (j, w0, t_d, t_k) = (1.0, 2.0, 3.0, 1.0);
+    let brake = Brake {
+        fn_max: 2.0,
+        cgeo: 1.0,
+        peak: 1.25,
+        law: FrictionLaw::Coulomb { mu: 0.5 },
+    };
+    let m = driven_brake(
+        "reverse",
+        Constant { k: -t_d },
+        Inertia::spinning(j, w0),
+        brake,
     )?;
     let res = run(m, 2.0, 0.1);
     let t_stop = j * w0 / (t_d + t_k);
