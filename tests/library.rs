@@ -26,8 +26,9 @@ fn keys_with(pairs: &[(String, String)], name: &str, value: f64) -> String {
         .join(", ")
 }
 
-/// The model of a file with the single component `x = { type = T, <keys> }`.
-fn build_one(ty: &ComponentType, keys: &str) -> Model {
+/// The model of a file with the single component `x = { type = T, <keys> }`, or its error
+/// as reported.
+fn try_build(ty: &ComponentType, keys: &str) -> Result<Model, String> {
     let keys = if keys.is_empty() {
         String::new()
     } else {
@@ -35,10 +36,15 @@ fn build_one(ty: &ComponentType, keys: &str) -> Model {
     };
     let text = format!("[components]\nx = {{ type = \"{}\"{keys} }}\n", ty.name);
     let loaded = load_str(Path::new("drift.toml"), text.clone(), Vec::new())
-        .unwrap_or_else(|e| panic!("{text}: {}", e.report()));
+        .map_err(|e| format!("{text}: {}", e.report()))?;
     build_model(&loaded)
-        .unwrap_or_else(|e| panic!("{text}: {}", e.report()))
-        .0
+        .map(|built| built.0)
+        .map_err(|e| format!("{text}: {}", e.report()))
+}
+
+/// [`try_build`]'s model, which must build.
+fn build_one(ty: &ComponentType, keys: &str) -> Model {
+    try_build(ty, keys).unwrap_or_else(|e| panic!("{e}"))
 }
 
 /// The parameters an instance declares itself (not its parts'), with their values.
@@ -226,4 +232,40 @@ fn every_component_of_the_library_is_registered_once_and_reads_back_as_itself() 
             ty.name
         );
     }
+}
+
+#[test]
+fn a_friction_tables_speeds_and_values_are_read_in_their_units() {
+    // The table law's speeds and values set no parameter of their own name, so their units
+    // are the type's: speeds in rad/s (here written in rpm), values the law's (a friction
+    // coefficient, or a bearing's torque).
+    let mut checked = 0;
+    for ty in library().iter().filter(|t| t.keys.contains(&"law")) {
+        let torque = ty.name == "BearingFriction";
+        let values = if torque {
+            "[\"2 N.m\", \"1 N.m\"]"
+        } else {
+            "[0.5, 0.4]"
+        };
+        let table = |speeds: &str, values: &str| {
+            format!("law = {{ table = {{ speeds = {speeds}, values = {values} }} }}")
+        };
+        try_build(ty, &table("[\"0 rpm\", \"60 rpm\"]", values))
+            .unwrap_or_else(|e| panic!("{}: {e}", ty.name));
+        let e = try_build(ty, &table("[\"0 kg\", \"1 kg\"]", values)).unwrap_err();
+        assert!(
+            e.contains("'speeds'") && e.contains("rad/s"),
+            "{}: {e}",
+            ty.name
+        );
+        let wrong = if torque {
+            "[0.5, \"1 m\"]"
+        } else {
+            "[\"0.5 N.m\", 0.4]"
+        };
+        let e = try_build(ty, &table("[0, 1]", wrong)).unwrap_err();
+        assert!(e.contains("'values'"), "{}: {e}", ty.name);
+        checked += 1;
+    }
+    assert_eq!(checked, 4, "the friction elements with a law");
 }
