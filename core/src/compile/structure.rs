@@ -542,6 +542,39 @@ mod tests {
         }
     }
 
+    /// The matching is what the analysis of a mode rests on: one that is not maximum calls a
+    /// solvable mode singular. On every pattern it is a matching of the pattern's entries and
+    /// as large as petgraph's maximum matching of the same bipartite graph.
+    #[test]
+    fn hopcroft_karp_finds_a_maximum_matching() {
+        for adj in graphs() {
+            let n = adj.len();
+            let (un_of, eq_of) = hopcroft_karp(&adj, n);
+            for (e, u) in un_of.iter().enumerate() {
+                if let Some(u) = *u {
+                    assert!(adj[e].contains(&u) && eq_of[u] == Some(e), "{adj:?}");
+                }
+            }
+            for (u, e) in eq_of.iter().enumerate() {
+                if let Some(e) = *e {
+                    assert_eq!(un_of[e], Some(u), "{adj:?}");
+                }
+            }
+            let mut g = petgraph::graph::UnGraph::<(), ()>::new_undirected();
+            let rows: Vec<_> = (0..n).map(|_| g.add_node(())).collect();
+            let columns: Vec<_> = (0..n).map(|_| g.add_node(())).collect();
+            for (e, us) in adj.iter().enumerate() {
+                for &u in us {
+                    g.update_edge(rows[e], columns[u], ());
+                }
+            }
+            let maximum = petgraph::algo::maximum_matching(&g).len();
+            assert_eq!(un_of.iter().flatten().count(), maximum, "{adj:?}");
+            let perfect = perfect_matching(&adj, n);
+            assert_eq!(perfect.is_some(), maximum == n, "{adj:?}");
+        }
+    }
+
     #[test]
     fn a_chain_of_a_million_rows_is_ordered_without_recursion() {
         let n = 1_000_000;
