@@ -3,7 +3,8 @@
 
 mod common;
 
-use clutchwork_core::{HybridSystem, Model};
+use clutchwork_core::compile::impulse::ImpulseReport;
+use clutchwork_core::{HybridSystem, Model, ModelError};
 use common::*;
 
 fn discrete(sys: &HybridSystem, path: &str) -> usize {
@@ -24,6 +25,11 @@ fn rel(a: f64, b: f64) -> f64 {
 
 /// A motor and a wheel (inertia, initial speed each) joined by an open clutch.
 fn lockup(motor: (f64, f64), wheel: (f64, f64)) -> HybridSystem {
+    HybridSystem::new(lockup_model(motor, wheel)).unwrap()
+}
+
+/// The model of [`lockup`], to add to.
+fn lockup_model(motor: (f64, f64), wheel: (f64, f64)) -> Model {
     let mut m = Model::new("lockup");
     m.add(
         "motor",
@@ -51,7 +57,7 @@ fn lockup(motor: (f64, f64), wheel: (f64, f64)) -> HybridSystem {
     .unwrap();
     m.connect("motor.flange_b", "clutch.flange_a").unwrap();
     m.connect("clutch.flange_b", "wheel.flange_a").unwrap();
-    HybridSystem::new(m).unwrap()
+    m
 }
 
 #[test]
@@ -212,4 +218,211 @@ fn locking_what_already_turns_together_changes_nothing() {
         value(&sys, &values, "wheel.w"),
     );
     assert!((a - b).abs() <= 4.0 * f64::EPSILON * w0, "{a} vs {b}");
+}
+
+/// What entering, at t = 1 and from the start values of `m`, the mode where the clutches
+/// `locking` are locked does: the system, the values just before and just after, and the
+/// impulse's report or error.
+struct Entry {
+    sys: HybridSystem,
+    before: Vec<f64>,
+    after: Vec<f64>,
+    report: Result<ImpulseReport, ModelError>,
+}
+
+fn enter_locked(m: Model, locking: &[&str]) -> Entry {
+    let sys = HybridSystem::new(m).unwrap();
+    let p = sys.model().param_values();
+    let before = sys.start_values(&p).unwrap();
+    let mut d = sys.initial_discretes(0.0);
+    for clutch in locking {
+        d[discrete(&sys, &format!("{clutch}.mode"))] = 1;
+    }
+    let mut after = before.clone();
+    let report = sys.impulse(1.0, &p, &d, &mut after);
+    Entry {
+        sys,
+        before,
+        after,
+        report,
+    }
+}
+
+/// The report lists the impulse of each torque on the clutch's path, and none for a finite
+/// torque (a constant source driving the motor) or a free flange: over the instant of a
+/// lock-up only the new constraint's torques are impulsive.
+#[test]
+fn only_the_torques_on_the_clutchs_path_carry_the_lock_up_impulse() {
+    let (je, jv, w0) = (0.5, 90.0, 20.0);
+    let mut m = lockup_model((je, w0), (jv, 0.0));
+    m.add("source", Torque { tau: 7.0 }).unwrap();
+    m.connect("source.flange", "motor.flange_a").unwrap();
+    let Entry { sys, report, .. } = enter_locked(m, &["clutch"]);
+    let report = report.unwrap();
+    // The wheel gains J_v·w1, taken from the motor through the clutch (eq. 12).
+    let w1 = je * w0 / (je + jv);
+    let expected = [
+        ("motor.flange_b.tau", -jv * w1),
+        ("clutch.flange_a.tau", jv * w1),
+        ("clutch.flange_b.tau", -jv * w1),
+        ("wheel.flange_a.tau", jv * w1),
+    ];
+    let carried: Vec<&str> = report
+        .impulses
+        .iter()
+        .map(|(v, _)| sys.model().vars()[v.index()].path.as_str())
+        .collect();
+    let names: Vec<&str> = expected.iter().map(|(n, _)| *n).collect();
+    assert_eq!(carried, names, "{report:?}");
+    for ((_, impulse), (name, closed_form)) in report.impulses.iter().zip(expected) {
+        assert!(
+            rel(*impulse, closed_form) < 1e-13,
+            "{name}: {impulse} vs {closed_form}"
+        );
+    }
+}
+
+/// Whether a lock-up is an impact is judged relative to the speeds: at 1000 rad/s, sides
+/// 1e-13 apart (the rounding of an integration) lock without a jump; at 1 mrad/s, sides
+/// 1e-10 apart (relative) collide, and lock at the momentum-weighted speed.
+#[test]
+fn whether_a_lock_up_jumps_is_judged_relative_to_the_speeds() {
+    let (je, jv) = (0.5, 90.0);
+    let lock = |w: f64, apart: f64| {
+        let entry = enter_locked(lockup_model((je, w), (jv, w * (1.0 - apart))), &["clutch"]);
+        let speeds = |v: &[f64]| {
+            (
+                value(&entry.sys, v, "motor.w"),
+                value(&entry.sys, v, "wheel.w"),
+            )
+        };
+        (
+            entry.report.unwrap(),
+            speeds(&entry.before),
+            speeds(&entry.after),
+        )
+    };
+    let (report, before, after) = lock(1000.0, 1e-13);
+    assert!(report.violation > 0.0, "{report:?}");
+    assert!(report.impulses.is_empty(), "{report:?}");
+    assert_eq!(after, before);
+    let w = 1e-3;
+    let (report, (wa, wb), (a, b)) = lock(w, 1e-10);
+    assert!(report.violation > 0.0, "{report:?}");
+    let w1 = (je * wa + jv * wb) / (je + jv);
+    for (side, speed) in [("motor.w", a), ("wheel.w", b)] {
+        assert!(
+            (speed - w1).abs() <= 4.0 * f64::EPSILON * w,
+            "{side}: {speed} vs {w1} (before: {wa}, {wb})"
+        );
+    }
+}
+
+/// Two inertias joined rigidly are one body: start values that disagree are an error naming
+/// both and their values; values that agree to the 13 digits a user writes are accepted.
+#[test]
+fn rigidly_joined_inertias_need_agreeing_start_values() {
+    let joined = |wa: f64, wb: f64| {
+        let mut m = Model::new("joined");
+        m.add("a", Inertia { j: 1.0, w0: wa }).unwrap();
+        m.add("b", Inertia { j: 2.0, w0: wb }).unwrap();
+        m.connect("a.flange_b", "b.flange_a").unwrap();
+        let sys = HybridSystem::new(m).unwrap();
+        sys.start_values(&sys.model().param_values())
+    };
+    let w = 1000.0 / 3.0;
+    for (wa, wb) in [
+        (0.0, 0.0),
+        (w, w),
+        (w, 333.333_333_333_3),
+        (333.333_333_333_3, w),
+    ] {
+        if let Err(e) = joined(wa, wb) {
+            panic!("{wa} and {wb}: {e}");
+        }
+    }
+    for (wa, wb) in [(1.0, 1.5), (w, 333.333_333_3)] {
+        match joined(wa, wb) {
+            Err(ModelError::ConflictingStart {
+                var,
+                start,
+                with,
+                implied,
+            }) => {
+                // Whichever of the two is expressed in the other's terms.
+                let pair = [(var.as_str(), start), (with.as_str(), implied)];
+                assert!(
+                    pair == [("b.w", wb), ("a.w", wa)] || pair == [("a.w", wa), ("b.w", wb)],
+                    "{pair:?}"
+                );
+            }
+            other => panic!("{wa} and {wb}: {other:?}"),
+        }
+    }
+}
+
+/// A bearing held at rest by static friction (a holding constraint on its flange's speed,
+/// kept by a bounded torque): modes `stuck`, `forward`, `backward`.
+struct HeldBearing;
+
+impl clutchwork_core::Component for HeldBearing {
+    fn type_name(&self) -> &'static str {
+        "HeldBearing"
+    }
+    fn build(&self, s: &mut clutchwork_core::Scope) -> Result<(), ModelError> {
+        let f = s.flange("flange")?;
+        let tau = s.var("tau", "N.m")?;
+        let mode = s.modes("mode", &["stuck", "forward", "backward"], 0)?;
+        s.eq(f.tau(), &tau)?;
+        s.holding_constraint_in(mode.is(&[0]), f.w().clone(), &tau, mode, 1, 2)?;
+        s.eq_in(mode.is(&[1]), &tau, -1.0)?;
+        s.eq_in(mode.is(&[2]), &tau, 1.0)
+    }
+}
+
+/// A lock-up elsewhere in the model does not break a held element away for the rounding its
+/// speed carries: whether a holding constraint is left violated is judged against the size
+/// of the impact (here speeds of 1000 rad/s and an impulse of some 500 N·m·s), not 1.
+#[test]
+fn a_lock_up_leaves_an_element_held_to_rounding_held() {
+    let (je, jv, w0) = (0.5, 90.0, 1000.0);
+    let mut m = lockup_model((je, w0), (jv, 0.0));
+    m.add("spindle", Inertia { j: 1.0, w0: 1e-12 }).unwrap();
+    m.add("bearing", HeldBearing).unwrap();
+    m.connect("spindle.flange_a", "bearing.flange").unwrap();
+    let Entry {
+        sys, after, report, ..
+    } = enter_locked(m, &["clutch"]);
+    let report = report.unwrap();
+    let w1 = je * w0 / (je + jv);
+    let w = value(&sys, &after, "wheel.w");
+    assert!((w - w1).abs() < 4.0 * f64::EPSILON * w0, "{w} vs {w1}");
+    assert!(report.releases.is_empty(), "{report:?}");
+}
+
+/// Two clutches locking in parallel between the same two inertias state one constraint twice
+/// (how the impulse divides between them is undetermined): the impulse problem is singular,
+/// and the error names the mode and the speeds after the jump that the doubled constraint
+/// binds.
+#[test]
+fn clutches_locking_in_parallel_make_a_singular_impulse_naming_them() {
+    let mut m = lockup_model((0.5, 3.0), (2.0, 0.0));
+    m.add(
+        "twin",
+        Clutch {
+            t_lock: 1.0,
+            initially_locked: false,
+        },
+    )
+    .unwrap();
+    m.connect("motor.flange_a", "twin.flange_a").unwrap();
+    m.connect("twin.flange_b", "wheel.flange_b").unwrap();
+    match enter_locked(m, &["clutch", "twin"]).report {
+        Err(ModelError::SingularImpulse { mode, mut unknowns }) => {
+            assert_eq!(mode, "clutch.mode=locked, twin.mode=locked");
+            unknowns.sort();
+            assert_eq!(unknowns, ["motor.w(+)", "wheel.w(+)"]);
+        }
+        other => panic!("{other:?}"),
+    }
 }

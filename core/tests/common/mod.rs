@@ -88,6 +88,22 @@ impl Component for Speed {
     }
 }
 
+/// Drives its flange with a constant torque: flange.tau = −tau.
+pub struct Torque {
+    pub tau: f64,
+}
+
+impl Component for Torque {
+    fn type_name(&self) -> &'static str {
+        "Torque"
+    }
+    fn build(&self, s: &mut Scope) -> Result<(), ModelError> {
+        let tau = s.param("tau", self.tau, "N.m", Check::Finite)?;
+        let f = s.flange("flange")?;
+        s.eq(f.tau(), -tau)
+    }
+}
+
 /// v(p) = v(n); an electrical ground pin: v = 0.
 pub struct Ground;
 
