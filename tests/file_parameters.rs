@@ -10,6 +10,7 @@ use clutchwork::models::paper::params::{rpm, Vehicle};
 use clutchwork::models::paper::study::vehicle_search;
 
 const VEHICLE_CLUTCH: &str = "models/data/models/vehicle_clutch.toml";
+const EV: &str = "models/data/models/ev_geared_slope.toml";
 
 /// A fresh, empty directory for one test's files.
 fn scratch(name: &str) -> PathBuf {
@@ -26,6 +27,19 @@ fn param(built: &clutchwork::file::Built, path: &str) -> f64 {
     model.params()[model.param_id(path).unwrap().index()].value
 }
 
+/// `sweep.csv` of `clutchwork sweep FILE ARGS… --out OUT`, which must succeed.
+fn sweep_table(file: &str, args: &[&str], out: &Path) -> String {
+    let o = Command::new(env!("CARGO_BIN_EXE_clutchwork"))
+        .args(["sweep", file])
+        .args(args)
+        .arg("--out")
+        .arg(out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    std::fs::read_to_string(out.join("sweep.csv")).unwrap()
+}
+
 #[test]
 fn the_fig7_sweep_of_the_idle_speed_runs_from_the_command_line() {
     // The sweep the README and `help sweep` suggest: the idle speed is a parameter of the
@@ -33,14 +47,8 @@ fn the_fig7_sweep_of_the_idle_speed_runs_from_the_command_line() {
     // Rust study's sweep sets both.
     let dir = scratch("fig7");
     let out = dir.join("out");
-    let o = Command::new(env!("CARGO_BIN_EXE_clutchwork"))
-        .args(["sweep", VEHICLE_CLUTCH, "--vary", "w_idle=0:60:10rpm"])
-        .args(["--metric", "max(motor.la.i)", "--out"])
-        .arg(&out)
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let text = std::fs::read_to_string(out.join("sweep.csv")).unwrap();
+    let args = ["--vary", "w_idle=0:60:10rpm", "--metric", "max(motor.la.i)"];
+    let text = sweep_table(VEHICLE_CLUTCH, &args, &out);
     let rows: Vec<Vec<&str>> = text.lines().map(|l| l.split(',').collect()).collect();
     assert_eq!(
         rows[0],
@@ -158,26 +166,14 @@ fn the_geared_ev_on_a_slope_sweeps_a_grid_of_idle_speed_and_mass() {
     // The README's grid: every combination of three idle speeds and three masses.
     let dir = scratch("grid");
     let out = dir.join("out");
-    let o = Command::new(env!("CARGO_BIN_EXE_clutchwork"))
-        .args(["sweep", "models/data/models/ev_geared_slope.toml"])
-        .args([
-            "--vary",
-            "w_m=1000:2000:500rpm",
-            "--vary",
-            "M=1000:1400:200kg",
-        ])
-        .args([
-            "--metric",
-            "max(motor.la.i)",
-            "--metric",
-            "final(body.v)",
-            "--out",
-        ])
-        .arg(&out)
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let text = std::fs::read_to_string(out.join("sweep.csv")).unwrap();
+    let args = [
+        "--vary",
+        "w_m=1000:2000:500rpm",
+        "--vary",
+        "M=1000:1400:200kg",
+    ];
+    let metrics = ["--metric", "max(motor.la.i)", "--metric", "final(body.v)"];
+    let text = sweep_table(EV, &[&args[..], &metrics[..]].concat(), &out);
     let rows: Vec<Vec<&str>> = text.lines().map(|l| l.split(',').collect()).collect();
     // Each final speed is the steady climb of the closed form (to the 0.5 % the car has not
     // yet settled by 8 s): the motor's voltage K·w_m = K·G·v/r_w + R_a·I with K·I·G/r_w the
@@ -219,15 +215,7 @@ fn the_geared_ev_on_a_slope_sweeps_a_grid_of_idle_speed_and_mass() {
 
 /// The varied values of each run of a sweep (`sweep.csv`'s first `axes` columns).
 fn swept_values(args: &[&str], out: &Path, axes: usize) -> Vec<Vec<f64>> {
-    let o = Command::new(env!("CARGO_BIN_EXE_clutchwork"))
-        .args(["sweep", "models/data/models/ev_geared_slope.toml"])
-        .args(args)
-        .args(["--metric", "final(body.v)", "--out"])
-        .arg(out)
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let text = std::fs::read_to_string(out.join("sweep.csv")).unwrap();
+    let text = sweep_table(EV, &[args, &["--metric", "final(body.v)"]].concat(), out);
     text.lines()
         .skip(1)
         .map(|l| {
@@ -276,7 +264,7 @@ fn a_latin_hypercube_draws_each_stratum_of_each_range_once_and_its_seed_repeats_
 fn recorded_variables_are_written_in_the_units_record_asks_for() {
     let dir = scratch("units");
     let out = dir.join("out");
-    let file = "models/data/models/ev_geared_slope.toml";
+    let file = EV;
     let o = Command::new(env!("CARGO_BIN_EXE_clutchwork"))
         .args(["simulate", file, "--units", "--format", "csv", "--out"])
         .arg(&out)
