@@ -557,8 +557,9 @@ impl<'r> Plan<'r> {
                     }
                 }
                 model.check_params(&p).map_err(|e| {
-                    let a = &self.axes[0];
-                    Diagnostic::argument(&a.argument, e.to_string())
+                    let arguments: Vec<&str> =
+                        self.axes.iter().map(|a| a.argument.as_str()).collect();
+                    Diagnostic::argument(arguments.join(" "), e.to_string())
                 })?;
             }
         }
@@ -615,9 +616,12 @@ impl<'r> Plan<'r> {
         let model = rebuilt.as_ref().unwrap_or(built).system.model();
         let mut p = model.param_values();
         for (a, &k) in self.axes.iter().zip(at) {
-            if let Varied::Model(_) = a.varied {
-                // Looked up by path: a rebuilt model numbers its parameters anew.
-                let id = model.param_id(a.path).map_err(|e| e.to_string())?;
+            if let Varied::Model(id) = a.varied {
+                // A rebuilt model numbers its parameters anew: looked up by path there.
+                let id = match &rebuilt {
+                    Some(_) => model.param_id(a.path).map_err(|e| e.to_string())?,
+                    None => id,
+                };
                 p[id.index()] = a.grid.si[k];
             }
         }
