@@ -42,6 +42,14 @@ fn cached<T>(
     Ok(built)
 }
 
+/// A table's segment as its discrete variable's value. A periodic table's segments count
+/// every breakpoint passed; a run would have to stop at more than `u32::MAX` of them (four
+/// billion time events, each a restart of the integrator) to reach the limit, where the
+/// count stays and the table's copies stop advancing.
+fn segment_value(segment: usize) -> u32 {
+    u32::try_from(segment).unwrap_or(u32::MAX)
+}
+
 /// A transition that fires at an event.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Firing {
@@ -196,7 +204,7 @@ impl HybridSystem {
             .iter()
             .map(|info| match &info.kind {
                 DiscreteKind::Mode { initial, .. } => *initial,
-                DiscreteKind::Segment(table) => table.segment_of(t0) as u32,
+                DiscreteKind::Segment(table) => segment_value(table.segment_of(t0)),
             })
             .collect()
     }
@@ -240,11 +248,28 @@ impl HybridSystem {
             })
     }
 
-    /// The first time event strictly after `t`.
-    pub fn next_time_event(&self, t: f64) -> Option<f64> {
-        self.time_tables()
-            .filter_map(|(_, table)| table.xs.get(table.xs.partition_point(|&x| x <= t)).copied())
-            .min_by(f64::total_cmp)
+    /// The first time event strictly after `t`; an error naming the table if a periodic
+    /// table's next breakpoint rounds onto `t` (its breakpoints are closer together than
+    /// the resolution of time there, so the run could not pass them).
+    pub fn next_time_event(&self, t: f64) -> Result<Option<f64>, ModelError> {
+        let mut next: Option<f64> = None;
+        for (_, table) in self.time_tables() {
+            let Some(te) = table.next_breakpoint(t) else {
+                continue;
+            };
+            if te <= t {
+                return Err(ModelError::InvalidTable {
+                    table: table.name.clone(),
+                    reason: format!(
+                        "its breakpoints are closer together than the resolution of time at \
+                         t = {t} s (about {:.1e} s), so a run cannot pass them",
+                        t.abs() * f64::EPSILON
+                    ),
+                });
+            }
+            next = Some(next.map_or(te, |n| n.min(te)));
+        }
+        Ok(next)
     }
 
     /// Advances every table's segment to its value at `t` (right limit); returns the
@@ -252,7 +277,7 @@ impl HybridSystem {
     pub fn advance_segments(&self, t: f64, d: &mut [u32]) -> Vec<DiscreteId> {
         let mut changed = Vec::new();
         for (id, table) in self.time_tables() {
-            let s = table.segment_of(t) as u32;
+            let s = segment_value(table.segment_of(t));
             if d[id.index()] != s {
                 d[id.index()] = s;
                 changed.push(id);

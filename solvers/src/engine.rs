@@ -293,7 +293,10 @@ impl<'s> Run<'s> {
         self.rec.skip_through(t);
         let mut first_step = opts.first_step;
         loop {
-            let next_time_event = sys.next_time_event(t).filter(|&te| te < opts.stop);
+            let next_time_event = sys
+                .next_time_event(t)
+                .map_err(|e| SimError::Model { time: t, source: e })?
+                .filter(|&te| te < opts.stop);
             let phase_stop = next_time_event.unwrap_or(opts.stop);
             let x0 = gather(&mode, &values);
             // A stop a few ulps ahead (an event that fell just before a time event) is reached

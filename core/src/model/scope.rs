@@ -537,10 +537,31 @@ impl<'m> Scope<'m> {
         ys: Vec<f64>,
     ) -> Result<Expr, ModelError> {
         let path = self.full(name)?;
-        let table = Arc::new(Table1d::new(path.clone(), xs, ys)?);
+        let table = Table1d::new(path, xs, ys)?;
+        self.signal_of_time(table)
+    }
+
+    /// A piecewise-linear function of time repeated every `period` from its first breakpoint
+    /// on (see [`Table1d::periodic`]); every copy's breakpoints are time events.
+    pub fn periodic_time_table(
+        &mut self,
+        name: &str,
+        xs: Vec<f64>,
+        ys: Vec<f64>,
+        period: f64,
+    ) -> Result<Expr, ModelError> {
+        let path = self.full(name)?;
+        let table = Table1d::periodic(path, xs, ys, period)?;
+        self.signal_of_time(table)
+    }
+
+    /// The value of a table of time, with the discrete variable of its segment.
+    fn signal_of_time(&mut self, table: Table1d) -> Result<Expr, ModelError> {
         if let Some(c) = table.as_constant() {
             return Ok(Expr::c(c));
         }
+        let path = table.name.clone();
+        let table = Arc::new(table);
         self.model.register_name(&path)?;
         let id = DiscreteId(self.model.discretes.len() as u32);
         self.model.discretes.push(DiscreteInfo {

@@ -352,7 +352,7 @@ impl Tape {
                     let mut rest = *x;
                     rest[0] = 0.0;
                     if side(&rest) < 0.0 {
-                        t.xs.partition_point(|&k| k < x[0])
+                        t.segment_below(x[0])
                     } else {
                         t.segment_of(x[0])
                     }
