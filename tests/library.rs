@@ -181,6 +181,14 @@ fn an_optional_key_sets_the_parameter_it_declares_in_its_unit() {
     assert_eq!(ty.key_units, [("capacity", "N.m")]);
 }
 
+/// The identifier `text` starts with.
+fn first_word(text: &str) -> String {
+    text.split(|c: char| !c.is_alphanumeric() && c != '_')
+        .next()
+        .unwrap_or_default()
+        .to_string()
+}
+
 /// The names of the types `impl Component for …` in the component library's sources.
 fn component_impls() -> Vec<String> {
     let mut names = Vec::new();
@@ -192,12 +200,23 @@ fn component_impls() -> Vec<String> {
                 dirs.push(path);
             } else if path.extension().is_some_and(|e| e == "rs") {
                 let text = std::fs::read_to_string(&path).unwrap();
-                names.extend(text.split("impl Component for ").skip(1).map(|rest| {
-                    rest.split(|c: char| !c.is_alphanumeric() && c != '_')
-                        .next()
-                        .unwrap_or_default()
-                        .to_string()
-                }));
+                // (`impl Component for $name` inside a macro's definition names no type.)
+                names.extend(
+                    text.split("impl Component for ")
+                        .skip(1)
+                        .map(first_word)
+                        .filter(|n| !n.is_empty()),
+                );
+                // Types a macro declares (`…_block!(/// doc, Name, …)`): the first line of
+                // each invocation that is not its doc comment.
+                for invocation in text.split("_block!(\n").skip(1) {
+                    let line = invocation
+                        .lines()
+                        .map(str::trim)
+                        .find(|l| !l.starts_with("///"))
+                        .unwrap_or_default();
+                    names.push(first_word(line));
+                }
             }
         }
     }

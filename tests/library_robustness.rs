@@ -130,6 +130,8 @@ fn random_law(rng: &mut Rng) -> String {
 /// `None` leaves the key out (its default).
 fn random_setting(default: &Value, rng: &mut Rng) -> Option<String> {
     Some(match default {
+        // A count (a number of periods, −1 for no end): a small whole number of either sign.
+        Value::Number(n) if n.is_i64() => format!("{}", rng.below(6) as i64 - 2),
         Value::Number(n) => toml_number(number(n.as_f64().unwrap_or(0.0), rng)),
         Value::Bool(_) => rng.chance(0.5).to_string(),
         // An optional value (an ideal clutch's capacity).

@@ -1,7 +1,7 @@
 //! Mathematical blocks on real signals (MSL `Blocks.Math` and `Blocks.Nonlinear`): products,
-//! quotients, absolute values, signs, the smaller and larger of two signals, a dead zone.
-//! Each is an algebraic equation of its inputs; none has a state or a parameter but the dead
-//! zone's band.
+//! quotients, absolute values, signs, the smaller and larger of two signals, a dead zone, a
+//! table lookup (MSL `Blocks.Tables`). Each is an algebraic equation of its inputs, without
+//! a state.
 
 use clutchwork_core::model::Check;
 use clutchwork_core::{Component, Domain, Expr, ModelError, Order, Scope};
@@ -134,5 +134,55 @@ impl Component for DeadZone {
         let lo = s.param("u_min", self.u_min, SIGNAL, Check::Finite)?;
         s.require("u_min", Order::AtMost, "u_max")?;
         one_input(s, |u| &u - u.clamp(lo, hi))
+    }
+}
+
+/// A table lookup `y = f(u)` (MSL `CombiTable1Ds` with one column): linear between the
+/// points `(inputs[i], values[i])`, held at the end values outside them (clamping).
+/// `inputs` must increase strictly (a jump in `y` at a value of `u` would be a
+/// discontinuity without an event). The breakpoints are not events: `y` has kinks there.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct LookupTable {
+    /// The input values of the points, increasing.
+    pub inputs: Vec<f64>,
+    /// The output at each point.
+    pub values: Vec<f64>,
+}
+
+impl Default for LookupTable {
+    /// `y = u` on `[0, 1]`, held outside.
+    fn default() -> Self {
+        LookupTable {
+            inputs: vec![0.0, 1.0],
+            values: vec![0.0, 1.0],
+        }
+    }
+}
+
+impl Component for LookupTable {
+    fn type_name(&self) -> &'static str {
+        "LookupTable"
+    }
+    fn key_units(&self) -> &'static [(&'static str, &'static str)] {
+        &[("inputs", SIGNAL), ("values", SIGNAL)]
+    }
+    fn build(&self, s: &mut Scope) -> Result<(), ModelError> {
+        if let Some(i) = (1..self.inputs.len()).find(|&i| self.inputs[i] <= self.inputs[i - 1]) {
+            return Err(ModelError::InvalidParameter {
+                component: s.path(),
+                parameter: format!("inputs[{i}]"),
+                value: self.inputs[i],
+                reason: format!(
+                    "the inputs must increase, and inputs[{}] = {}",
+                    i - 1,
+                    self.inputs[i - 1]
+                ),
+            });
+        }
+        let u = s.input("u", Domain::Real)?;
+        let y = s.output("y", Domain::Real)?;
+        let f = s.table("table", u, self.inputs.clone(), self.values.clone())?;
+        s.eq(y, f)
     }
 }

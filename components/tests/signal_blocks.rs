@@ -2,65 +2,16 @@
 //! sample on sines of different frequencies, each dynamic block's response to a step or a
 //! ramp.
 
-use std::error::Error;
 use std::f64::consts::PI;
 
 use clutchwork_components::continuous::{Derivative, FirstOrder, Integrator};
 use clutchwork_components::math::{Abs, DeadZone, Division, Max, Min, Product, Sign};
-use clutchwork_components::signals::{Constant, Ramp, Sine};
-use clutchwork_core::{Component, HybridSystem, Model, ModelError};
-use clutchwork_solvers::{simulate, SimError, SimOptions, SimResult};
+use clutchwork_components::signals::{Constant, Ramp};
+use clutchwork_core::{Component, Model, ModelError};
 
-type TestResult = Result<(), Box<dyn Error>>;
+mod block_run;
 
-/// `block` fed by `inputs` (each a source and the block's input it drives), run for `stop`
-/// seconds with output every millisecond.
-fn run(
-    block: impl Component,
-    inputs: Vec<(Box<dyn Component>, &str)>,
-    stop: f64,
-) -> Result<Result<SimResult, SimError>, Box<dyn Error>> {
-    let mut m = Model::new("block");
-    m.add("b", block)?;
-    for (k, (source, input)) in inputs.into_iter().enumerate() {
-        let name = format!("s{k}");
-        m.add(&name, source)?;
-        m.connect(&format!("{name}.y"), &format!("b.{input}"))?;
-    }
-    let sys = HybridSystem::new(m)?;
-    let opts = SimOptions::until(stop).every(1e-3).tolerances(1e-10, 1e-12);
-    Ok(simulate(&sys, &opts))
-}
-
-fn sine(amplitude: f64, hz: f64, offset: f64) -> Box<dyn Component> {
-    Box::new(Sine {
-        amplitude,
-        frequency: hz,
-        phase: 0.0,
-        offset,
-        start: 0.0,
-    })
-}
-
-/// Every sample of `b.y` against `f` of the inputs' samples.
-fn check_samples(r: &SimResult, inputs: &[&str], f: &dyn Fn(&[f64]) -> f64) -> TestResult {
-    let y = r.column("b.y").ok_or("no b.y")?;
-    let us: Vec<&[f64]> = inputs
-        .iter()
-        .map(|u| r.column(&format!("b.{u}")).ok_or("no input"))
-        .collect::<Result<_, _>>()?;
-    for k in 0..r.time.len() {
-        let args: Vec<f64> = us.iter().map(|u| u[k]).collect();
-        let want = f(&args);
-        assert!(
-            (y[k] - want).abs() <= 1e-12 * want.abs().max(1.0),
-            "t = {}: {} vs {want}",
-            r.time[k],
-            y[k]
-        );
-    }
-    Ok(())
-}
+use block_run::{check_samples, run, sine, TestResult};
 
 #[test]
 fn the_algebraic_blocks_are_their_functions_at_every_sample() -> TestResult {
@@ -140,7 +91,11 @@ fn a_division_by_a_signal_that_reaches_zero_stops_the_run_there() -> TestResult 
 fn an_integrator_of_a_sine_is_its_cosine() -> TestResult {
     let (k, hz, y0) = (3.0, 2.0, 0.25);
     let r = run(
-        Integrator { k, y_start: y0 },
+        Integrator {
+            k,
+            y_start: y0,
+            ..Integrator::default()
+        },
         vec![(sine(1.0, hz, 0.0), "u")],
         1.0,
     )??;

@@ -139,11 +139,12 @@ pub fn write_csv_header(out: &mut impl Write, variables: &[String]) -> io::Resul
     writeln!(out)
 }
 
-/// One row of [`SimResult::write_csv`].
+/// One row of [`SimResult::write_csv`]. A zero is written `0` whatever its sign (a boolean's
+/// false computed as `−0` is not a negative number to a reader).
 pub fn write_csv_row(out: &mut impl Write, t: f64, values: &[f64]) -> io::Result<()> {
     write!(out, "{t}")?;
     for v in values {
-        write!(out, ",{v}")?;
+        write!(out, ",{}", v + 0.0)?;
     }
     writeln!(out)
 }

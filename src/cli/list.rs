@@ -50,6 +50,7 @@ fn range(check: Check) -> String {
         Check::Finite => "any finite number".into(),
         Check::Positive => "> 0".into(),
         Check::NonNegative => ">= 0".into(),
+        Check::Negative => "< 0".into(),
         Check::NonZero => "not 0".into(),
         Check::AtLeast(b) => format!(">= {b}"),
         Check::Within(lo, hi) => format!("within [{lo}, {hi}]"),

@@ -10,7 +10,8 @@
 use std::sync::OnceLock;
 
 use clutchwork_components::{
-    continuous, controllers, electrical, friction, math, rotational, signals, translational,
+    continuous, controllers, electrical, friction, logical, math, periodic, rotational, signals,
+    translational,
 };
 use clutchwork_core::model::InstanceId;
 use clutchwork_core::{Component, Model, ModelError, Scope};
@@ -164,6 +165,9 @@ pub fn library() -> &'static [ComponentType] {
             signals::Sine,
             signals::TimeTable,
             signals::BooleanSchedule,
+            periodic::Pulse,
+            periodic::Trapezoid,
+            periodic::BooleanPulse,
             signals::Gain,
             signals::Add,
             signals::Feedback,
@@ -175,7 +179,20 @@ pub fn library() -> &'static [ComponentType] {
             math::Min,
             math::Max,
             math::DeadZone,
+            math::LookupTable,
+            logical::GreaterThreshold,
+            logical::GreaterEqualThreshold,
+            logical::LessThreshold,
+            logical::LessEqualThreshold,
+            logical::Greater,
+            logical::Less,
+            logical::And,
+            logical::Or,
+            logical::Not,
+            logical::Switch,
             continuous::Integrator,
+            continuous::LimIntegrator,
+            continuous::SlewRateLimiter,
             continuous::FirstOrder,
             continuous::Derivative,
             controllers::PI,

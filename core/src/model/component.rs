@@ -46,6 +46,8 @@ pub enum Check {
     Positive,
     /// `≥ 0`.
     NonNegative,
+    /// `< 0`.
+    Negative,
     /// `≠ 0` (a ratio whose sign means a direction).
     NonZero,
     /// `≥ bound`.
@@ -64,6 +66,7 @@ impl Check {
             Check::Finite => None,
             Check::Positive => (v <= 0.0).then(|| "it must be positive".into()),
             Check::NonNegative => (v < 0.0).then(|| "it must not be negative".into()),
+            Check::Negative => (v >= 0.0).then(|| "it must be negative".into()),
             Check::NonZero => (v == 0.0).then(|| "it must not be zero".into()),
             Check::AtLeast(b) => (v < b).then(|| format!("it must be at least {b}")),
             Check::Within(lo, hi) => {
