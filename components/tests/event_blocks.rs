@@ -52,7 +52,7 @@ fn close(a: f64, b: f64, tol: f64) -> bool {
 
 /// The samples of `name` with their times, but those at an event instant, where a run
 /// samples both the value before and the value after and a closed form has one value.
-fn off_events<'a>(r: &'a SimResult, name: &str) -> Vec<(f64, f64)> {
+fn off_events(r: &SimResult, name: &str) -> Vec<(f64, f64)> {
     let y = r.column(name).unwrap_or_default();
     r.time
         .iter()
@@ -318,13 +318,8 @@ fn the_boolean_blocks_are_their_truth_tables_at_every_sample() -> TestResult {
     let r = run(Not, one, 1.2)??;
     check_samples(&r, &["u"], &|u| f64::from(u[0] == 0.0))?;
     // Every input is 0 or 1 at every sample.
-    for name in ["b.u"] {
-        assert!(r
-            .column(name)
-            .ok_or("no u")?
-            .iter()
-            .all(|u| *u == 0.0 || *u == 1.0));
-    }
+    let u = r.column("b.u").ok_or("no u")?;
+    assert!(u.iter().all(|u| *u == 0.0 || *u == 1.0));
     Ok(())
 }
 
