@@ -16,3 +16,8 @@ pub mod periodic;
 pub mod rotational;
 pub mod signals;
 pub mod translational;
+pub mod vehicle;
+
+/// Standard gravity (m/s², Modelica's `g_n`): the library's one value of `g`, the default of
+/// every component that weighs something.
+pub const G_N: f64 = 9.80665;

@@ -7,6 +7,7 @@
 //! to zero, so a load that pushes its flange with force `F` along +x states `flange.f = −F`.
 //! The vehicle moves forwards along +x.
 
+use crate::G_N;
 use clutchwork_core::model::Check;
 use clutchwork_core::{der, Component, Domain, ModelError, Scope};
 use serde::{Deserialize, Serialize};
@@ -153,15 +154,12 @@ impl Default for GradeForce {
 }
 
 impl GradeForce {
-    /// Standard gravity, 9.80665 m/s².
-    pub const STANDARD_GRAVITY: f64 = 9.80665;
-
     /// A grade given in percent (rise per 100 m of run) under standard gravity.
     pub fn percent(mass: f64, percent: f64) -> GradeForce {
         GradeForce {
             mass,
             grade: (percent / 100.0).atan(),
-            g: GradeForce::STANDARD_GRAVITY,
+            g: G_N,
         }
     }
 }

@@ -5,6 +5,7 @@ use clutchwork_components::friction::{
 };
 use clutchwork_components::rotational::{Fixed, Inertia, TorqueSource};
 use clutchwork_components::signals::{BooleanSchedule, Constant, Ramp, Step, TimeTable};
+use clutchwork_components::G_N;
 use clutchwork_core::model::Check;
 use clutchwork_core::{der, Component, Domain, HybridSystem, Model, ModelError, Scope};
 use clutchwork_solvers::{simulate, EventKind, EventRecord, SimOptions, SimResult};
@@ -663,7 +664,7 @@ fn rolling_resistance_holds_then_breaks_away() -> TestResult {
         ],
     )?;
     let res = run(m, 6.0, 0.25);
-    let n = mass * 9.81 * grade.cos();
+    let n = mass * G_N * grade.cos();
     let t_b = f_s * n / k;
     let events = mode_changes(&res, "rolling");
     assert_eq!(events.len(), 1, "{:#?}", res.events);

@@ -6,6 +6,7 @@
 
 use clutchwork_components::friction::RollingResistance;
 use clutchwork_components::translational::Mass;
+use clutchwork_components::G_N;
 use clutchwork_core::{HybridSystem, Model};
 use clutchwork_solvers::{simulate, EventKind, SimOptions};
 
@@ -22,7 +23,7 @@ fn a_coasting_vehicle_stops_and_its_kinetic_energy_is_dissipated_by_the_road() {
         &SimOptions::until(12.0).every(0.5).tolerances(1e-10, 1e-12),
     )
     .unwrap();
-    let t_stop = v0 / (f * 9.81);
+    let t_stop = v0 / (f * G_N);
     let stops: Vec<f64> = res
         .events_of("road")
         .filter(|e| e.kind != EventKind::Initial)

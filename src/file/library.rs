@@ -11,7 +11,7 @@ use std::sync::OnceLock;
 
 use clutchwork_components::{
     continuous, controllers, electrical, friction, logical, math, periodic, rotational, signals,
-    translational,
+    translational, vehicle,
 };
 use clutchwork_core::model::InstanceId;
 use clutchwork_core::{Component, Model, ModelError, Scope};
@@ -159,6 +159,7 @@ pub fn library() -> &'static [ComponentType] {
             translational::IdealWheel,
             translational::GradeForce,
             translational::AerodynamicDrag,
+            vehicle::Vehicle,
             signals::Constant,
             signals::Step,
             signals::Ramp,

@@ -46,7 +46,11 @@ const FUNCTIONS: [&str; 10] = [
 /// The constants of expressions: π and the standard gravity (m/s²).
 const CONSTANTS: [(&str, f64, Dimension); 2] = [
     ("pi", std::f64::consts::PI, Dimension::NONE),
-    ("g_n", 9.80665, Dimension([1, 0, -2, 0, 0])),
+    (
+        "g_n",
+        clutchwork_components::G_N,
+        Dimension([1, 0, -2, 0, 0]),
+    ),
 ];
 
 /// A value in coherent SI and its dimension; `None` for a bare number, which is SI in

@@ -41,4 +41,5 @@ mod rolling;
 pub use elements::{BearingFriction, Brake, Clutch, OneWayClutch};
 pub use ideal::IdealClutch;
 pub use law::FrictionLaw;
+pub(crate) use rolling::rolling;
 pub use rolling::RollingResistance;

@@ -1,10 +1,11 @@
 //! Rolling resistance with static and dynamic coefficients.
 
-use clutchwork_core::{Check, Component, Domain, ModelError, Order, Scope};
+use clutchwork_core::{Check, Component, Domain, Expr, ModelError, Order, Scope};
 use serde::{Deserialize, Serialize};
 
 use super::machine::{Directions, Sliding, StickSlip};
 use crate::interfaces::invalid;
+use crate::G_N;
 
 /// Rolling resistance of a vehicle on the ground (the paper's `f_s` / `f_r` model), on one
 /// translational `flange` (velocity `v` relative to the ground, force `f`).
@@ -18,7 +19,7 @@ use crate::interfaces::invalid;
 /// forward when `f > f_static·N`, → backward when `f < −f_static·N` (breakaway); forward →
 /// stuck when `v` falls through 0, backward → stuck when it rises through 0.
 ///
-/// Parameters: `mass > 0` (kg), `g > 0` (m/s², default 9.81), `f_dynamic > 0`,
+/// Parameters: `mass > 0` (kg), `g > 0` (m/s², default [`G_N`]), `f_dynamic > 0`,
 /// `f_static ≥ f_dynamic`, `|grade| < π/2` (rad, default 0); else an
 /// [`InvalidParameter`](ModelError::InvalidParameter) error naming the component.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -44,11 +45,11 @@ impl Default for RollingResistance {
 }
 
 impl RollingResistance {
-    /// Rolling resistance on level ground with `g = 9.81`.
+    /// Rolling resistance on level ground under standard gravity.
     pub fn new(mass: f64, f_static: f64, f_dynamic: f64) -> RollingResistance {
         RollingResistance {
             mass,
-            g: 9.81,
+            g: G_N,
             f_static,
             f_dynamic,
             grade: 0.0,
@@ -81,18 +82,32 @@ impl Component for RollingResistance {
         let normal = s.var("normal", "N")?;
         s.eq(&normal, mass * g * grade.cos())?;
         s.eq(flange.f(), &f)?;
-        s.dissipation(&f * flange.v());
-        StickSlip::friction(
-            flange.v().clone(),
-            f,
-            None,
-            Sliding {
-                torque: &f_dynamic * &normal,
-                limit: f_static * normal,
-            },
-            Directions::Both,
-        )
-        .build(s)?;
-        Ok(())
+        rolling(s, flange.v(), f, normal, f_static, f_dynamic)
     }
+}
+
+/// The rolling resistance `f` (against the motion at `v`) for the normal force `normal`:
+/// held by `f_static·normal` while stuck, `f_dynamic·normal` while rolling; what it does
+/// is dissipated. The machine of [`RollingResistance`] and of a vehicle's tyres.
+pub(crate) fn rolling(
+    s: &mut Scope,
+    v: &Expr,
+    f: Expr,
+    normal: Expr,
+    f_static: Expr,
+    f_dynamic: Expr,
+) -> Result<(), ModelError> {
+    s.dissipation(&f * v);
+    StickSlip::friction(
+        v.clone(),
+        f,
+        None,
+        Sliding {
+            torque: f_dynamic * &normal,
+            limit: f_static * normal,
+        },
+        Directions::Both,
+    )
+    .build(s)?;
+    Ok(())
 }

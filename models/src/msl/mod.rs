@@ -4,3 +4,4 @@
 pub mod coupled_clutches;
 pub mod dcpm_start;
 pub mod simple_gear_shift;
+pub mod vehicle;
