@@ -172,7 +172,7 @@ fn the_geared_ev_on_a_slope_sweeps_a_grid_of_idle_speed_and_mass() {
         "--vary",
         "M=1000:1400:200kg",
     ];
-    let metrics = ["--metric", "max(motor.la.i)", "--metric", "final(body.v)"];
+    let metrics = ["--metric", "max(motor.la.i)", "--metric", "final(car.v)"];
     let text = sweep_table(EV, &[&args[..], &metrics[..]].concat(), &out);
     let rows: Vec<Vec<&str>> = text.lines().map(|l| l.split(',').collect()).collect();
     // Each final speed is the steady climb of the closed form (to the 0.5 % the car has not
@@ -215,7 +215,7 @@ fn the_geared_ev_on_a_slope_sweeps_a_grid_of_idle_speed_and_mass() {
 
 /// The varied values of each run of a sweep (`sweep.csv`'s first `axes` columns).
 fn swept_values(args: &[&str], out: &Path, axes: usize) -> Vec<Vec<f64>> {
-    let text = sweep_table(EV, &[args, &["--metric", "final(body.v)"]].concat(), out);
+    let text = sweep_table(EV, &[args, &["--metric", "final(car.v)"]].concat(), out);
     text.lines()
         .skip(1)
         .map(|l| {
@@ -276,7 +276,7 @@ fn recorded_variables_are_written_in_the_units_record_asks_for() {
     assert_eq!(
         lines.next(),
         Some(
-            "\"time\",\"motor.la.i (A)\",\"motor.rotor.w (rpm)\",\"body.v (km/h)\",\
+            "\"time\",\"motor.la.i (A)\",\"motor.rotor.w (rpm)\",\"car.v (km/h)\",\
              \"clutch.w_rel (rad/s)\""
         )
     );
@@ -293,13 +293,13 @@ fn recorded_variables_are_written_in_the_units_record_asks_for() {
     );
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
-    assert_eq!(summary["units"]["body.v"], "km/h");
+    assert_eq!(summary["units"]["car.v"], "km/h");
     assert_eq!(summary["units"]["motor.la.i"], "A");
     // The final speed in km/h is the run's in m/s times 3.6.
     let built = open(Path::new(file), Vec::new()).unwrap();
     let run = clutchwork::solvers::simulate(&built.system, &built.options).unwrap();
-    let v = run.column("body.v").unwrap().last().copied().unwrap();
-    let shown = summary["final"]["body.v"].as_f64().unwrap();
+    let v = run.column("car.v").unwrap().last().copied().unwrap();
+    let shown = summary["final"]["car.v"].as_f64().unwrap();
     assert!(
         (shown - 3.6 * v).abs() < 1e-9 * shown,
         "{shown} km/h, {v} m/s"
