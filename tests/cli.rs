@@ -71,7 +71,7 @@ fn list_of_one_type_prints_its_ranges_relations_aliases_and_modes() {
     );
     let text = stdout(&clutchwork(&["list", "Limiter"]));
     assert!(
-        text.contains("  relation (checked on every change): min <= max\n"),
+        text.contains("  relation (checked on every change): u_min <= u_max\n"),
         "{text}"
     );
     let o = clutchwork(&["list", "Cluth"]);

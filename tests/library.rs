@@ -288,3 +288,17 @@ fn a_friction_tables_speeds_and_values_are_read_in_their_units() {
     }
     assert_eq!(checked, 4, "the friction elements with a law");
 }
+
+#[test]
+fn a_renamed_key_still_reads_under_its_old_name() {
+    // Limiter's `min`/`max` became MSL's `u_min`/`u_max`: old files and paths keep working.
+    let ty = library().iter().find(|t| t.name == "Limiter").unwrap();
+    let mut model = build_one(ty, "min = -2, max = 3");
+    let value = |m: &Model, path: &str| m.params()[m.param_id(path).unwrap().index()].value;
+    assert_eq!(
+        (value(&model, "x.u_min"), value(&model, "x.u_max")),
+        (-2.0, 3.0)
+    );
+    model.set_param("x.max", 4.0).unwrap();
+    assert_eq!(value(&model, "x.u_max"), 4.0);
+}

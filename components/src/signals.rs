@@ -363,22 +363,26 @@ impl Component for Feedback {
     }
 }
 
-/// `y = u` limited to `[min, max]`.
+/// `y = u` limited to `[u_min, u_max]` (MSL `Limiter`, `uMax`, `uMin`); `u_min ≤ u_max`. The
+/// keys were `min` and `max` before the library's keys followed MSL's names, and those
+/// still read (in a file and as parameter paths).
 #[derive(Clone, Debug, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct Limiter {
     /// The lower limit.
-    pub min: f64,
+    #[serde(alias = "min")]
+    pub u_min: f64,
     /// The upper limit.
-    pub max: f64,
+    #[serde(alias = "max")]
+    pub u_max: f64,
 }
 
 impl Default for Limiter {
     /// `[−1, 1]` (the Modelica library's default).
     fn default() -> Self {
         Limiter {
-            min: -1.0,
-            max: 1.0,
+            u_min: -1.0,
+            u_max: 1.0,
         }
     }
 }
@@ -388,9 +392,11 @@ impl Component for Limiter {
         "Limiter"
     }
     fn build(&self, s: &mut Scope) -> Result<(), ModelError> {
-        let lo = s.param("min", self.min, SIGNAL, Check::Finite)?;
-        let hi = s.param("max", self.max, SIGNAL, Check::Finite)?;
-        s.require("min", Order::AtMost, "max")?;
+        let lo = s.param("u_min", self.u_min, SIGNAL, Check::Finite)?;
+        let hi = s.param("u_max", self.u_max, SIGNAL, Check::Finite)?;
+        s.require("u_min", Order::AtMost, "u_max")?;
+        s.expose_param("min", "u_min")?;
+        s.expose_param("max", "u_max")?;
         let u = s.input("u", Domain::Real)?;
         let y = s.output("y", Domain::Real)?;
         s.eq(y, u.clamp(lo, hi))

@@ -109,6 +109,10 @@ impl Component for Vehicle {
     fn type_name(&self) -> &'static str {
         "Vehicle"
     }
+    fn key_units(&self) -> &'static [(&'static str, &'static str)] {
+        // A parameter only where it regularises (v_reg > 0).
+        &[("v_reg", "m/s")]
+    }
     fn build(&self, s: &mut Scope) -> Result<(), ModelError> {
         let m = s.param("m", self.m, "kg", Check::Positive)?;
         let j = s.param("j", self.j, "kg.m2", Check::NonNegative)?;

@@ -66,7 +66,7 @@ fn the_library_states_its_relations() {
     );
     assert_eq!(
         relations(Limiter::default()),
-        [r("min", Order::AtMost, "max")]
+        [r("u_min", Order::AtMost, "u_max")]
     );
     assert_eq!(
         relations(PI::default()),
@@ -116,7 +116,7 @@ fn set_param_keeps_every_relation_from_either_side() {
         &mut m,
         "c.max",
         -2.0,
-        "c: parameter 'min' = -1 is invalid: it must be at most max = -2",
+        "c: parameter 'u_min' = -1 is invalid: it must be at most u_max = -2",
     );
     m.set_param("c.max", -1.0).unwrap(); // min = max is a constant output
 
@@ -161,7 +161,7 @@ fn a_run_whose_values_break_a_relation_is_refused_before_it_starts() {
     match simulate_with(&sys, &p, &SimOptions::until(1.0)) {
         Err(SimError::Options(message)) => assert_eq!(
             message,
-            "c: parameter 'min' = 2 is invalid: it must be at most max = 1"
+            "c: parameter 'u_min' = 2 is invalid: it must be at most u_max = 1"
         ),
         other => panic!("{:?}", other.map(|r| r.time.len())),
     }
@@ -173,9 +173,17 @@ fn a_run_whose_values_break_a_relation_is_refused_before_it_starts() {
 #[test]
 fn a_relation_broken_when_built_names_the_parameter() {
     let mut m = Model::new("relations");
-    let err = m.add("c", Limiter { min: 2.0, max: 1.0 }).unwrap_err();
+    let err = m
+        .add(
+            "c",
+            Limiter {
+                u_min: 2.0,
+                u_max: 1.0,
+            },
+        )
+        .unwrap_err();
     assert_eq!(
         err.to_string(),
-        "c: parameter 'min' = 2 is invalid: it must be at most max = 1"
+        "c: parameter 'u_min' = 2 is invalid: it must be at most u_max = 1"
     );
 }

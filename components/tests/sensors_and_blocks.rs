@@ -234,8 +234,8 @@ impl LimitedRamp {
         m.add(
             "limit",
             Limiter {
-                min: self.lo,
-                max: self.hi,
+                u_min: self.lo,
+                u_max: self.hi,
             },
         )?;
         m.add("drive", TorqueSource)?;
@@ -311,7 +311,13 @@ fn limiter_clips_both_sides_and_crosses_its_limits_continuously() -> TestResult 
 fn a_limiter_whose_limits_are_crossed_over_is_an_error() {
     let mut m = Model::new("bad");
     let e = m
-        .add("limit", Limiter { min: 2.0, max: 1.0 })
+        .add(
+            "limit",
+            Limiter {
+                u_min: 2.0,
+                u_max: 1.0,
+            },
+        )
         .unwrap_err()
         .to_string();
     assert!(e.contains("limit") && e.contains("min"), "{e}");
@@ -320,8 +326,8 @@ fn a_limiter_whose_limits_are_crossed_over_is_an_error() {
             .add(
                 name,
                 Limiter {
-                    min: -1.0,
-                    max: bad,
+                    u_min: -1.0,
+                    u_max: bad,
                 },
             )
             .unwrap_err()
