@@ -9,6 +9,7 @@ use std::path::Path;
 use clutchwork::components::friction::FrictionLaw;
 use clutchwork::file::build::build_model;
 use clutchwork::file::de::enum_variants;
+use clutchwork::file::docs::type_docs;
 use clutchwork::file::library::{library, ComponentType};
 use clutchwork::file::read::load_str;
 use clutchwork::file::units::parse_unit;
@@ -301,4 +302,22 @@ fn a_renamed_key_still_reads_under_its_old_name() {
     );
     model.set_param("x.max", 4.0).unwrap();
     assert_eq!(value(&model, "x.u_max"), 4.0);
+}
+
+#[test]
+fn every_type_and_key_says_what_it_means() {
+    // `list TYPE` prints each type's summary and each key's meaning from the doc comments
+    // of the library's sources (src/file/docs.rs compiles them in): a type in a new source
+    // file, or a key without a doc comment, fails here.
+    for ty in library() {
+        let docs = type_docs(ty.name).unwrap_or_else(|| panic!("{}: no documentation", ty.name));
+        assert!(!docs.summary.is_empty(), "{}: no summary", ty.name);
+        for key in ty.keys.iter().filter(|k| !docs.aliases.contains_key(**k)) {
+            assert!(
+                docs.keys.get(*key).is_some_and(|m| !m.is_empty()),
+                "{}: the key '{key}' says nothing",
+                ty.name
+            );
+        }
+    }
 }

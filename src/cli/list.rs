@@ -12,6 +12,7 @@ use clutchwork_core::{Check, Model};
 
 use super::{say, CliError};
 use crate::file::de::enum_variants;
+use crate::file::docs::type_docs;
 use crate::file::error::did_you_mean;
 use crate::file::library::{find, library, ComponentType};
 use crate::file::Diagnostic;
@@ -100,6 +101,12 @@ fn describe(ty: &ComponentType, full: bool, out: &mut dyn Write) -> Result<(), C
             return Ok(());
         }
         say!(out, "{} ({})", ty.name, ty.module)?;
+        let docs = type_docs(ty.name);
+        if full {
+            if let Some(d) = docs {
+                say!(out, "  {}", d.summary)?;
+            }
+        }
         let local = |path: &str| -> Option<String> { path.strip_prefix("x.").map(String::from) };
         let connectors: Vec<String> = scratch
             .connectors()
@@ -129,7 +136,11 @@ fn describe(ty: &ComponentType, full: bool, out: &mut dyn Write) -> Result<(), C
         } else {
             say!(out, "  keys (default):")?;
         }
+        let aliases = docs.map(|d| &d.aliases);
         for key in ty.keys {
+            if aliases.is_some_and(|a| a.contains_key(*key)) {
+                continue;
+            }
             let default = settings.get(key).map(toml).unwrap_or_default();
             let mut detail = String::new();
             if full {
@@ -146,6 +157,14 @@ fn describe(ty: &ComponentType, full: bool, out: &mut dyn Write) -> Result<(), C
                 "    {key} = {default}{}{detail}",
                 unit(ty.unit_of(&scratch, NAME, key))
             )?;
+            if let Some(meaning) = docs.filter(|_| full).and_then(|d| d.keys.get(*key)) {
+                say!(out, "        {meaning}")?;
+            }
+        }
+        if let Some(aliases) = aliases.filter(|a| full && !a.is_empty()) {
+            let mut old: Vec<String> = aliases.iter().map(|(a, k)| format!("{a} ({k})")).collect();
+            old.sort();
+            say!(out, "  old names, still read: {}", old.join(", "))?;
         }
         let others: Vec<String> = scratch
             .params()

@@ -49,6 +49,7 @@
 
 pub mod build;
 pub mod de;
+pub mod docs;
 pub mod error;
 pub mod library;
 pub mod node;
