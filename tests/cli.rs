@@ -139,10 +139,38 @@ fn simulate_writes_results_summary_and_plots() {
         "--out",
         d,
         "--plot",
-        "motor.rotor.w,wheel.flange_a.w",
+        "motor.rotor.w,wheel.flange_a.w;motor.la.i",
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(stdout(&o).contains("2 events"), "{}", stdout(&o));
+    // Two panels: the speeds together, the current on its own.
+    let plotted = std::fs::read_to_string(dir.join("plot.csv")).unwrap();
+    // Rows of `"panel","series",x,y`: the panel's title may hold commas.
+    let mut pairs: Vec<(String, String)> = plotted
+        .lines()
+        .skip(1)
+        .map(|l| {
+            let cells: Vec<&str> = l.split(',').collect();
+            let n = cells.len();
+            (cells[..n - 3].join(","), cells[n - 3].to_string())
+        })
+        .collect();
+    pairs.dedup();
+    let pairs: Vec<(&str, &str)> = pairs
+        .iter()
+        .map(|(p, s)| (p.as_str(), s.as_str()))
+        .collect();
+    assert_eq!(
+        pairs,
+        [
+            ("\"motor.rotor.w, wheel.flange_a.w\"", "\"motor.rotor.w\""),
+            (
+                "\"motor.rotor.w, wheel.flange_a.w\"",
+                "\"wheel.flange_a.w\""
+            ),
+            ("\"motor.la.i\"", "\"motor.la.i\""),
+        ]
+    );
     for f in [
         "results.csv",
         "summary.json",

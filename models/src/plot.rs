@@ -8,6 +8,7 @@ use std::path::{Path, PathBuf};
 use std::sync::Once;
 
 use plotters::coord::Shift;
+use plotters::element::DashedPathElement;
 use plotters::prelude::*;
 
 /// One curve.
@@ -178,7 +179,20 @@ impl Figure {
 
     fn size(&self) -> (u32, u32) {
         let (rows, cols) = self.grid();
-        (520 * cols as u32, 360 * rows as u32 + 40)
+        // Panels with a legend beside them are as much wider.
+        let legend = (self.panels.iter())
+            .filter(|p| p.series.len() > 1)
+            .map(|p| {
+                legend_width(
+                    &p.series
+                        .iter()
+                        .map(|s| s.label.as_str())
+                        .collect::<Vec<_>>(),
+                )
+            })
+            .max()
+            .unwrap_or(0);
+        ((520 + legend) * cols as u32, 360 * rows as u32 + 40)
     }
 
     fn render<DB: DrawingBackend>(&self, root: DrawingArea<DB, Shift>) -> Result<(), String> {
@@ -222,6 +236,45 @@ fn extent(values: impl Iterator<Item = f64>) -> (f64, f64) {
     (lo - 0.05 * span, hi + 0.05 * span)
 }
 
+/// The dash pattern of the `k`-th curve of a panel, `(dash, gap)` in pixels (`None`: solid),
+/// so that curves stay apart in greyscale print as well as by their colour.
+fn dashes(k: usize) -> Option<(u32, u32)> {
+    [None, Some((8, 4)), Some((2, 3)), Some((14, 4))][k % 4]
+}
+
+/// The labels of an axis over `[lo, hi]` with about `ticks` ticks: as many decimals (or
+/// significant digits, in scientific notation for large and small magnitudes) as the tick
+/// spacing needs, so that no two ticks read the same however far the range is from zero.
+pub fn tick_label(lo: f64, hi: f64, ticks: usize) -> impl Fn(&f64) -> String {
+    let step = ((hi - lo) / ticks.max(1) as f64).abs();
+    let magnitude = lo.abs().max(hi.abs());
+    let scientific = magnitude >= 1e5 || (magnitude < 1e-3 && magnitude > 0.0);
+    let digits = if step > 0.0 && step.is_finite() {
+        if scientific {
+            ((magnitude / step).log10().ceil() as i64).clamp(1, 15) as usize
+        } else {
+            (1 - step.log10().floor() as i64).clamp(0, 15) as usize
+        }
+    } else {
+        3
+    };
+    move |v: &f64| {
+        // A tick at zero computed as a tiny remainder reads as zero.
+        let v = if v.abs() < step * 1e-9 { 0.0 } else { *v };
+        if scientific {
+            format!("{v:.digits$e}")
+        } else {
+            format!("{v:.digits$}")
+        }
+    }
+}
+
+/// The width (pixels) a legend of `labels` takes beside a panel, in a 12-pixel font.
+fn legend_width(labels: &[&str]) -> u32 {
+    let longest = labels.iter().map(|l| l.chars().count()).max().unwrap_or(0);
+    44 + 7 * longest as u32
+}
+
 fn draw_panel<DB: DrawingBackend>(
     panel: &Panel,
     area: &DrawingArea<DB, Shift>,
@@ -235,31 +288,43 @@ fn draw_panel<DB: DrawingBackend>(
     };
     let (x0, x1) = extent(points().map(|p| p.0));
     let (y0, y1) = extent(points().map(|p| p.1));
+    // Several curves get a legend beside the plot, where it hides no data; one curve is
+    // named by its axis.
+    let labels: Vec<&str> = panel.series.iter().map(|s| s.label.as_str()).collect();
+    let legend = labels.len() > 1;
+    let legend_space = if legend { legend_width(&labels) } else { 0 };
     let mut chart = ChartBuilder::on(area)
         .caption(&panel.title, ("sans-serif", 16))
         .margin(8)
+        .margin_right(8 + legend_space)
         .x_label_area_size(36)
-        .y_label_area_size(56)
+        .y_label_area_size(64)
         .build_cartesian_2d(x0..x1, y0..y1)?;
+    let (x_ticks, y_ticks) = (8, 8);
+    let x_format = tick_label(x0, x1, x_ticks);
+    let y_format = tick_label(y0, y1, y_ticks);
     chart
         .configure_mesh()
         .x_desc(panel.x_label.as_str())
         .y_desc(panel.y_label.as_str())
+        .x_labels(x_ticks)
+        .y_labels(y_ticks)
+        .x_label_formatter(&x_format)
+        .y_label_formatter(&y_format)
         .label_style(("sans-serif", 12))
         .light_line_style(WHITE.mix(0.0))
         .draw()?;
     for (k, s) in panel.series.iter().enumerate() {
-        let color = PALETTE[k % PALETTE.len()];
-        chart
-            // One-pixel lines: thicker ones get miter spikes at the sharp corners of events.
-            .draw_series(LineSeries::new(
-                s.points.iter().copied(),
-                color.stroke_width(1),
-            ))?
-            .label(s.label.as_str())
-            .legend(move |(x, y)| {
-                PathElement::new(vec![(x, y), (x + 16, y)], color.stroke_width(2))
-            });
+        // One-pixel lines: thicker ones get miter spikes at the sharp corners of events.
+        let style = PALETTE[k % PALETTE.len()].stroke_width(1);
+        let points = s.points.iter().copied();
+        let drawn = match dashes(k) {
+            None => chart.draw_series(LineSeries::new(points, style))?,
+            Some((dash, gap)) => {
+                chart.draw_series(DashedLineSeries::new(points, dash, gap, style))?
+            }
+        };
+        drawn.label(s.label.as_str());
     }
     for m in &panel.markers {
         let note = EmptyElement::at(m.at)
@@ -267,13 +332,24 @@ fn draw_panel<DB: DrawingBackend>(
             + Text::new(m.note.clone(), (8, -18), ("sans-serif", 13).into_font());
         chart.draw_series(std::iter::once(note))?;
     }
-    if !panel.series.is_empty() {
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK.mix(0.3))
-            .label_font(("sans-serif", 12))
-            .draw()?;
+    if legend {
+        // In the panel's right margin, top-aligned with the plot: a sample of each curve's
+        // colour and dash, then its name.
+        let (width, _) = area.dim_in_pixel();
+        let x = width as i32 - legend_space as i32;
+        for (k, label) in labels.iter().enumerate() {
+            let y = 44 + 18 * k as i32;
+            let sample = vec![(x, y), (x + 24, y)];
+            let style = PALETTE[k % PALETTE.len()].stroke_width(2);
+            match dashes(k) {
+                None => area.draw(&PathElement::new(sample, style))?,
+                Some((dash, gap)) => {
+                    area.draw(&DashedPathElement::new(sample, dash, gap, style))?
+                }
+            }
+            let font = ("sans-serif", 12).into_font().color(&BLACK);
+            area.draw(&Text::new(label.to_string(), (x + 30, y - 7), font))?;
+        }
     }
     Ok(())
 }
@@ -281,6 +357,44 @@ fn draw_panel<DB: DrawingBackend>(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn tick_labels_never_repeat_however_far_the_range_is_from_zero() {
+        for (lo, hi) in [
+            (0.0, 1.0),
+            (-0.05, 20.5),
+            (1000.001, 1000.002),
+            (299.9, 300.1),
+            (-1e-5, 1e-5),
+            (1e6, 1e6 + 3.0),
+            (0.0, 1.2e7),
+            (4.56781, 4.56782),
+        ] {
+            let label = tick_label(lo, hi, 8);
+            // Ticks at every "nice" spacing the axis may pick: 1, 2 or 5 times a power of
+            // ten, at least an eighth of the range.
+            let least = (hi - lo) / 8.0;
+            let decade = 10f64.powf(least.log10().floor());
+            for step in [1.0, 2.0, 5.0, 10.0]
+                .map(|m| m * decade)
+                .into_iter()
+                .filter(|s| *s >= least)
+            {
+                let ticks: Vec<f64> = ((lo / step).ceil() as i64..=(hi / step).floor() as i64)
+                    .map(|k| k as f64 * step)
+                    .collect();
+                let texts: Vec<String> = ticks.iter().map(&label).collect();
+                let mut unique = texts.clone();
+                unique.dedup();
+                assert_eq!(unique, texts, "[{lo}, {hi}] every {step}");
+                if step < (hi - lo) / 2.0 {
+                    assert!(texts.len() >= 2, "[{lo}, {hi}] every {step}: {texts:?}");
+                }
+            }
+        }
+        assert_eq!(tick_label(0.0, 8.0, 8)(&2.0), "2.0");
+        assert_eq!(tick_label(-1.0, 1.0, 8)(&-1e-17), "0.00");
+    }
 
     #[test]
     fn rounds_to_four_significant_digits() {

@@ -25,7 +25,7 @@ const COMMANDS: [(&str, &str, &str, &str); 5] = [
     (
         "simulate",
         "clutchwork simulate FILE [--set PATH=VALUE]... [--out DIR] [--format csv|json]
-                          [--plot VAR,VAR...] [--units]",
+                          [--plot VAR,VAR;VAR...] [--units]",
         "run the file's [simulation]; write results, a JSON summary and plots",
         "  --set PATH=VALUE   one of the file's [parameters] (w_idle=45rpm), a component's key
                      (motor.J=0.6, clutch.capacity=\"150 N.m\") or a parameter of the
@@ -33,7 +33,8 @@ const COMMANDS: [(&str, &str, &str, &str); 5] = [
   --out DIR          the output directory (default: out)
   --format csv|json  results.csv (Modelica-style, the default) or results.json
   --units            each variable's unit in results.csv's header (\"motor.rotor.w (rpm)\")
-  --plot VAR,VAR     plot these variables against time (plot.svg, plot.png, plot.csv)
+  --plot A,B;C       plot against time (plot.svg, plot.png, plot.csv): variables joined
+                     by ',' share a panel, ';' or another --plot starts the next
 ",
     ),
     (
@@ -210,8 +211,8 @@ pub enum Command {
         out: PathBuf,
         /// The results' format.
         format: ResultFormat,
-        /// Variables to plot.
-        plot: Vec<String>,
+        /// Variables to plot, by panel.
+        plot: Vec<Vec<String>>,
         /// Units in the CSV header (`"motor.rotor.w (rpm)"`).
         units: bool,
         /// Limits of the run: (option, value).
@@ -330,13 +331,14 @@ pub fn parse(args: &[String]) -> Result<Command, String> {
                             f => return Err(format!("--format {f}: use csv or json")),
                         }
                     }
-                    "--plot" => plot.extend(
-                        it.value(opt)?
-                            .split(',')
+                    "--plot" => plot.extend(it.value(opt)?.split(';').filter_map(|panel| {
+                        let vars: Vec<String> = (panel.split(','))
                             .map(str::trim)
                             .filter(|s| !s.is_empty())
-                            .map(String::from),
-                    ),
+                            .map(String::from)
+                            .collect();
+                        (!vars.is_empty()).then_some(vars)
+                    })),
                     _ if takes_limit("simulate", opt) => limits.push((opt.into(), it.value(opt)?)),
                     _ => return Err(it.unknown(opt)),
                 }
@@ -567,7 +569,7 @@ mod tests {
     fn commands_and_options() {
         assert_eq!(
             parse(&args(
-                "simulate m.toml --set a.J=2 --plot a.w,b.w --format json"
+                "simulate m.toml --set a.J=2 --plot a.w,b.w;a.tau --plot c.w --format json"
             ))
             .unwrap(),
             Command::Simulate {
@@ -575,7 +577,11 @@ mod tests {
                 set: vec!["a.J=2".into()],
                 out: "out".into(),
                 format: ResultFormat::Json,
-                plot: vec!["a.w".into(), "b.w".into()],
+                plot: vec![
+                    vec!["a.w".into(), "b.w".into()],
+                    vec!["a.tau".into()],
+                    vec!["c.w".into()]
+                ],
                 units: false,
                 limits: Vec::new(),
             }

@@ -24,31 +24,56 @@ use super::output::{check_dir, Output, Staged};
 use super::{json_bytes, preflight, run_warnings, say, CliError};
 use crate::file::{Built, Diagnostic};
 
-/// A figure of `vars` against time, one panel each.
+/// A figure of variables against time, a panel for each group of `panels`; `unit_of` gives
+/// each variable's unit, shown on the axis (and in the legend where a panel's differ).
 pub(crate) fn plot(
     name: &str,
     title: &str,
     result: &SimResult,
-    vars: &[String],
-    units: &[&str],
+    panels: &[Vec<String>],
+    unit_of: &dyn Fn(&str) -> String,
 ) -> Figure {
-    let panels = vars
+    let with_unit = |v: &str, unit: &str| {
+        if unit.is_empty() {
+            v.to_string()
+        } else {
+            format!("{v} ({unit})")
+        }
+    };
+    let panels = panels
         .iter()
-        .zip(units)
-        .map(|(v, unit)| Panel {
-            title: v.clone(),
-            x_label: "time (s)".into(),
-            y_label: if unit.is_empty() {
-                v.clone()
-            } else {
-                format!("{v} ({unit})")
-            },
-            series: vec![Series::new(
-                v.clone(),
-                &result.time,
-                result.column(v).unwrap_or(&[]),
-            )],
-            markers: Vec::new(),
+        .map(|vars| {
+            let units: Vec<String> = vars.iter().map(|v| unit_of(v)).collect();
+            let shared = units.iter().all(|u| *u == units[0]);
+            let series = vars
+                .iter()
+                .zip(&units)
+                .map(|(v, unit)| {
+                    let label = if shared {
+                        v.clone()
+                    } else {
+                        with_unit(v, unit)
+                    };
+                    Series::new(label, &result.time, result.column(v).unwrap_or(&[]))
+                })
+                .collect();
+            let joined = vars.join(", ");
+            Panel {
+                // Curves of different units: the axis lists the units, the legend pairs them
+                // with the curves.
+                y_label: if shared {
+                    with_unit(&joined, &units[0])
+                } else {
+                    (units.iter())
+                        .map(|u| if u.is_empty() { "1" } else { u.as_str() })
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                },
+                title: joined,
+                x_label: "time (s)".into(),
+                series,
+                markers: Vec::new(),
+            }
         })
         .collect::<Vec<_>>();
     Figure {
@@ -65,13 +90,20 @@ pub(crate) fn simulate(
     built: &Built,
     dir: &Path,
     format: ResultFormat,
-    plot_vars: &[String],
+    plot_panels: &[Vec<String>],
     units_in_header: bool,
     out: &mut dyn Write,
 ) -> Result<(), CliError> {
     let sys = &built.system;
     let model = sys.model();
     let mut opts = built.options.clone();
+    let mut plot_vars: Vec<String> = Vec::new();
+    for v in plot_panels.iter().flatten() {
+        if !plot_vars.contains(v) {
+            plot_vars.push(v.clone());
+        }
+    }
+    let plot_vars = &plot_vars[..];
     for v in plot_vars {
         model
             .var_id(v)
@@ -162,13 +194,11 @@ pub(crate) fn simulate(
     });
     staged.write("summary.json", &json_bytes(&summary))?;
     if !plot_vars.is_empty() {
-        let units: Vec<&str> = (plot_vars.iter())
-            .map(|v| {
-                let k = recorded.iter().position(|r| r == v);
-                k.map_or("", |k| shown.units[k].as_str())
-            })
-            .collect();
-        let figure = plot("plot", model.name(), &result, plot_vars, &units);
+        let unit_of = |v: &str| {
+            let k = recorded.iter().position(|r| r == v);
+            k.map_or(String::new(), |k| shown.units[k].clone())
+        };
+        let figure = plot("plot", model.name(), &result, plot_panels, &unit_of);
         staged.figure(&figure)?;
     }
     let written = staged.commit()?;
