@@ -31,6 +31,8 @@ use std::sync::Arc;
 use clutchwork_core::model::error::number;
 use clutchwork_solvers::SimResult;
 
+use crate::file::units::Dimension;
+
 /// The most numbers, variables, operators and function calls in one metric.
 pub const MAX_NODES: usize = 256;
 
@@ -293,6 +295,54 @@ impl Metric {
         let mut out = Vec::new();
         walk(&self.expr, &mut out);
         out
+    }
+
+    /// The dimension of its value, from the dimensions of the variables it reads
+    /// (`dimension_of`): `max(motor.la.i)` is a current, `der(w)` an angular acceleration,
+    /// `time_above(w, 1)` a time. `None` where it cannot be told: a variable of no known
+    /// unit, a sum of unlike quantities, a power by a non-number.
+    pub fn dimension(&self, dimension_of: &dyn Fn(&str) -> Option<Dimension>) -> Option<Dimension> {
+        const TIME: Dimension = Dimension([0, 0, 1, 0, 0]);
+        fn walk(e: &Expr, of: &dyn Fn(&str) -> Option<Dimension>) -> Option<Dimension> {
+            Some(match e {
+                Expr::Number(_) => Dimension::NONE,
+                Expr::Var(v) => of(v)?,
+                Expr::Neg(a) => walk(a, of)?,
+                Expr::Binary(op, a, b) => {
+                    let (da, db) = (walk(a, of)?, walk(b, of)?);
+                    match op {
+                        '*' => da.times(db, 1)?,
+                        '/' => da.times(db, -1)?,
+                        '^' => match **b {
+                            Expr::Number(n) => da.power(n)?,
+                            _ if da == Dimension::NONE && db == Dimension::NONE => da,
+                            _ => return None,
+                        },
+                        _ if da == db => da,
+                        _ => return None,
+                    }
+                }
+                Expr::Call(f, args) => {
+                    let first = || walk(&args[0], of);
+                    match f {
+                        Function::Der => first()?.times(TIME, -1)?,
+                        Function::Integral => first()?.times(TIME, 1)?,
+                        Function::ArgMax
+                        | Function::ArgMin
+                        | Function::TimeAbove
+                        | Function::FirstAbove => TIME,
+                        Function::Abs
+                        | Function::Max
+                        | Function::Min
+                        | Function::Initial
+                        | Function::Final
+                        | Function::Mean
+                        | Function::At => first()?,
+                    }
+                }
+            })
+        }
+        walk(&self.expr, dimension_of)
     }
 
     /// Checks that each `at(s, t)` whose time is a constant asks for a time within a run
@@ -814,6 +864,36 @@ mod tests {
 
     fn eval(text: &str) -> f64 {
         Metric::parse(text).unwrap().evaluate(&run()).unwrap()
+    }
+
+    #[test]
+    fn a_metric_has_the_dimension_its_variables_and_functions_give() {
+        let of = |v: &str| match v {
+            "i" => Some(Dimension([0, 0, 0, 1, 0])),
+            "w" => Some(Dimension([0, 0, -1, 0, 0])),
+            "u" => Some(Dimension([2, 1, -3, -1, 0])),
+            _ => None,
+        };
+        let unit = |text: &str| {
+            let m = Metric::parse(text).unwrap();
+            m.dimension(&of).map(Dimension::si_unit)
+        };
+        assert_eq!(unit("max(abs(i))").as_deref(), Some("A"));
+        assert_eq!(unit("final(w) - initial(w)").as_deref(), Some("rad/s"));
+        assert_eq!(unit("max(der(w))").as_deref(), Some("rad/s2"));
+        assert_eq!(unit("integral(i)").as_deref(), Some("s.A"));
+        assert_eq!(unit("mean(u) * max(i)").as_deref(), Some("W"));
+        assert_eq!(unit("final(u) / final(i)").as_deref(), Some("Ohm"));
+        assert_eq!(unit("max(i)^2").as_deref(), Some("A^2"));
+        assert_eq!(unit("time_above(w, 1)").as_deref(), Some("s"));
+        assert_eq!(
+            unit("argmax(i) + 1").as_deref(),
+            None,
+            "a time plus a number"
+        );
+        assert_eq!(unit("final(i) + final(w)"), None, "unlike quantities");
+        assert_eq!(unit("final(x)"), None, "a variable of no known unit");
+        assert_eq!(unit("final(w) / final(w)").as_deref(), Some("1"));
     }
 
     #[test]

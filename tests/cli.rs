@@ -448,8 +448,8 @@ fn a_sweep_of_121_runs_uses_every_core_without_progress_when_piped() {
         rows[0],
         [
             "motor.rotor.w0 (rad/s)",
-            "max(abs(motor.la.i))",
-            "final(wheel.flange_a.w)",
+            "max(abs(motor.la.i)) (A)",
+            "final(wheel.flange_a.w) (rad/s)",
             "error"
         ]
     );

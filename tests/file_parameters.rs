@@ -52,7 +52,7 @@ fn the_fig7_sweep_of_the_idle_speed_runs_from_the_command_line() {
     let rows: Vec<Vec<&str>> = text.lines().map(|l| l.split(',').collect()).collect();
     assert_eq!(
         rows[0],
-        ["\"w_idle (rpm)\"", "\"max(motor.la.i)\"", "\"error\""]
+        ["\"w_idle (rpm)\"", "\"max(motor.la.i) (A)\"", "\"error\""]
     );
     let grid: Vec<f64> = (0..=6).map(|k| 10.0 * k as f64).collect();
     let study = vehicle_search(&Vehicle::table1(), &grid).unwrap();

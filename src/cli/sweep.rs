@@ -34,7 +34,7 @@ use crate::file::error::did_you_mean;
 use crate::file::node::{Origin, Source, Span};
 use crate::file::read::check_unit;
 use crate::file::read::{load, Setting};
-use crate::file::units::{parse_quantity, Dimension, Quantity};
+use crate::file::units::{parse_quantity, parse_unit, Dimension, Quantity};
 use crate::file::{build, Built, Diagnostic, Override};
 use crate::metric::Metric;
 
@@ -405,6 +405,8 @@ struct Plan<'r> {
     /// The metrics' texts, as written or the defaults (`final` of what the file records).
     texts: Vec<String>,
     metrics: Vec<Metric>,
+    /// Each metric's SI unit, where its variables' units tell it and it is not a pure number.
+    metric_units: Vec<Option<String>>,
     opts: SimOptions,
 }
 
@@ -490,6 +492,15 @@ impl<'r> Plan<'r> {
                 }
             }
         }
+        let dimension_of = |v: &str| {
+            let id = model.var_id(v).ok()?;
+            let unit = model.vars()[id.index()].unit;
+            parse_unit(unit).ok().map(|u| u.dimension)
+        };
+        let metric_units = (metrics.iter())
+            .map(|m| m.dimension(&dimension_of))
+            .map(|d| d.filter(|d| *d != Dimension::NONE).map(Dimension::si_unit))
+            .collect();
         if opts.record.is_empty() {
             // Metrics of constants only: record one variable so the run stays small.
             opts.record
@@ -499,9 +510,19 @@ impl<'r> Plan<'r> {
             axes,
             points,
             texts,
+            metric_units,
             metrics,
             opts,
         })
+    }
+
+    /// Metric `k`'s column label: its text, and its unit where it has one.
+    fn metric_label(&self, k: usize) -> String {
+        let text = self.metrics[k].text.replace('"', "'");
+        match &self.metric_units[k] {
+            Some(unit) => format!("{text} ({unit})"),
+            None => text,
+        }
     }
 
     /// The varied parameters' paths, for messages: `w_idle, road.f_r`.
@@ -760,7 +781,7 @@ fn progress_bar(terminal: Terminal, runs: usize, path: &str) -> ProgressBar {
 /// every run.
 fn sweep_csv(plan: &Plan, points: &[Point]) -> String {
     let mut columns: Vec<String> = plan.axes.iter().map(Axis::label).collect();
-    columns.extend(plan.metrics.iter().map(|m| m.text.replace('"', "'")));
+    columns.extend((0..plan.metrics.len()).map(|k| plan.metric_label(k)));
     columns.push("error".into());
     let quoted: Vec<String> = columns.iter().map(|c| format!("\"{c}\"")).collect();
     let mut csv = quoted.join(",");
@@ -822,6 +843,7 @@ fn sweep_json(plan: &Plan, points: &[Point], samples: Option<Sampling>) -> serde
         },
         "seed": samples.map(|s| s.seed),
         "metrics": plan.texts,
+        "metric_units": plan.metric_units,
         "points": rows,
     })
 }
@@ -878,7 +900,7 @@ fn metrics_figure(model: &str, plan: &Plan, points: &[Point]) -> Figure {
             Panel {
                 title: m.text.clone(),
                 x_label: first.label(),
-                y_label: m.text.clone(),
+                y_label: plan.metric_label(k),
                 series,
                 markers: Vec::new(),
             }
