@@ -69,6 +69,12 @@ fn list_of_one_type_prints_its_ranges_relations_aliases_and_modes() {
         text.contains("    w0 = 0.0  [rad/s]; any finite number; sets rotor.w0\n"),
         "{text}"
     );
+    // A type's modes with each transition's guard.
+    let text = stdout(&clutchwork(&["list", "GreaterThreshold"]));
+    assert!(
+        text.contains("    false -> true (u > threshold): when u - threshold > 0\n"),
+        "{text}"
+    );
     let text = stdout(&clutchwork(&["list", "Limiter"]));
     assert!(
         text.contains("  relation (checked on every change): u_min <= u_max\n"),

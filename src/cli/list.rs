@@ -7,8 +7,9 @@ use std::io::Write;
 
 use clutchwork_components::friction::FrictionLaw;
 use clutchwork_core::model::connector::Causality;
+use clutchwork_core::model::expr::Names;
 use clutchwork_core::model::{DiscreteKind, Order};
-use clutchwork_core::{Check, Model};
+use clutchwork_core::{Check, Condition, Direction, DiscreteId, Model, ParamId, VarId};
 
 use super::{say, CliError};
 use crate::file::de::enum_variants;
@@ -225,5 +226,50 @@ fn full_details(scratch: &Model, out: &mut dyn Write) -> Result<(), CliError> {
             )?;
         }
     }
+    let local = Local(scratch);
+    for (_, t) in scratch.transitions() {
+        say!(out, "    {}: when {}", t.label, condition(&t.when, &local))?;
+    }
     Ok(())
+}
+
+/// A scratch model's names without the instance's prefix (`u`, not `x.u`).
+struct Local<'m>(&'m Model);
+
+impl Names for Local<'_> {
+    fn var_name(&self, v: VarId) -> String {
+        strip(self.0.var_name(v))
+    }
+    fn param_name(&self, p: ParamId) -> String {
+        strip(self.0.param_name(p))
+    }
+    fn discrete_name(&self, d: DiscreteId) -> String {
+        strip(self.0.discrete_name(d))
+    }
+}
+
+fn strip(path: String) -> String {
+    path.strip_prefix("x.").map_or(path.clone(), String::from)
+}
+
+/// A transition's guard, as `list` prints it: `u - threshold > 0`, `w_rel crosses 0
+/// downwards`, joined by `and` / `or`.
+fn condition(c: &Condition, names: &dyn Names) -> String {
+    let join = |cs: &[Condition], word: &str| {
+        let parts: Vec<String> = cs.iter().map(|c| condition(c, names)).collect();
+        format!("({})", parts.join(word))
+    };
+    match c {
+        Condition::Holds(e, r) => format!("{} {} 0", e.display(names), r.symbol()),
+        Condition::Now(e, r) => format!("{} {} 0 at the instant", e.display(names), r.symbol()),
+        Condition::Crosses(e, d) => {
+            let way = match d {
+                Direction::Rising => "upwards",
+                Direction::Falling => "downwards",
+            };
+            format!("{} crosses 0 {way}", e.display(names))
+        }
+        Condition::All(cs) => join(cs, " and "),
+        Condition::Any(cs) => join(cs, " or "),
+    }
 }
