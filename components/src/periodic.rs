@@ -109,6 +109,19 @@ impl Default for Pulse {
     }
 }
 
+/// The real output `y = offset + amplitude·shape` of a source whose shape runs from 0 to 1.
+fn scaled_output(
+    s: &mut Scope,
+    amplitude: f64,
+    offset: f64,
+    shape: Expr,
+) -> Result<(), ModelError> {
+    let amplitude = s.param("amplitude", amplitude, SIGNAL, Check::Finite)?;
+    let offset = s.param("offset", offset, SIGNAL, Check::Finite)?;
+    let y = s.output("y", Domain::Real)?;
+    s.eq(y, offset + amplitude * shape)
+}
+
 /// A pulse's shape on one period: 1 for its first share `width`.
 fn pulse_shape(s: &Scope, width: f64, period: f64) -> Result<Shape, ModelError> {
     checked(s, "width", width, Check::Positive)?;
@@ -141,13 +154,10 @@ impl Component for Pulse {
         ]
     }
     fn build(&self, s: &mut Scope) -> Result<(), ModelError> {
-        let amplitude = s.param("amplitude", self.amplitude, SIGNAL, Check::Finite)?;
-        let offset = s.param("offset", self.offset, SIGNAL, Check::Finite)?;
         let timing = Timing::new(s, self.period, self.start, self.nperiod)?;
         let shape = pulse_shape(s, self.width, self.period)?;
         let shape = timing.repeat(s, shape)?;
-        let y = s.output("y", Domain::Real)?;
-        s.eq(y, offset + amplitude * shape)
+        scaled_output(s, self.amplitude, self.offset, shape)
     }
 }
 
@@ -208,8 +218,6 @@ impl Component for Trapezoid {
         ]
     }
     fn build(&self, s: &mut Scope) -> Result<(), ModelError> {
-        let amplitude = s.param("amplitude", self.amplitude, SIGNAL, Check::Finite)?;
-        let offset = s.param("offset", self.offset, SIGNAL, Check::Finite)?;
         let timing = Timing::new(s, self.period, self.start, self.nperiod)?;
         let period = self.period;
         for (key, d) in [
@@ -242,8 +250,7 @@ impl Component for Trapezoid {
             ys.push(0.0);
         }
         let shape = timing.repeat(s, Shape::Period(xs, ys))?;
-        let y = s.output("y", Domain::Real)?;
-        s.eq(y, offset + amplitude * shape)
+        scaled_output(s, self.amplitude, self.offset, shape)
     }
 }
 
