@@ -463,9 +463,9 @@ impl<'s> Run<'s> {
             Method::Bdf => {
                 let mut state = BdfState::new_from_common(common);
                 if first_step.is_none() {
-                    state
-                        .as_mut()
-                        .set_step_size(1.0, &problem.atol, problem.rtol, &problem.eqn, 1);
+                    let mut s = state.as_mut();
+                    s.set_step_size(1.0, &problem.atol, problem.rtol, &problem.eqn, 1);
+                    resolvable(s.h, t0);
                 }
                 let mut solver = problem
                     .bdf_solver::<LS>(state)
@@ -477,9 +477,9 @@ impl<'s> Run<'s> {
             Method::Esdirk34 | Method::TrBdf2 => {
                 let mut state: RkState<M::V> = RkState::new_from_common(common);
                 if first_step.is_none() {
-                    state
-                        .as_mut()
-                        .set_step_size(1.0, &problem.atol, problem.rtol, &problem.eqn, 3);
+                    let mut s = state.as_mut();
+                    s.set_step_size(1.0, &problem.atol, problem.rtol, &problem.eqn, 3);
+                    resolvable(s.h, t0);
                 }
                 let tableau = if self.opts.method == Method::Esdirk34 {
                     Tableau::esdirk34()
@@ -831,6 +831,20 @@ impl From<WatchError> for StepFailure {
             WatchError::Trajectory(m) => StepFailure::Trajectory(m),
             WatchError::Unresolved(t) => StepFailure::Unresolved(t),
         }
+    }
+}
+
+/// Raises an initial step that `t0` could not resolve to 64 ulps of it. diffsol's estimate
+/// (Hairer's) scales with the state's size over its rate, so a phase that starts with a
+/// state a rounding away from zero (a guard just crossed, at tolerances near the state's
+/// size) gets a step below the resolution of time, which no step can shrink from: "step
+/// size is too small" before the first step. The error control shrinks a step that is too
+/// large; nothing grows one that cannot be taken.
+fn resolvable(h: &mut f64, t0: f64) {
+    // Near t0 = 0 time resolves any step (a circuit's 1e-31 s time constant is stepped).
+    let least = 64.0 * f64::EPSILON * t0.abs();
+    if *h < least {
+        *h = least;
     }
 }
 

@@ -770,3 +770,47 @@ fn simultaneous_reinitialisations_read_the_values_before_the_event() {
         "a = {a}, b = {b}"
     );
 }
+
+/// `x = (t − 1/2)(t − 1)` (from `x' = 2t − 3/2`, `x(0) = 1/2`): it falls through zero at
+/// `t = 1/2` (`high` → `low`) and rises through it at `t = 1` (`low` → `risen`).
+struct ThroughZeroTwice;
+
+impl Component for ThroughZeroTwice {
+    fn type_name(&self) -> &'static str {
+        "ThroughZeroTwice"
+    }
+    fn build(&self, s: &mut Scope) -> Result<(), ModelError> {
+        let x = s.var_start("x", "1", 0.5)?;
+        s.eq(der(&x), 2.0 * Expr::time() - 1.5)?;
+        let mode = s.modes("mode", &["high", "low", "risen"], 0)?;
+        s.transition(mode, &[0], 1, Condition::lt(&x), "falls")?;
+        s.transition(mode, &[1], 2, Condition::gt(x), "rises")
+    }
+}
+
+#[test]
+fn a_phase_that_starts_a_rounding_away_from_zero_takes_a_step() {
+    // At tolerances near the state's size, the state at the second crossing is a rounding
+    // away from zero, and diffsol's first-step estimate (the state's size over its rate)
+    // was below the resolution of time there: every method failed with "step size is too
+    // small" before its first step. The step is now raised to one time can resolve.
+    let mut m = Model::new("twice");
+    m.add("p", ThroughZeroTwice).unwrap();
+    let sys = HybridSystem::new(m).unwrap();
+    for method in [Method::Bdf, Method::Esdirk34, Method::TrBdf2] {
+        let opts = SimOptions::until(2.0)
+            .every(0.1)
+            .tolerances(1e-10, 1e-12)
+            .method(method);
+        let res = simulate(&sys, &opts).unwrap_or_else(|e| panic!("{method:?}: {e}"));
+        let events = state_events(&res);
+        let times: Vec<f64> = events.iter().map(|e| e.time).collect();
+        assert_eq!(times.len(), 2, "{method:?}: {times:?}");
+        assert!(
+            (times[0] - 0.5).abs() < 1e-9 && (times[1] - 1.0).abs() < 1e-9,
+            "{times:?}"
+        );
+        let x = res.value_at("p.x", 2.0).unwrap();
+        assert!((x - 1.5).abs() < 1e-8, "{method:?}: x(2) = {x}");
+    }
+}
