@@ -13,7 +13,7 @@ use clutchwork::file::docs::type_docs;
 use clutchwork::file::library::{library, ComponentType};
 use clutchwork::file::read::load_str;
 use clutchwork::file::units::parse_unit;
-use clutchwork::modeling::Model;
+use clutchwork::modeling::{Check, Model};
 use support::law_base;
 
 /// `k = v, …` with `name = value` set (replaced or added).
@@ -60,12 +60,14 @@ fn own_params(model: &Model) -> Vec<(String, f64)> {
         .collect()
 }
 
-/// A value different from `v` that every check accepts.
-fn other(v: f64) -> f64 {
-    if v == 0.0 {
-        0.25
+/// A value different from `v` that every check accepts: a quarter more (0.25 for 0), or a
+/// fifth less where the parameter's range ends at `v` (a state of charge's 1).
+fn other(v: f64, check: Check) -> f64 {
+    let more = if v == 0.0 { 0.25 } else { v * 1.25 };
+    if check.violation(more).is_none() {
+        more
     } else {
-        v * 1.25
+        v * 0.8
     }
 }
 
@@ -100,8 +102,10 @@ fn every_declared_parameter_is_settable_by_its_name() {
                     law_text(kind, &fields.join(", "))
                 }
             };
-            for (name, value) in own_params(&build_one(ty, &base)) {
-                let v = other(value);
+            let model = build_one(ty, &base);
+            for (name, value) in own_params(&model) {
+                let id = model.param_id(&format!("x.{name}")).unwrap();
+                let v = other(value, model.params()[id.index()].check);
                 let keys = if ty.keys.contains(&name.as_str()) {
                     let own = format!("{name} = {v}");
                     if base.is_empty() {

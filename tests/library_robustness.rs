@@ -147,14 +147,21 @@ fn random_setting(default: &Value, rng: &mut Rng) -> Option<String> {
     })
 }
 
-/// The inline table a model file would write for a random instance of `ty`.
+/// The inline table a model file would write for a random instance of `ty`: every key drawn,
+/// or one time in five a few of them, the rest left at their defaults (as a modeller writes
+/// the keys that differ; a type whose keys must agree, a battery's table and limits, is then
+/// built too).
 fn random_table(ty: &ComponentType, rng: &mut Rng) -> String {
     let defaults = ty.default_instance().settings();
+    let sparse = rng.chance(0.2);
     let keys: Vec<String> = ty
         .keys
         .iter()
         .filter_map(|key| {
             let default = defaults.get(key)?;
+            if sparse && !rng.chance(0.3) {
+                return None;
+            }
             random_setting(default, rng).map(|v| format!("{key} = {v}"))
         })
         .collect();

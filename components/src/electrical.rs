@@ -11,7 +11,7 @@
 //! `motor.la.i` (armature current), `motor.emf.tau` (electrical torque) and `motor.rotor.w`.
 
 use clutchwork_core::model::Check;
-use clutchwork_core::{der, Component, Domain, Expr, ModelError, Scope};
+use clutchwork_core::{der, Component, Condition, Domain, Expr, ModelError, Order, Scope};
 use serde::{Deserialize, Serialize};
 
 use crate::interfaces::{checked, one_port, pins, OnePort};
@@ -493,5 +493,160 @@ impl Component for DcSeMachine {
             s.expose_param(key, part)?;
         }
         Ok(())
+    }
+}
+
+/// A battery (a cell stack) with an open-circuit voltage that depends on its state of
+/// charge, an internal resistance and a capacity; pins `p` (positive) and `n`.
+///
+/// Equations, with `v = p.v − n.v` and `i` the current into `p` (positive while charging):
+/// `v = ocv(soc) + R·i`, `der(soc) = i/capacity`, `soc(0) = soc0`; `ocv` is linear between
+/// the points `(soc_points[k], ocv_values[k])` and held at the end values outside them.
+///
+/// Modes (variable `charge`): `normal`, `empty`, `full`, so that the limits are events in the
+/// run's log: normal → empty when `soc` falls to `soc_min`, normal → full when it rises to
+/// `soc_max`, back to normal when it leaves them. The limits only report: the equations
+/// stay the same (a protection that opens the circuit is a switch on this signal).
+///
+/// Energy: the cells supply `−ocv·i`, the resistance dissipates `R·i²`.
+///
+/// Parameters: `R ≥ 0` (Ω), `capacity > 0` (A·s: "40 A.h" in a file), `0 ≤ soc_min <
+/// soc_max ≤ 1`, `soc0` within `[0, 1]`; `soc_points` increasing within `[0, 1]`, as many
+/// open-circuit voltages, each positive.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Battery {
+    /// The states of charge of the open-circuit voltage's points, increasing within [0, 1].
+    pub soc_points: Vec<f64>,
+    /// The open-circuit voltage at each point (V).
+    pub ocv_values: Vec<f64>,
+    /// The internal resistance (Ω).
+    #[serde(rename = "R")]
+    pub r: f64,
+    /// The charge it holds from empty to full (A·s).
+    pub capacity: f64,
+    /// The state of charge at the start.
+    pub soc0: f64,
+    /// The state of charge reported as empty.
+    pub soc_min: f64,
+    /// The state of charge reported as full.
+    pub soc_max: f64,
+}
+
+impl Default for Battery {
+    /// A 96 V pack of 40 A·h: 84 V empty to 100.8 V full, linear, with 50 mΩ, at 80 %.
+    fn default() -> Self {
+        Battery {
+            soc_points: vec![0.0, 1.0],
+            ocv_values: vec![84.0, 100.8],
+            r: 0.05,
+            capacity: 40.0 * 3600.0,
+            soc0: 0.8,
+            soc_min: 0.0,
+            soc_max: 1.0,
+        }
+    }
+}
+
+impl Battery {
+    /// The open-circuit voltage points checked: as many as the states of charge, those
+    /// increasing within [0, 1], each voltage positive and finite.
+    fn check_table(&self, s: &Scope) -> Result<(), ModelError> {
+        let bad = |key: String, value: f64, reason: String| ModelError::InvalidParameter {
+            component: s.path(),
+            parameter: key,
+            value,
+            reason,
+        };
+        let (xs, ys) = (&self.soc_points, &self.ocv_values);
+        if xs.is_empty() || xs.len() != ys.len() {
+            return Err(bad(
+                "ocv_values".into(),
+                ys.len() as f64,
+                format!(
+                    "it needs one voltage for each of the {} soc_points",
+                    xs.len()
+                ),
+            ));
+        }
+        for (k, &x) in xs.iter().enumerate() {
+            if !(0.0..=1.0).contains(&x) || (k > 0 && x <= xs[k - 1]) {
+                return Err(bad(
+                    format!("soc_points[{k}]"),
+                    x,
+                    "the states of charge must increase within [0, 1]".into(),
+                ));
+            }
+        }
+        if let Some(k) = ys.iter().position(|y| !(y.is_finite() && *y > 0.0)) {
+            return Err(bad(
+                format!("ocv_values[{k}]"),
+                ys[k],
+                "an open-circuit voltage must be positive".into(),
+            ));
+        }
+        Ok(())
+    }
+}
+
+impl Component for Battery {
+    fn type_name(&self) -> &'static str {
+        "Battery"
+    }
+    fn key_units(&self) -> &'static [(&'static str, &'static str)] {
+        &[("soc_points", "1"), ("ocv_values", "V")]
+    }
+    fn build(&self, s: &mut Scope) -> Result<(), ModelError> {
+        self.check_table(s)?;
+        let r = s.param("R", self.r, "Ohm", Check::NonNegative)?;
+        let capacity = s.param("capacity", self.capacity, "A.s", Check::Positive)?;
+        let soc0 = s.param("soc0", self.soc0, "1", Check::Within(0.0, 1.0))?;
+        let lo = s.param("soc_min", self.soc_min, "1", Check::Within(0.0, 1.0))?;
+        let hi = s.param("soc_max", self.soc_max, "1", Check::Within(0.0, 1.0))?;
+        s.require("soc_min", Order::Below, "soc_max")?;
+        let port = one_port(s)?;
+        let soc = s.var_start("soc", "1", soc0)?;
+        let ocv = s.var("ocv", "V")?;
+        let table = s.table(
+            "ocv_table",
+            soc.clone(),
+            self.soc_points.clone(),
+            self.ocv_values.clone(),
+        )?;
+        s.eq(&ocv, table)?;
+        s.eq(der(&soc), &port.i / capacity)?;
+        s.eq(&port.v, &ocv + &r * &port.i)?;
+        s.supply(-(&ocv * &port.i));
+        s.dissipation(r * &port.i * &port.i);
+        let charge = s.modes("charge", &["normal", "empty", "full"], 0)?;
+        let (normal, empty, full) = (0, 1, 2);
+        s.transition(
+            charge,
+            &[normal],
+            empty,
+            Condition::le(&soc - &lo),
+            "normal -> empty (soc reaches soc_min)",
+        )?;
+        s.transition(
+            charge,
+            &[normal],
+            full,
+            Condition::ge(&soc - &hi),
+            "normal -> full (soc reaches soc_max)",
+        )?;
+        s.transition(
+            charge,
+            &[empty],
+            normal,
+            Condition::gt(&soc - lo),
+            "empty -> normal (charged)",
+        )?;
+        s.transition(
+            charge,
+            &[full],
+            normal,
+            Condition::lt(soc - hi),
+            "full -> normal (discharged)",
+        )
     }
 }

@@ -131,6 +131,7 @@ pub fn library() -> &'static [ComponentType] {
             electrical::AirGapDc,
             electrical::DcPmMachine,
             electrical::DcSeMachine,
+            electrical::Battery,
             rotational::Inertia,
             rotational::Fixed,
             rotational::TorqueSource,
