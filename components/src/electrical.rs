@@ -171,6 +171,44 @@ impl Component for CurrentSource {
     }
 }
 
+/// Measures the current through it from `p` to `n` (MSL `CurrentSensor`): output `i`,
+/// `p.i = i`, no voltage across it (`p.v = n.v`); put it in series.
+#[derive(Clone, Debug, Default, Serialize, Deserialize)]
+pub struct CurrentSensor;
+
+impl Component for CurrentSensor {
+    fn type_name(&self) -> &'static str {
+        "CurrentSensor"
+    }
+    fn build(&self, s: &mut Scope) -> Result<(), ModelError> {
+        let p = s.pin("p")?;
+        let n = s.pin("n")?;
+        let i = s.output("i", Domain::Real)?;
+        s.eq(p.v() - n.v(), 0.0)?;
+        s.eq(p.i() + n.i(), 0.0)?;
+        s.eq(i, p.i().clone())
+    }
+}
+
+/// Measures the voltage `p.v − n.v` across it (MSL `VoltageSensor`): output `v`, no current
+/// through it; put it in parallel.
+#[derive(Clone, Debug, Default, Serialize, Deserialize)]
+pub struct VoltageSensor;
+
+impl Component for VoltageSensor {
+    fn type_name(&self) -> &'static str {
+        "VoltageSensor"
+    }
+    fn build(&self, s: &mut Scope) -> Result<(), ModelError> {
+        let p = s.pin("p")?;
+        let n = s.pin("n")?;
+        let v = s.output("v", Domain::Real)?;
+        s.eq(p.i(), 0.0)?;
+        s.eq(n.i(), 0.0)?;
+        s.eq(v, p.v() - n.v())
+    }
+}
+
 /// A switch commanded by the boolean input `closed`, as MSL's `IdealClosingSwitch`: closed,
 /// `v = R_on·i`; open, `i = G_off·v`. Stated as the one equation
 /// `closed·(v − R_on·i) + (1 − closed)·(i − G_off·v) = 0`, so a switching is a change of

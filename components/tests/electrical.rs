@@ -589,3 +589,32 @@ fn a_machines_keys_name_its_parts_parameters() -> TestResult {
     }
     Ok(())
 }
+
+#[test]
+fn sensors_read_the_current_in_series_and_the_voltage_in_parallel_without_loading() {
+    use clutchwork_components::electrical::{CurrentSensor, VoltageSensor};
+    // 12 V across 3 Ω through a current sensor, a voltage sensor across the resistor.
+    let mut m = Model::new("sensed");
+    m.add("u", Constant { k: 12.0 }).unwrap();
+    m.add("source", VoltageSource).unwrap();
+    m.add("ammeter", CurrentSensor).unwrap();
+    m.add("r", Resistor { r: 3.0 }).unwrap();
+    m.add("voltmeter", VoltageSensor).unwrap();
+    m.add("ground", Ground).unwrap();
+    m.connect("u.y", "source.v").unwrap();
+    m.connect("source.p", "ammeter.p").unwrap();
+    m.connect("ammeter.n", "r.p").unwrap();
+    m.connect("r.n", "source.n").unwrap();
+    m.connect("source.n", "ground.p").unwrap();
+    m.connect("voltmeter.p", "r.p").unwrap();
+    m.connect("voltmeter.n", "r.n").unwrap();
+    let sys = HybridSystem::new(m).unwrap();
+    let res = simulate(&sys, &SimOptions::until(0.1)).unwrap();
+    assert_eq!(res.value_at("ammeter.i", 0.1), Some(4.0));
+    assert_eq!(res.value_at("voltmeter.v", 0.1), Some(12.0));
+    assert_eq!(
+        res.value_at("r.i", 0.1),
+        Some(4.0),
+        "the sensors take no current"
+    );
+}

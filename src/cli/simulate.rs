@@ -34,7 +34,7 @@ pub(crate) fn plot(
     unit_of: &dyn Fn(&str) -> String,
 ) -> Figure {
     let with_unit = |v: &str, unit: &str| {
-        if unit.is_empty() {
+        if unit.is_empty() || unit == "1" {
             v.to_string()
         } else {
             format!("{v} ({unit})")

@@ -126,6 +126,8 @@ pub fn library() -> &'static [ComponentType] {
             electrical::Capacitor,
             electrical::VoltageSource,
             electrical::CurrentSource,
+            electrical::CurrentSensor,
+            electrical::VoltageSensor,
             electrical::IdealSwitch,
             electrical::Emf,
             electrical::AirGapDc,
