@@ -1,4 +1,5 @@
-//! Simple controllers: a limited PI with anti-windup and an idle-speed controller built on it.
+//! Simple controllers: a limited PI with anti-windup, an idle-speed controller built on it,
+//! and a drive's torque and power limits.
 
 use clutchwork_core::model::Check;
 use clutchwork_core::{der, Component, Domain, Expr, ModelError, Order, Scope};
@@ -149,5 +150,47 @@ impl Component for IdleSpeedController {
             y0: Expr::zero(),
         };
         law.state(s, w_set - w, &u)
+    }
+}
+
+/// A drive's torque and power limits (an inverter's envelope): input `tau_ref` (the torque
+/// asked for, N·m) and `w` (the shaft's speed, rad/s), output `tau` (the torque granted):
+/// `tau = clamp(tau_ref, −m, m)` with `m = min(tau_max, p_max/|w|)`, the constant-torque
+/// region below the base speed `p_max/tau_max` and the constant-power region above it.
+/// Computed as `m = p_max/max(|w|, p_max/tau_max)`, finite at standstill. A continuous
+/// clamp: no events. `tau_max` and `p_max` must be positive.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct DriveLimits {
+    /// The largest torque (N·m).
+    pub tau_max: f64,
+    /// The largest mechanical power (W).
+    pub p_max: f64,
+}
+
+impl Default for DriveLimits {
+    /// 200 N·m up to 50 kW (a base speed of 250 rad/s).
+    fn default() -> Self {
+        DriveLimits {
+            tau_max: 200.0,
+            p_max: 50e3,
+        }
+    }
+}
+
+impl Component for DriveLimits {
+    fn type_name(&self) -> &'static str {
+        "DriveLimits"
+    }
+    fn build(&self, s: &mut Scope) -> Result<(), ModelError> {
+        let tau_max = s.param("tau_max", self.tau_max, "N.m", Check::Positive)?;
+        let p_max = s.param("p_max", self.p_max, "W", Check::Positive)?;
+        let tau_ref = s.input("tau_ref", Domain::Real)?;
+        let w = s.input("w", Domain::Real)?;
+        let tau = s.output("tau", Domain::Real)?;
+        let base = &p_max / tau_max;
+        let m = s.var("limit", "N.m")?;
+        s.eq(&m, p_max / w.abs().max(base))?;
+        s.eq(tau, tau_ref.clamp(-&m, m))
     }
 }

@@ -384,3 +384,63 @@ fn bad_parameters_are_named() {
         "kp",
     );
 }
+
+#[test]
+fn drive_limits_grant_the_torque_within_the_constant_torque_and_power_envelope() {
+    use clutchwork_components::controllers::DriveLimits;
+    use clutchwork_components::signals::{Ramp, Sine};
+    let (tau_max, p_max) = (200.0, 50e3);
+    let mut m = Model::new("envelope");
+    m.add("limits", DriveLimits { tau_max, p_max }).unwrap();
+    m.add(
+        "ask",
+        Sine {
+            amplitude: 300.0,
+            frequency: 3.0,
+            phase: 0.3,
+            offset: 0.0,
+            start: 0.0,
+        },
+    )
+    .unwrap();
+    // From standstill through the base speed (250 rad/s) to 1000 rad/s, then back below 0.
+    m.add(
+        "speed",
+        Ramp {
+            height: 1000.0,
+            duration: 1.0,
+            offset: -100.0,
+            start: 0.0,
+        },
+    )
+    .unwrap();
+    m.connect("ask.y", "limits.tau_ref").unwrap();
+    m.connect("speed.y", "limits.w").unwrap();
+    let sys = HybridSystem::new(m).unwrap();
+    let res = simulate(&sys, &SimOptions::until(1.0).every(1e-3)).unwrap();
+    let col = |n: &str| res.column(n).unwrap();
+    let (asked, w, tau) = (col("limits.tau_ref"), col("limits.w"), col("limits.tau"));
+    let mut clipped = [false; 2];
+    for k in 0..tau.len() {
+        let limit = tau_max.min(p_max / w[k].abs());
+        let want = asked[k].clamp(-limit, limit);
+        assert!(
+            (tau[k] - want).abs() <= 1e-9 * want.abs().max(1.0),
+            "t = {}: {} vs {want}",
+            res.time[k],
+            tau[k]
+        );
+        clipped[usize::from(w[k].abs() > 250.0)] |= asked[k].abs() > limit;
+    }
+    assert_eq!(clipped, [true, true], "clipped in both regions");
+    let e = Model::new("m")
+        .add(
+            "limits",
+            DriveLimits {
+                p_max: 0.0,
+                ..DriveLimits::default()
+            },
+        )
+        .unwrap_err();
+    assert!(e.to_string().contains("'p_max'"), "{e}");
+}

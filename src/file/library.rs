@@ -201,6 +201,7 @@ pub fn library() -> &'static [ComponentType] {
             continuous::Derivative,
             controllers::PI,
             controllers::IdleSpeedController,
+            controllers::DriveLimits,
         ]
     })
 }
