@@ -128,6 +128,16 @@ impl Component for Vehicle {
         let v0 = s.param("v0", self.v0, "m/s", Check::Finite)?;
         let s0 = s.param("s0", self.s0, "m", Check::Finite)?;
         let inclination = if self.use_inclination_input {
+            if self.inclination != 0.0 {
+                return Err(ModelError::InvalidParameter {
+                    component: s.path(),
+                    parameter: "inclination".into(),
+                    value: self.inclination,
+                    reason: "with use_inclination_input the inclination is the input of that \
+                             name: leave the key out"
+                        .into(),
+                });
+            }
             s.input("inclination", Domain::Real)?
         } else {
             s.param("inclination", self.inclination, "1", Check::Finite)?

@@ -244,6 +244,17 @@ fn a_vehicle_refuses_keys_it_cannot_drive_on() {
         .add(
             "car",
             Vehicle {
+                inclination: 0.05,
+                use_inclination_input: true,
+                ..Vehicle::default()
+            },
+        )
+        .unwrap_err();
+    assert!(e.to_string().contains("'inclination'"), "{e}");
+    let e = Model::new("m")
+        .add(
+            "car",
+            Vehicle {
                 f_static: 0.005,
                 ..Vehicle::default()
             },
