@@ -302,7 +302,7 @@ impl Metric {
     /// `time_above(w, 1)` a time. `None` where it cannot be told: a variable of no known
     /// unit, a sum of unlike quantities, a power by a non-number.
     pub fn dimension(&self, dimension_of: &dyn Fn(&str) -> Option<Dimension>) -> Option<Dimension> {
-        const TIME: Dimension = Dimension([0, 0, 1, 0, 0]);
+        const TIME: Dimension = Dimension([0, 0, 1, 0, 0, 0]);
         fn walk(e: &Expr, of: &dyn Fn(&str) -> Option<Dimension>) -> Option<Dimension> {
             Some(match e {
                 Expr::Number(_) => Dimension::NONE,
@@ -869,9 +869,9 @@ mod tests {
     #[test]
     fn a_metric_has_the_dimension_its_variables_and_functions_give() {
         let of = |v: &str| match v {
-            "i" => Some(Dimension([0, 0, 0, 1, 0])),
-            "w" => Some(Dimension([0, 0, -1, 0, 0])),
-            "u" => Some(Dimension([2, 1, -3, -1, 0])),
+            "i" => Some(Dimension([0, 0, 0, 1, 0, 0])),
+            "w" => Some(Dimension([0, 0, -1, 0, 0, 0])),
+            "u" => Some(Dimension([2, 1, -3, -1, 0, 0])),
             _ => None,
         };
         let unit = |text: &str| {

@@ -71,6 +71,53 @@ impl Component for Resistor {
     }
 }
 
+/// A resistor that heats up (MSL `HeatingResistor`): `v = R·i` with
+/// `R = R_ref·(1 + alpha·(heat_port.T − T_ref))`, and what it dissipates, `v·i`, leaves
+/// through its heat port: `heat_port.Q_flow = −v·i`. Connect the heat port to a
+/// [`HeatCapacitor`](crate::thermal::HeatCapacitor) (a winding) and on through a conductor to
+/// the surroundings. `R_ref` must be positive and `T_ref` positive (K); the resistance
+/// itself is not checked during a run, so keep `alpha·(T − T_ref)` above −1.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct HeatingResistor {
+    /// The resistance at the reference temperature (Ω).
+    #[serde(rename = "R_ref")]
+    pub r_ref: f64,
+    /// The reference temperature (K).
+    #[serde(rename = "T_ref")]
+    pub t_ref: f64,
+    /// The temperature coefficient of the resistance (1/K): copper's is 3.9e-3.
+    pub alpha: f64,
+}
+
+impl Default for HeatingResistor {
+    /// 1 Ω at 20 °C (293.15 K), copper's coefficient.
+    fn default() -> Self {
+        HeatingResistor {
+            r_ref: 1.0,
+            t_ref: 293.15,
+            alpha: 3.9e-3,
+        }
+    }
+}
+
+impl Component for HeatingResistor {
+    fn type_name(&self) -> &'static str {
+        "HeatingResistor"
+    }
+    fn build(&self, s: &mut Scope) -> Result<(), ModelError> {
+        let r_ref = s.param("R_ref", self.r_ref, "Ohm", Check::Positive)?;
+        let t_ref = s.param("T_ref", self.t_ref, "K", Check::Positive)?;
+        let alpha = s.param("alpha", self.alpha, "1/K", Check::Finite)?;
+        let port = one_port(s)?;
+        let heat = s.port("heat_port", Domain::Thermal)?;
+        let r = s.var("R", "Ohm")?;
+        s.eq(&r, r_ref * (1.0 + alpha * (heat.temperature() - t_ref)))?;
+        s.eq(heat.heat_flow().clone(), -(&port.v * &port.i))?;
+        s.eq(port.v, r * port.i)
+    }
+}
+
 /// An ideal linear inductor: `v = L·der(i)`, `i(0) = i0`. Stores `½·L·i²`. `l` must be
 /// positive.
 #[derive(Clone, Debug, Serialize, Deserialize)]

@@ -15,6 +15,7 @@ pub mod math;
 pub mod periodic;
 pub mod rotational;
 pub mod signals;
+pub mod thermal;
 pub mod translational;
 pub mod vehicle;
 

@@ -166,9 +166,12 @@ impl<'s> LedgerRun<'s> {
         for (entry, element) in self.entries.iter_mut().zip(&self.spec.elements) {
             for port in &element.ports {
                 if let Some((_, z)) = impulses.iter().find(|(v, _)| *v == port.through) {
+                    // An impulse of heat is energy itself; any other does work at the mean
+                    // of its across variable over the jump.
                     let mean = 0.5 * (before[port.across.index()] + after[port.across.index()]);
-                    entry.port_work += z * mean;
-                    entry.lost_at_events += z * mean;
+                    let work = if port.heat { *z } else { z * mean };
+                    entry.port_work += work;
+                    entry.lost_at_events += work;
                 }
             }
         }

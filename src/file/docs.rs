@@ -20,6 +20,7 @@ const SOURCES: &[&str] = &[
     include_str!("../../components/src/periodic.rs"),
     include_str!("../../components/src/rotational.rs"),
     include_str!("../../components/src/signals.rs"),
+    include_str!("../../components/src/thermal.rs"),
     include_str!("../../components/src/translational.rs"),
     include_str!("../../components/src/vehicle.rs"),
     include_str!("../../components/src/friction/elements.rs"),

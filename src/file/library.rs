@@ -11,7 +11,7 @@ use std::sync::OnceLock;
 
 use clutchwork_components::{
     continuous, controllers, electrical, friction, logical, math, periodic, rotational, signals,
-    translational, vehicle,
+    thermal, translational, vehicle,
 };
 use clutchwork_core::model::InstanceId;
 use clutchwork_core::{Component, Model, ModelError, Scope};
@@ -122,6 +122,7 @@ pub fn library() -> &'static [ComponentType] {
         library![
             electrical::Ground,
             electrical::Resistor,
+            electrical::HeatingResistor,
             electrical::Inductor,
             electrical::Capacitor,
             electrical::VoltageSource,
@@ -156,6 +157,11 @@ pub fn library() -> &'static [ComponentType] {
             friction::BearingFriction,
             friction::OneWayClutch,
             friction::RollingResistance,
+            thermal::HeatCapacitor,
+            thermal::ThermalConductor,
+            thermal::FixedTemperature,
+            thermal::PrescribedHeatFlow,
+            thermal::TemperatureSensor,
             translational::Mass,
             translational::FixedTranslational,
             translational::ForceSource,

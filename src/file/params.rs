@@ -49,7 +49,7 @@ const CONSTANTS: [(&str, f64, Dimension); 2] = [
     (
         "g_n",
         clutchwork_components::G_N,
-        Dimension([1, 0, -2, 0, 0]),
+        Dimension([1, 0, -2, 0, 0, 0]),
     ),
 ];
 

@@ -10,13 +10,13 @@
 
 use std::f64::consts::PI;
 
-/// The exponents of a quantity's dimension over (m, kg, s, A, cycle).
+/// The exponents of a quantity's dimension over (m, kg, s, A, cycle, K).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
-pub struct Dimension(pub [i8; 5]);
+pub struct Dimension(pub [i8; 6]);
 
 impl Dimension {
     /// A pure number.
-    pub const NONE: Dimension = Dimension([0; 5]);
+    pub const NONE: Dimension = Dimension([0; 6]);
 
     /// `self · other^power`, if the exponents stay within range.
     pub(crate) fn times(self, other: Dimension, power: i8) -> Option<Dimension> {
@@ -60,7 +60,7 @@ impl Dimension {
     }
 
     fn base_units(self) -> String {
-        let [m, kg, s, a, cycle] = self.0;
+        let [m, kg, s, a, cycle, kelvin] = self.0;
         let mut parts = Vec::new();
         for (name, e) in [
             ("m", m),
@@ -68,6 +68,7 @@ impl Dimension {
             ("s", s + cycle),
             ("A", a),
             ("Hz", cycle),
+            ("K", kelvin),
         ] {
             match e {
                 0 => {}
@@ -80,30 +81,34 @@ impl Dimension {
 }
 
 /// The dimensions with a name, and their usual coherent unit.
-const NAMED: &[([i8; 5], &str, &str)] = &[
-    ([0, 0, 0, 0, 0], "a pure number", "1"),
-    ([1, 0, 0, 0, 0], "a length", "m"),
-    ([0, 1, 0, 0, 0], "a mass", "kg"),
-    ([0, 0, 1, 0, 0], "a time", "s"),
-    ([0, 0, 0, 1, 0], "a current", "A"),
-    ([0, 0, -1, 0, 0], "an angular speed", "rad/s"),
-    ([0, 0, -1, 0, 1], "a frequency in cycles", "Hz"),
-    ([0, 0, -2, 0, 0], "an angular acceleration", "rad/s2"),
-    ([1, 0, -1, 0, 0], "a speed", "m/s"),
-    ([1, 0, -2, 0, 0], "an acceleration", "m/s2"),
-    ([1, 1, -2, 0, 0], "a force", "N"),
-    ([2, 1, -2, 0, 0], "a torque or energy", "N.m"),
-    ([2, 1, -1, 0, 0], "a rotational damping", "N.m.s/rad"),
-    ([2, 1, 0, 0, 0], "a moment of inertia", "kg.m2"),
-    ([2, 1, -3, 0, 0], "a power", "W"),
-    ([2, 1, -3, -1, 0], "a voltage", "V"),
-    ([2, 1, -3, -2, 0], "a resistance", "Ohm"),
-    ([-2, -1, 3, 2, 0], "a conductance", "S"),
-    ([2, 1, -2, -2, 0], "an inductance", "H"),
-    ([-2, -1, 4, 2, 0], "a capacitance", "F"),
-    ([2, 1, -2, -1, 0], "a flux linkage (V.s/rad)", "V.s/rad"),
-    ([2, 0, 0, 0, 0], "an area", "m2"),
-    ([-3, 1, 0, 0, 0], "a density", "kg/m3"),
+const NAMED: &[([i8; 6], &str, &str)] = &[
+    ([0, 0, 0, 0, 0, 0], "a pure number", "1"),
+    ([1, 0, 0, 0, 0, 0], "a length", "m"),
+    ([0, 1, 0, 0, 0, 0], "a mass", "kg"),
+    ([0, 0, 1, 0, 0, 0], "a time", "s"),
+    ([0, 0, 0, 1, 0, 0], "a current", "A"),
+    ([0, 0, -1, 0, 0, 0], "an angular speed", "rad/s"),
+    ([0, 0, -1, 0, 1, 0], "a frequency in cycles", "Hz"),
+    ([0, 0, -2, 0, 0, 0], "an angular acceleration", "rad/s2"),
+    ([1, 0, -1, 0, 0, 0], "a speed", "m/s"),
+    ([1, 0, -2, 0, 0, 0], "an acceleration", "m/s2"),
+    ([1, 1, -2, 0, 0, 0], "a force", "N"),
+    ([2, 1, -2, 0, 0, 0], "a torque or energy", "N.m"),
+    ([2, 1, -1, 0, 0, 0], "a rotational damping", "N.m.s/rad"),
+    ([2, 1, 0, 0, 0, 0], "a moment of inertia", "kg.m2"),
+    ([2, 1, -3, 0, 0, 0], "a power", "W"),
+    ([2, 1, -3, -1, 0, 0], "a voltage", "V"),
+    ([2, 1, -3, -2, 0, 0], "a resistance", "Ohm"),
+    ([-2, -1, 3, 2, 0, 0], "a conductance", "S"),
+    ([2, 1, -2, -2, 0, 0], "an inductance", "H"),
+    ([-2, -1, 4, 2, 0, 0], "a capacitance", "F"),
+    ([2, 1, -2, -1, 0, 0], "a flux linkage (V.s/rad)", "V.s/rad"),
+    ([2, 0, 0, 0, 0, 0], "an area", "m2"),
+    ([-3, 1, 0, 0, 0, 0], "a density", "kg/m3"),
+    ([0, 0, 0, 0, 0, 1], "a temperature", "K"),
+    ([2, 1, -2, 0, 0, -1], "a heat capacity", "J/K"),
+    ([2, 1, -3, 0, 0, -1], "a thermal conductance", "W/K"),
+    ([0, 0, 0, 0, 0, -1], "a temperature coefficient", "1/K"),
 ];
 
 /// A unit: its dimension and its size in SI units.
@@ -131,16 +136,17 @@ pub enum UnitError {
     },
 }
 
-const BASE: [Dimension; 5] = [
-    Dimension([1, 0, 0, 0, 0]),
-    Dimension([0, 1, 0, 0, 0]),
-    Dimension([0, 0, 1, 0, 0]),
-    Dimension([0, 0, 0, 1, 0]),
-    Dimension([0, 0, 0, 0, 1]),
+const BASE: [Dimension; 6] = [
+    Dimension([1, 0, 0, 0, 0, 0]),
+    Dimension([0, 1, 0, 0, 0, 0]),
+    Dimension([0, 0, 1, 0, 0, 0]),
+    Dimension([0, 0, 0, 1, 0, 0]),
+    Dimension([0, 0, 0, 0, 1, 0]),
+    Dimension([0, 0, 0, 0, 0, 1]),
 ];
 
 fn dim(m: i8, kg: i8, s: i8, a: i8) -> Dimension {
-    Dimension([m, kg, s, a, 0])
+    Dimension([m, kg, s, a, 0, 0])
 }
 
 /// An atom without prefix: (name, dimension, factor, takes SI prefixes).
@@ -159,7 +165,8 @@ fn atom(name: &str) -> Option<(Dimension, f64, bool)> {
         "min" => (BASE[2], 60.0, false),
         "h" => (BASE[2], 3600.0, false),
         "A" => (BASE[3], 1.0, true),
-        "Hz" => (Dimension([0, 0, -1, 0, 1]), 1.0, true),
+        "K" => (BASE[5], 1.0, true),
+        "Hz" => (Dimension([0, 0, -1, 0, 1, 0]), 1.0, true),
         "N" => (dim(1, 1, -2, 0), 1.0, true),
         "J" => (dim(2, 1, -2, 0), 1.0, true),
         "W" => (dim(2, 1, -3, 0), 1.0, true),

@@ -5,12 +5,13 @@
 //! sources, gravity) and the power it turns into heat
 //! ([`Scope::dissipation`](crate::Scope::dissipation): resistors, dampers, friction). The
 //! power it takes in at its ports is `Σ across·through` over its physical connectors (the
-//! through variable is positive into the component). Over a run, each component's stored
+//! through variable is positive into the component; a heat port's heat flow is its power). Over a run, each component's stored
 //! energy must change by what its ports took in, plus what it supplied, less what it
 //! dissipated: a component that forgets a declaration, or whose equations break the balance,
 //! shows a residual. The integration over the run is the engine's.
 
 use crate::compile::tape::{EvalError, InputLayout, Instant, Tape, TapeWorkspace};
+use crate::model::connector::Domain;
 use crate::model::error::ModelError;
 use crate::model::expr::Expr;
 use crate::model::ids::VarId;
@@ -19,10 +20,23 @@ use crate::model::{InstanceId, Model, PowerKind};
 /// A physical connector of a ledger element: its across and through variables.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct PortVars {
-    /// `w`, `v` (translational) or the potential.
+    /// `w`, `v` (translational), the potential or the temperature.
     pub across: VarId,
-    /// `tau`, `f` or `i`, positive into the component.
+    /// `tau`, `f`, `i` or `Q_flow`, positive into the component.
     pub through: VarId,
+    /// Whether it is a heat port, whose through variable is the power it takes in.
+    pub heat: bool,
+}
+
+impl PortVars {
+    /// The power the port takes in: `across·through`, or a heat port's heat flow.
+    pub fn power(&self) -> Expr {
+        if self.heat {
+            Expr::var(self.through)
+        } else {
+            Expr::var(self.across) * Expr::var(self.through)
+        }
+    }
 }
 
 /// A component with a balance of its own: one that has physical connectors or declares
@@ -72,6 +86,7 @@ impl LedgerSpec {
                 ports[c.owner.0 as usize].push(PortVars {
                     across: c.across,
                     through,
+                    heat: c.domain == Domain::Thermal,
                 });
             }
         }
@@ -100,9 +115,7 @@ impl LedgerSpec {
             if ports[k].is_empty() && !declares[k] {
                 continue;
             }
-            let port_power = ports[k].iter().fold(Expr::zero(), |acc, p| {
-                acc + Expr::var(p.across) * Expr::var(p.through)
-            });
+            let port_power = (ports[k].iter()).fold(Expr::zero(), |acc, p| acc + p.power());
             powers.push(port_power);
             powers.push(supplied[k].clone());
             powers.push(dissipated[k].clone());

@@ -15,6 +15,9 @@ pub enum Domain {
     Translational,
     /// Electrical pin: potential `v` (across), current `i` (through).
     Electrical,
+    /// Heat port: temperature `T` (across), heat flow `Q_flow` (through). Unlike the others
+    /// its through variable is itself a power: a port takes in `Q_flow`, not `T·Q_flow`.
+    Thermal,
     /// A causal real signal (input or output).
     Real,
     /// A causal boolean signal, carried as 0 or 1.
@@ -28,6 +31,7 @@ impl Domain {
             Domain::Rotational => ("w", Some("tau")),
             Domain::Translational => ("v", Some("f")),
             Domain::Electrical => ("v", Some("i")),
+            Domain::Thermal => ("T", Some("Q_flow")),
             Domain::Real | Domain::Boolean => ("u", None),
         }
     }
@@ -38,6 +42,7 @@ impl Domain {
             Domain::Rotational => ("rad/s", "N.m"),
             Domain::Translational => ("m/s", "N"),
             Domain::Electrical => ("V", "A"),
+            Domain::Thermal => ("K", "W"),
             Domain::Real | Domain::Boolean => ("1", ""),
         }
     }
@@ -54,6 +59,7 @@ impl fmt::Display for Domain {
             Domain::Rotational => "rotational flange",
             Domain::Translational => "translational flange",
             Domain::Electrical => "electrical pin",
+            Domain::Thermal => "heat port",
             Domain::Real => "real signal",
             Domain::Boolean => "boolean signal",
         };
@@ -103,6 +109,14 @@ impl Port {
     }
     /// The current into the component.
     pub fn i(&self) -> &Expr {
+        &self.through
+    }
+    /// The temperature of a heat port.
+    pub fn temperature(&self) -> &Expr {
+        &self.across
+    }
+    /// The heat flow into the component.
+    pub fn heat_flow(&self) -> &Expr {
         &self.through
     }
 }

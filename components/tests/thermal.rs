@@ -1,0 +1,155 @@
+//! The thermal domain against closed forms: a resistor heating its winding, which loses heat
+//! to the surroundings through a conductance (the first-order rise to `R·I²/G`, and with a
+//! temperature-dependent resistance the steady state of the quadratic), a prescribed heat
+//! flow's linear rise, a sensor's reading; and the energy balance that follows the heat from
+//! the resistor into the winding and out to the surroundings.
+
+use std::error::Error;
+
+use clutchwork_components::electrical::{CurrentSource, Ground, HeatingResistor, VoltageSource};
+use clutchwork_components::signals::Constant;
+use clutchwork_components::thermal::{
+    FixedTemperature, HeatCapacitor, PrescribedHeatFlow, TemperatureSensor, ThermalConductor,
+};
+use clutchwork_core::{Component, HybridSystem, Model};
+use clutchwork_solvers::{simulate, SimOptions, SimResult};
+
+type TestResult = Result<(), Box<dyn Error>>;
+
+const AMBIENT: f64 = 293.15;
+
+/// A heating resistor driven by `source` (a current or voltage source fed `value`), its heat
+/// port on a winding of `C = 500 J/K` from ambient, lost through `G = 2 W/K` to ambient.
+fn heated(
+    resistor: HeatingResistor,
+    source: Box<dyn Component>,
+    input: &str,
+    value: f64,
+    stop: f64,
+) -> Result<SimResult, Box<dyn Error>> {
+    let mut m = Model::new("heated");
+    m.add("u", Constant { k: value })?;
+    m.add("source", source)?;
+    m.add("r", resistor)?;
+    m.add("ground", Ground)?;
+    m.add(
+        "winding",
+        HeatCapacitor {
+            c: 500.0,
+            t0: AMBIENT,
+        },
+    )?;
+    m.add("loss", ThermalConductor { g: 2.0 })?;
+    m.add("ambient", FixedTemperature { t: AMBIENT })?;
+    m.add("thermometer", TemperatureSensor)?;
+    m.connect("u.y", &format!("source.{input}"))?;
+    m.connect("source.p", "r.p")?;
+    m.connect("r.n", "source.n")?;
+    m.connect("source.n", "ground.p")?;
+    m.connect("r.heat_port", "winding.port")?;
+    m.connect("winding.port", "loss.port_a")?;
+    m.connect("loss.port_b", "ambient.port")?;
+    m.connect("thermometer.port", "winding.port")?;
+    let sys = HybridSystem::new(m)?;
+    Ok(simulate(
+        &sys,
+        &SimOptions::until(stop)
+            .every(stop / 200.0)
+            .tolerances(1e-10, 1e-12),
+    )?)
+}
+
+#[test]
+fn a_resistor_heats_its_winding_to_where_the_loss_carries_its_power_away() -> TestResult {
+    // Constant R (alpha = 0), a current of 3 A: P = R·I² = 18 W, the winding rises as
+    // T = T_a + (P/G)·(1 − exp(−G·t/C)), time constant C/G = 250 s.
+    let resistor = HeatingResistor {
+        r_ref: 2.0,
+        t_ref: AMBIENT,
+        alpha: 0.0,
+    };
+    let r = heated(resistor, Box::new(CurrentSource), "i", -3.0, 1000.0)?;
+    let t = r.column("winding.port.T").ok_or("no T")?;
+    let sensed = r.column("thermometer.T").ok_or("no sensor")?;
+    for k in 0..r.time.len() {
+        let want = AMBIENT + 9.0 * (1.0 - (-2.0 * r.time[k] / 500.0).exp());
+        assert!(
+            (t[k] - want).abs() < 1e-6,
+            "t = {}: {} vs {want}",
+            r.time[k],
+            t[k]
+        );
+        assert_eq!(sensed[k], t[k]);
+    }
+    // The heat follows the energy ledger: the source supplied P·t, the winding stored
+    // C·ΔT, the surroundings took the rest, and the resistor kept nothing.
+    let ledger = &r.energy;
+    assert!(
+        ledger.relative_residual() < 1e-8,
+        "{:e}",
+        ledger.relative_residual()
+    );
+    let supplied = ledger.component("source").ok_or("no source")?.supplied;
+    assert!((supplied - 18.0 * 1000.0).abs() < 1e-6 * 18e3, "{supplied}");
+    let winding = ledger.component("winding").ok_or("no winding")?;
+    let stored = winding.stored_end - winding.stored_start;
+    assert!((stored - 500.0 * (t[t.len() - 1] - AMBIENT)).abs() < 1e-6 * stored);
+    let ambient = ledger.component("ambient").ok_or("no ambient")?;
+    assert!(
+        (ambient.supplied + (supplied - stored)).abs() < 1e-6 * supplied,
+        "{ambient:?}"
+    );
+    let resistor = ledger.component("r").ok_or("no resistor")?;
+    assert!(resistor.port_work.abs() < 1e-6 * supplied, "{resistor:?}");
+    Ok(())
+}
+
+#[test]
+fn a_resistance_that_grows_with_its_temperature_settles_where_the_quadratic_says() -> TestResult {
+    // 12 V across R = R_ref·(1 + a·ΔT): steady when V²/R = G·ΔT, that is
+    // a·G·ΔT² + G·ΔT − V²/R_ref = 0.
+    let (v, r_ref, a, g) = (12.0, 2.0, 4e-3, 2.0);
+    let resistor = HeatingResistor {
+        r_ref,
+        t_ref: AMBIENT,
+        alpha: a,
+    };
+    let r = heated(resistor, Box::new(VoltageSource), "v", v, 5000.0)?;
+    let rise = (-g + (g * g + 4.0 * a * g * v * v / r_ref).sqrt()) / (2.0 * a * g);
+    let t_end = r.value_at("winding.port.T", 5000.0).ok_or("no T")?;
+    // Twenty time constants: settled to round-off.
+    assert!(
+        (t_end - AMBIENT - rise).abs() < 1e-6 * rise,
+        "{} vs {rise}",
+        t_end - AMBIENT
+    );
+    let r_end = r.value_at("r.R", 5000.0).ok_or("no R")?;
+    assert!((r_end - r_ref * (1.0 + a * rise)).abs() < 1e-9, "{r_end}");
+    assert!(r.energy.relative_residual() < 1e-8);
+    Ok(())
+}
+
+#[test]
+fn a_prescribed_heat_flow_raises_a_capacity_linearly() -> TestResult {
+    let mut m = Model::new("heater");
+    m.add("q", Constant { k: 50.0 })?;
+    m.add("heater", PrescribedHeatFlow)?;
+    m.add(
+        "block",
+        HeatCapacitor {
+            c: 200.0,
+            t0: 300.0,
+        },
+    )?;
+    m.connect("q.y", "heater.Q_flow")?;
+    m.connect("heater.port", "block.port")?;
+    let r = simulate(&HybridSystem::new(m)?, &SimOptions::until(10.0))?;
+    let t = r.value_at("block.port.T", 10.0).ok_or("no T")?;
+    assert!((t - (300.0 + 50.0 * 10.0 / 200.0)).abs() < 1e-9, "{t}");
+    assert!(r.energy.relative_residual() < 1e-9);
+    let e = Model::new("m")
+        .add("c", HeatCapacitor { c: 0.0, t0: 300.0 })
+        .unwrap_err();
+    assert!(e.to_string().contains("'C'"), "{e}");
+    Ok(())
+}
