@@ -371,7 +371,9 @@ fn rated_emf_constant(u_n: f64, i_n: f64, n_n_rpm: f64, r_a: f64) -> f64 {
 /// The armature path and rotor common to the DC machines: pins `p` → `ra` (R_a) → `la`
 /// (L_a, starting without current) → the air gap `gap` (already added under that name) → `n`;
 /// the gap's flange drives `rotor` (J_r, starting at `w0`), whose far flange is the machine's
-/// `flange`. The machine's keys `r_a`, `l_a`, `j_r` and `w0` name its parts' parameters.
+/// `flange`. The machine's keys `r_a`, `l_a`, `j_r` and `w0` name its parts' parameters. With
+/// `heating` (the winding's temperature coefficient) `ra` is a [`HeatingResistor`] (R_a at
+/// 20 °C) whose heat port is the machine's `heat_port`.
 fn armature_and_rotor(
     s: &mut Scope,
     gap: &str,
@@ -379,8 +381,27 @@ fn armature_and_rotor(
     l_a: f64,
     j_r: f64,
     w0: f64,
+    heating: Option<f64>,
 ) -> Result<(), ModelError> {
-    s.add("ra", Resistor { r: r_a })?;
+    let resistance = match heating {
+        None => {
+            s.add("ra", Resistor { r: r_a })?;
+            "ra.R"
+        }
+        Some(alpha) => {
+            s.add(
+                "ra",
+                HeatingResistor {
+                    r_ref: r_a,
+                    alpha,
+                    ..HeatingResistor::default()
+                },
+            )?;
+            s.expose("heat_port", "ra.heat_port")?;
+            s.expose_param("alpha", "ra.alpha")?;
+            "ra.R_ref"
+        }
+    };
     s.add("la", Inductor { l: l_a, i0: 0.0 })?;
     s.add("rotor", Inertia::spinning(j_r, w0))?;
     s.expose("p", "ra.p")?;
@@ -390,7 +411,7 @@ fn armature_and_rotor(
     s.connect(&format!("{gap}.flange"), "rotor.flange_a")?;
     s.expose("flange", "rotor.flange_b")?;
     for (key, part) in [
-        ("r_a", "ra.R"),
+        ("r_a", resistance),
         ("l_a", "la.L"),
         ("j_r", "rotor.J"),
         ("w0", "rotor.w0"),
@@ -407,6 +428,9 @@ fn armature_and_rotor(
 /// Armature pins `p`, `n` (motoring current flows in at `p`), shaft flange `flange`. Inside:
 /// `ra` ([`Resistor`]), `la` ([`Inductor`], armature current `la.i`, starting at 0), `emf`
 /// ([`Emf`], electrical torque `emf.tau`), `rotor` ([`Inertia`], `rotor.w`, `rotor.phi`).
+/// With `use_heat_port`, `ra` is a [`HeatingResistor`] (`r_a` at 20 °C, growing with
+/// `alpha`) and the armature's losses leave through the machine's `heat_port`: connect it
+/// to a [`HeatCapacitor`](crate::thermal::HeatCapacitor) for the winding's temperature.
 /// `r_a`, `l_a`, `k`, `j_r` must be positive and `w0` finite; errors name the machine and
 /// these fields.
 #[derive(Clone, Debug, Serialize, Deserialize)]
@@ -422,6 +446,11 @@ pub struct DcPmMachine {
     pub j_r: f64,
     /// Initial rotor speed (rad/s).
     pub w0: f64,
+    /// Whether the armature winding has a heat port, `heat_port`, through which its losses
+    /// leave (its resistance `r_a` then holds at 20 °C and grows with `alpha`).
+    pub use_heat_port: bool,
+    /// The winding's temperature coefficient (1/K), with `use_heat_port`: copper's 3.9e-3.
+    pub alpha: f64,
 }
 
 impl Default for DcPmMachine {
@@ -444,6 +473,8 @@ impl DcPmMachine {
             k: rated_emf_constant(u_n, i_n, n_n_rpm, r_a),
             j_r,
             w0: 0.0,
+            use_heat_port: false,
+            alpha: HeatingResistor::default().alpha,
         }
     }
 }
@@ -452,14 +483,19 @@ impl Component for DcPmMachine {
     fn type_name(&self) -> &'static str {
         "DcPmMachine"
     }
+    fn key_units(&self) -> &'static [(&'static str, &'static str)] {
+        // A parameter of the winding only with its heat port.
+        &[("alpha", "1/K")]
+    }
     fn build(&self, s: &mut Scope) -> Result<(), ModelError> {
         let r_a = checked(s, "r_a", self.r_a, Check::Positive)?;
         let l_a = checked(s, "l_a", self.l_a, Check::Positive)?;
         let k = checked(s, "k", self.k, Check::Positive)?;
         let j_r = checked(s, "j_r", self.j_r, Check::Positive)?;
         let w0 = checked(s, "w0", self.w0, Check::Finite)?;
+        let heating = self.use_heat_port.then_some(self.alpha);
         s.add("emf", Emf { k })?;
-        armature_and_rotor(s, "emf", r_a, l_a, j_r, w0)?;
+        armature_and_rotor(s, "emf", r_a, l_a, j_r, w0, heating)?;
         s.expose_param("k", "emf.k")
     }
 }
@@ -568,7 +604,7 @@ impl Component for DcSeMachine {
         s.connect("rf.n", "lf.p")?;
         s.connect("lf.n", "airgap.fp")?;
         s.expose("fn", "airgap.fn")?;
-        armature_and_rotor(s, "airgap", r_a, l_a, j_r, w0)?;
+        armature_and_rotor(s, "airgap", r_a, l_a, j_r, w0, None)?;
         for (key, part) in [
             ("r_f", "rf.R"),
             ("l_f", "lf.L"),

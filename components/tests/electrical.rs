@@ -234,6 +234,7 @@ fn pm_machine_voltage_step_matches_the_second_order_response() -> TestResult {
         k: 0.5,
         j_r: 0.1,
         w0: 0.0,
+        ..DcPmMachine::default()
     };
     let u = 24.0;
     let mut m = Model::new("pm_step");

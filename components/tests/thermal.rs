@@ -153,3 +153,59 @@ fn a_prescribed_heat_flow_raises_a_capacity_linearly() -> TestResult {
     assert!(e.to_string().contains("'C'"), "{e}");
     Ok(())
 }
+
+#[test]
+fn a_stalled_motor_heats_its_winding_through_its_heat_port() -> TestResult {
+    use clutchwork_components::electrical::DcPmMachine;
+    use clutchwork_components::rotational::Fixed;
+    // 3 V on a locked rotor of R_a = 50 mΩ: 60 A, 180 W into a winding of 900 J/K that
+    // loses 1.5 W/K: a rise to 120 K with a time constant of 600 s (alpha = 0).
+    let mut m = Model::new("stalled");
+    m.add("u", Constant { k: 3.0 })?;
+    m.add("source", VoltageSource)?;
+    m.add("ground", Ground)?;
+    m.add(
+        "motor",
+        DcPmMachine {
+            use_heat_port: true,
+            alpha: 0.0,
+            ..DcPmMachine::from_rating(60.0, 56.0, 540.0, 0.05, 1e-3, 0.5)
+        },
+    )?;
+    m.add("lock", Fixed)?;
+    m.add(
+        "winding",
+        HeatCapacitor {
+            c: 900.0,
+            t0: AMBIENT,
+        },
+    )?;
+    m.add("loss", ThermalConductor { g: 1.5 })?;
+    m.add("ambient", FixedTemperature { t: AMBIENT })?;
+    m.connect("u.y", "source.v")?;
+    m.connect("source.p", "motor.p")?;
+    m.connect("source.n", "motor.n")?;
+    m.connect("source.n", "ground.p")?;
+    m.connect("motor.flange", "lock.flange")?;
+    m.connect("motor.heat_port", "winding.port")?;
+    m.connect("winding.port", "loss.port_a")?;
+    m.connect("loss.port_b", "ambient.port")?;
+    let sys = HybridSystem::new(m)?;
+    let r = simulate(
+        &sys,
+        &SimOptions::until(1200.0)
+            .every(60.0)
+            .tolerances(1e-10, 1e-12),
+    )?;
+    for (t, temp) in r.time.iter().zip(r.column("winding.port.T").ok_or("no T")?) {
+        let want = AMBIENT + 120.0 * (1.0 - (-t / 600.0).exp());
+        // The armature current's rise (L/R = 20 ms) delays the heating by that much.
+        assert!((temp - want).abs() < 1e-2, "t = {t}: {temp} vs {want}");
+    }
+    assert!(
+        r.energy.relative_residual() < 1e-8,
+        "{:e}",
+        r.energy.relative_residual()
+    );
+    Ok(())
+}
