@@ -141,3 +141,25 @@ impl Component for TemperatureSensor {
         s.eq(t, port.temperature().clone())
     }
 }
+
+/// Heat passed between a solid and a fluid by convection (MSL `Convection`): the real input
+/// `Gc` (W/K, the convective conductance, e.g. from a fan's speed),
+/// `Q_flow = Gc·(solid.T − fluid.T)`, `solid.Q_flow = Q_flow`, `fluid.Q_flow = −Q_flow`. As a
+/// [`ThermalConductor`] whose conductance is a signal; keep `Gc` from going negative.
+#[derive(Clone, Debug, Default, Serialize, Deserialize)]
+pub struct Convection;
+
+impl Component for Convection {
+    fn type_name(&self) -> &'static str {
+        "Convection"
+    }
+    fn build(&self, s: &mut Scope) -> Result<(), ModelError> {
+        let gc = s.input("Gc", Domain::Real)?;
+        let solid = s.port("solid", Domain::Thermal)?;
+        let fluid = s.port("fluid", Domain::Thermal)?;
+        let q = s.var("Q_flow", "W")?;
+        s.eq(&q, gc * (solid.temperature() - fluid.temperature()))?;
+        s.eq(solid.heat_flow(), &q)?;
+        s.eq(fluid.heat_flow(), -q)
+    }
+}

@@ -9,7 +9,8 @@ use std::error::Error;
 use clutchwork_components::electrical::{CurrentSource, Ground, HeatingResistor, VoltageSource};
 use clutchwork_components::signals::Constant;
 use clutchwork_components::thermal::{
-    FixedTemperature, HeatCapacitor, PrescribedHeatFlow, TemperatureSensor, ThermalConductor,
+    Convection, FixedTemperature, HeatCapacitor, PrescribedHeatFlow, TemperatureSensor,
+    ThermalConductor,
 };
 use clutchwork_core::{Component, HybridSystem, Model};
 use clutchwork_solvers::{simulate, SimOptions, SimResult};
@@ -207,5 +208,36 @@ fn a_stalled_motor_heats_its_winding_through_its_heat_port() -> TestResult {
         "{:e}",
         r.energy.relative_residual()
     );
+    Ok(())
+}
+
+#[test]
+fn convection_cools_a_block_towards_its_fluid_exponentially() -> TestResult {
+    // A block of 400 J/K at 350 K in a fluid at 300 K, Gc = 8 W/K: time constant 50 s.
+    let mut m = Model::new("cooling");
+    m.add(
+        "block",
+        HeatCapacitor {
+            c: 400.0,
+            t0: 350.0,
+        },
+    )?;
+    m.add("gc", Constant { k: 8.0 })?;
+    m.add("film", Convection)?;
+    m.add("fluid", FixedTemperature { t: 300.0 })?;
+    m.connect("gc.y", "film.Gc")?;
+    m.connect("block.port", "film.solid")?;
+    m.connect("film.fluid", "fluid.port")?;
+    let r = simulate(
+        &HybridSystem::new(m)?,
+        &SimOptions::until(200.0)
+            .every(10.0)
+            .tolerances(1e-10, 1e-12),
+    )?;
+    for (t, temp) in r.time.iter().zip(r.column("block.port.T").ok_or("no T")?) {
+        let want = 300.0 + 50.0 * (-t / 50.0).exp();
+        assert!((temp - want).abs() < 1e-6, "t = {t}: {temp} vs {want}");
+    }
+    assert!(r.energy.relative_residual() < 1e-9);
     Ok(())
 }

@@ -162,6 +162,7 @@ pub fn library() -> &'static [ComponentType] {
             thermal::FixedTemperature,
             thermal::PrescribedHeatFlow,
             thermal::TemperatureSensor,
+            thermal::Convection,
             translational::Mass,
             translational::FixedTranslational,
             translational::ForceSource,
