@@ -261,11 +261,17 @@ fn every_component_of_the_library_is_registered_once_and_reads_back_as_itself() 
 #[test]
 fn a_friction_tables_speeds_and_values_are_read_in_their_units() {
     // The table law's speeds and values set no parameter of their own name, so their units
-    // are the type's: speeds in rad/s (here written in rpm), values the law's (a friction
-    // coefficient, or a bearing's torque).
+    // are the type's: speeds in rad/s (here written in rpm), a sliding element's in m/s
+    // (written in km/h), values the law's (a friction coefficient, or a bearing's torque).
     let mut checked = 0;
     for ty in library().iter().filter(|t| t.keys.contains(&"law")) {
         let torque = ty.name == "BearingFriction";
+        let sliding = ty.name == "TranslationalBrake";
+        let (speeds, speed_unit) = if sliding {
+            ("[\"0 km/h\", \"36 km/h\"]", "m/s")
+        } else {
+            ("[\"0 rpm\", \"60 rpm\"]", "rad/s")
+        };
         let values = if torque {
             "[\"2 N.m\", \"1 N.m\"]"
         } else {
@@ -274,11 +280,10 @@ fn a_friction_tables_speeds_and_values_are_read_in_their_units() {
         let table = |speeds: &str, values: &str| {
             format!("law = {{ table = {{ speeds = {speeds}, values = {values} }} }}")
         };
-        try_build(ty, &table("[\"0 rpm\", \"60 rpm\"]", values))
-            .unwrap_or_else(|e| panic!("{}: {e}", ty.name));
+        try_build(ty, &table(speeds, values)).unwrap_or_else(|e| panic!("{}: {e}", ty.name));
         let e = try_build(ty, &table("[\"0 kg\", \"1 kg\"]", values)).unwrap_err();
         assert!(
-            e.contains("'speeds'") && e.contains("rad/s"),
+            e.contains("'speeds'") && e.contains(speed_unit),
             "{}: {e}",
             ty.name
         );
@@ -291,7 +296,7 @@ fn a_friction_tables_speeds_and_values_are_read_in_their_units() {
         assert!(e.contains("'values'"), "{}: {e}", ty.name);
         checked += 1;
     }
-    assert_eq!(checked, 4, "the friction elements with a law");
+    assert_eq!(checked, 5, "the friction elements with a law");
 }
 
 #[test]

@@ -94,6 +94,30 @@ pub(crate) fn supported_shaft(s: &mut Scope) -> Result<Compliant, ModelError> {
     Ok(Compliant { slip, w_rel, tau })
 }
 
+/// [`supported_shaft`]'s translational twin (MSL `PartialElementaryTwoFlangesAndSupport2` of
+/// `Translational`): `flange_a` and `flange_b` one rigid body of velocity `v`, `support`,
+/// `v_rel = v − support.v` and the friction force `f` with `flange_a.f + flange_b.f = f`,
+/// `support.f = −f`, `f·v_rel` dissipated. Returned as a [`Compliant`] whose `w_rel` is
+/// `v_rel` and whose `tau` is `f`.
+pub(crate) fn supported_slider(s: &mut Scope) -> Result<Compliant, ModelError> {
+    let v = s.var("v", "m/s")?;
+    let a = s.port_on("flange_a", Domain::Translational, &v)?;
+    let b = s.port_on("flange_b", Domain::Translational, &v)?;
+    let support = s.port("support", Domain::Translational)?;
+    let v_rel = s.var("v_rel", "m/s")?;
+    let f = s.var("f", "N")?;
+    let slip = &v - support.v();
+    s.eq(&v_rel, &slip)?;
+    s.eq(a.f() + b.f(), &f)?;
+    s.eq(support.f(), -&f)?;
+    s.dissipation(&f * &v_rel);
+    Ok(Compliant {
+        slip,
+        w_rel: v_rel,
+        tau: f,
+    })
+}
+
 /// An invalid-parameter error for the component being built.
 pub(crate) fn invalid(s: &Scope, parameter: &str, value: f64, reason: &str) -> ModelError {
     ModelError::InvalidParameter {

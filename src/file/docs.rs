@@ -26,6 +26,7 @@ const SOURCES: &[&str] = &[
     include_str!("../../components/src/friction/elements.rs"),
     include_str!("../../components/src/friction/ideal.rs"),
     include_str!("../../components/src/friction/rolling.rs"),
+    include_str!("../../components/src/friction/sliding.rs"),
 ];
 
 /// A type's documentation: its summary and its keys' meanings.

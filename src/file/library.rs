@@ -157,6 +157,7 @@ pub fn library() -> &'static [ComponentType] {
             friction::BearingFriction,
             friction::OneWayClutch,
             friction::RollingResistance,
+            friction::TranslationalBrake,
             thermal::HeatCapacitor,
             thermal::ThermalConductor,
             thermal::FixedTemperature,

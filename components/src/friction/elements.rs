@@ -8,6 +8,9 @@ use super::law::FrictionLaw;
 use super::machine::{Directions, Sliding, StickSlip};
 use crate::interfaces::{relative_flanges, supported_shaft, Compliant};
 
+/// The unit of a rotational element's Stribeck speed (its speeds are in rad/s).
+const ROTATIONAL: &str = "1/s";
+
 /// Declares `fn_max`, `cgeo`, the input `f_normalized` and `fn = fn_max·f_normalized`;
 /// returns `(fn, cgeo)`.
 fn normal_force(s: &mut Scope, fn_max: f64, cgeo: f64) -> Result<(Expr, Expr), ModelError> {
@@ -83,22 +86,22 @@ impl Component for Clutch {
     fn build(&self, s: &mut Scope) -> Result<(), ModelError> {
         let (fnv, cgeo) = normal_force(s, self.fn_max, self.cgeo)?;
         let r = relative_flanges(s)?;
-        pressed_friction(s, r, fnv, cgeo, self.peak, &self.law)
+        pressed_friction(s, r, (fnv, cgeo), self.peak, &self.law, ROTATIONAL)
     }
 }
 
 /// The stick/slip machine of a friction pair pressed by the normal force `fnv`: sliding
 /// torque `cgeo·fn·μ(|w_rel|)`, static limit `cgeo·fn·μ_s` (shared by [`Clutch`] and
 /// [`Brake`], which differ only in what slides against what).
-fn pressed_friction(
+pub(crate) fn pressed_friction(
     s: &mut Scope,
     r: Compliant,
-    fnv: Expr,
-    cgeo: Expr,
+    (fnv, cgeo): (Expr, Expr),
     peak: f64,
     law: &FrictionLaw,
+    speed_unit: &'static str,
 ) -> Result<(), ModelError> {
-    let mu = law.declare(s, &r.w_rel.abs(), peak, "1")?;
+    let mu = law.declare(s, &r.w_rel.abs(), peak, ("1", speed_unit))?;
     let scale = cgeo * &fnv;
     StickSlip::friction(
         r.slip,
@@ -172,7 +175,7 @@ impl Component for Brake {
     fn build(&self, s: &mut Scope) -> Result<(), ModelError> {
         let (fnv, cgeo) = normal_force(s, self.fn_max, self.cgeo)?;
         let r = supported_shaft(s)?;
-        pressed_friction(s, r, fnv, cgeo, self.peak, &self.law)
+        pressed_friction(s, r, (fnv, cgeo), self.peak, &self.law, ROTATIONAL)
     }
 }
 
@@ -215,7 +218,9 @@ impl Component for BearingFriction {
     }
     fn build(&self, s: &mut Scope) -> Result<(), ModelError> {
         let r = supported_shaft(s)?;
-        let torque = self.law.declare(s, &r.w_rel.abs(), self.peak, "N.m")?;
+        let torque = self
+            .law
+            .declare(s, &r.w_rel.abs(), self.peak, ("N.m", ROTATIONAL))?;
         StickSlip::friction(
             r.slip,
             r.tau,
@@ -285,7 +290,9 @@ impl Component for OneWayClutch {
     fn build(&self, s: &mut Scope) -> Result<(), ModelError> {
         let (fnv, cgeo) = normal_force(s, self.fn_max, self.cgeo)?;
         let r = relative_flanges(s)?;
-        let mu = self.law.declare(s, &r.w_rel.abs(), self.peak, "1")?;
+        let mu = self
+            .law
+            .declare(s, &r.w_rel.abs(), self.peak, ("1", ROTATIONAL))?;
         let scale = cgeo * fnv.max(0.0);
         StickSlip::friction(
             r.slip,

@@ -88,13 +88,15 @@ pub(crate) struct Coefficients {
 impl FrictionLaw {
     /// Checks the law, declares its parameters (and `peak`, for the laws whose static
     /// coefficient is `peak` times the value at rest) and returns its coefficients at the
-    /// speed `speed` (which must be `≥ 0`: the element passes `|w_rel|`).
+    /// speed `speed` (which must be `≥ 0`: the element passes `|w_rel|`), in `unit`; a
+    /// Stribeck speed is in `speed_unit` (`1/s` for a rotational element's rad/s, `m/s` for
+    /// a translational one's).
     pub(crate) fn declare(
         &self,
         s: &mut Scope,
         speed: &Expr,
         peak: f64,
-        unit: &'static str,
+        (unit, speed_unit): (&'static str, &'static str),
     ) -> Result<Coefficients, ModelError> {
         let own_static = |s: &Scope, law: &str| {
             if peak == 1.0 {
@@ -141,7 +143,7 @@ impl FrictionLaw {
                 let kin = s.param("kinetic", *kinetic, unit, Check::Positive)?;
                 let stat = s.param("static", *static_, unit, Check::Positive)?;
                 s.require("static", Order::AtLeast, "kinetic")?;
-                let w_s = s.param("w_s", *w_s, "1/s", Check::Positive)?;
+                let w_s = s.param("w_s", *w_s, speed_unit, Check::Positive)?;
                 let delta = s.param("delta", *delta, "1", Check::AtLeast(1.0))?;
                 let viscous = s.param("viscous", *viscous, unit, Check::NonNegative)?;
                 let decay = (-(speed / w_s).pow(delta)).exp();

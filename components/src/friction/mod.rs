@@ -37,9 +37,11 @@ mod ideal;
 mod law;
 mod machine;
 mod rolling;
+mod sliding;
 
 pub use elements::{BearingFriction, Brake, Clutch, OneWayClutch};
 pub use ideal::IdealClutch;
 pub use law::FrictionLaw;
 pub(crate) use rolling::rolling;
 pub use rolling::RollingResistance;
+pub use sliding::TranslationalBrake;

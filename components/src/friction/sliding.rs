@@ -1,0 +1,63 @@
+//! Friction on a sliding body: the translational counterpart of the rotational brake, from
+//! the same stick/slip machine and friction laws.
+
+use clutchwork_core::model::Check;
+use clutchwork_core::{Component, Domain, Expr, ModelError, Scope};
+use serde::{Deserialize, Serialize};
+
+use super::elements::pressed_friction;
+use super::law::FrictionLaw;
+use crate::interfaces::supported_slider;
+
+/// A brake on a sliding body (MSL `Translational.Components.Brake`): `flange_a` and
+/// `flange_b` are one rigid body, braked against `support` (connect it to a
+/// `FixedTranslational` or a moving carrier) by the normal force `fn = fn_max·f_normalized`
+/// (input `f_normalized`, nominally 0…1).
+///
+/// Equations: `flange_a.v = flange_b.v = v`, `v_rel = v − support.v`,
+/// `flange_a.f + flange_b.f = f`, `support.f = −f`; with the law's `μ(|v_rel|)` and `μ_s`:
+/// free (`fn ≤ 0`) `f = 0`; stuck `v_rel = 0` (a constraint; `f` is the holding force);
+/// sliding `f = ±fn·μ(|v_rel|)`. The braked body feels `−f`.
+///
+/// Modes (variable `mode`, with the Modelica library's codes and flags) and guards as for the
+/// rotational [`Brake`](super::Brake), with forces for torques and `cgeo = 1`. Parameters:
+/// `fn_max > 0` (N), `peak ≥ 1` and the law's (its speeds in m/s).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct TranslationalBrake {
+    /// The largest normal force (N), at `f_normalized = 1`.
+    pub fn_max: f64,
+    /// The static friction coefficient over the one at rest, for the Coulomb and table laws.
+    pub peak: f64,
+    /// The friction coefficient's law over the sliding speed.
+    pub law: FrictionLaw,
+}
+
+impl Default for TranslationalBrake {
+    /// 1 N at full pressure, the library's default Coulomb coefficient 0.5.
+    fn default() -> Self {
+        TranslationalBrake {
+            fn_max: 1.0,
+            peak: 1.0,
+            law: FrictionLaw::Coulomb { mu: 0.5 },
+        }
+    }
+}
+
+impl Component for TranslationalBrake {
+    fn type_name(&self) -> &'static str {
+        "TranslationalBrake"
+    }
+    fn key_units(&self) -> &'static [(&'static str, &'static str)] {
+        &[("speeds", "m/s"), ("values", "1")]
+    }
+    fn build(&self, s: &mut Scope) -> Result<(), ModelError> {
+        let fn_max = s.param("fn_max", self.fn_max, "N", Check::Positive)?;
+        let f_normalized = s.input("f_normalized", Domain::Real)?;
+        let fnv = s.var("fn", "N")?;
+        s.eq(&fnv, fn_max * f_normalized)?;
+        let r = supported_slider(s)?;
+        // No geometry factor: the force is the coefficient times the normal force.
+        pressed_friction(s, r, (fnv, Expr::one()), self.peak, &self.law, "m/s")
+    }
+}

@@ -1,0 +1,86 @@
+//! The translational brake against closed forms: a sliding body braked to a stop (constant
+//! deceleration, the stop's time, held after it, its kinetic energy dissipated), and a body
+//! pushed by a ramp of force breaking away at the static limit.
+
+use clutchwork_components::friction::{FrictionLaw, TranslationalBrake};
+use clutchwork_components::signals::{Constant, Ramp};
+use clutchwork_components::translational::{FixedTranslational, ForceSource, Mass};
+use clutchwork_core::{Component, HybridSystem, Model};
+use clutchwork_solvers::{simulate, EventKind, SimOptions, SimResult};
+
+/// A 100 kg body moving at `v0`, braked with `fn_max = 500 N` at full pressure, pushed by
+/// `push` (a force source's input).
+fn braked(v0: f64, law: FrictionLaw, peak: f64, push: Box<dyn Component>, stop: f64) -> SimResult {
+    let mut m = Model::new("braked");
+    m.add("body", Mass::moving(100.0, v0)).unwrap();
+    m.add(
+        "brake",
+        TranslationalBrake {
+            fn_max: 500.0,
+            peak,
+            law,
+        },
+    )
+    .unwrap();
+    m.add("ground", FixedTranslational).unwrap();
+    m.add("pressure", Constant { k: 1.0 }).unwrap();
+    m.add("push", push).unwrap();
+    m.add("force", ForceSource).unwrap();
+    m.connect("body.flange_b", "brake.flange_a").unwrap();
+    m.connect("brake.support", "ground.flange").unwrap();
+    m.connect("pressure.y", "brake.f_normalized").unwrap();
+    m.connect("push.y", "force.f").unwrap();
+    m.connect("force.flange", "body.flange_a").unwrap();
+    let sys = HybridSystem::new(m).unwrap();
+    simulate(
+        &sys,
+        &SimOptions::until(stop).every(0.01).tolerances(1e-10, 1e-12),
+    )
+    .unwrap()
+}
+
+#[test]
+fn a_sliding_body_is_braked_to_a_stop_and_held() {
+    // μ = 0.4 on 500 N: 200 N against 100 kg moving at 3 m/s: −2 m/s² until 1.5 s.
+    let nothing = Box::new(Constant { k: 0.0 });
+    let r = braked(3.0, FrictionLaw::Coulomb { mu: 0.4 }, 1.0, nothing, 3.0);
+    for (t, v) in r.time.iter().zip(r.column("body.v").unwrap()) {
+        let want = (3.0 - 2.0 * t).max(0.0);
+        assert!((v - want).abs() < 1e-8, "t = {t}: {v} vs {want}");
+    }
+    let stop = r
+        .events_of("brake")
+        .find(|e| e.kind == EventKind::State)
+        .expect("the brake sticks");
+    assert!((stop.time - 1.5).abs() < 1e-9, "{}", stop.time);
+    assert_eq!(r.value_at("body.v", 3.0), Some(0.0));
+    let brake = r.energy.component("brake").unwrap();
+    assert!(
+        (brake.dissipated - 0.5 * 100.0 * 9.0).abs() < 1e-6,
+        "{brake:?}"
+    );
+    assert!(r.energy.relative_residual() < 1e-9);
+}
+
+#[test]
+fn a_pushed_body_breaks_away_at_the_static_limit() {
+    // Held up to peak·μ·fn = 1.25·0.4·500 = 250 N; a push of 100 N/s breaks away at 2.5 s,
+    // then slides against 200 N: a = (100·t − 200)/100.
+    let push = Box::new(Ramp {
+        height: 500.0,
+        duration: 5.0,
+        offset: 0.0,
+        start: 0.0,
+    });
+    let r = braked(0.0, FrictionLaw::Coulomb { mu: 0.4 }, 1.25, push, 4.0);
+    let away = r
+        .events_of("brake")
+        .find(|e| e.transitions.iter().any(|t| t.to == "forward"))
+        .expect("it breaks away");
+    assert!((away.time - 2.5).abs() < 1e-9, "{}", away.time);
+    let t = 4.0;
+    let want = (50.0 * (t * t - 6.25) - 200.0 * (t - 2.5)) / 100.0;
+    let v = r.value_at("body.v", t).unwrap();
+    assert!((v - want).abs() < 1e-8, "{v} vs {want}");
+    assert_eq!(r.value_at("body.v", 2.4), Some(0.0));
+}
