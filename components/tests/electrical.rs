@@ -9,7 +9,9 @@ use clutchwork_components::electrical::{
 use clutchwork_components::rotational::{Inertia, TorqueSource};
 use clutchwork_components::signals::{BooleanSchedule, Constant};
 use clutchwork_core::{Component, HybridSystem, Model, ModelError};
-use clutchwork_solvers::{simulate, Method, SimError, SimOptions, SimResult};
+use clutchwork_solvers::{
+    simulate, simulate_streaming, Method, Samples, SimError, SimOptions, SimResult,
+};
 
 type TestResult = Result<(), Box<dyn Error>>;
 
@@ -124,6 +126,85 @@ fn an_integrator_failure_names_the_fastest_state_and_the_parameter_out_of_scale(
             && !text.contains("0.0000000"),
         "{text}"
     );
+    Ok(())
+}
+
+/// The RL circuit of `stiff_rl`, run with `opts`.
+fn rl_with(l: f64, opts: &SimOptions) -> Result<Result<SimResult, SimError>, Box<dyn Error>> {
+    let mut m = Model::new("rl");
+    grounded_source(&mut m, 10.0)?;
+    m.add("r", Resistor { r: 2.0 })?;
+    m.add("l", Inductor { l, i0: 0.0 })?;
+    series(&mut m, &["r", "l"])?;
+    let sys = HybridSystem::new(m)?;
+    Ok(simulate(&sys, opts))
+}
+
+#[test]
+fn a_run_given_a_one_step_method_that_fails_is_not_repeated() -> TestResult {
+    // L/R = 5e-31 s: no method can take a step. Only a BDF run is repeated with ESDIRK34;
+    // one the user gave ESDIRK34 or TR-BDF2 fails with that method alone, and says so.
+    for (method, name) in [(Method::Esdirk34, "esdirk34"), (Method::TrBdf2, "tr_bdf2")] {
+        let e = rl_with(1e-30, &SimOptions::until(1.0).method(method))?.unwrap_err();
+        let d = e.diagnosis().ok_or("a diagnosis")?;
+        assert_eq!(d.tried, vec![method], "{e}");
+        let text = e.to_string();
+        assert!(text.contains(&format!("{name} failed: try ")), "{text}");
+    }
+    Ok(())
+}
+
+/// A sink that keeps what a streaming run hands it.
+#[derive(Default)]
+struct Kept {
+    time: Vec<f64>,
+    rows: Vec<Vec<f64>>,
+    restarts: usize,
+}
+
+impl Samples for Kept {
+    fn sample(&mut self, t: f64, values: &[f64]) -> std::io::Result<()> {
+        self.time.push(t);
+        self.rows.push(values.to_vec());
+        Ok(())
+    }
+    fn restart(&mut self) -> std::io::Result<()> {
+        self.time.clear();
+        self.rows.clear();
+        self.restarts += 1;
+        Ok(())
+    }
+}
+
+#[test]
+fn a_streamed_run_hands_over_the_samples_a_run_returns() -> TestResult {
+    // L = 0.5 H: BDF completes the run. L = 1e-12 H: BDF fails, and the sink is told to
+    // forget what it was given before ESDIRK34 runs again from the start.
+    for (l, restarts) in [(0.5, 0), (1e-12, 1)] {
+        let mut m = Model::new("rl");
+        grounded_source(&mut m, 10.0)?;
+        m.add("r", Resistor { r: 2.0 })?;
+        m.add("l", Inductor { l, i0: 0.0 })?;
+        series(&mut m, &["r", "l"])?;
+        let sys = HybridSystem::new(m)?;
+        let opts = SimOptions::until(1.0).every(0.1).record(&["l.i", "src.i"]);
+        let whole = simulate(&sys, &opts)?;
+        let mut kept = Kept::default();
+        let streamed = simulate_streaming(&sys, &sys.model().param_values(), &opts, &mut kept)?;
+        assert_eq!(kept.restarts, restarts, "L = {l}");
+        assert!(streamed.time.is_empty() && streamed.columns.iter().all(Vec::is_empty));
+        assert_eq!(streamed.variables, whole.variables);
+        assert_eq!(streamed.warnings, whole.warnings);
+        assert_eq!(streamed.warnings.len(), restarts, "{:?}", streamed.warnings);
+        assert_eq!(streamed.events.len(), whole.events.len());
+        assert_eq!(kept.time, whole.time, "L = {l}");
+        for (k, row) in kept.rows.iter().enumerate() {
+            let expected: Vec<f64> = whole.columns.iter().map(|c| c[k]).collect();
+            assert_eq!(row, &expected, "L = {l}, t = {}", kept.time[k]);
+        }
+        let exact = 5.0 * (1.0 - (-2.0 / l).exp());
+        assert!((kept.rows.last().ok_or("samples")?[0] - exact).abs() < 1e-5);
+    }
     Ok(())
 }
 
