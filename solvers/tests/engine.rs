@@ -770,3 +770,74 @@ fn simultaneous_reinitialisations_read_the_values_before_the_event() {
         "a = {a}, b = {b}"
     );
 }
+
+/// `x' + x'³ = 2`: a derivative that appears nonlinearly, solved by Newton's method for
+/// `x' = 1` at every step.
+struct CubicRate;
+
+impl Component for CubicRate {
+    fn type_name(&self) -> &'static str {
+        "CubicRate"
+    }
+    fn build(&self, s: &mut Scope) -> Result<(), ModelError> {
+        let x = s.var("x", "1")?;
+        let v = der(&x);
+        s.eq(&v + &v * &v * &v, 2.0)?;
+        Ok(())
+    }
+}
+
+#[test]
+fn a_derivative_in_a_nonlinear_equation_is_solved_for() {
+    let mut m = Model::new("cubic");
+    m.add("c", CubicRate).unwrap();
+    let sys = HybridSystem::new(m).unwrap();
+    let res = simulate(&sys, &SimOptions::until(2.0).every(0.5)).unwrap();
+    for (t, x) in res.time.iter().zip(res.column("c.x").unwrap()) {
+        assert!((x - t).abs() < 1e-9, "x({t}) = {x}");
+    }
+}
+
+/// `x' = t` (so `x = t²/2`) and `y = x²`, with guards on the rates of both: `x' = t` rises
+/// through 1/4 at `t = 1/4`, and the algebraic `y' = 2·x·x' = t³` through 1/8 at `t = 1/2`.
+struct Rates;
+
+impl Component for Rates {
+    fn type_name(&self) -> &'static str {
+        "Rates"
+    }
+    fn build(&self, s: &mut Scope) -> Result<(), ModelError> {
+        let x = s.var("x", "1")?;
+        let y = s.var("y", "1")?;
+        s.eq(der(&x), Expr::time())?;
+        s.eq(&y, &x * &x)?;
+        let mx = s.modes("mx", &["slow", "fast"], 0)?;
+        let my = s.modes("my", &["slow", "fast"], 0)?;
+        s.transition(mx, &[0], 1, Condition::rises(der(&x) - 0.25), "x speeds up")?;
+        s.transition(
+            my,
+            &[0],
+            1,
+            Condition::rises(der(&y) - 0.125),
+            "y speeds up",
+        )?;
+        Ok(())
+    }
+}
+
+#[test]
+fn guards_on_rates_fire_where_the_rates_cross() {
+    let mut m = Model::new("rates");
+    m.add("r", Rates).unwrap();
+    let sys = HybridSystem::new(m).unwrap();
+    let res = simulate(&sys, &SimOptions::until(1.0).tolerances(1e-10, 1e-12)).unwrap();
+    let events = state_events(&res);
+    assert_eq!(events.len(), 2, "{events:#?}");
+    for (event, (at, name)) in events
+        .iter()
+        .zip([(0.25, "x speeds up"), (0.5, "y speeds up")])
+    {
+        assert!((event.time - at).abs() < 1e-8, "{events:#?}");
+        assert_eq!(event.transitions[0].transition, name, "{events:#?}");
+    }
+}
