@@ -387,3 +387,44 @@ fn observed_variables_are_computed_from_the_solution_and_never_unknowns() {
         "{err}"
     );
 }
+
+/// `a + b + c = 1`, `a + b + c = 3` and `a − b + c = 0`: three equations in three unknowns
+/// (none an alias of another variable) of which the first two contradict each other.
+struct Contradiction;
+
+impl clutchwork_core::Component for Contradiction {
+    fn type_name(&self) -> &'static str {
+        "Contradiction"
+    }
+    fn build(&self, s: &mut clutchwork_core::Scope) -> Result<(), ModelError> {
+        let a = s.var("a", "1")?;
+        let b = s.var("b", "1")?;
+        let c = s.var("c", "1")?;
+        s.eq(&a + &b + &c, 1.0)?;
+        s.eq(&a + &b + &c, 3.0)?;
+        s.eq(&a - &b + &c, 0.0)?;
+        Ok(())
+    }
+}
+
+/// A linear block of several unknowns, singular: rejected as linearly dependent, naming its
+/// unknowns and its component.
+#[test]
+fn a_singular_block_of_three_unknowns_is_rejected_as_dependent() {
+    let mut m = Model::new("three");
+    m.add("x", Contradiction).unwrap();
+    let e = expect_err(m);
+    let text = e.to_string();
+    let ModelError::SingularLoop {
+        unknowns, parts, ..
+    } = &e
+    else {
+        panic!("expected a singular loop, got {text}");
+    };
+    assert_eq!(unknowns, &["x.a", "x.b", "x.c"], "{text}");
+    assert_eq!(parts, &["x"], "{text}");
+    assert!(
+        text.contains("its equations are linearly dependent at these parameter values"),
+        "{text}"
+    );
+}
