@@ -78,7 +78,8 @@ fn parse(source: &str) -> Vec<(String, TypeDocs)> {
     let mut macro_name = String::new();
     let mut docs: Vec<&str> = Vec::new();
     let mut current: Option<(String, TypeDocs)> = None;
-    let mut invocations: Vec<(String, String)> = Vec::new();
+    // Each macro invocation: the type it declares, the macro, the type's summary.
+    let mut invocations: Vec<(String, String, String)> = Vec::new();
     // A field's key when serde renames it (`#[serde(rename = "R")]`).
     let mut renamed: Option<&str> = None;
     // Other names of a field's key (`#[serde(alias = "min")]`).
@@ -148,8 +149,7 @@ fn parse(source: &str) -> Vec<(String, TypeDocs)> {
             }
             if let Some(next) = lines.next() {
                 let name = ident(next.trim_start()).to_string();
-                let invoked = format!("{invoked}_block");
-                invocations.push((name, format!("{invoked}\n{}", first_paragraph(&summary))));
+                invocations.push((name, format!("{invoked}_block"), first_paragraph(&summary)));
             }
         }
         docs.clear();
@@ -159,13 +159,12 @@ fn parse(source: &str) -> Vec<(String, TypeDocs)> {
         .filter(|(name, _)| name.starts_with("$name@"))
         .cloned()
         .collect();
-    for (name, invocation) in invocations {
-        let (invoked, summary) = invocation.split_once('\n').unwrap_or_default();
+    for (name, invoked, summary) in invocations {
         if let Some(template) = templates.get(&format!("$name@{invoked}")) {
             structs.push((
                 name,
                 TypeDocs {
-                    summary: summary.to_string(),
+                    summary,
                     ..template.clone()
                 },
             ));

@@ -5,10 +5,11 @@
 //! sources, gravity) and the power it turns into heat
 //! ([`Scope::dissipation`](crate::Scope::dissipation): resistors, dampers, friction). The
 //! power it takes in at its ports is `Σ across·through` over its physical connectors (the
-//! through variable is positive into the component; a heat port's heat flow is its power). Over a run, each component's stored
-//! energy must change by what its ports took in, plus what it supplied, less what it
-//! dissipated: a component that forgets a declaration, or whose equations break the balance,
-//! shows a residual. The integration over the run is the engine's.
+//! through variable is positive into the component; a heat port's heat flow is its power).
+//! Over a run, each component's stored energy must change by what its ports took in, plus
+//! what it supplied, less what it dissipated: a component that forgets a declaration, or
+//! whose equations break the balance, shows a residual. The integration over the run is the
+//! engine's.
 
 use crate::compile::tape::{EvalError, InputLayout, Instant, Tape, TapeWorkspace};
 use crate::model::connector::Domain;
