@@ -109,13 +109,12 @@ impl Table1d {
             return 0;
         }
         // The copy that holds x: the last whose first breakpoint is before it, found from
-        // the quotient and corrected by one for its rounding against the breakpoints
-        // themselves (where copies are too many to count exactly, the next breakpoint comes
-        // out not after x, which the run reports).
+        // the quotient and moved up by one where it rounded down below a copy's start (where
+        // it rounded up past one, that copy has no breakpoint before x, which counts the
+        // same as the previous copy's all). Where copies are too many to count exactly, the
+        // next breakpoint comes out not after x, which the run reports.
         let mut copy = ((x - x0) / period).floor().max(0.0);
-        if copy > 0.0 && !before(x0 + copy * period) {
-            copy -= 1.0;
-        } else if before(x0 + (copy + 1.0) * period) {
+        if before(x0 + (copy + 1.0) * period) {
             copy += 1.0;
         }
         let within = self.xs.partition_point(|&k| before(k + copy * period));
@@ -273,5 +272,46 @@ mod tests {
         assert_eq!(saw.slope_at(3.875), -12.0);
         assert!(Table1d::periodic("s", vec![0.0, 1.0], vec![0.0, 1.0], 1.0).is_err());
         assert!(Table1d::periodic("s", vec![0.0, 1.0], vec![0.0, 1.0], f64::INFINITY).is_err());
+    }
+
+    #[test]
+    fn a_periodic_tables_copies_are_counted_at_every_breakpoint_of_an_inexact_period() {
+        // A period of 0.1 (not a binary fraction) from 0.3 on: the quotient (x − x0)/period
+        // rounds either way of a copy's start, which the count corrects against the
+        // breakpoints themselves, each copy's at `xs[i] + k·period`.
+        let (x0, period) = (0.3, 0.1);
+        let xs = vec![x0, x0, x0 + 0.03, x0 + 0.03];
+        let pulse = Table1d::periodic("p", xs.clone(), vec![0.0, 1.0, 1.0, 0.0], period).unwrap();
+        assert_eq!(pulse.segment_of(0.29), 0);
+        for k in 0..20_000usize {
+            let shift = k as f64 * period;
+            for (i, x) in xs.iter().enumerate() {
+                let bp = x + shift;
+                // At a breakpoint: its pair counted from the right, not from the left.
+                let pair_end = 4 * k + if i < 2 { 2 } else { 4 };
+                assert_eq!(pulse.segment_of(bp), pair_end, "copy {k}, breakpoint {i}");
+                assert_eq!(
+                    pulse.segment_below(bp),
+                    pair_end - 2,
+                    "copy {k}, breakpoint {i}"
+                );
+            }
+            // Just before the copy's start (where the quotient may round up to it): all of
+            // the previous copies' breakpoints, none of this one's.
+            assert_eq!(
+                pulse.segment_of((x0 + shift).next_down()),
+                4 * k,
+                "copy {k}"
+            );
+            // Inside the copy: high between its edges, low after them.
+            assert_eq!(pulse.value_at(x0 + 0.015 + shift), 1.0, "copy {k}");
+            assert_eq!(pulse.value_at(x0 + 0.06 + shift), 0.0, "copy {k}");
+            let next = x0 + (k + 1) as f64 * period;
+            assert_eq!(
+                pulse.next_breakpoint(x0 + 0.06 + shift),
+                Some(next),
+                "copy {k}"
+            );
+        }
     }
 }
