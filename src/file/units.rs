@@ -251,6 +251,8 @@ pub fn parse_unit(text: &str) -> Result<Unit, UnitError> {
         dimension: Dimension::NONE,
         factor: 1.0,
     };
+    // Powers of ten apart, so that `mm2` is 1e-6 correctly rounded, not 1e-3·1e-3.
+    let mut decimal = 0i32;
     let mut parts = trimmed.splitn(2, '/');
     for (part, sign) in parts.by_ref().zip([1i8, -1]) {
         let mut any = false;
@@ -263,13 +265,51 @@ pub fn parse_unit(text: &str) -> Result<Unit, UnitError> {
             let (d, k) = prefixed(name).ok_or_else(|| unknown(name))?;
             let p = power.checked_mul(sign).ok_or_else(|| unknown(f))?;
             unit.dimension = unit.dimension.times(d, p).ok_or_else(|| unknown(f))?;
-            unit.factor *= k.powi(i32::from(p));
+            match decimal_exponent(k) {
+                Some(e) => decimal += e * i32::from(p),
+                None => unit.factor *= k.powi(i32::from(p)),
+            }
         }
         if !any {
             return Err(unknown(part));
         }
     }
+    unit.factor *= power_of_ten(decimal);
     Ok(unit)
+}
+
+/// `10^e`, correctly rounded for `|e| ≤ 22` (where `10^|e|` is exact), else `inf` or 0
+/// as it comes.
+fn power_of_ten(e: i32) -> f64 {
+    let magnitude = 10f64.powi(e.abs());
+    if e < 0 {
+        1.0 / magnitude
+    } else {
+        magnitude
+    }
+}
+
+/// `e` if `factor` is `10^e` (a prefix, `%`, the gram), else `None`.
+fn decimal_exponent(factor: f64) -> Option<i32> {
+    let e = factor.log10().round();
+    let e = (e.abs() <= 22.0).then_some(e as i32)?;
+    (power_of_ten(e) == factor).then_some(e)
+}
+
+/// `number · factor` for the number written as `text`: where the factor is a power of ten
+/// the decimal exponent moves into the text, so that "50 us" is the double nearest 5e-5
+/// (as `5e-5` written in SI is), not 50 × 1e-6 one ulp below it.
+fn scaled(text: &str, number: f64, factor: f64) -> f64 {
+    let Some(e) = decimal_exponent(factor) else {
+        return number * factor;
+    };
+    let (mantissa, exponent) = match text.find(['e', 'E']) {
+        Some(at) => (&text[..at], text[at + 1..].parse::<i32>().ok()),
+        None => (text, Some(0)),
+    };
+    exponent
+        .and_then(|x| format!("{mantissa}e{}", x.saturating_add(e)).parse().ok())
+        .unwrap_or(number * factor)
 }
 
 /// The power of `rad` in a unit expression (`rad/s`: 1, `N.m/rad`: −1, `m`: 0). Angles are
@@ -320,7 +360,7 @@ pub fn parse_quantity(text: &str) -> Result<Quantity, UnitError> {
     }
     let unit = parse_unit(rest)?;
     Ok(Quantity {
-        si: value * unit.factor,
+        si: scaled(&t[..end], value, unit.factor),
         number: value,
         decimals,
         unit: Some((rest.to_string(), unit)),
@@ -396,6 +436,27 @@ mod tests {
             [0, 2, 3, 5, 0]
         );
         assert_eq!(parse_quantity("30 rpm").unwrap().number, 30.0);
+    }
+
+    #[test]
+    fn decimal_units_give_the_double_nearest_the_value_written() {
+        // As the number written in SI would read: 50 × 1e-6 is one ulp below 5e-5.
+        for (written, value) in [
+            ("50 us", 5e-5),
+            ("0.1 ms", 1e-4),
+            ("3 mm2", 3e-6),
+            ("1.5e-3 kH", 1.5),
+            ("20 %", 0.2),
+            ("2.5 g", 2.5e-3),
+            ("-7E2 mN", -0.7),
+            ("+4 cm", 0.04),
+            ("1 km/ms", 1e6),
+        ] {
+            assert_eq!(si(written), value, "{written}");
+        }
+        // Other factors multiply.
+        assert_eq!(si("3 min"), 180.0);
+        assert_eq!(si("1 rpm"), PI / 30.0);
     }
 
     #[test]
