@@ -80,6 +80,13 @@ fn list_of_one_type_prints_its_ranges_relations_aliases_and_modes() {
         text.contains("  relation (checked on every change): u_min <= u_max\n"),
         "{text}"
     );
+    // A renamed type under its old name: described under its name, with the old one.
+    let text = stdout(&clutchwork(&["list", "DcSeMachine"]));
+    assert!(text.starts_with("DcEeMachine (electrical)\n"), "{text}");
+    assert!(
+        text.contains("  formerly DcSeMachine (files naming it still read)\n"),
+        "{text}"
+    );
     let o = clutchwork(&["list", "Cluth"]);
     assert_eq!(o.status.code(), Some(2));
     assert!(

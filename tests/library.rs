@@ -314,6 +314,24 @@ fn a_renamed_key_still_reads_under_its_old_name() {
 }
 
 #[test]
+fn a_renamed_type_still_reads_under_its_old_name() {
+    // DcSeMachine became DcEeMachine (MSL's DC_ElectricalExcited; "Se" read as series).
+    let text = r#"
+name = "old"
+[components]
+motor = { type = "DcSeMachine", r_f = 50 }
+ground = { type = "Ground" }
+[connections]
+"ground.p" = ["motor.p", "motor.n", "motor.fp", "motor.fn"]
+"#;
+    let built = clutchwork::file::check_text(std::path::Path::new("old.toml"), text.into())
+        .unwrap_or_else(|e| panic!("{}", e.report()));
+    let model = built.system.model();
+    let r_f = model.params()[model.param_id("motor.r_f").unwrap().index()].value;
+    assert_eq!(r_f, 50.0);
+}
+
+#[test]
 fn every_type_and_key_says_what_it_means() {
     // `list TYPE` prints each type's summary and each key's meaning from the doc comments
     // of the library's sources (src/file/docs.rs compiles them in): a type in a new source

@@ -364,8 +364,34 @@ impl Component for AirGapDc {
 }
 
 /// `(U_N − I_N·R_a)/ω_N`: the EMF constant that gives rated speed at rated voltage and current.
+/// The speed converts as a model file's `rpm` does (times π/30), so that a file's rating
+/// gives this constant to the last bit.
 fn rated_emf_constant(u_n: f64, i_n: f64, n_n_rpm: f64, r_a: f64) -> f64 {
-    (u_n - i_n * r_a) / (n_n_rpm * std::f64::consts::PI / 30.0)
+    (u_n - i_n * r_a) / (n_n_rpm * (std::f64::consts::PI / 30.0))
+}
+
+/// A winding's resistance `name` (R at 20 °C): a [`Resistor`], or with `heating` (its
+/// temperature coefficient) a [`HeatingResistor`] whose heat port is the machine's `port`.
+/// Returns the path of its resistance parameter.
+fn winding(
+    s: &mut Scope,
+    name: &str,
+    r: f64,
+    heating: Option<f64>,
+    port: &str,
+) -> Result<String, ModelError> {
+    let Some(alpha) = heating else {
+        s.add(name, Resistor { r })?;
+        return Ok(format!("{name}.R"));
+    };
+    let resistor = HeatingResistor {
+        r_ref: r,
+        alpha,
+        ..HeatingResistor::default()
+    };
+    s.add(name, resistor)?;
+    s.expose(port, &format!("{name}.heat_port"))?;
+    Ok(format!("{name}.R_ref"))
 }
 
 /// The armature path and rotor common to the DC machines: pins `p` → `ra` (R_a) → `la`
@@ -383,25 +409,10 @@ fn armature_and_rotor(
     w0: f64,
     heating: Option<f64>,
 ) -> Result<(), ModelError> {
-    let resistance = match heating {
-        None => {
-            s.add("ra", Resistor { r: r_a })?;
-            "ra.R"
-        }
-        Some(alpha) => {
-            s.add(
-                "ra",
-                HeatingResistor {
-                    r_ref: r_a,
-                    alpha,
-                    ..HeatingResistor::default()
-                },
-            )?;
-            s.expose("heat_port", "ra.heat_port")?;
-            s.expose_param("alpha", "ra.alpha")?;
-            "ra.R_ref"
-        }
-    };
+    let resistance = winding(s, "ra", r_a, heating, "heat_port")?;
+    if heating.is_some() {
+        s.expose_param("alpha", "ra.alpha")?;
+    }
     s.add("la", Inductor { l: l_a, i0: 0.0 })?;
     s.add("rotor", Inertia::spinning(j_r, w0))?;
     s.expose("p", "ra.p")?;
@@ -411,7 +422,7 @@ fn armature_and_rotor(
     s.connect(&format!("{gap}.flange"), "rotor.flange_a")?;
     s.expose("flange", "rotor.flange_b")?;
     for (key, part) in [
-        ("r_a", resistance),
+        ("r_a", resistance.as_str()),
         ("l_a", "la.L"),
         ("j_r", "rotor.J"),
         ("w0", "rotor.w0"),
@@ -500,7 +511,7 @@ impl Component for DcPmMachine {
     }
 }
 
-/// The rated field of a separately excited machine, for [`DcSeMachine::from_rating`].
+/// The rated field of a separately excited machine, for [`DcEeMachine::from_rating`].
 #[derive(Clone, Copy, Debug)]
 pub struct DcField {
     /// Rated field voltage U_f (V).
@@ -519,10 +530,18 @@ pub struct DcField {
 /// ground, or shares the armature's); shaft flange `flange`. Inside: `ra`, `la` (armature
 /// current `la.i`, starting at 0), `rf`, `lf` (field current `lf.i`, starting at `i_f0`),
 /// `airgap` ([`AirGapDc`]: flux `airgap.psi`, torque `airgap.tau`), `rotor` ([`Inertia`]).
+/// With `use_heat_port`, both windings' resistances are [`HeatingResistor`]s (at 20 °C,
+/// growing with `alpha` and `alpha_f`) and their losses leave through `heat_port` (the armature's) and
+/// `field_heat_port` (the field's), as MSL's thermal port separates them.
 /// `r_a`, `l_a`, `r_f`, `l_f`, `k_f`, `j_r` must be positive, `w0` and `i_f0` finite.
+///
+/// MSL's `DC_ElectricalExcited` writes the flux as `psi_e = Le·ie` and the EMF as
+/// `turnsRatio·psi_e·w`: `k_f = turnsRatio·Le` (without a stray field inductance). This type
+/// was called `DcSeMachine` (files naming it still read), a name that read as MSL's series
+/// machine.
 #[derive(Clone, Debug, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
-pub struct DcSeMachine {
+pub struct DcEeMachine {
     /// Armature resistance R_a (Ω).
     pub r_a: f64,
     /// Armature inductance L_a (H).
@@ -539,9 +558,18 @@ pub struct DcSeMachine {
     pub w0: f64,
     /// Initial field current (A).
     pub i_f0: f64,
+    /// Whether the windings have heat ports, `heat_port` (armature) and `field_heat_port`,
+    /// through which their losses leave (their resistances then hold at 20 °C and grow with
+    /// `alpha`).
+    pub use_heat_port: bool,
+    /// The armature winding's temperature coefficient (1/K), with `use_heat_port`: copper's
+    /// 3.9e-3.
+    pub alpha: f64,
+    /// The field winding's (1/K), with `use_heat_port`.
+    pub alpha_f: f64,
 }
 
-impl Default for DcSeMachine {
+impl Default for DcEeMachine {
     /// The Modelica library's `DC_ElectricalExcited` defaults, at rest and excited: 100 V,
     /// 100 A, 1425 r/min, `R_a = 0.05 Ω`, `L_a = 1.5 mH`, `J_r = 0.15 kg·m²`, field 100 V,
     /// 1 A, `L_f = 1 H`.
@@ -551,11 +579,11 @@ impl Default for DcSeMachine {
             i_f: 1.0,
             l_f: 1.0,
         };
-        DcSeMachine::from_rating(100.0, 100.0, 1425.0, 0.05, 1.5e-3, 0.15, field)
+        DcEeMachine::from_rating(100.0, 100.0, 1425.0, 0.05, 1.5e-3, 0.15, field)
     }
 }
 
-impl DcSeMachine {
+impl DcEeMachine {
     /// A machine at rest, already excited, from its rating: rated armature voltage `u_n` (V),
     /// current `i_n` (A), speed `n_n_rpm` (r/min) and the rated field. `R_f = U_f/I_f`,
     /// `k_f = (U_N − I_N·R_a)/(ω_N·I_f)` (rated speed at rated voltage, current and field),
@@ -571,7 +599,7 @@ impl DcSeMachine {
         j_r: f64,
         field: DcField,
     ) -> Self {
-        DcSeMachine {
+        DcEeMachine {
             r_a,
             l_a,
             r_f: field.u_f / field.i_f,
@@ -580,13 +608,20 @@ impl DcSeMachine {
             j_r,
             w0: 0.0,
             i_f0: field.i_f,
+            use_heat_port: false,
+            alpha: HeatingResistor::default().alpha,
+            alpha_f: HeatingResistor::default().alpha,
         }
     }
 }
 
-impl Component for DcSeMachine {
+impl Component for DcEeMachine {
     fn type_name(&self) -> &'static str {
-        "DcSeMachine"
+        "DcEeMachine"
+    }
+    fn key_units(&self) -> &'static [(&'static str, &'static str)] {
+        // Parameters of the windings only with their heat ports.
+        &[("alpha", "1/K"), ("alpha_f", "1/K")]
     }
     fn build(&self, s: &mut Scope) -> Result<(), ModelError> {
         let r_a = checked(s, "r_a", self.r_a, Check::Positive)?;
@@ -597,16 +632,21 @@ impl Component for DcSeMachine {
         let j_r = checked(s, "j_r", self.j_r, Check::Positive)?;
         let w0 = checked(s, "w0", self.w0, Check::Finite)?;
         let i_f0 = checked(s, "i_f0", self.i_f0, Check::Finite)?;
+        let field_heating = self.use_heat_port.then_some(self.alpha_f);
         s.add("airgap", AirGapDc { k_f })?;
-        s.add("rf", Resistor { r: r_f })?;
+        let field_resistance = winding(s, "rf", r_f, field_heating, "field_heat_port")?;
         s.add("lf", Inductor { l: l_f, i0: i_f0 })?;
         s.expose("fp", "rf.p")?;
         s.connect("rf.n", "lf.p")?;
         s.connect("lf.n", "airgap.fp")?;
         s.expose("fn", "airgap.fn")?;
-        armature_and_rotor(s, "airgap", r_a, l_a, j_r, w0, None)?;
+        let heating = self.use_heat_port.then_some(self.alpha);
+        armature_and_rotor(s, "airgap", r_a, l_a, j_r, w0, heating)?;
+        if field_heating.is_some() {
+            s.expose_param("alpha_f", "rf.alpha")?;
+        }
         for (key, part) in [
-            ("r_f", "rf.R"),
+            ("r_f", field_resistance.as_str()),
             ("l_f", "lf.L"),
             ("k_f", "airgap.k_f"),
             ("i_f0", "lf.i0"),

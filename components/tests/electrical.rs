@@ -3,7 +3,7 @@
 use std::error::Error;
 
 use clutchwork_components::electrical::{
-    Capacitor, CurrentSource, DcField, DcPmMachine, DcSeMachine, Ground, IdealSwitch, Inductor,
+    Capacitor, CurrentSource, DcEeMachine, DcField, DcPmMachine, Ground, IdealSwitch, Inductor,
     Resistor, VoltageSource,
 };
 use clutchwork_components::rotational::{Inertia, TorqueSource};
@@ -378,8 +378,8 @@ fn pm_machine_from_the_papers_rating_runs_at_rated_speed_under_rated_load() -> T
 }
 
 /// The rig's driving motor (Table 2) with a 10 H field winding (L_f is not given).
-fn rig_motor() -> DcSeMachine {
-    DcSeMachine::from_rating(
+fn rig_motor() -> DcEeMachine {
+    DcEeMachine::from_rating(
         110.0,
         35.0,
         750.0,
@@ -430,7 +430,7 @@ fn separately_excited_rig_motor_runs_at_rated_speed_under_rated_load() -> TestRe
 
 #[test]
 fn field_current_builds_up_with_the_field_time_constant() -> TestResult {
-    let motor = DcSeMachine {
+    let motor = DcEeMachine {
         i_f0: 0.0,
         ..rig_motor()
     };
@@ -520,7 +520,7 @@ fn bad_parameters_are_named() {
         "k",
     );
     expect_invalid(
-        DcSeMachine {
+        DcEeMachine {
             r_f: -1.0,
             ..rig_motor()
         },
@@ -533,7 +533,7 @@ fn bad_parameters_are_named() {
         l_f: 1.0,
     };
     expect_invalid(
-        DcSeMachine::from_rating(110.0, 35.0, 750.0, 0.412, 5e-3, 0.5, zero_field),
+        DcEeMachine::from_rating(110.0, 35.0, 750.0, 0.412, 5e-3, 0.5, zero_field),
         "motor",
         "r_f",
     );
@@ -644,7 +644,7 @@ fn a_voltage_step_across_a_capacitor_charges_it_at_once() -> TestResult {
 fn a_machines_keys_name_its_parts_parameters() -> TestResult {
     let mut m = Model::new("keys");
     m.add("pm", DcPmMachine::default())?;
-    m.add("se", DcSeMachine::default())?;
+    m.add("se", DcEeMachine::default())?;
     for (key, part) in [
         ("pm.r_a", "pm.ra.R"),
         ("pm.l_a", "pm.la.L"),

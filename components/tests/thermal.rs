@@ -212,6 +212,81 @@ fn a_stalled_motor_heats_its_winding_through_its_heat_port() -> TestResult {
 }
 
 #[test]
+fn an_excited_machine_heats_each_winding_through_its_own_port() -> TestResult {
+    use clutchwork_components::electrical::DcEeMachine;
+    use clutchwork_components::rotational::Fixed;
+    // Locked rotor: 3 V on R_a = 50 mΩ (alpha = 0) is 180 W into the armature's winding;
+    // 100 V on the field's R_f = 100 Ω at 20 °C growing with alpha_f = 3.9e-3 /K into its
+    // own: at steady state G·ΔT = V²/(R_f·(1 + alpha_f·ΔT)), a quadratic in ΔT. Each winding
+    // holds 10 J/K and loses G = 2 W/K to the ambient at 20 °C (time constant 5 s).
+    let (g, alpha_f) = (2.0, 3.9e-3);
+    let mut m = Model::new("excited");
+    m.add("ua", Constant { k: 3.0 })?;
+    m.add("armature_source", VoltageSource)?;
+    m.add("uf", Constant { k: 100.0 })?;
+    m.add("field_source", VoltageSource)?;
+    m.add("ground", Ground)?;
+    m.add(
+        "motor",
+        DcEeMachine {
+            use_heat_port: true,
+            alpha: 0.0,
+            alpha_f,
+            ..DcEeMachine::default()
+        },
+    )?;
+    m.add("lock", Fixed)?;
+    m.add("ambient", FixedTemperature { t: AMBIENT })?;
+    m.connect("motor.flange", "lock.flange")?;
+    for (side, u, port) in [
+        ("armature", "ua", "heat_port"),
+        ("field", "uf", "field_heat_port"),
+    ] {
+        m.add(
+            &format!("{side}_winding"),
+            HeatCapacitor {
+                c: 10.0,
+                t0: AMBIENT,
+            },
+        )?;
+        m.add(&format!("{side}_loss"), ThermalConductor { g })?;
+        m.connect(&format!("{u}.y"), &format!("{side}_source.v"))?;
+        m.connect(&format!("{side}_source.n"), "ground.p")?;
+        m.connect(&format!("motor.{port}"), &format!("{side}_winding.port"))?;
+        m.connect(
+            &format!("{side}_winding.port"),
+            &format!("{side}_loss.port_a"),
+        )?;
+        m.connect(&format!("{side}_loss.port_b"), "ambient.port")?;
+    }
+    m.connect("armature_source.p", "motor.p")?;
+    m.connect("armature_source.n", "motor.n")?;
+    m.connect("field_source.p", "motor.fp")?;
+    m.connect("field_source.n", "motor.fn")?;
+    let r = simulate(
+        &HybridSystem::new(m)?,
+        &SimOptions::until(150.0).tolerances(1e-10, 1e-12),
+    )?;
+    let rise = |winding: &str| -> Result<f64, String> {
+        let t = r.value_at(&format!("{winding}.port.T"), 150.0);
+        Ok(t.ok_or(format!("no {winding} temperature"))? - AMBIENT)
+    };
+    let armature = rise("armature_winding")?;
+    assert!(
+        (armature - 180.0 / g).abs() < 1e-6,
+        "armature: {armature} K"
+    );
+    let p0 = 100.0 * 100.0 / 100.0 / g;
+    let field = (-1.0 + (1.0 + 4.0 * alpha_f * p0).sqrt()) / (2.0 * alpha_f);
+    assert!(
+        (rise("field_winding")? - field).abs() < 1e-6,
+        "field: {field} K"
+    );
+    assert!(r.energy.relative_residual() < 1e-8);
+    Ok(())
+}
+
+#[test]
 fn convection_cools_a_block_towards_its_fluid_exponentially() -> TestResult {
     // A block of 400 J/K at 350 K in a fluid at 300 K, Gc = 8 W/K: time constant 50 s.
     let mut m = Model::new("cooling");

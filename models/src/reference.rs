@@ -161,16 +161,30 @@ pub fn compare(
     tol: f64,
     merge: f64,
 ) -> Result<Comparison, CompareError> {
+    compare_with(name, res, tol, merge, |signal| {
+        res.column(signal).map(<[f64]>::to_vec)
+    })
+}
+
+/// As [`compare`], with our samples of each listed signal given by `ours` (`None`: missing
+/// from the result), for a signal our model computes under another name or in another form.
+pub fn compare_with(
+    name: &str,
+    res: &SimResult,
+    tol: f64,
+    merge: f64,
+    ours: impl Fn(&str) -> Option<Vec<f64>>,
+) -> Result<Comparison, CompareError> {
     let dir = reference_dir();
     let reference = Table::read(&dir.join(format!("{name}.csv")))?;
     let signals = signal_list(&dir.join(format!("{name}.signals.txt")))?
         .iter()
         .map(|signal| {
-            let ours = res.column(signal).ok_or_else(|| CompareError::Missing {
+            let ours = ours(signal).ok_or_else(|| CompareError::Missing {
                 signal: signal.clone(),
                 source_name: "result",
             })?;
-            compare_column(&reference, signal, &res.time, ours, tol)
+            compare_column(&reference, signal, &res.time, &ours, tol)
         })
         .collect::<Result<_, _>>()?;
     Ok(Comparison {

@@ -15,7 +15,7 @@ use super::{say, CliError};
 use crate::file::de::enum_variants;
 use crate::file::docs::type_docs;
 use crate::file::error::did_you_mean;
-use crate::file::library::{find, library, ComponentType};
+use crate::file::library::{find, library, ComponentType, RENAMED_TYPES};
 use crate::file::Diagnostic;
 
 /// A default value as a model file writes it.
@@ -106,6 +106,9 @@ fn describe(ty: &ComponentType, full: bool, out: &mut dyn Write) -> Result<(), C
         if full {
             if let Some(d) = docs {
                 say!(out, "  {}", d.summary)?;
+            }
+            for (before, _) in RENAMED_TYPES.iter().filter(|(_, now)| *now == ty.name) {
+                say!(out, "  formerly {before} (files naming it still read)")?;
             }
         }
         let local = |path: &str| -> Option<String> { path.strip_prefix("x.").map(String::from) };

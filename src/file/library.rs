@@ -133,7 +133,7 @@ pub fn library() -> &'static [ComponentType] {
             electrical::Emf,
             electrical::AirGapDc,
             electrical::DcPmMachine,
-            electrical::DcSeMachine,
+            electrical::DcEeMachine,
             electrical::Battery,
             rotational::Inertia,
             rotational::Fixed,
@@ -214,7 +214,15 @@ pub fn library() -> &'static [ComponentType] {
     })
 }
 
-/// The type called `name`.
+/// Types renamed since files were first written, `(old, new)`: files written with the old
+/// name still read. `DcSeMachine` read as "series" (MSL's `DC_SeriesExcited`) though it is
+/// the separately excited machine, MSL's `DC_ElectricalExcited`.
+pub const RENAMED_TYPES: &[(&str, &str)] = &[("DcSeMachine", "DcEeMachine")];
+
+/// The type called `name`, or renamed from it.
 pub fn find(name: &str) -> Option<&'static ComponentType> {
+    let name = (RENAMED_TYPES.iter())
+        .find(|(old, _)| *old == name)
+        .map_or(name, |(_, new)| new);
     library().iter().find(|t| t.name == name)
 }

@@ -61,6 +61,22 @@ pub const TUBE: f64 = 2e-3;
 pub fn dcpm_start() -> Result<(Model, SimOptions), ModelError> {
     let mut m = Model::new("DCPM_Start");
     m.add(
+        "dcpm",
+        DcPmMachine::from_rating(VA_NOMINAL, IA_NOMINAL, N_NOMINAL_RPM, RA, LA, JR),
+    )?;
+    add_start_circuit(&mut m, "dcpm")?;
+    let options = SimOptions::until(2.0)
+        .every(5e-5)
+        .tolerances(1e-7, 1e-9)
+        .record(&COMPARED);
+    Ok((m, options))
+}
+
+/// What the DC machine examples share around the machine `machine` (with pins `p`, `n` and
+/// a flange): the armature-voltage ramp `ramp` into `signalVoltage` and `ground`, and the
+/// load `loadInertia` with its torque step `loadTorque` → `loadTorqueStep`.
+pub fn add_start_circuit(m: &mut Model, machine: &str) -> Result<(), ModelError> {
+    m.add(
         "ramp",
         Ramp {
             height: VA,
@@ -71,10 +87,6 @@ pub fn dcpm_start() -> Result<(Model, SimOptions), ModelError> {
     )?;
     m.add("signalVoltage", VoltageSource)?;
     m.add("ground", Ground)?;
-    m.add(
-        "dcpm",
-        DcPmMachine::from_rating(VA_NOMINAL, IA_NOMINAL, N_NOMINAL_RPM, RA, LA, JR),
-    )?;
     m.add("loadInertia", Inertia::new(J_LOAD))?;
     m.add(
         "loadTorque",
@@ -86,17 +98,12 @@ pub fn dcpm_start() -> Result<(Model, SimOptions), ModelError> {
     )?;
     m.add("loadTorqueStep", TorqueSource)?;
     m.connect("ramp.y", "signalVoltage.v")?;
-    m.connect("signalVoltage.p", "dcpm.p")?;
+    m.connect("signalVoltage.p", &format!("{machine}.p"))?;
     m.connect("signalVoltage.n", "ground.p")?;
-    m.connect("dcpm.n", "signalVoltage.n")?;
-    m.connect("dcpm.flange", "loadInertia.flange_a")?;
+    m.connect(&format!("{machine}.n"), "signalVoltage.n")?;
+    m.connect(&format!("{machine}.flange"), "loadInertia.flange_a")?;
     m.connect("loadInertia.flange_b", "loadTorqueStep.flange")?;
-    m.connect("loadTorque.y", "loadTorqueStep.tau")?;
-    let options = SimOptions::until(2.0)
-        .every(5e-5)
-        .tolerances(1e-7, 1e-9)
-        .record(&COMPARED);
-    Ok((m, options))
+    m.connect("loadTorque.y", "loadTorqueStep.tau")
 }
 
 /// The reference result file, `models/data/reference/DCPM_Start.csv`.

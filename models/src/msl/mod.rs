@@ -2,6 +2,7 @@
 //! results they must reproduce (`models/data/reference`).
 
 pub mod coupled_clutches;
+pub mod dcee_start;
 pub mod dcpm_start;
 pub mod simple_gear_shift;
 pub mod vehicle;

@@ -3,7 +3,7 @@
 //! inertia here: it is not loaded electrically) held by a disc brake whose static friction
 //! exceeds its sliding friction.
 
-use clutchwork_components::electrical::{DcField, DcSeMachine, Ground, VoltageSource};
+use clutchwork_components::electrical::{DcEeMachine, DcField, Ground, VoltageSource};
 use clutchwork_components::friction::{BearingFriction, FrictionLaw};
 use clutchwork_components::rotational::{Fixed, Inertia};
 use clutchwork_components::signals::Constant;
@@ -41,7 +41,7 @@ pub fn build(p: &Rig, start: Start) -> Result<Model, ModelError> {
     m.add("field_supply", Constant { k: p.field_voltage })?;
     m.add("field_source", VoltageSource)?;
     m.add("ground", Ground)?;
-    let mut motor = DcSeMachine::from_rating(
+    let mut motor = DcEeMachine::from_rating(
         p.rated_voltage,
         p.rated_current,
         p.rated_speed_rpm,
