@@ -348,6 +348,36 @@ fn initial_values_set_the_start_parameter() {
 }
 
 #[test]
+fn an_initial_stretch_of_a_spring_is_its_start_not_where_it_relaxes() {
+    // A spring's start has its own parameter, phi_rel_start: [initial] sets it and leaves
+    // phi_rel0 (it set phi_rel0 once, so the spring started relaxed wherever it was put).
+    let text = r#"
+name = "stretched"
+[components]
+wall = { type = "Fixed" }
+spring = { type = "Spring", c = "100 N.m/rad", phi_rel0 = 0.1 }
+body = { type = "Inertia", J = "1 kg.m2" }
+[connections]
+"wall.flange" = "spring.flange_a"
+"spring.flange_b" = "body.flange_a"
+[initial]
+"spring.phi_rel" = 0.3
+[simulation]
+stop = "0.1 s"
+"#;
+    let built = clutchwork::file::check_text(Path::new("stretched.toml"), text.into())
+        .unwrap_or_else(|e| panic!("{}", e.report()));
+    let model = built.system.model();
+    let value = |path: &str| model.params()[model.param_id(path).unwrap().index()].value;
+    assert_eq!(
+        (value("spring.phi_rel0"), value("spring.phi_rel_start")),
+        (0.1, 0.3)
+    );
+    let r = simulate(&built.system, &built.options).unwrap();
+    assert_eq!(r.value_at("spring.tau", 0.0), Some(100.0 * (0.3 - 0.1)));
+}
+
+#[test]
 fn simulation_keys_reach_the_run_options() {
     use clutchwork::solvers::{Method, OutputGrid};
     // events_only: the start, each event instant (twice) and the stop.

@@ -5,7 +5,7 @@
 //! speeds equal and their torques sum to zero.
 
 use clutchwork_core::model::Check;
-use clutchwork_core::{der, Component, Domain, Expr, ModelError, Scope};
+use clutchwork_core::{der, Component, Condition, Domain, Expr, ModelError, Scope};
 use serde::{Deserialize, Serialize};
 
 use crate::interfaces::{compliant, Compliant};
@@ -337,28 +337,44 @@ impl Component for PowerSensor {
     }
 }
 
-/// The spring part of a compliant element: the relative angle `phi_rel` as a state,
-/// `der(phi_rel) = w_rel`, starting relaxed at `phi_rel0`; returns the spring torque
+/// The relative angle of a compliant element: `phi_rel` a state, `der(phi_rel) = w_rel`,
+/// starting at `phi_rel_start` (default: relaxed, at `phi_rel0`). Declares `c` and
+/// `phi_rel0`; returns `c` and the stretch `phi_rel − phi_rel0`.
+fn spring(
+    s: &mut Scope,
+    rel: &Compliant,
+    c: f64,
+    phi_rel0: f64,
+    phi_rel_start: Option<f64>,
+) -> Result<(Expr, Expr), ModelError> {
+    let c = s.param("c", c, "N.m/rad", Check::Positive)?;
+    let relaxed = s.param("phi_rel0", phi_rel0, "rad", Check::Finite)?;
+    // Its own parameter, so that `[initial]` sets the start, not where the spring relaxes.
+    let start = phi_rel_start.unwrap_or(phi_rel0);
+    let start = s.param("phi_rel_start", start, "rad", Check::Finite)?;
+    let phi_rel = s.var_start("phi_rel", "rad", start)?;
+    s.eq(der(&phi_rel), &rel.w_rel)?;
+    Ok((c, phi_rel - relaxed))
+}
+
+/// The spring part of a linear compliant element ([`spring`]): returns the spring torque
 /// `c·(phi_rel − phi_rel0)` and declares its energy `½·c·(phi_rel − phi_rel0)²`.
 fn spring_torque(
     s: &mut Scope,
     rel: &Compliant,
     c: f64,
     phi_rel0: f64,
+    phi_rel_start: Option<f64>,
 ) -> Result<Expr, ModelError> {
-    let c = s.param("c", c, "N.m/rad", Check::Positive)?;
-    let phi_rel0 = s.param("phi_rel0", phi_rel0, "rad", Check::Finite)?;
-    let phi_rel = s.var_start("phi_rel", "rad", &phi_rel0)?;
-    s.eq(der(&phi_rel), &rel.w_rel)?;
-    let stretch = &phi_rel - &phi_rel0;
+    let (c, stretch) = spring(s, rel, c, phi_rel0, phi_rel_start)?;
     s.energy(0.5 * &c * &stretch * &stretch);
     Ok(c * stretch)
 }
 
 /// A linear torsional spring: `tau = c·(phi_rel − phi_rel0)` with
 /// `der(phi_rel) = w_rel = flange_b.w − flange_a.w`, `flange_b.tau = tau = −flange_a.tau`.
-/// The relative angle `phi_rel` starts at `phi_rel0` (relaxed). Stores `½·c·(phi_rel − phi_rel0)²`.
-/// `c` must be positive.
+/// The relative angle `phi_rel` starts at `phi_rel_start`, by default relaxed at `phi_rel0`.
+/// Stores `½·c·(phi_rel − phi_rel0)²`. `c` must be positive.
 #[derive(Clone, Debug, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct Spring {
@@ -366,6 +382,8 @@ pub struct Spring {
     pub c: f64,
     /// Relative angle of the relaxed spring (rad).
     pub phi_rel0: f64,
+    /// Relative angle at the start (rad); none: relaxed, `phi_rel0`.
+    pub phi_rel_start: Option<f64>,
 }
 
 impl Default for Spring {
@@ -374,6 +392,7 @@ impl Default for Spring {
         Spring {
             c: 1e5,
             phi_rel0: 0.0,
+            phi_rel_start: None,
         }
     }
 }
@@ -384,7 +403,7 @@ impl Component for Spring {
     }
     fn build(&self, s: &mut Scope) -> Result<(), ModelError> {
         let rel = compliant(s)?;
-        let spring = spring_torque(s, &rel, self.c, self.phi_rel0)?;
+        let spring = spring_torque(s, &rel, self.c, self.phi_rel0, self.phi_rel_start)?;
         s.eq(&rel.tau, spring)
     }
 }
@@ -419,8 +438,8 @@ impl Component for Damper {
 
 /// A spring and a damper in parallel: `tau = c·(phi_rel − phi_rel0) + d·w_rel` with
 /// `der(phi_rel) = w_rel = flange_b.w − flange_a.w`, `flange_b.tau = tau = −flange_a.tau`.
-/// The relative angle starts at `phi_rel0` (relaxed). Stores `½·c·(phi_rel − phi_rel0)²`.
-/// `c` and `d` must be positive.
+/// The relative angle starts at `phi_rel_start`, by default relaxed at `phi_rel0`. Stores
+/// `½·c·(phi_rel − phi_rel0)²`. `c` and `d` must be positive.
 #[derive(Clone, Debug, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct SpringDamper {
@@ -430,6 +449,8 @@ pub struct SpringDamper {
     pub d: f64,
     /// Relative angle of the relaxed spring (rad).
     pub phi_rel0: f64,
+    /// Relative angle at the start (rad); none: relaxed, `phi_rel0`.
+    pub phi_rel_start: Option<f64>,
 }
 
 impl Default for SpringDamper {
@@ -439,6 +460,7 @@ impl Default for SpringDamper {
             c: 1e5,
             d: 1.0,
             phi_rel0: 0.0,
+            phi_rel_start: None,
         }
     }
 }
@@ -450,9 +472,208 @@ impl Component for SpringDamper {
     fn build(&self, s: &mut Scope) -> Result<(), ModelError> {
         let d = s.param("d", self.d, "N.m.s/rad", Check::Positive)?;
         let rel = compliant(s)?;
-        let spring = spring_torque(s, &rel, self.c, self.phi_rel0)?;
+        let spring = spring_torque(s, &rel, self.c, self.phi_rel0, self.phi_rel_start)?;
         s.dissipation(&d * &rel.w_rel * &rel.w_rel);
         s.eq(&rel.tau, spring + d * &rel.w_rel)
+    }
+}
+
+/// Backlash in series with a spring and a damper (MSL `ElastoBacklash`): no torque inside
+/// the gap `|phi_rel − phi_rel0| ≤ b/2`, elastic contact outside it, and a contact that only
+/// pushes.
+///
+/// With `phi_diff = phi_rel − phi_rel0`, `der(phi_rel) = w_rel = flange_b.w − flange_a.w`,
+/// `flange_b.tau = tau = −flange_a.tau`: in the gap `tau = 0`; in contact ahead
+/// (`phi_diff > b/2`) `tau_c = c·(phi_diff − b/2)`, `tau_d = d·w_rel` and
+/// `tau = max(0, tau_c + min(tau_c, tau_d))`; behind (`phi_diff < −b/2`)
+/// `tau_c = c·(phi_diff + b/2)` and `tau = min(0, tau_c + max(tau_c, tau_d))`. So the
+/// damper's torque never exceeds the spring's (the torque starts from zero at contact, no
+/// jump) and a separating contact does not pull: MSL's two fixes of a spring-damper contact.
+///
+/// Where MSL leaves the `min`/`max` kinks to the integrator, each is a mode here, so that
+/// the integrator never steps across one. The mode `contact` (observed as MSL's side: 1
+/// ahead, 0 gap, −1 behind): `gap`; `forward_impact` (`tau = 2·tau_c`, the damper held to
+/// the spring's torque), `forward` (`tau = tau_c + tau_d`), `forward_released` (`tau = 0`,
+/// the contact would pull); and the same three `backward_…`. Guards: gap → forward_impact
+/// when `phi_diff − b/2 > 0`; forward_impact ⇄ forward where `tau_d − tau_c` changes sign;
+/// forward ⇄ forward_released where `tau_c + tau_d` does; back to the gap when
+/// `phi_diff − b/2 < 0`; mirrored behind. The start's mode follows from `phi_rel_start`.
+/// A backlash `b ≤ 1e-10 rad` is none (MSL's `bEps`): a plain spring-damper,
+/// `tau = c·phi_diff + d·w_rel`, without modes; `b` keeps the side of 1e-10 it was built on.
+///
+/// Energy: stores `½·tau_c²/c` in contact; dissipates `(tau − tau_c)·w_rel ≥ 0` (the damper,
+/// and the spring's energy when a separating contact lets go faster than it relaxes).
+/// `c > 0`, `d ≥ 0`, `b ≥ 0`, `phi_rel0` and `phi_rel_start` finite.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ElastoBacklash {
+    /// Contact stiffness (N·m/rad).
+    pub c: f64,
+    /// Contact damping (N·m·s/rad).
+    pub d: f64,
+    /// The total backlash (rad): the gap is `b/2` either side of `phi_rel0`. At most
+    /// 1e-10 rad is none (a spring-damper); a later change keeps `b` on the side of 1e-10
+    /// it was built on, as the modes are built for it.
+    pub b: f64,
+    /// The gap's centre (rad).
+    pub phi_rel0: f64,
+    /// Relative angle at the start (rad); none: `phi_rel0`, the gap's centre.
+    pub phi_rel_start: Option<f64>,
+}
+
+impl Default for ElastoBacklash {
+    /// `c = 1e5 N·m/rad`, `d = 0`, `b = 0` (the Modelica library's starting values).
+    fn default() -> Self {
+        ElastoBacklash {
+            c: 1e5,
+            d: 0.0,
+            b: 0.0,
+            phi_rel0: 0.0,
+            phi_rel_start: None,
+        }
+    }
+}
+
+/// MSL's `bEps`: a smaller backlash is none.
+const NO_BACKLASH: f64 = 1e-10;
+
+/// The modes of an [`ElastoBacklash`], with the side of contact each is observed as.
+const BACKLASH_MODES: [(&str, i32); 7] = [
+    ("gap", 0),
+    ("forward_impact", 1),
+    ("forward", 1),
+    ("forward_released", 1),
+    ("backward_impact", -1),
+    ("backward", -1),
+    ("backward_released", -1),
+];
+
+impl Component for ElastoBacklash {
+    fn type_name(&self) -> &'static str {
+        "ElastoBacklash"
+    }
+    fn build(&self, s: &mut Scope) -> Result<(), ModelError> {
+        let d = s.param("d", self.d, "N.m.s/rad", Check::NonNegative)?;
+        let rel = compliant(s)?;
+        let (c, phi_diff) = spring(s, &rel, self.c, self.phi_rel0, self.phi_rel_start)?;
+        let tau_d = d * &rel.w_rel;
+        if self.b <= NO_BACKLASH || self.b.is_nan() {
+            s.param("b", self.b, "rad", Check::Within(0.0, NO_BACKLASH))?;
+            let tau_c = &c * &phi_diff;
+            s.energy(0.5 * &tau_c * &phi_diff);
+            s.dissipation(&tau_d * &rel.w_rel);
+            return s.eq(&rel.tau, tau_c + tau_d);
+        }
+        let half = 0.5 * s.param("b", self.b, "rad", Check::AtLeast(NO_BACKLASH))?;
+        let contact = s.coded_modes("contact", &BACKLASH_MODES, 0)?;
+        let ahead = &phi_diff - &half;
+        let behind = &phi_diff + &half;
+        let spring_ahead = &c * &ahead;
+        let spring_behind = &c * &behind;
+        let tau_c = contact.select(vec![
+            Expr::c(0.0),
+            spring_ahead.clone(),
+            spring_ahead.clone(),
+            spring_ahead.clone(),
+            spring_behind.clone(),
+            spring_behind.clone(),
+            spring_behind.clone(),
+        ]);
+        let zero = Expr::c(0.0);
+        let tau = contact.select(vec![
+            zero.clone(),
+            2.0 * &spring_ahead,
+            &spring_ahead + &tau_d,
+            zero.clone(),
+            2.0 * &spring_behind,
+            &spring_behind + &tau_d,
+            zero,
+        ]);
+        s.eq(&rel.tau, tau)?;
+        s.energy(0.5 * &tau_c * &tau_c / &c);
+        s.dissipation((&rel.tau - &tau_c) * &rel.w_rel);
+        // Mode indices as in BACKLASH_MODES.
+        let (gap, f_impact, f_push, f_free, b_impact, b_push, b_free) = (0, 1, 2, 3, 4, 5, 6);
+        let damper_over = |spring: &Expr| &tau_d - spring;
+        let net = |spring: &Expr| spring + &tau_d;
+        let edges = [
+            (
+                &[gap][..],
+                f_impact,
+                Condition::gt(&ahead),
+                "gap -> forward_impact (contact)",
+            ),
+            (
+                &[f_impact],
+                f_push,
+                Condition::lt(damper_over(&spring_ahead)),
+                "forward_impact -> forward (the damper below the spring)",
+            ),
+            (
+                &[f_push],
+                f_impact,
+                Condition::gt(damper_over(&spring_ahead)),
+                "forward -> forward_impact (the damper above the spring)",
+            ),
+            (
+                &[f_push],
+                f_free,
+                Condition::lt(net(&spring_ahead)),
+                "forward -> forward_released (the contact would pull)",
+            ),
+            (
+                &[f_free],
+                f_push,
+                Condition::gt(net(&spring_ahead)),
+                "forward_released -> forward (pushing again)",
+            ),
+            (
+                &[f_impact, f_push, f_free],
+                gap,
+                Condition::lt(&ahead),
+                "forward -> gap (apart)",
+            ),
+            (
+                &[gap],
+                b_impact,
+                Condition::lt(&behind),
+                "gap -> backward_impact (contact)",
+            ),
+            (
+                &[b_impact],
+                b_push,
+                Condition::gt(damper_over(&spring_behind)),
+                "backward_impact -> backward (the damper below the spring)",
+            ),
+            (
+                &[b_push],
+                b_impact,
+                Condition::lt(damper_over(&spring_behind)),
+                "backward -> backward_impact (the damper above the spring)",
+            ),
+            (
+                &[b_push],
+                b_free,
+                Condition::gt(net(&spring_behind)),
+                "backward -> backward_released (the contact would pull)",
+            ),
+            (
+                &[b_free],
+                b_push,
+                Condition::lt(net(&spring_behind)),
+                "backward_released -> backward (pushing again)",
+            ),
+            (
+                &[b_impact, b_push, b_free],
+                gap,
+                Condition::gt(&behind),
+                "backward -> gap (apart)",
+            ),
+        ];
+        for (from, to, guard, label) in edges {
+            s.transition(contact, from, to, guard, label)?;
+        }
+        Ok(())
     }
 }
 

@@ -106,6 +106,7 @@ fn a_motors_supply_is_stored_and_dissipated() -> TestResult {
             c: 1e3,
             d: 5.0,
             phi_rel0: 0.0,
+            phi_rel_start: None,
         },
     )?;
     m.add("load", Inertia::new(1.0))?;

@@ -4,7 +4,7 @@ use std::error::Error;
 use std::f64::consts::PI;
 
 use clutchwork_components::rotational::{
-    Damper, Fixed, IdealGear, Inertia, Spring, SpringDamper, TorqueSource,
+    Damper, ElastoBacklash, Fixed, IdealGear, Inertia, Spring, SpringDamper, TorqueSource,
 };
 use clutchwork_components::signals::Constant;
 use clutchwork_core::{Component, HybridSystem, Model, ModelError};
@@ -46,7 +46,10 @@ fn spring_and_inertia_oscillate_with_period_two_pi_sqrt_j_over_c() -> TestResult
     let (j, c, w0): (f64, f64, f64) = (0.5, 200.0, 3.0);
     let omega = (c / j).sqrt();
     let period = 2.0 * PI / omega;
-    let spring = Spring { c, phi_rel0: 0.0 };
+    let spring = Spring {
+        c,
+        ..Spring::default()
+    };
     let res = run(grounded(spring, j, w0)?, 3.0 * period, period / 50.0)?;
     let (w, phi_rel, tau) = (
         col(&res, "body.w")?,
@@ -90,6 +93,7 @@ fn a_relaxed_spring_offset_is_its_start() -> TestResult {
     let spring = Spring {
         c: 10.0,
         phi_rel0: 0.3,
+        phi_rel_start: None,
     };
     let res = run(grounded(spring, 1.0, 0.0)?, 1.0, 0.25)?;
     for (&phi, &w) in col(&res, "element.phi_rel")?
@@ -128,6 +132,7 @@ fn spring_damper_rings_down_as_the_damped_oscillator() -> TestResult {
         c,
         d,
         phi_rel0: 0.0,
+        phi_rel_start: None,
     };
     let res = run(grounded(sd, j, w0)?, 3.0, 0.01)?;
     for (k, &t) in res.time.iter().enumerate() {
@@ -188,6 +193,80 @@ fn gear_scales_speed_by_the_ratio_and_torque_by_its_inverse() -> TestResult {
     Ok(())
 }
 
+#[test]
+fn an_undamped_backlash_returns_the_body_at_its_speed_after_half_a_period_of_contact() -> TestResult
+{
+    // From the gap's centre at w0: free flight to the edge (b/2 at w0), an elastic contact of
+    // half a period π·√(J/c) (without damping the spring alone pushes), back at −w0; no
+    // torque in the gap, and the kinetic energy is the start's whenever apart.
+    let (j, c, b, w0) = (0.5, 2e3, 0.2, 4.0);
+    let backlash = ElastoBacklash {
+        c,
+        b,
+        ..ElastoBacklash::default()
+    };
+    let res = run(grounded(backlash, j, w0)?, 0.2, 1e-3)?;
+    // Into contact and out of it (at its end the damper's torque, 0, meets the spring's on
+    // the way: forward_impact for no time before the gap).
+    let contacts: Vec<(f64, &str)> = (res.events.iter())
+        .flat_map(|e| e.transitions.iter().map(move |t| (e.time, t)))
+        .filter(|(_, t)| t.from == "gap" || t.to == "gap")
+        .map(|(time, t)| (time, t.to.as_str()))
+        .collect();
+    let t_hit = b / 2.0 / w0;
+    let t_back = t_hit + PI * (j / c).sqrt();
+    let t_other = t_back + b / w0;
+    let expected = [
+        (t_hit, "forward_impact"),
+        (t_back, "gap"),
+        (t_other, "backward_impact"),
+    ];
+    for ((t, to), (want_t, want_to)) in contacts.iter().zip(expected) {
+        assert!(*to == want_to && (t - want_t).abs() < 1e-9, "{contacts:?}");
+    }
+    let w = res
+        .value_at("body.w", 0.5 * (t_back + t_other))
+        .ok_or("no w")?;
+    assert!((w + w0).abs() < 1e-8, "{w}");
+    assert_eq!(
+        res.value_at("element.tau", 0.5 * (t_back + t_other)),
+        Some(0.0)
+    );
+    assert!(res.energy.relative_residual() < 1e-8);
+    assert!(
+        res.energy.dissipated().abs() < 1e-8,
+        "{}",
+        res.energy.dissipated()
+    );
+    Ok(())
+}
+
+#[test]
+fn a_backlash_of_nothing_is_a_spring_damper() -> TestResult {
+    // b below MSL's 1e-10 rad: the plain characteristic, pulling included.
+    let (c, d) = (400.0, 3.0);
+    let elastic = ElastoBacklash {
+        c,
+        d,
+        b: 1e-11,
+        ..ElastoBacklash::default()
+    };
+    let plain = SpringDamper {
+        c,
+        d,
+        phi_rel0: 0.0,
+        phi_rel_start: None,
+    };
+    let a = run(grounded(elastic, 1.0, 2.0)?, 1.0, 0.05)?;
+    let b = run(grounded(plain, 1.0, 2.0)?, 1.0, 0.05)?;
+    assert_eq!(col(&a, "body.w")?, col(&b, "body.w")?);
+    // The backlash keeps the side of 1e-10 it was built on.
+    let mut m = grounded(ElastoBacklash::default(), 1.0, 0.0)?;
+    let e = m.set_param("element.b", 0.1).unwrap_err();
+    assert!(e.to_string().contains("'b'"), "{e}");
+    Ok(())
+}
+
 fn expect_invalid(c: impl Component, parameter: &str) {
     let mut m = Model::new("bad");
     match m.add("x", c) {
@@ -206,6 +285,7 @@ fn bad_parameters_are_named() {
         Spring {
             c: 0.0,
             phi_rel0: 0.0,
+            phi_rel_start: None,
         },
         "c",
     );
@@ -213,6 +293,7 @@ fn bad_parameters_are_named() {
         Spring {
             c: 1.0,
             phi_rel0: f64::NAN,
+            phi_rel_start: None,
         },
         "phi_rel0",
     );
@@ -222,10 +303,21 @@ fn bad_parameters_are_named() {
             c: 1.0,
             d: 0.0,
             phi_rel0: 0.0,
+            phi_rel_start: None,
         },
         "d",
     );
     expect_invalid(IdealGear { ratio: 0.0 }, "ratio");
+    for (b, d, name) in [(-0.1, 0.0, "b"), (f64::NAN, 0.0, "b"), (0.1, -1.0, "d")] {
+        expect_invalid(
+            ElastoBacklash {
+                b,
+                d,
+                ..ElastoBacklash::default()
+            },
+            name,
+        );
+    }
     expect_invalid(
         IdealGear {
             ratio: f64::INFINITY,

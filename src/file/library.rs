@@ -149,6 +149,7 @@ pub fn library() -> &'static [ComponentType] {
             rotational::Spring,
             rotational::Damper,
             rotational::SpringDamper,
+            rotational::ElastoBacklash,
             rotational::IdealPlanetary,
             rotational::IdealGear,
             friction::IdealClutch,

@@ -1,6 +1,7 @@
 //! Examples of the Modelica Standard Library, built from our components, with the reference
 //! results they must reproduce (`models/data/reference`).
 
+pub mod backlash;
 pub mod coupled_clutches;
 pub mod dcee_start;
 pub mod dcpm_start;
