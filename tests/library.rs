@@ -262,11 +262,13 @@ fn every_component_of_the_library_is_registered_once_and_reads_back_as_itself() 
 fn a_friction_tables_speeds_and_values_are_read_in_their_units() {
     // The table law's speeds and values set no parameter of their own name, so their units
     // are the type's: speeds in rad/s (here written in rpm), a sliding element's in m/s
-    // (written in km/h), values the law's (a friction coefficient, or a bearing's torque).
+    // (written in km/h), values the law's (a friction coefficient, a bearing's torque, a
+    // support's force).
     let mut checked = 0;
     for ty in library().iter().filter(|t| t.keys.contains(&"law")) {
         let torque = ty.name == "BearingFriction";
-        let sliding = ty.name == "TranslationalBrake";
+        let force = ty.name == "SupportFriction";
+        let sliding = ty.name == "TranslationalBrake" || force;
         let (speeds, speed_unit) = if sliding {
             ("[\"0 km/h\", \"36 km/h\"]", "m/s")
         } else {
@@ -274,6 +276,8 @@ fn a_friction_tables_speeds_and_values_are_read_in_their_units() {
         };
         let values = if torque {
             "[\"2 N.m\", \"1 N.m\"]"
+        } else if force {
+            "[\"20 N\", \"10 N\"]"
         } else {
             "[0.5, 0.4]"
         };
@@ -287,7 +291,7 @@ fn a_friction_tables_speeds_and_values_are_read_in_their_units() {
             "{}: {e}",
             ty.name
         );
-        let wrong = if torque {
+        let wrong = if torque || force {
             "[0.5, \"1 m\"]"
         } else {
             "[\"0.5 N.m\", 0.4]"
@@ -296,7 +300,7 @@ fn a_friction_tables_speeds_and_values_are_read_in_their_units() {
         assert!(e.contains("'values'"), "{}: {e}", ty.name);
         checked += 1;
     }
-    assert_eq!(checked, 5, "the friction elements with a law");
+    assert_eq!(checked, 6, "the friction elements with a law");
 }
 
 #[test]

@@ -1,8 +1,9 @@
 //! The translational brake against closed forms: a sliding body braked to a stop (constant
 //! deceleration, the stop's time, held after it, its kinetic energy dissipated), and a body
-//! pushed by a ramp of force breaking away at the static limit.
+//! pushed by a ramp of force breaking away at the static limit; the same for a body on
+//! support friction, whose law is the force itself.
 
-use clutchwork_components::friction::{FrictionLaw, TranslationalBrake};
+use clutchwork_components::friction::{FrictionLaw, SupportFriction, TranslationalBrake};
 use clutchwork_components::signals::{Constant, Ramp};
 use clutchwork_components::translational::{FixedTranslational, ForceSource, Mass};
 use clutchwork_core::{Component, HybridSystem, Model};
@@ -11,24 +12,35 @@ use clutchwork_solvers::{simulate, EventKind, SimOptions, SimResult};
 /// A 100 kg body moving at `v0`, braked with `fn_max = 500 N` at full pressure, pushed by
 /// `push` (a force source's input).
 fn braked(v0: f64, law: FrictionLaw, peak: f64, push: Box<dyn Component>, stop: f64) -> SimResult {
+    let brake = TranslationalBrake {
+        fn_max: 500.0,
+        peak,
+        law,
+    };
+    on_support(v0, Box::new(brake), true, push, stop)
+}
+
+/// A 100 kg body moving at `v0` on the friction element `brake` against the ground (pressed
+/// fully if `pressed`), pushed by `push` (a force source's input).
+fn on_support(
+    v0: f64,
+    brake: Box<dyn Component>,
+    pressed: bool,
+    push: Box<dyn Component>,
+    stop: f64,
+) -> SimResult {
     let mut m = Model::new("braked");
     m.add("body", Mass::moving(100.0, v0)).unwrap();
-    m.add(
-        "brake",
-        TranslationalBrake {
-            fn_max: 500.0,
-            peak,
-            law,
-        },
-    )
-    .unwrap();
+    m.add("brake", brake).unwrap();
     m.add("ground", FixedTranslational).unwrap();
-    m.add("pressure", Constant { k: 1.0 }).unwrap();
+    if pressed {
+        m.add("pressure", Constant { k: 1.0 }).unwrap();
+        m.connect("pressure.y", "brake.f_normalized").unwrap();
+    }
     m.add("push", push).unwrap();
     m.add("force", ForceSource).unwrap();
     m.connect("body.flange_b", "brake.flange_a").unwrap();
     m.connect("brake.support", "ground.flange").unwrap();
-    m.connect("pressure.y", "brake.f_normalized").unwrap();
     m.connect("push.y", "force.f").unwrap();
     m.connect("force.flange", "body.flange_a").unwrap();
     let sys = HybridSystem::new(m).unwrap();
@@ -83,4 +95,42 @@ fn a_pushed_body_breaks_away_at_the_static_limit() {
     let v = r.value_at("body.v", t).unwrap();
     assert!((v - want).abs() < 1e-8, "{v} vs {want}");
     assert_eq!(r.value_at("body.v", 2.4), Some(0.0));
+}
+
+#[test]
+fn support_friction_stops_a_body_and_holds_it_up_to_its_static_force() {
+    // 150 N of Coulomb friction (static 1.5 times: 225 N) on 100 kg moving at 3 m/s: −1.5
+    // m/s² until 2 s; then a push rising by 100 N/s from 0 at 2 s breaks it away at 4.25 s.
+    let friction = SupportFriction {
+        peak: 1.5,
+        law: FrictionLaw::Coulomb { mu: 150.0 },
+    };
+    let push = Box::new(Ramp {
+        height: 500.0,
+        duration: 5.0,
+        offset: 0.0,
+        start: 2.0,
+    });
+    let r = on_support(3.0, Box::new(friction), false, push, 5.0);
+    for (t, v) in r.time.iter().zip(r.column("body.v").unwrap()) {
+        if *t <= 4.25 {
+            let want = (3.0 - 1.5 * t).max(0.0);
+            assert!((v - want).abs() < 1e-8, "t = {t}: {v} vs {want}");
+        }
+    }
+    let modes: Vec<(f64, &str)> = (r.events_of("brake"))
+        .flat_map(|e| e.transitions.iter().map(move |t| (e.time, t.to.as_str())))
+        .collect();
+    let stuck = modes.iter().find(|(_, to)| *to == "stuck").unwrap();
+    assert!((stuck.0 - 2.0).abs() < 1e-9, "{modes:?}");
+    let away = modes
+        .iter()
+        .find(|(t, to)| *to == "forward" && *t > 2.0)
+        .unwrap();
+    assert!((away.0 - 4.25).abs() < 1e-9, "{modes:?}");
+    // Sliding again against 150 N: a = (100·(t − 2) − 150)/100.
+    let want = (50.0 * ((5.0f64 - 2.0).powi(2) - 2.25f64.powi(2)) - 150.0 * 0.75) / 100.0;
+    let v = r.value_at("body.v", 5.0).unwrap();
+    assert!((v - want).abs() < 1e-8, "{v} vs {want}");
+    assert!(r.energy.relative_residual() < 1e-9);
 }

@@ -159,6 +159,7 @@ pub fn library() -> &'static [ComponentType] {
             friction::OneWayClutch,
             friction::RollingResistance,
             friction::TranslationalBrake,
+            friction::SupportFriction,
             thermal::HeatCapacitor,
             thermal::ThermalConductor,
             thermal::FixedTemperature,

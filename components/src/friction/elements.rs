@@ -218,22 +218,32 @@ impl Component for BearingFriction {
     }
     fn build(&self, s: &mut Scope) -> Result<(), ModelError> {
         let r = supported_shaft(s)?;
-        let torque = self
-            .law
-            .declare(s, &r.w_rel.abs(), self.peak, ("N.m", ROTATIONAL))?;
-        StickSlip::friction(
-            r.slip,
-            r.tau,
-            None,
-            Sliding {
-                torque: torque.sliding,
-                limit: torque.at_rest,
-            },
-            Directions::Both,
-        )
-        .build(s)?;
-        Ok(())
+        support_friction(s, r, self.peak, &self.law, ("N.m", ROTATIONAL))
     }
+}
+
+/// Friction against a support without a normal force (bearing friction, its translational
+/// counterpart): the law gives the torque or force itself, in `units` (its own, its speed's).
+pub(crate) fn support_friction(
+    s: &mut Scope,
+    r: Compliant,
+    peak: f64,
+    law: &FrictionLaw,
+    units: (&'static str, &'static str),
+) -> Result<(), ModelError> {
+    let friction = law.declare(s, &r.w_rel.abs(), peak, units)?;
+    StickSlip::friction(
+        r.slip,
+        r.tau,
+        None,
+        Sliding {
+            torque: friction.sliding,
+            limit: friction.at_rest,
+        },
+        Directions::Both,
+    )
+    .build(s)?;
+    Ok(())
 }
 
 /// A one-way clutch (the library's `OneWayClutch`): a freewheel in series with a friction

@@ -44,4 +44,4 @@ pub use ideal::IdealClutch;
 pub use law::FrictionLaw;
 pub(crate) use rolling::rolling;
 pub use rolling::RollingResistance;
-pub use sliding::TranslationalBrake;
+pub use sliding::{SupportFriction, TranslationalBrake};

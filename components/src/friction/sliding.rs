@@ -1,11 +1,11 @@
-//! Friction on a sliding body: the translational counterpart of the rotational brake, from
-//! the same stick/slip machine and friction laws.
+//! Friction on a sliding body: the translational counterparts of the rotational brake and
+//! bearing friction, from the same stick/slip machine and friction laws.
 
 use clutchwork_core::model::Check;
 use clutchwork_core::{Component, Domain, Expr, ModelError, Scope};
 use serde::{Deserialize, Serialize};
 
-use super::elements::pressed_friction;
+use super::elements::{pressed_friction, support_friction};
 use super::law::FrictionLaw;
 use crate::interfaces::supported_slider;
 
@@ -59,5 +59,50 @@ impl Component for TranslationalBrake {
         let r = supported_slider(s)?;
         // No geometry factor: the force is the coefficient times the normal force.
         pressed_friction(s, r, (fnv, Expr::one()), self.peak, &self.law, "m/s")
+    }
+}
+
+/// Friction of a sliding body against its support (MSL's translational `SupportFriction`):
+/// `flange_a` and `flange_b` are one rigid body, held or slowed against
+/// `support` by a force the law gives directly (no normal force: its coefficients are
+/// forces in N, its speeds in m/s).
+///
+/// Equations: `flange_a.v = flange_b.v = v`, `v_rel = v − support.v`,
+/// `flange_a.f + flange_b.f = f`, `support.f = −f`; stuck `v_rel = 0` (a constraint; `f` the
+/// holding force); sliding `f = ±F(|v_rel|)`.
+///
+/// Modes (variable `mode`) and guards as for the rotational
+/// [`BearingFriction`](super::BearingFriction), with forces for torques: stuck → sliding when
+/// the holding force exceeds the static limit `F_s`, sliding → stuck when `v_rel` crosses 0.
+/// Parameters: `peak ≥ 1` and the law's.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct SupportFriction {
+    /// The static force over the force at rest, for the Coulomb and table laws.
+    pub peak: f64,
+    /// The friction force's law over the sliding speed (N).
+    pub law: FrictionLaw,
+}
+
+impl Default for SupportFriction {
+    /// A Coulomb force of 1 N (the library's default table, 1 N at every speed).
+    fn default() -> Self {
+        SupportFriction {
+            peak: 1.0,
+            law: FrictionLaw::Coulomb { mu: 1.0 },
+        }
+    }
+}
+
+impl Component for SupportFriction {
+    fn type_name(&self) -> &'static str {
+        "SupportFriction"
+    }
+    fn key_units(&self) -> &'static [(&'static str, &'static str)] {
+        &[("speeds", "m/s"), ("values", "N")]
+    }
+    fn build(&self, s: &mut Scope) -> Result<(), ModelError> {
+        let r = supported_slider(s)?;
+        support_friction(s, r, self.peak, &self.law, ("N", "m/s"))
     }
 }
