@@ -182,6 +182,7 @@ fn cases() -> Vec<Case> {
             (1.0 + &t * &t).sqrt() * (&a * &t).tanh(),
             smooth,
         ),
+        case("time_atan", (&a * &t - 0.2).atan() * &t, smooth),
         case("time_param", &p * &t * &t, smooth),
         case("time_and_der", &da * &t * &t + &db * &a, smooth),
         case(

@@ -71,6 +71,7 @@ fn cases() -> Vec<(&'static str, Expr)> {
         ("abs", (&a - 0.25).abs()),
         ("sign", (&a - 0.25).sign() * &b),
         ("tanh", (&a * &c).tanh()),
+        ("atan", (&a * &c - 0.3).atan()),
         ("min", a.min(&b * 0.5)),
         ("max", a.max(&b * 0.5)),
         ("param", &p * &a * &a),

@@ -175,6 +175,7 @@ impl<'a> Differentiator<'a> {
                     UnaryOp::Abs => a.sign() * da,
                     UnaryOp::Sign => zero(),
                     UnaryOp::Tanh => (1.0 - e * e) * da,
+                    UnaryOp::Atan => da / (1.0 + a * a),
                 }
             }
             Node::Binary(op, a, b) => {

@@ -139,6 +139,7 @@ enum Op {
     Abs(u32),
     Sign(u32),
     Tanh(u32),
+    Atan(u32),
     Add(u32, u32),
     Sub(u32, u32),
     Mul(u32, u32),
@@ -401,6 +402,7 @@ impl Tape {
                 Op::Abs(x) => r[x as usize].abs(),
                 Op::Sign(x) => sign(r[x as usize]),
                 Op::Tanh(x) => r[x as usize].tanh(),
+                Op::Atan(x) => r[x as usize].atan(),
                 Op::Add(x, y) => r[x as usize] + r[y as usize],
                 Op::Sub(x, y) => r[x as usize] - r[y as usize],
                 Op::Mul(x, y) => r[x as usize] * r[y as usize],
@@ -599,6 +601,7 @@ impl Compiler<'_> {
                     UnaryOp::Abs => Op::Abs(x),
                     UnaryOp::Sign => Op::Sign(x),
                     UnaryOp::Tanh => Op::Tanh(x),
+                    UnaryOp::Atan => Op::Atan(x),
                 };
                 self.push(Key::Unary(*op, x), ins)
             }

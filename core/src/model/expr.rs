@@ -72,6 +72,8 @@ pub enum UnaryOp {
     Sign,
     /// The hyperbolic tangent.
     Tanh,
+    /// The arctangent (radians, within ±π/2).
+    Atan,
 }
 
 /// Functions of two arguments.
@@ -162,6 +164,7 @@ impl UnaryOp {
             UnaryOp::Abs => x.abs(),
             UnaryOp::Sign => sign(x),
             UnaryOp::Tanh => x.tanh(),
+            UnaryOp::Atan => x.atan(),
         }
     }
 
@@ -177,6 +180,7 @@ impl UnaryOp {
             UnaryOp::Abs => "abs",
             UnaryOp::Sign => "sign",
             UnaryOp::Tanh => "tanh",
+            UnaryOp::Atan => "atan",
         }
     }
 }
@@ -578,6 +582,10 @@ impl Expr {
     /// `tanh(self)`.
     pub fn tanh(&self) -> Expr {
         Expr::unary(UnaryOp::Tanh, self.clone())
+    }
+    /// `atan(self)`.
+    pub fn atan(&self) -> Expr {
+        Expr::unary(UnaryOp::Atan, self.clone())
     }
     /// `self ^ e`.
     pub fn pow(&self, e: impl Into<Expr>) -> Expr {

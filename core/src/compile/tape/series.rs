@@ -177,6 +177,19 @@ fn tanh(a: &Series, n: usize) -> Series {
     s
 }
 
+fn atan(a: &Series, n: usize) -> Series {
+    // atan' = a'/d with d = 1 + a²: k·s_k·d_0 = k·a_k − Σ_{j=1..k−1} j·s_j·d_{k−j}.
+    let mut s = [0.0; SERIES_LEN];
+    let mut d = mul(a, a, n);
+    d[0] += 1.0;
+    s[0] = a[0].atan();
+    for k in 1..n {
+        let known: f64 = (1..k).map(|j| j as f64 * s[j] * d[k - j]).sum();
+        s[k] = (k as f64 * a[k] - known) / (k as f64 * d[0]);
+    }
+    s
+}
+
 fn power(a: &Series, b: &Series, n: usize) -> Series {
     if b[1..n].iter().any(|&c| c != 0.0) {
         return exp(&mul(b, &ln(a, n), n), n);
@@ -323,6 +336,7 @@ impl Tape {
             Op::Abs(x) => scaled(at(x), if side(at(x)) < 0.0 { -1.0 } else { 1.0 }, n),
             Op::Sign(x) => constant(side(at(x))),
             Op::Tanh(x) => tanh(at(x), n),
+            Op::Atan(x) => atan(at(x), n),
             Op::Add(x, y) => sum(x, y, 1.0),
             Op::Sub(x, y) => sum(x, y, -1.0),
             Op::Mul(x, y) => mul(at(x), at(y), n),
@@ -452,7 +466,7 @@ mod tests {
     #[test]
     fn smooth_functions_match_their_taylor_coefficients() {
         let x = Expr::var(VarId(0));
-        // x = h: exp, sin, cos, ln(1 + h), √(1 + h), tanh, 1/(1 − h), (1 + h)^1.5.
+        // x = h: exp, sin, cos, ln(1 + h), √(1 + h), tanh, atan, 1/(1 − h), (1 + h)^1.5.
         let h = [0.0, 1.0, 0.0, 0.0, 0.0];
         close(
             series_of(&x.exp(), h),
@@ -469,6 +483,12 @@ mod tests {
             [1.0, 0.5, -0.125, 1.0 / 16.0, -5.0 / 128.0],
         );
         close(series_of(&x.tanh(), h), [0.0, 1.0, 0.0, -1.0 / 3.0, 0.0]);
+        close(series_of(&x.atan(), h), [0.0, 1.0, 0.0, -1.0 / 3.0, 0.0]);
+        // atan(1 + h) = π/4 + h/2 − h²/4 + h³/12.
+        close(
+            series_of(&(1.0 + &x).atan(), h),
+            [std::f64::consts::FRAC_PI_4, 0.5, -0.25, 1.0 / 12.0, 0.0],
+        );
         close(series_of(&(1.0 / (1.0 - &x)), h), [1.0; 5]);
         close(
             series_of(&(1.0 + &x).pow(1.5), h),
