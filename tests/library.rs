@@ -7,6 +7,7 @@ mod support;
 use std::path::Path;
 
 use clutchwork::components::friction::FrictionLaw;
+use clutchwork::components::tyre::SlipCurve;
 use clutchwork::file::build::build_model;
 use clutchwork::file::de::enum_variants;
 use clutchwork::file::docs::type_docs;
@@ -14,7 +15,7 @@ use clutchwork::file::library::{library, ComponentType};
 use clutchwork::file::read::load_str;
 use clutchwork::file::units::parse_unit;
 use clutchwork::modeling::{Check, Model};
-use support::law_base;
+use support::choice_base;
 
 /// `k = v, …` with `name = value` set (replaced or added).
 fn keys_with(pairs: &[(String, String)], name: &str, value: f64) -> String {
@@ -71,22 +72,26 @@ fn other(v: f64, check: Check) -> f64 {
     }
 }
 
-/// A friction law's kind and its keys' values.
-type Law = (String, Vec<(String, String)>);
+/// A choice key (a friction element's `law`, a tyre's `curve`), one of its kinds and the
+/// kind's keys' values.
+type Law = (&'static str, String, Vec<(String, String)>);
 
-/// Each way to build the type: its defaults, or for a friction element each law kind.
+/// Each way to build the type: its defaults, or for a type with a choice key each kind.
 fn variants(ty: &ComponentType) -> Vec<Option<Law>> {
-    if !ty.keys.contains(&"law") {
+    let kinds = if ty.keys.contains(&"law") {
+        ("law", enum_variants::<FrictionLaw>())
+    } else if ty.keys.contains(&"curve") {
+        ("curve", enum_variants::<SlipCurve>())
+    } else {
         return vec![None];
-    }
-    enum_variants::<FrictionLaw>()
-        .iter()
-        .map(|(kind, _)| Some((kind.to_string(), law_base(kind))))
+    };
+    (kinds.1.iter())
+        .map(|(kind, _)| Some((kinds.0, kind.to_string(), choice_base(kinds.0, kind))))
         .collect()
 }
 
-fn law_text(kind: &str, fields: &str) -> String {
-    format!("law = {{ {kind} = {{ {fields} }} }}")
+fn law_text(key: &str, kind: &str, fields: &str) -> String {
+    format!("{key} = {{ {kind} = {{ {fields} }} }}")
 }
 
 #[test]
@@ -96,10 +101,10 @@ fn every_declared_parameter_is_settable_by_its_name() {
         for variant in variants(ty) {
             let base = match &variant {
                 None => String::new(),
-                Some((kind, pairs)) => {
+                Some((key, kind, pairs)) => {
                     let fields: Vec<String> =
                         pairs.iter().map(|(k, v)| format!("{k} = {v}")).collect();
-                    law_text(kind, &fields.join(", "))
+                    law_text(key, kind, &fields.join(", "))
                 }
             };
             let model = build_one(ty, &base);
@@ -113,9 +118,9 @@ fn every_declared_parameter_is_settable_by_its_name() {
                     } else {
                         format!("{base}, {own}")
                     }
-                } else if let Some((kind, pairs)) = &variant {
-                    // A parameter of the friction law: set inside the law's table.
-                    law_text(kind, &keys_with(pairs, &name, v))
+                } else if let Some((key, kind, pairs)) = &variant {
+                    // A parameter of the friction law or curve: set inside its table.
+                    law_text(key, kind, &keys_with(pairs, &name, v))
                 } else {
                     panic!("{}: the parameter '{name}' is no key of the file", ty.name)
                 };

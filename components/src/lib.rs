@@ -17,6 +17,7 @@ pub mod rotational;
 pub mod signals;
 pub mod thermal;
 pub mod translational;
+pub mod tyre;
 pub mod vehicle;
 
 /// Standard gravity (m/s², Modelica's `g_n`): the library's one value of `g`, the default of

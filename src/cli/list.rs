@@ -55,6 +55,7 @@ fn range(check: Check) -> String {
         Check::Negative => "< 0".into(),
         Check::NonZero => "not 0".into(),
         Check::AtLeast(b) => format!(">= {b}"),
+        Check::AtMost(b) => format!("<= {b}"),
         Check::Within(lo, hi) => format!("within [{lo}, {hi}]"),
     }
 }

@@ -22,6 +22,7 @@ const SOURCES: &[&str] = &[
     include_str!("../../components/src/signals.rs"),
     include_str!("../../components/src/thermal.rs"),
     include_str!("../../components/src/translational.rs"),
+    include_str!("../../components/src/tyre.rs"),
     include_str!("../../components/src/vehicle.rs"),
     include_str!("../../components/src/friction/elements.rs"),
     include_str!("../../components/src/friction/ideal.rs"),
@@ -152,7 +153,11 @@ fn parse(source: &str) -> Vec<(String, TypeDocs)> {
                 invocations.push((name, format!("{invoked}_block"), first_paragraph(&summary)));
             }
         }
+        // Doc lines and attributes belong to the item that follows them, or to none (an
+        // enum's renamed fields are not the next struct's).
         docs.clear();
+        renamed = None;
+        aliases.clear();
     }
     let templates: HashMap<String, TypeDocs> = structs
         .iter()

@@ -11,7 +11,7 @@ use std::sync::OnceLock;
 
 use clutchwork_components::{
     continuous, controllers, electrical, friction, logical, math, periodic, rotational, signals,
-    thermal, translational, vehicle,
+    thermal, translational, tyre, vehicle,
 };
 use clutchwork_core::model::InstanceId;
 use clutchwork_core::{Component, Model, ModelError, Scope};
@@ -173,6 +173,7 @@ pub fn library() -> &'static [ComponentType] {
             translational::GradeForce,
             translational::AerodynamicDrag,
             vehicle::Vehicle,
+            tyre::SlipTyre,
             signals::Constant,
             signals::Step,
             signals::Ramp,

@@ -15,3 +15,21 @@ pub fn law_base(kind: &str) -> Vec<(String, String)> {
         .map(|(k, v)| (k.to_string(), v.to_string()))
         .collect()
 }
+
+/// Valid values of each kind of a choice key: a friction element's `law` ([`law_base`]) or
+/// a tyre's `curve`. A new kind needs its values here.
+#[allow(dead_code)] // Not every test that includes this module reads every choice.
+pub fn choice_base(key: &str, kind: &str) -> Vec<(String, String)> {
+    if key == "law" {
+        return law_base(kind);
+    }
+    let pairs: &[(&str, &str)] = match (key, kind) {
+        ("curve", "linear") => &[("stiffness", "10"), ("mu_max", "1")],
+        ("curve", "magic") => &[("B", "10"), ("C", "1.9"), ("D", "1"), ("E", "0.97")],
+        other => panic!("no valid values for {other:?}: add them here"),
+    };
+    pairs
+        .iter()
+        .map(|(k, v)| (k.to_string(), v.to_string()))
+        .collect()
+}

@@ -52,6 +52,8 @@ pub enum Check {
     NonZero,
     /// `≥ bound`.
     AtLeast(f64),
+    /// `≤ bound`.
+    AtMost(f64),
     /// Within `[lo, hi]`.
     Within(f64, f64),
 }
@@ -69,6 +71,7 @@ impl Check {
             Check::Negative => (v >= 0.0).then(|| "it must be negative".into()),
             Check::NonZero => (v == 0.0).then(|| "it must not be zero".into()),
             Check::AtLeast(b) => (v < b).then(|| format!("it must be at least {b}")),
+            Check::AtMost(b) => (v > b).then(|| format!("it must be at most {b}")),
             Check::Within(lo, hi) => {
                 (v < lo || v > hi).then(|| format!("it must lie within [{lo}, {hi}]"))
             }
