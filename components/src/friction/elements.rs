@@ -107,10 +107,7 @@ pub(crate) fn pressed_friction(
         r.slip,
         r.tau,
         Some(fnv),
-        Sliding {
-            torque: &scale * mu.sliding,
-            limit: scale * mu.at_rest,
-        },
+        Sliding::symmetric(&scale * mu.sliding, scale * mu.at_rest),
         Directions::Both,
     )
     .build(s)?;
@@ -225,10 +222,7 @@ impl Component for BearingFriction {
             r.slip,
             r.tau,
             None,
-            Sliding {
-                torque: torque.sliding,
-                limit: torque.at_rest,
-            },
+            Sliding::symmetric(torque.sliding, torque.at_rest),
             Directions::Both,
         )
         .build(s)?;
@@ -298,10 +292,7 @@ impl Component for OneWayClutch {
             r.slip,
             r.tau,
             None,
-            Sliding {
-                torque: &scale * mu.sliding,
-                limit: scale * mu.at_rest,
-            },
+            Sliding::symmetric(&scale * mu.sliding, scale * mu.at_rest),
             Directions::ForwardOnly,
         )
         .build(s)?;

@@ -54,10 +54,7 @@ impl Component for IdealClutch {
         let sliding = match self.capacity {
             Some(c) => {
                 let c = s.param("capacity", c, "N.m", Check::Positive)?;
-                Some(Sliding {
-                    torque: c.clone(),
-                    limit: c,
-                })
+                Some(Sliding::symmetric(c.clone(), c))
             }
             None => None,
         };

@@ -36,12 +36,30 @@ pub(crate) enum Directions {
     ForwardOnly,
 }
 
-/// Sliding: the torque magnitude while sliding and the static limit while stuck.
+/// Sliding: the torque while sliding each way and the holding torques at which a stuck
+/// element breaks away.
 pub(crate) struct Sliding {
-    /// The magnitude of the torque while sliding, an expression of `|slip|`.
-    pub torque: Expr,
-    /// The largest holding torque magnitude while stuck.
-    pub limit: Expr,
+    /// The torque while sliding forward.
+    pub forward: Expr,
+    /// The torque while sliding backward.
+    pub backward: Expr,
+    /// Stuck, a holding torque above this breaks it away forward.
+    pub upper: Expr,
+    /// Stuck, a holding torque below this breaks it away backward.
+    pub lower: Expr,
+}
+
+impl Sliding {
+    /// Friction alike both ways: `±torque` while sliding (`torque`, an expression of `|slip|`,
+    /// is its magnitude), held within `±limit` while stuck.
+    pub(crate) fn symmetric(torque: Expr, limit: Expr) -> Sliding {
+        Sliding {
+            backward: -&torque,
+            forward: torque,
+            lower: -&limit,
+            upper: limit,
+        }
+    }
 }
 
 /// The stick/slip machine: modes free / stuck / forward / backward (names given per
@@ -52,13 +70,14 @@ pub(crate) struct Sliding {
 /// - stuck: the constraint `slip = 0`; `tau` is its reaction (the holding torque). With a
 ///   finite static limit it is a holding constraint: impulses do not pass through it, and an
 ///   impact that leaves it slipping breaks it away (forward or backward by the slip's sign);
-/// - forward: `tau = +sliding.torque`; backward: `tau = −sliding.torque`.
+/// - forward: `tau = sliding.forward`; backward: `tau = sliding.backward` (`±` the sliding
+///   torque for friction alike both ways, [`Sliding::symmetric`]).
 ///
 /// Transitions, in priority order (the first that holds fires; the event iteration then
 /// re-checks from the new mode):
 /// 1. stuck / forward / backward → free when `normal ≤ 0` (level);
-/// 2. stuck → forward when `tau > limit`, stuck → backward when `tau < −limit` (levels,
-///    watched only while stuck);
+/// 2. stuck → forward when `tau > sliding.upper`, stuck → backward when
+///    `tau < sliding.lower` (levels, watched only while stuck);
 /// 3. forward → stuck when `slip` falls through 0, backward → stuck when it rises through 0
 ///    (edges; if the holding torque then exceeds the limit, the next pass slides on);
 /// 4. free → forward / backward / stuck when `normal > 0` just after the instant (a normal
@@ -182,9 +201,9 @@ impl StickSlip {
             s.constraint_in(m.is(&[STUCK]), slip.clone())?;
         }
         if let Some(sl) = &self.sliding {
-            s.eq_in(m.is(&[FORWARD]), tau, &sl.torque)?;
+            s.eq_in(m.is(&[FORWARD]), tau, &sl.forward)?;
             if has(BACKWARD) {
-                s.eq_in(m.is(&[BACKWARD]), tau, -&sl.torque)?;
+                s.eq_in(m.is(&[BACKWARD]), tau, &sl.backward)?;
             }
         }
 
@@ -205,7 +224,7 @@ impl StickSlip {
                 m,
                 &[STUCK],
                 FORWARD,
-                Condition::gt(tau - &sl.limit),
+                Condition::gt(tau - &sl.upper),
                 &label(STUCK, FORWARD, "breakaway"),
             )?;
             if has(BACKWARD) {
@@ -213,7 +232,7 @@ impl StickSlip {
                     m,
                     &[STUCK],
                     BACKWARD,
-                    Condition::lt(tau + &sl.limit),
+                    Condition::lt(tau - &sl.lower),
                     &label(STUCK, BACKWARD, "breakaway"),
                 )?;
             }

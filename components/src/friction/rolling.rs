@@ -102,10 +102,7 @@ pub(crate) fn rolling(
         v.clone(),
         f,
         None,
-        Sliding {
-            torque: f_dynamic * &normal,
-            limit: f_static * normal,
-        },
+        Sliding::symmetric(f_dynamic * &normal, f_static * normal),
         Directions::Both,
     )
     .build(s)?;
