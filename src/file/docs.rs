@@ -24,6 +24,7 @@ const SOURCES: &[&str] = &[
     include_str!("../../components/src/translational.rs"),
     include_str!("../../components/src/vehicle.rs"),
     include_str!("../../components/src/friction/elements.rs"),
+    include_str!("../../components/src/friction/gear.rs"),
     include_str!("../../components/src/friction/ideal.rs"),
     include_str!("../../components/src/friction/rolling.rs"),
     include_str!("../../components/src/friction/sliding.rs"),

@@ -156,6 +156,7 @@ pub fn library() -> &'static [ComponentType] {
             friction::Brake,
             friction::BearingFriction,
             friction::OneWayClutch,
+            friction::LossyGear,
             friction::RollingResistance,
             friction::TranslationalBrake,
             thermal::HeatCapacitor,

@@ -186,6 +186,17 @@ fn check_table(s: &Scope, speeds: &[f64], values: &[f64]) -> Result<(), ModelErr
             ),
         ));
     }
+    check_speeds(s, speeds)?;
+    for (k, &v) in values.iter().enumerate() {
+        if let Some(reason) = Check::Positive.violation(v) {
+            return Err(invalid(s, &format!("values[{k}]"), v, &reason));
+        }
+    }
+    Ok(())
+}
+
+/// The speeds of a table of `|w|` (not empty) start at 0 and rise strictly.
+pub(crate) fn check_speeds(s: &Scope, speeds: &[f64]) -> Result<(), ModelError> {
     if speeds[0] != 0.0 {
         return Err(invalid(
             s,
@@ -202,11 +213,6 @@ fn check_table(s: &Scope, speeds: &[f64], values: &[f64]) -> Result<(), ModelErr
                 speeds[k],
                 "speeds must be finite and strictly increasing",
             ));
-        }
-    }
-    for (k, &v) in values.iter().enumerate() {
-        if let Some(reason) = Check::Positive.violation(v) {
-            return Err(invalid(s, &format!("values[{k}]"), v, &reason));
         }
     }
     Ok(())

@@ -1,5 +1,6 @@
 //! Clutches, brakes and friction: Coulomb, static-kinetic, Stribeck and tabulated laws on
-//! one stick/slip state machine, and the ideal (impulsive) clutch.
+//! one stick/slip state machine, the ideal (impulsive) clutch, and the lossy gear (whose
+//! mesh and bearing losses stick and roll on the same machine).
 //!
 //! Sign conventions as in the Modelica Standard Library: for an element between two flanges
 //! the relative speed is `w_rel = flange_b.w − flange_a.w` and the friction torque `tau`
@@ -33,6 +34,7 @@
 //! own. The two library events of a breakaway are one event here.
 
 mod elements;
+mod gear;
 mod ideal;
 mod law;
 mod machine;
@@ -40,6 +42,7 @@ mod rolling;
 mod sliding;
 
 pub use elements::{BearingFriction, Brake, Clutch, OneWayClutch};
+pub use gear::LossyGear;
 pub use ideal::IdealClutch;
 pub use law::FrictionLaw;
 pub(crate) use rolling::rolling;
