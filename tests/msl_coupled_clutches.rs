@@ -5,19 +5,8 @@
 
 use clutchwork::modeling::HybridSystem;
 use clutchwork::models::msl::coupled_clutches::{compare, coupled_clutches, CLUTCHES};
-use clutchwork::models::reference::{reference_dir, Table};
+use clutchwork::models::reference::{reference_dir, sequence, Table};
 use clutchwork::solvers::{simulate, SimResult};
-
-/// Consecutive distinct values.
-fn sequence(values: impl IntoIterator<Item = f64>) -> Vec<f64> {
-    let mut out: Vec<f64> = Vec::new();
-    for v in values {
-        if out.last() != Some(&v) {
-            out.push(v);
-        }
-    }
-    out
-}
 
 fn run() -> (HybridSystem, SimResult) {
     let (model, opts) = coupled_clutches().unwrap();
@@ -68,16 +57,16 @@ fn each_clutch_runs_through_the_reference_mode_sequence() {
     for clutch in CLUTCHES {
         for flag in ["mode", "startBackward", "startForward"] {
             let name = format!("{clutch}.{flag}");
-            let expected = sequence(reference.column(&name).unwrap().iter().copied());
-            let ours = sequence(res.column(&name).unwrap().iter().copied());
+            let expected = sequence(reference.column(&name).unwrap());
+            let ours = sequence(res.column(&name).unwrap());
             println!("{name}: {ours:?}");
             assert_eq!(ours, expected, "{name}");
         }
     }
     // As the reference describes it (−1 backward, 0 stuck, 2 free), and the breakaways
     // flagged at their instants.
-    let c1 = sequence(res.column("clutch1.mode").unwrap().iter().copied());
+    let c1 = sequence(res.column("clutch1.mode").unwrap());
     assert_eq!(c1, [-1.0, 0.0, -1.0, 0.0, -1.0, 2.0]);
-    let starts = sequence(res.column("clutch1.startBackward").unwrap().iter().copied());
+    let starts = sequence(res.column("clutch1.startBackward").unwrap());
     assert_eq!(starts, [0.0, 1.0, 0.0, 1.0, 0.0]);
 }

@@ -6,23 +6,12 @@
 
 use clutchwork::modeling::HybridSystem;
 use clutchwork::models::msl::simple_gear_shift::{compare, simple_gear_shift};
-use clutchwork::models::reference::{reference_dir, Table};
+use clutchwork::models::reference::{reference_dir, sequence, Table};
 use clutchwork::solvers::{simulate, SimResult};
 
 fn run() -> SimResult {
     let (model, opts) = simple_gear_shift().unwrap();
     simulate(&HybridSystem::new(model).unwrap(), &opts).unwrap()
-}
-
-/// Consecutive distinct values.
-fn sequence(values: &[f64]) -> Vec<f64> {
-    let mut out: Vec<f64> = Vec::new();
-    for &v in values {
-        if out.last() != Some(&v) {
-            out.push(v);
-        }
-    }
-    out
 }
 
 #[test]

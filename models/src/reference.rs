@@ -109,6 +109,18 @@ pub fn reference_dir() -> PathBuf {
         .join("reference")
 }
 
+/// The consecutive distinct values of a column: the sequence of modes a `mode` column runs
+/// through, however long each lasts.
+pub fn sequence(values: &[f64]) -> Vec<f64> {
+    let mut out: Vec<f64> = Vec::new();
+    for &v in values {
+        if out.last() != Some(&v) {
+            out.push(v);
+        }
+    }
+    out
+}
+
 /// A comparison with a reference that cannot be made.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum CompareError {
