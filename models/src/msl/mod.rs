@@ -3,5 +3,6 @@
 
 pub mod coupled_clutches;
 pub mod dcpm_start;
+pub mod lossy_gear_demo;
 pub mod simple_gear_shift;
 pub mod vehicle;
