@@ -25,6 +25,7 @@ const SOURCES: &[&str] = &[
     include_str!("../../components/src/tyre.rs"),
     include_str!("../../components/src/vehicle.rs"),
     include_str!("../../components/src/friction/elements.rs"),
+    include_str!("../../components/src/friction/gear.rs"),
     include_str!("../../components/src/friction/ideal.rs"),
     include_str!("../../components/src/friction/rolling.rs"),
     include_str!("../../components/src/friction/sliding.rs"),

@@ -107,10 +107,7 @@ pub(crate) fn pressed_friction(
         r.slip,
         r.tau,
         Some(fnv),
-        Sliding {
-            torque: &scale * mu.sliding,
-            limit: scale * mu.at_rest,
-        },
+        Sliding::symmetric(&scale * mu.sliding, scale * mu.at_rest),
         Directions::Both,
     )
     .build(s)?;
@@ -236,10 +233,7 @@ pub(crate) fn support_friction(
         r.slip,
         r.tau,
         None,
-        Sliding {
-            torque: friction.sliding,
-            limit: friction.at_rest,
-        },
+        Sliding::symmetric(friction.sliding, friction.at_rest),
         Directions::Both,
     )
     .build(s)?;
@@ -308,10 +302,7 @@ impl Component for OneWayClutch {
             r.slip,
             r.tau,
             None,
-            Sliding {
-                torque: &scale * mu.sliding,
-                limit: scale * mu.at_rest,
-            },
+            Sliding::symmetric(&scale * mu.sliding, scale * mu.at_rest),
             Directions::ForwardOnly,
         )
         .build(s)?;
