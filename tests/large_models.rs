@@ -170,7 +170,14 @@ fn five_hundred_nonlinear_loops_in_a_row_are_solved() {
         .unwrap();
         for k in 0..STAGES {
             m.add(&format!("drive{k}"), SpeedSource).unwrap();
-            m.add(&format!("coupling{k}"), Damper { d: 2.0 }).unwrap();
+            m.add(
+                &format!("coupling{k}"),
+                Damper {
+                    d: 2.0,
+                    use_heat_port: false,
+                },
+            )
+            .unwrap();
             m.add(
                 &format!("fan{k}"),
                 QuadraticSpeedDependentTorque {

@@ -63,23 +63,36 @@ pub(crate) fn compliant(s: &mut Scope) -> Result<Compliant, ModelError> {
     Ok(Compliant { slip, w_rel, tau })
 }
 
+/// What an element loses, `loss` (W): dissipated, or with `heat_port` (MSL's
+/// `useHeatPort`) leaving through the thermal connector `heat_port` as its heat flow,
+/// `heat_port.Q_flow = −loss`, so that it warms what the port is connected to (the port
+/// must be connected: its temperature is the network's).
+pub(crate) fn lose(s: &mut Scope, loss: Expr, heat_port: bool) -> Result<(), ModelError> {
+    if !heat_port {
+        s.dissipation(loss);
+        return Ok(());
+    }
+    let port = s.port("heat_port", Domain::Thermal)?;
+    s.eq(port.heat_flow().clone(), -loss)
+}
+
 /// A [`compliant`] element whose torque is friction (MSL `PartialCompliantWithRelativeStates`
 /// with `PartialFriction`): also the relative angle `phi_rel` (a state from 0,
-/// `der(phi_rel) = w_rel`), and `tau·w_rel` dissipated.
-pub(crate) fn relative_flanges(s: &mut Scope) -> Result<Compliant, ModelError> {
+/// `der(phi_rel) = w_rel`), and `tau·w_rel` lost ([`lose`]).
+pub(crate) fn relative_flanges(s: &mut Scope, heat_port: bool) -> Result<Compliant, ModelError> {
     let r = compliant(s)?;
     let phi_rel = s.var_start("phi_rel", "rad", 0.0)?;
     s.eq(der(&phi_rel), &r.w_rel)?;
-    s.dissipation(&r.tau * &r.w_rel);
+    lose(s, &r.tau * &r.w_rel, heat_port)?;
     Ok(r)
 }
 
 /// Declares `flange_a` and `flange_b` (one rigid shaft of speed `w`), `support`, `w_rel`
 /// and `tau` with `w_rel = w − support.w`, `flange_a.tau + flange_b.tau = tau`,
-/// `support.tau = −tau`, and `tau·w_rel` dissipated (MSL
+/// `support.tau = −tau`, and `tau·w_rel` lost ([`lose`]; MSL
 /// `PartialElementaryTwoFlangesAndSupport2` with `PartialFriction`: bearing friction, a
 /// brake). Its `slip` is `w − support.w`.
-pub(crate) fn supported_shaft(s: &mut Scope) -> Result<Compliant, ModelError> {
+pub(crate) fn supported_shaft(s: &mut Scope, heat_port: bool) -> Result<Compliant, ModelError> {
     let w = s.var("w", "rad/s")?;
     let a = s.port_on("flange_a", Domain::Rotational, &w)?;
     let b = s.port_on("flange_b", Domain::Rotational, &w)?;
@@ -90,16 +103,16 @@ pub(crate) fn supported_shaft(s: &mut Scope) -> Result<Compliant, ModelError> {
     s.eq(&w_rel, &slip)?;
     s.eq(a.tau() + b.tau(), &tau)?;
     s.eq(support.tau(), -&tau)?;
-    s.dissipation(&tau * &w_rel);
+    lose(s, &tau * &w_rel, heat_port)?;
     Ok(Compliant { slip, w_rel, tau })
 }
 
 /// [`supported_shaft`]'s translational twin (MSL `PartialElementaryTwoFlangesAndSupport2` of
 /// `Translational`): `flange_a` and `flange_b` one rigid body of velocity `v`, `support`,
 /// `v_rel = v − support.v` and the friction force `f` with `flange_a.f + flange_b.f = f`,
-/// `support.f = −f`, `f·v_rel` dissipated. Returned as a [`Compliant`] whose `w_rel` is
+/// `support.f = −f`, `f·v_rel` lost ([`lose`]). Returned as a [`Compliant`] whose `w_rel` is
 /// `v_rel` and whose `tau` is `f`.
-pub(crate) fn supported_slider(s: &mut Scope) -> Result<Compliant, ModelError> {
+pub(crate) fn supported_slider(s: &mut Scope, heat_port: bool) -> Result<Compliant, ModelError> {
     let v = s.var("v", "m/s")?;
     let a = s.port_on("flange_a", Domain::Translational, &v)?;
     let b = s.port_on("flange_b", Domain::Translational, &v)?;
@@ -110,7 +123,7 @@ pub(crate) fn supported_slider(s: &mut Scope) -> Result<Compliant, ModelError> {
     s.eq(&v_rel, &slip)?;
     s.eq(a.f() + b.f(), &f)?;
     s.eq(support.f(), -&f)?;
-    s.dissipation(&f * &v_rel);
+    lose(s, &f * &v_rel, heat_port)?;
     Ok(Compliant {
         slip,
         w_rel: v_rel,

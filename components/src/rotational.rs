@@ -8,7 +8,7 @@ use clutchwork_core::model::Check;
 use clutchwork_core::{der, Component, Condition, Domain, Expr, ModelError, Scope};
 use serde::{Deserialize, Serialize};
 
-use crate::interfaces::{compliant, Compliant};
+use crate::interfaces::{compliant, lose, Compliant};
 
 /// A rigid rotating body: `J·der(w) = flange_a.tau + flange_b.tau`, `der(phi) = w`,
 /// `a = der(w)`. Stores `½·J·w²`.
@@ -415,12 +415,18 @@ impl Component for Spring {
 pub struct Damper {
     /// Damping (N·m·s/rad).
     pub d: f64,
+    /// Whether its losses leave through a heat port, `heat_port` (MSL's `useHeatPort`),
+    /// to warm what it is connected to, instead of being dissipated.
+    pub use_heat_port: bool,
 }
 
 impl Default for Damper {
     /// `d = 1 N·m·s/rad`.
     fn default() -> Self {
-        Damper { d: 1.0 }
+        Damper {
+            d: 1.0,
+            use_heat_port: false,
+        }
     }
 }
 
@@ -431,7 +437,7 @@ impl Component for Damper {
     fn build(&self, s: &mut Scope) -> Result<(), ModelError> {
         let d = s.param("d", self.d, "N.m.s/rad", Check::Positive)?;
         let rel = compliant(s)?;
-        s.dissipation(&rel.tau * &rel.w_rel);
+        lose(s, &rel.tau * &rel.w_rel, self.use_heat_port)?;
         s.eq(&rel.tau, d * &rel.w_rel)
     }
 }
@@ -451,6 +457,9 @@ pub struct SpringDamper {
     pub phi_rel0: f64,
     /// Relative angle at the start (rad); none: relaxed, `phi_rel0`.
     pub phi_rel_start: Option<f64>,
+    /// Whether its losses leave through a heat port, `heat_port` (MSL's `useHeatPort`),
+    /// to warm what it is connected to, instead of being dissipated.
+    pub use_heat_port: bool,
 }
 
 impl Default for SpringDamper {
@@ -461,6 +470,7 @@ impl Default for SpringDamper {
             d: 1.0,
             phi_rel0: 0.0,
             phi_rel_start: None,
+            use_heat_port: false,
         }
     }
 }
@@ -473,7 +483,7 @@ impl Component for SpringDamper {
         let d = s.param("d", self.d, "N.m.s/rad", Check::Positive)?;
         let rel = compliant(s)?;
         let spring = spring_torque(s, &rel, self.c, self.phi_rel0, self.phi_rel_start)?;
-        s.dissipation(&d * &rel.w_rel * &rel.w_rel);
+        lose(s, &d * &rel.w_rel * &rel.w_rel, self.use_heat_port)?;
         s.eq(&rel.tau, spring + d * &rel.w_rel)
     }
 }
@@ -519,6 +529,9 @@ pub struct ElastoBacklash {
     pub phi_rel0: f64,
     /// Relative angle at the start (rad); none: `phi_rel0`, the gap's centre.
     pub phi_rel_start: Option<f64>,
+    /// Whether its losses leave through a heat port, `heat_port` (MSL's `useHeatPort`),
+    /// to warm what it is connected to, instead of being dissipated.
+    pub use_heat_port: bool,
 }
 
 impl Default for ElastoBacklash {
@@ -530,6 +543,7 @@ impl Default for ElastoBacklash {
             b: 0.0,
             phi_rel0: 0.0,
             phi_rel_start: None,
+            use_heat_port: false,
         }
     }
 }
@@ -561,7 +575,7 @@ impl Component for ElastoBacklash {
             s.param("b", self.b, "rad", Check::Within(0.0, NO_BACKLASH))?;
             let tau_c = &c * &phi_diff;
             s.energy(0.5 * &tau_c * &phi_diff);
-            s.dissipation(&tau_d * &rel.w_rel);
+            lose(s, &tau_d * &rel.w_rel, self.use_heat_port)?;
             return s.eq(&rel.tau, tau_c + tau_d);
         }
         let half = 0.5 * s.param("b", self.b, "rad", Check::AtLeast(NO_BACKLASH))?;
@@ -591,7 +605,7 @@ impl Component for ElastoBacklash {
         ]);
         s.eq(&rel.tau, tau)?;
         s.energy(0.5 * &tau_c * &tau_c / &c);
-        s.dissipation((&rel.tau - &tau_c) * &rel.w_rel);
+        lose(s, (&rel.tau - &tau_c) * &rel.w_rel, self.use_heat_port)?;
         // Mode indices as in BACKLASH_MODES.
         let (gap, f_impact, f_push, f_free, b_impact, b_push, b_free) = (0, 1, 2, 3, 4, 5, 6);
         let damper_over = |spring: &Expr| &tau_d - spring;

@@ -169,7 +169,14 @@ fn an_inertia_held_twice_names_the_two_holders() {
 /// A massless shaft between a damper (`d`) and a fan load `tau = −w²`: its speed solves
 /// `d·(w_in − w) = w²`, an algebraic loop that is not linear.
 fn fan_behind_a_damper(m: &mut Model, d: f64) {
-    m.add("coupling", Damper { d }).unwrap();
+    m.add(
+        "coupling",
+        Damper {
+            d,
+            use_heat_port: false,
+        },
+    )
+    .unwrap();
     m.add(
         "fan",
         QuadraticSpeedDependentTorque {

@@ -57,7 +57,13 @@ impl Loop {
         )?;
         m.add("drive", TorqueSource)?;
         m.add("body", Inertia::spinning(self.j, self.w0))?;
-        m.add("damper", Damper { d: self.d })?;
+        m.add(
+            "damper",
+            Damper {
+                d: self.d,
+                use_heat_port: false,
+            },
+        )?;
         m.add("ground", Fixed)?;
         m.add("sensor", SpeedSensor)?;
         m.connect("setpoint.y", "pi.u_s")?;

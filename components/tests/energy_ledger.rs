@@ -75,7 +75,13 @@ fn a_damper_dissipates_what_the_inertia_loses() -> TestResult {
     let (j, w0, d, stop) = (2.0, 10.0, 0.5, 3.0);
     let mut m = Model::new("spin_down");
     m.add("rotor", Inertia::spinning(j, w0))?;
-    m.add("damper", Damper { d })?;
+    m.add(
+        "damper",
+        Damper {
+            d,
+            use_heat_port: false,
+        },
+    )?;
     m.add("ground", Fixed)?;
     m.connect("rotor.flange_b", "damper.flange_a")?;
     m.connect("damper.flange_b", "ground.flange")?;
@@ -107,6 +113,7 @@ fn a_motors_supply_is_stored_and_dissipated() -> TestResult {
             d: 5.0,
             phi_rel0: 0.0,
             phi_rel_start: None,
+            use_heat_port: false,
         },
     )?;
     m.add("load", Inertia::new(1.0))?;

@@ -77,6 +77,7 @@ fn coulomb_friction_stops_a_spinning_inertia_and_holds_it() -> TestResult {
                 BearingFriction {
                     peak: 1.0,
                     law: FrictionLaw::Coulomb { mu: t_c },
+                    use_heat_port: false,
                 },
             ),
             part("ground", Fixed),
@@ -136,7 +137,14 @@ fn ramp_against_bearing(j: f64, law: FrictionLaw) -> Result<Model, ModelError> {
             ),
             part("drive", TorqueSource),
             part("body", Inertia::new(j)),
-            part("bearing", BearingFriction { peak: 1.0, law }),
+            part(
+                "bearing",
+                BearingFriction {
+                    peak: 1.0,
+                    law,
+                    use_heat_port: false,
+                },
+            ),
             part("ground", Fixed),
         ],
         &[
@@ -260,6 +268,7 @@ fn a_brake_stops_an_inertia() -> TestResult {
                     cgeo,
                     peak: 1.2,
                     law: FrictionLaw::Coulomb { mu },
+                    use_heat_port: false,
                 },
             ),
             part("ground", Fixed),
@@ -333,6 +342,7 @@ fn a_brake_holds_up_to_its_static_limit() -> TestResult {
         cgeo,
         peak,
         law: FrictionLaw::Coulomb { mu },
+        use_heat_port: false,
     };
     let m = driven_brake("holding", ramp, Inertia::new(1.0), brake)?;
     let res = run(m, 1.0, 0.1);
@@ -355,6 +365,7 @@ fn a_friction_that_cannot_hold_reverses_in_the_same_event() -> TestResult {
         cgeo: 1.0,
         peak: 1.25,
         law: FrictionLaw::Coulomb { mu: 0.5 },
+        use_heat_port: false,
     };
     let m = driven_brake(
         "reverse",
@@ -524,6 +535,7 @@ fn a_one_way_clutch_drives_forward_and_freewheels() -> TestResult {
                         cgeo: 1.0,
                         peak: 1.1,
                         law: FrictionLaw::Coulomb { mu: 0.5 },
+                        use_heat_port: false,
                     },
                 ),
             ],
@@ -572,6 +584,7 @@ fn a_one_way_clutch_starting_backward_locks_with_an_impulse() -> TestResult {
                     cgeo: 1.0,
                     peak: 1.0,
                     law: FrictionLaw::Coulomb { mu: 0.5 },
+                    use_heat_port: false,
                 },
             ),
         ],
@@ -748,6 +761,7 @@ fn stribeck_and_table_laws_shape_the_coast_down() -> TestResult {
                     BearingFriction {
                         peak: 1.0,
                         law: law.clone(),
+                        use_heat_port: false,
                     },
                 ),
                 part("ground", Fixed),
@@ -953,6 +967,7 @@ fn bad_parameters_are_named_errors() {
         add_err(BearingFriction {
             peak: 1.0,
             law: FrictionLaw::Coulomb { mu: -2.0 },
+            use_heat_port: false,
         }),
         p("mu")
     );
@@ -962,6 +977,7 @@ fn bad_parameters_are_named_errors() {
             cgeo: 1.0,
             peak: 1.0,
             law: coulomb,
+            use_heat_port: false,
         }),
         p("fn_max")
     );
@@ -1210,6 +1226,7 @@ fn a_bearing_on_a_turning_housing_acts_between_the_two() -> TestResult {
                 BearingFriction {
                     peak: 1.0,
                     law: FrictionLaw::Coulomb { mu: t_c },
+                    use_heat_port: false,
                 },
             ),
             part("housing", Inertia::spinning(j2, w2)),

@@ -130,6 +130,7 @@ fn a_freewheel_flags_its_forward_breakaway_and_has_no_backward_flag() {
             cgeo: 1.0,
             peak: 1.1,
             law: FrictionLaw::Coulomb { mu: 0.5 },
+            use_heat_port: false,
         },
     )
     .unwrap();

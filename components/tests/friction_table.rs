@@ -29,6 +29,7 @@ fn run(w0: f64, speeds: Vec<f64>, values: Vec<f64>, peak: f64, k: f64) -> (SimRe
         BearingFriction {
             peak,
             law: FrictionLaw::Table { speeds, values },
+            use_heat_port: false,
         },
     )
     .unwrap();

@@ -254,6 +254,7 @@ fn bad_settings_are_errors_naming_the_entry() {
         eta_mf2: vec![0.85, 0.75],
         tau_bf1: vec![0.1, 0.3],
         tau_bf2: vec![0.1, 0.2],
+        use_heat_port: false,
     };
     assert!(Model::new("m").add("gear", good.clone()).is_ok());
     let cases = [

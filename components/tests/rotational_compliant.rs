@@ -108,7 +108,18 @@ fn a_relaxed_spring_offset_is_its_start() -> TestResult {
 #[test]
 fn damper_decays_the_speed_exponentially() -> TestResult {
     let (j, d, w0) = (2.0, 0.8, 5.0);
-    let res = run(grounded(Damper { d }, j, w0)?, 10.0, 0.5)?;
+    let res = run(
+        grounded(
+            Damper {
+                d,
+                use_heat_port: false,
+            },
+            j,
+            w0,
+        )?,
+        10.0,
+        0.5,
+    )?;
     for (k, &t) in res.time.iter().enumerate() {
         let exact = w0 * (-d * t / j).exp();
         assert!(
@@ -133,6 +144,7 @@ fn spring_damper_rings_down_as_the_damped_oscillator() -> TestResult {
         d,
         phi_rel0: 0.0,
         phi_rel_start: None,
+        use_heat_port: false,
     };
     let res = run(grounded(sd, j, w0)?, 3.0, 0.01)?;
     for (k, &t) in res.time.iter().enumerate() {
@@ -256,6 +268,7 @@ fn a_backlash_of_nothing_is_a_spring_damper() -> TestResult {
         d,
         phi_rel0: 0.0,
         phi_rel_start: None,
+        use_heat_port: false,
     };
     let a = run(grounded(elastic, 1.0, 2.0)?, 1.0, 0.05)?;
     let b = run(grounded(plain, 1.0, 2.0)?, 1.0, 0.05)?;
@@ -297,13 +310,20 @@ fn bad_parameters_are_named() {
         },
         "phi_rel0",
     );
-    expect_invalid(Damper { d: -1.0 }, "d");
+    expect_invalid(
+        Damper {
+            d: -1.0,
+            use_heat_port: false,
+        },
+        "d",
+    );
     expect_invalid(
         SpringDamper {
             c: 1.0,
             d: 0.0,
             phi_rel0: 0.0,
             phi_rel_start: None,
+            use_heat_port: false,
         },
         "d",
     );

@@ -316,3 +316,122 @@ fn convection_cools_a_block_towards_its_fluid_exponentially() -> TestResult {
     assert!(r.energy.relative_residual() < 1e-9);
     Ok(())
 }
+
+#[test]
+fn friction_and_damping_heat_what_their_heat_ports_are_connected_to() -> TestResult {
+    use clutchwork_components::friction::{
+        BearingFriction, Brake, FrictionLaw, SupportFriction, TranslationalBrake,
+    };
+    use clutchwork_components::rotational::{Damper, Fixed, Inertia, SpringDamper};
+    use clutchwork_components::translational::{FixedTranslational, Mass};
+    // Each element stops a body holding 100 J (J = 2 kg·m² at 10 rad/s, m = 8 kg at 5 m/s)
+    // and its heat port takes all of it into a capacity of 50 J/K: a rise of 2 K, and
+    // nothing dissipated in the ledger (the heat is the capacity's).
+    let coulomb = |mu: f64| FrictionLaw::Coulomb { mu };
+    let elements: Vec<(&str, Box<dyn Component>, bool)> = vec![
+        (
+            "brake",
+            Box::new(Brake {
+                use_heat_port: true,
+                ..Brake::new(20.0, coulomb(0.5))
+            }),
+            true,
+        ),
+        (
+            "bearing",
+            Box::new(BearingFriction {
+                peak: 1.0,
+                law: coulomb(5.0),
+                use_heat_port: true,
+            }),
+            true,
+        ),
+        (
+            "damper",
+            Box::new(Damper {
+                d: 4.0,
+                use_heat_port: true,
+            }),
+            true,
+        ),
+        (
+            "spring_damper",
+            Box::new(SpringDamper {
+                c: 50.0,
+                d: 4.0,
+                phi_rel0: 0.0,
+                phi_rel_start: None,
+                use_heat_port: true,
+            }),
+            true,
+        ),
+        (
+            "sliding_brake",
+            Box::new(TranslationalBrake {
+                fn_max: 100.0,
+                peak: 1.0,
+                law: coulomb(0.4),
+                use_heat_port: true,
+            }),
+            false,
+        ),
+        (
+            "support",
+            Box::new(SupportFriction {
+                peak: 1.0,
+                law: coulomb(40.0),
+                use_heat_port: true,
+            }),
+            false,
+        ),
+    ];
+    for (name, element, rotational) in elements {
+        let mut m = Model::new(name);
+        m.add("element", element)?;
+        m.add(
+            "store",
+            HeatCapacitor {
+                c: 50.0,
+                t0: AMBIENT,
+            },
+        )?;
+        m.connect("element.heat_port", "store.port")?;
+        let support = if rotational {
+            m.add("body", Inertia::spinning(2.0, 10.0))?;
+            m.add("ground", Fixed)?;
+            if name == "damper" || name == "spring_damper" {
+                "element.flange_a"
+            } else {
+                "element.support"
+            }
+        } else {
+            m.add("body", Mass::moving(8.0, 5.0))?;
+            m.add("ground", FixedTranslational)?;
+            "element.support"
+        };
+        m.connect("ground.flange", support)?;
+        let body_side = if support == "element.flange_a" {
+            "element.flange_b"
+        } else {
+            "element.flange_a"
+        };
+        m.connect("body.flange_a", body_side)?;
+        if name.ends_with("brake") {
+            m.add("pressure", Constant { k: 1.0 })?;
+            m.connect("pressure.y", "element.f_normalized")?;
+        }
+        let r = simulate(
+            &HybridSystem::new(m)?,
+            &SimOptions::until(30.0).tolerances(1e-10, 1e-12),
+        )?;
+        let rise = r.value_at("store.port.T", 30.0).ok_or("no T")? - AMBIENT;
+        assert!((rise - 2.0).abs() < 1e-6, "{name}: {rise} K");
+        assert!(r.energy.relative_residual() < 1e-8, "{name}");
+        assert!(
+            r.energy.dissipated().abs() < 1e-9,
+            "{name}: {}",
+            r.energy.dissipated()
+        );
+    }
+    Ok(())
+}

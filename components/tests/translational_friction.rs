@@ -16,6 +16,7 @@ fn braked(v0: f64, law: FrictionLaw, peak: f64, push: Box<dyn Component>, stop: 
         fn_max: 500.0,
         peak,
         law,
+        use_heat_port: false,
     };
     on_support(v0, Box::new(brake), true, push, stop)
 }
@@ -104,6 +105,7 @@ fn support_friction_stops_a_body_and_holds_it_up_to_its_static_force() {
     let friction = SupportFriction {
         peak: 1.5,
         law: FrictionLaw::Coulomb { mu: 150.0 },
+        use_heat_port: false,
     };
     let push = Box::new(Ramp {
         height: 500.0,

@@ -55,6 +55,9 @@ pub struct Clutch {
     pub peak: f64,
     /// The friction law.
     pub law: FrictionLaw,
+    /// Whether its losses leave through a heat port, `heat_port` (MSL's `useHeatPort`),
+    /// to warm what it is connected to, instead of being dissipated.
+    pub use_heat_port: bool,
 }
 
 impl Default for Clutch {
@@ -72,6 +75,7 @@ impl Clutch {
             cgeo: 1.0,
             peak: 1.0,
             law,
+            use_heat_port: false,
         }
     }
 }
@@ -85,7 +89,7 @@ impl Component for Clutch {
     }
     fn build(&self, s: &mut Scope) -> Result<(), ModelError> {
         let (fnv, cgeo) = normal_force(s, self.fn_max, self.cgeo)?;
-        let r = relative_flanges(s)?;
+        let r = relative_flanges(s, self.use_heat_port)?;
         pressed_friction(s, r, (fnv, cgeo), self.peak, &self.law, ROTATIONAL)
     }
 }
@@ -141,6 +145,9 @@ pub struct Brake {
     pub peak: f64,
     /// The friction law.
     pub law: FrictionLaw,
+    /// Whether its losses leave through a heat port, `heat_port` (MSL's `useHeatPort`),
+    /// to warm what it is connected to, instead of being dissipated.
+    pub use_heat_port: bool,
 }
 
 impl Default for Brake {
@@ -158,6 +165,7 @@ impl Brake {
             cgeo: 1.0,
             peak: 1.0,
             law,
+            use_heat_port: false,
         }
     }
 }
@@ -171,7 +179,7 @@ impl Component for Brake {
     }
     fn build(&self, s: &mut Scope) -> Result<(), ModelError> {
         let (fnv, cgeo) = normal_force(s, self.fn_max, self.cgeo)?;
-        let r = supported_shaft(s)?;
+        let r = supported_shaft(s, self.use_heat_port)?;
         pressed_friction(s, r, (fnv, cgeo), self.peak, &self.law, ROTATIONAL)
     }
 }
@@ -194,6 +202,9 @@ pub struct BearingFriction {
     pub peak: f64,
     /// The friction torque law (N·m).
     pub law: FrictionLaw,
+    /// Whether its losses leave through a heat port, `heat_port` (MSL's `useHeatPort`),
+    /// to warm what it is connected to, instead of being dissipated.
+    pub use_heat_port: bool,
 }
 
 impl Default for BearingFriction {
@@ -202,6 +213,7 @@ impl Default for BearingFriction {
         BearingFriction {
             peak: 1.0,
             law: FrictionLaw::Coulomb { mu: 1.0 },
+            use_heat_port: false,
         }
     }
 }
@@ -214,7 +226,7 @@ impl Component for BearingFriction {
         &[("speeds", "rad/s"), ("values", "N.m")]
     }
     fn build(&self, s: &mut Scope) -> Result<(), ModelError> {
-        let r = supported_shaft(s)?;
+        let r = supported_shaft(s, self.use_heat_port)?;
         support_friction(s, r, self.peak, &self.law, ("N.m", ROTATIONAL))
     }
 }
@@ -270,6 +282,9 @@ pub struct OneWayClutch {
     pub peak: f64,
     /// The friction law.
     pub law: FrictionLaw,
+    /// Whether its losses leave through a heat port, `heat_port` (MSL's `useHeatPort`),
+    /// to warm what it is connected to, instead of being dissipated.
+    pub use_heat_port: bool,
 }
 
 impl Default for OneWayClutch {
@@ -280,6 +295,7 @@ impl Default for OneWayClutch {
             cgeo: 1.0,
             peak: 1.0,
             law: FrictionLaw::default(),
+            use_heat_port: false,
         }
     }
 }
@@ -293,7 +309,7 @@ impl Component for OneWayClutch {
     }
     fn build(&self, s: &mut Scope) -> Result<(), ModelError> {
         let (fnv, cgeo) = normal_force(s, self.fn_max, self.cgeo)?;
-        let r = relative_flanges(s)?;
+        let r = relative_flanges(s, self.use_heat_port)?;
         let mu = self
             .law
             .declare(s, &r.w_rel.abs(), self.peak, ("1", ROTATIONAL))?;

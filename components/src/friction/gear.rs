@@ -5,7 +5,7 @@ use serde::{Deserialize, Serialize};
 
 use super::law::check_speeds;
 use super::machine::{Directions, Sliding, StickSlip};
-use crate::interfaces::invalid;
+use crate::interfaces::{invalid, lose};
 
 /// A gear with mesh efficiency and bearing friction that may stick at zero speed (MSL
 /// `Rotational.Components.LossyGear`), its housing fixed (the library's support connected to
@@ -66,6 +66,9 @@ pub struct LossyGear {
     pub tau_bf1: Vec<f64>,
     /// The bearing friction referred to `flange_a` when `flange_b` drives (N·m).
     pub tau_bf2: Vec<f64>,
+    /// Whether its losses leave through a heat port, `heat_port` (MSL's `useHeatPort`),
+    /// to warm what it is connected to, instead of being dissipated.
+    pub use_heat_port: bool,
 }
 
 impl Default for LossyGear {
@@ -86,6 +89,7 @@ impl LossyGear {
             eta_mf2: vec![eta_mf2],
             tau_bf1: vec![tau_bf1],
             tau_bf2: vec![tau_bf2],
+            use_heat_port: false,
         }
     }
 
@@ -183,7 +187,7 @@ impl Component for LossyGear {
         s.eq(&w_a, a.w())?;
         s.constraint(a.w() - &ratio * b.w())?;
         s.eq(b.tau() + ratio * (a.tau() - &tau_loss), 0.0)?;
-        s.dissipation(&tau_loss * &w_a);
+        lose(s, &tau_loss * &w_a, self.use_heat_port)?;
 
         let columns = self.columns();
         if columns

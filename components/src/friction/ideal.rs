@@ -50,7 +50,7 @@ impl Component for IdealClutch {
     }
     fn build(&self, s: &mut Scope) -> Result<(), ModelError> {
         let engaged = s.input("engaged", Domain::Boolean)?;
-        let r = relative_flanges(s)?;
+        let r = relative_flanges(s, false)?;
         let sliding = match self.capacity {
             Some(c) => {
                 let c = s.param("capacity", c, "N.m", Check::Positive)?;

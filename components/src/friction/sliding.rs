@@ -31,6 +31,9 @@ pub struct TranslationalBrake {
     pub peak: f64,
     /// The friction coefficient's law over the sliding speed.
     pub law: FrictionLaw,
+    /// Whether its losses leave through a heat port, `heat_port` (MSL's `useHeatPort`),
+    /// to warm what it is connected to, instead of being dissipated.
+    pub use_heat_port: bool,
 }
 
 impl Default for TranslationalBrake {
@@ -40,6 +43,7 @@ impl Default for TranslationalBrake {
             fn_max: 1.0,
             peak: 1.0,
             law: FrictionLaw::Coulomb { mu: 0.5 },
+            use_heat_port: false,
         }
     }
 }
@@ -56,7 +60,7 @@ impl Component for TranslationalBrake {
         let f_normalized = s.input("f_normalized", Domain::Real)?;
         let fnv = s.var("fn", "N")?;
         s.eq(&fnv, fn_max * f_normalized)?;
-        let r = supported_slider(s)?;
+        let r = supported_slider(s, self.use_heat_port)?;
         // No geometry factor: the force is the coefficient times the normal force.
         pressed_friction(s, r, (fnv, Expr::one()), self.peak, &self.law, "m/s")
     }
@@ -82,6 +86,9 @@ pub struct SupportFriction {
     pub peak: f64,
     /// The friction force's law over the sliding speed (N).
     pub law: FrictionLaw,
+    /// Whether its losses leave through a heat port, `heat_port` (MSL's `useHeatPort`),
+    /// to warm what it is connected to, instead of being dissipated.
+    pub use_heat_port: bool,
 }
 
 impl Default for SupportFriction {
@@ -90,6 +97,7 @@ impl Default for SupportFriction {
         SupportFriction {
             peak: 1.0,
             law: FrictionLaw::Coulomb { mu: 1.0 },
+            use_heat_port: false,
         }
     }
 }
@@ -102,7 +110,7 @@ impl Component for SupportFriction {
         &[("speeds", "m/s"), ("values", "N")]
     }
     fn build(&self, s: &mut Scope) -> Result<(), ModelError> {
-        let r = supported_slider(s)?;
+        let r = supported_slider(s, self.use_heat_port)?;
         support_friction(s, r, self.peak, &self.law, ("N", "m/s"))
     }
 }

@@ -51,6 +51,7 @@ pub fn backlash() -> Result<(Model, SimOptions), ModelError> {
             d: D,
             phi_rel0: 0.0,
             phi_rel_start: Some(PHI0),
+            use_heat_port: false,
         },
     )?;
     m.add("inertia1", inertia.clone())?;
@@ -63,6 +64,7 @@ pub fn backlash() -> Result<(Model, SimOptions), ModelError> {
             b: B,
             phi_rel0: 0.0,
             phi_rel_start: Some(PHI0),
+            use_heat_port: false,
         },
     )?;
     m.add("inertia2", inertia)?;

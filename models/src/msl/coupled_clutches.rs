@@ -31,6 +31,7 @@ fn clutch() -> Clutch {
             speeds: vec![0.0],
             values: vec![0.5],
         },
+        use_heat_port: false,
     }
 }
 

@@ -51,6 +51,7 @@ fn demo(name: &str, bearing: bool) -> Result<(Model, SimOptions), ModelError> {
                     speeds: vec![0.0, 1.0],
                     values: vec![0.5, 1.0],
                 },
+                use_heat_port: false,
             },
         )?;
         m.add("fixed", Fixed)?;

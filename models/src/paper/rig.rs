@@ -71,6 +71,7 @@ pub fn build(p: &Rig, start: Start) -> Result<Model, ModelError> {
                 delta: 1.0,
                 viscous: 0.0,
             },
+            use_heat_port: false,
         },
     )?;
     m.add("housing", Fixed)?;

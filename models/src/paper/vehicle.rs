@@ -112,6 +112,7 @@ pub fn build(p: &Vehicle, start: Start, form: Form) -> Result<Model, ModelError>
                         mu_static: p.static_torque() * p.gear_ratio,
                         mu_kinetic: p.dynamic_torque() * p.gear_ratio,
                     },
+                    use_heat_port: false,
                 },
             )?;
             m.add("earth", Fixed)?;
