@@ -10,6 +10,7 @@
 //! [`rotational`](crate::rotational), so their inner variables have paths such as
 //! `motor.la.i` (armature current), `motor.emf.tau` (electrical torque) and `motor.rotor.w`.
 
+use clutchwork_core::model::table::Table1d;
 use clutchwork_core::model::Check;
 use clutchwork_core::{der, Component, Condition, Domain, Expr, ModelError, Order, Scope};
 use serde::{Deserialize, Serialize};
@@ -215,6 +216,35 @@ impl Component for CurrentSource {
         let v = s.var("v", "V")?;
         s.supply(-(&v * &i));
         pins(s, "p", "n", v, i).map(drop)
+    }
+}
+
+/// An ideal DC/DC converter, averaged over its switching and lossless (what an inverter's
+/// DC link does to a DC motor): the output voltage follows the input `v_ref`, and the input
+/// side draws what the output delivers.
+///
+/// Pins `p1`, `n1` (input, from a battery) and `p2`, `n2` (output, to the load), input
+/// `v_ref` (V). Equations, with `v1 = p1.v − n1.v`, `i1 = p1.i`, `v2 = p2.v − n2.v`,
+/// `i2 = p2.i` (currents into the converter): `p1.i + n1.i = 0`, `p2.i + n2.i = 0`,
+/// `v2 = v_ref`, `v1·i1 + v2·i2 = 0`. It steps up or down alike; a real converter's limit
+/// (`v2` within the battery's voltage for a step-down chopper) is the controller's to keep.
+/// An input voltage of 0 leaves `i1` undetermined (the run stops there). Stores and loses
+/// nothing.
+#[derive(Clone, Debug, Default, Serialize, Deserialize)]
+pub struct DcDcConverter;
+
+impl Component for DcDcConverter {
+    fn type_name(&self) -> &'static str {
+        "DcDcConverter"
+    }
+    fn build(&self, s: &mut Scope) -> Result<(), ModelError> {
+        let v_ref = s.input("v_ref", Domain::Real)?;
+        let (v1, i1) = (s.var("v1", "V")?, s.var("i1", "A")?);
+        let (v2, i2) = (s.var("v2", "V")?, s.var("i2", "A")?);
+        let input = pins(s, "p1", "n1", v1, i1)?;
+        let output = pins(s, "p2", "n2", v2, i2)?;
+        s.eq(&output.v, v_ref)?;
+        s.eq(&input.v * &input.i + &output.v * &output.i, 0.0)
     }
 }
 
@@ -766,6 +796,16 @@ impl Component for Battery {
         let hi = s.param("soc_max", self.soc_max, "1", Check::Within(0.0, 1.0))?;
         s.require("soc_min", Order::Below, "soc_max")?;
         let port = one_port(s)?;
+        // A nonlinear loop through the terminals (a converter drawing a power) starts its
+        // Newton iteration at the open-circuit voltage, on the side of the root that is
+        // the pack's, not at 0 V, where a power's Jacobian is singular.
+        let (first, last) = (
+            self.soc_points[0],
+            self.soc_points[self.soc_points.len() - 1],
+        );
+        let at_start = Table1d::new("ocv", self.soc_points.clone(), self.ocv_values.clone())?
+            .value_at(self.soc0.clamp(first, last));
+        s.set_start(&port.v, at_start)?;
         let soc = s.var_start("soc", "1", soc0)?;
         let ocv = s.var("ocv", "V")?;
         let table = s.table(

@@ -1,11 +1,13 @@
 //! The battery against closed forms: its charge integrates its current, its terminal voltage
 //! is the open-circuit voltage of that charge less the resistance's drop, its limits are
 //! events at the times the charge reaches them, and its energy balance closes with what the
-//! cells supplied equal to the integral of the open-circuit voltage over the charge.
+//! cells supplied equal to the integral of the open-circuit voltage over the charge. A
+//! converter between the pack and a load sets the load's voltage and draws the same power
+//! from the pack.
 
 use std::error::Error;
 
-use clutchwork_components::electrical::{Battery, CurrentSource, Ground};
+use clutchwork_components::electrical::{Battery, CurrentSource, DcDcConverter, Ground, Resistor};
 use clutchwork_components::signals::Constant;
 use clutchwork_core::{HybridSystem, Model, ModelError};
 use clutchwork_solvers::{simulate, EventKind, SimOptions, SimResult};
@@ -167,4 +169,44 @@ fn a_battery_refuses_a_table_or_limits_it_cannot_hold() {
         )
         .unwrap_err();
     assert!(matches!(e, ModelError::RelationBroken { .. }), "{e}");
+}
+
+#[test]
+fn a_converter_sets_its_output_voltage_and_draws_the_same_power_from_the_pack() -> TestResult {
+    // 6 V on 2 Ω from the 11-volt-ish pack: the load takes 3 A, 18 W; the pack delivers
+    // 18 W plus its own loss, i1 solving (ocv − R·i1)·i1 = 18 (the smaller root).
+    let mut m = Model::new("converted");
+    m.add("cell", pack())?;
+    m.add("converter", DcDcConverter)?;
+    m.add("load", Resistor { r: 2.0 })?;
+    m.add("command", Constant { k: 6.0 })?;
+    m.add("ground", Ground)?;
+    m.connect("cell.p", "converter.p1")?;
+    m.connect("cell.n", "converter.n1")?;
+    m.connect("converter.p2", "load.p")?;
+    m.connect("load.n", "converter.n2")?;
+    m.connect("cell.n", "ground.p")?;
+    m.connect("converter.n2", "ground.p")?;
+    m.connect("command.y", "converter.v_ref")?;
+    let r = simulate(
+        &HybridSystem::new(m)?,
+        &SimOptions::until(600.0)
+            .every(60.0)
+            .tolerances(1e-10, 1e-12),
+    )?;
+    let at = |name: &str, t: f64| r.value_at(name, t).unwrap();
+    assert!((at("load.i", 600.0) - 3.0).abs() < 1e-9);
+    for t in [0.0, 300.0, 600.0] {
+        let (v1, i1) = (at("converter.v1", t), at("converter.i1", t));
+        assert!((v1 * i1 - 18.0).abs() < 1e-9, "t = {t}: {} W", v1 * i1);
+        let e = ocv(at("cell.soc", t));
+        let want = (e - (e * e - 4.0 * 0.1 * 18.0).sqrt()) / (2.0 * 0.1);
+        assert!((i1 - want).abs() < 1e-9, "t = {t}: {i1} A vs {want}");
+    }
+    // The pack's charge fell by the current it delivered, which rose as its voltage fell.
+    let drawn = (0.3 - at("cell.soc", 600.0)) * 2.0 * 3600.0;
+    let (first, last) = (at("converter.i1", 0.0), at("converter.i1", 600.0));
+    assert!(drawn > 600.0 * first && drawn < 600.0 * last, "{drawn} A.s");
+    assert!(r.energy.relative_residual() < 1e-9);
+    Ok(())
 }

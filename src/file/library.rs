@@ -127,6 +127,7 @@ pub fn library() -> &'static [ComponentType] {
             electrical::Capacitor,
             electrical::VoltageSource,
             electrical::CurrentSource,
+            electrical::DcDcConverter,
             electrical::CurrentSensor,
             electrical::VoltageSensor,
             electrical::IdealSwitch,
