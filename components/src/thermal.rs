@@ -11,7 +11,8 @@ use clutchwork_core::{der, Component, Domain, ModelError, Scope};
 use serde::{Deserialize, Serialize};
 
 /// A lumped heat capacity (MSL `HeatCapacitor`): `C·der(T) = port.Q_flow`, `T(0) = T0`.
-/// Stores `C·T`. `C` must be positive, `T0` positive (kelvin).
+/// Stores `C·(T − T0)`, the heat taken in since the start. `C` must be positive, `T0`
+/// positive (kelvin).
 #[derive(Clone, Debug, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct HeatCapacitor {
@@ -39,8 +40,10 @@ impl Component for HeatCapacitor {
         let t0 = s.param("T0", self.t0, "K", Check::Positive)?;
         let port = s.port("port", Domain::Thermal)?;
         let t = port.temperature().clone();
-        s.set_start(&t, t0)?;
-        s.energy(&c * &t);
+        s.set_start(&t, &t0)?;
+        // What it holds above its start: C·T would count some 3e5 J per kJ/K of capacity at
+        // room temperature, and the ledger's throughput with it.
+        s.energy(&c * (&t - t0));
         s.eq(c * der(&t), port.heat_flow().clone())
     }
 }

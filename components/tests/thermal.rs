@@ -313,7 +313,12 @@ fn convection_cools_a_block_towards_its_fluid_exponentially() -> TestResult {
         let want = 300.0 + 50.0 * (-t / 50.0).exp();
         assert!((temp - want).abs() < 1e-6, "t = {t}: {temp} vs {want}");
     }
-    assert!(r.energy.relative_residual() < 1e-9);
+    // The quadrature of the heat flow over the run's steps: 6.5e-9 of the 19.6 kJ the
+    // block gave off (its heat above the start is what it stores, so that is the flow).
+    let given = 400.0 * 50.0 * (1.0 - (-4.0f64).exp());
+    assert!((r.energy.throughput - given).abs() < 1e-3, "{:?}", r.energy);
+    let residual = r.energy.relative_residual();
+    assert!(residual < 1e-8, "{residual:e}: {:?}", r.energy);
     Ok(())
 }
 

@@ -50,8 +50,9 @@ pub struct EnergyLedger {
     /// Every component with connectors or declared energies, in the model's order.
     pub components: Vec<ComponentEnergy>,
     /// The energy that flowed through the model (J): the larger of what came in (stored at
-    /// the start, supplied, delivered at events) and what went out (stored at the end,
-    /// dissipated, absorbed by sources, lost at events).
+    /// the start, supplied, delivered at events, what a store holds below its zero at the
+    /// end) and what went out (stored at the end, dissipated, absorbed by sources, lost at
+    /// events, a store's start below its zero).
     pub throughput: f64,
     /// The sum of the components' residuals (J).
     pub residual: f64,
@@ -234,9 +235,13 @@ impl<'s> LedgerRun<'s> {
                 - e.stored_start
                 - (e.port_work + e.supplied - e.dissipated - e.lost_at_events);
             residual += e.residual;
-            came_in += e.stored_start + e.supplied.max(0.0) + (-e.lost_at_events).max(0.0);
-            went_out +=
-                e.stored_end + e.dissipated + (-e.supplied).max(0.0) + e.lost_at_events.max(0.0);
+            // A store below its zero (a heat capacity's energy is its heat above its start
+            // temperature, which cooling makes negative) gave what it holds below it.
+            let (start, end) = (e.stored_start, e.stored_end);
+            came_in += start.max(0.0) + (-end).max(0.0);
+            came_in += e.supplied.max(0.0) + (-e.lost_at_events).max(0.0);
+            went_out += end.max(0.0) + (-start).max(0.0);
+            went_out += e.dissipated + (-e.supplied).max(0.0) + e.lost_at_events.max(0.0);
         }
         Ok(EnergyLedger {
             components: self.entries,
