@@ -1,17 +1,20 @@
 //! The front door: the paper's vehicle and test rig, direct and clutch starts, the idle-speed
 //! sweeps and the variable-idle strategy; writes every figure (CSV, SVG, PNG) and prints each
-//! claim of the paper next to our number.
+//! claim of the paper next to our number; then the vehicle as a drive (a battery, a current
+//! limit, a lossy gear, a winding), with each start's winding temperature rise.
 //!
 //! `cargo run --release --example in_wheel_clutch_start [-- OUT_DIR]` (default `out/`).
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 
+use clutchwork::file::{open, read::Override};
 use clutchwork::models::paper::claims::{claims, Verdict};
 use clutchwork::models::paper::figures;
 use clutchwork::models::paper::params::to_rpm;
 use clutchwork::models::paper::run::StartMetrics;
 use clutchwork::models::paper::study::Study;
+use clutchwork::solvers::simulate;
 
 fn row(name: &str, m: &StartMetrics) {
     println!(
@@ -23,6 +26,38 @@ fn row(name: &str, m: &StartMetrics) {
         to_rpm(m.final_load_speed),
         if m.fell_back { "  (fell back)" } else { "" }
     );
+}
+
+/// The vehicle as a drive (a battery, a current-limited converter, a lossy gear, a winding
+/// that heats): each start's winding temperature rise.
+fn drive_starts() -> Result<(), Box<dyn std::error::Error>> {
+    let shipped = "models/data/models/vehicle_drive.toml";
+    let file = Path::new(env!("CARGO_MANIFEST_DIR")).join(shipped);
+    println!(
+        "\nThe vehicle as a drive ({shipped}): battery, current limit 112 A, 97 % gear, \
+         winding 1 kJ/K:"
+    );
+    for (name, sets) in [
+        ("direct start", &["w_idle=0rpm"][..]),
+        ("clutch start, 30 r/min", &[][..]),
+    ] {
+        let sets = sets
+            .iter()
+            .map(|a| Override::from_argument(a))
+            .collect::<Result<_, _>>()?;
+        let built = open(&file, sets).map_err(|e| e.report())?;
+        let r = simulate(&built.system, &built.options)?;
+        let (stop, air) = (built.options.stop, 293.15);
+        let rise = r.value_at("winding.port.T", stop).ok_or("no winding")? - air;
+        let peak =
+            (r.column("motor.la.i").ok_or("no current")?.iter()).fold(0.0f64, |a, &b| a.max(b));
+        let speed = r.value_at("wheel.flange_a.w", stop).ok_or("no wheel")? * 0.3 * 3.6;
+        println!(
+            "  {name:<34} winding +{rise:.2} K in {stop} s, peak {peak:.0} A, {speed:.1} km/h"
+        );
+    }
+    println!("  (with its current limited, the limit, not the start, sets the winding's heat)");
+    Ok(())
 }
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
@@ -69,6 +104,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         "{agree} of {} claims agree within ±25 % (docs/paper.md: why the others differ)",
         all.len()
     );
+
+    drive_starts()?;
 
     for fig in figures::all(&study) {
         fig.write(&out)?;
