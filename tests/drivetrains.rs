@@ -478,6 +478,12 @@ const CLOSED_FORMS: &[Check] = &[
     ("coast_up_grade_rollback", coast_up_grade_rollback),
     ("hill_start_rollback", hill_start_rollback),
     ("hill_start_hold", hill_start_hold),
+    (
+        "hill_start_rolling_resistance",
+        hill_start_rolling_resistance,
+    ),
+    ("brake_on_bearing_shaft", brake_on_bearing_shaft),
+    ("two_braked_wheels", two_braked_wheels),
     ("stall_dc_motor", stall_dc_motor),
     ("stall_under_load", stall_under_load),
     ("dcpm_no_load_start", dcpm_no_load_start),
@@ -1398,6 +1404,74 @@ fn hill_start_hold(run: &Run) {
         .copied()
         .fold(f64::INFINITY, f64::min);
     run.expect("no roll-back: least wheel speed", least, 0.0, abs(1e-12));
+}
+
+/// The largest `|var|` after `t`.
+fn largest_after(run: &Run, var: &str, t: f64) -> f64 {
+    (run.samples(var).filter(|&(at, _)| at > t))
+        .map(|(_, x)| x.abs())
+        .fold(0.0, f64::max)
+}
+
+fn hill_start_rolling_resistance(run: &Run) {
+    let r = run.param("wheel.radius");
+    let slope = run.param("slope.mass") * run.param("slope.g") * run.param("slope.grade").sin() * r;
+    let net = run.param("motor_torque.height") * run.param("gear.ratio") - slope;
+    let (mass, g, grade) = (
+        run.param("tyres.mass"),
+        run.param("tyres.g"),
+        run.param("tyres.grade"),
+    );
+    let tyres = run.param("tyres.f_static") * mass * g * grade.cos() * r;
+    let cap = full_torque(run, "brake");
+    // The brake holds all until its ramped capacity falls below the net torque; the tyres
+    // hold what its sliding torque (its Coulomb limit) leaves, up to their static limit.
+    let gives_way = 1.0 + 0.5 * (1.0 - net / cap);
+    let moves = 1.0 + 0.5 * (1.0 - (net - tyres) / cap);
+    let brake = run.entering("brake", "forward").time;
+    run.expect("the brake gives way (s)", brake, gives_way, EVENT_TIME);
+    let rolls = run.entering("tyres", "forward").time;
+    run.expect("the vehicle moves (s)", rolls, moves, EVENT_TIME);
+    let held = (run.samples("brake.w").filter(|&(t, _)| t <= moves))
+        .map(|(_, w)| w.abs())
+        .fold(0.0, f64::max);
+    run.expect("largest |w| while held", held, 0.0, abs(1e-12));
+}
+
+fn brake_on_bearing_shaft(run: &Run) {
+    let (j, w0) = inertia(run, "rotor");
+    let (bearing, brake) = (run.param("bearing.mu"), full_torque(run, "brake"));
+    // The bearing alone to 0.5 s, the brake ramped in over 0.5 s, then both in full.
+    let w1 = w0 - bearing * 1.0 / j - brake * 0.25 / j;
+    let stop = 1.0 + w1 * j / (bearing + brake);
+    run.expect(
+        "stop (s)",
+        run.entering("brake", "stuck").time,
+        stop,
+        EVENT_TIME,
+    );
+    run.expect("w at 1 s", run.at("rotor.w", 1.0), w1, INTEGRATED);
+    run.expect(
+        "largest |w| after the stop",
+        largest_after(run, "rotor.w", stop),
+        0.0,
+        abs(1e-12),
+    );
+}
+
+fn two_braked_wheels(run: &Run) {
+    let r = run.param("front_wheel.radius");
+    let j = run.param("body.m") * r * r + 2.0 * run.param("front_hub.J");
+    let w0 = run.param("body.v0") / r;
+    let torque = full_torque(run, "front_brake") + full_torque(run, "rear_brake");
+    // The pedal's ramp over 0.3 s takes half its full torque's worth, then the full torque.
+    let w1 = w0 - torque * 0.15 / j;
+    let stop = 0.5 + w1 * j / torque;
+    let stuck = run.entering("front_brake", "stuck").time;
+    run.expect("stop (s)", stuck, stop, EVENT_TIME);
+    run.expect("w at 0.5 s", run.at("front_hub.w", 0.5), w1, INTEGRATED);
+    let after = largest_after(run, "front_hub.w", stop);
+    run.expect("largest |w| after the stop", after, 0.0, abs(1e-12));
 }
 
 fn stall_dc_motor(run: &Run) {

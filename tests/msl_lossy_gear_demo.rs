@@ -3,7 +3,7 @@
 //! sticks and rolls backward again. Every comparison signal inside csv-compare's tube (2e-3),
 //! the gear's mode included, the mode sequence identical and the event times within 1e-4 s;
 //! the model file of the example runs the same. LossyGearDemo2 (bearing friction on the same
-//! shaft) is not reproduced yet: see its test. `cargo test --test msl_lossy_gear_demo --
+//! shaft): its motion, with its own split of what two stuck elements hold (see its test). `cargo test --test msl_lossy_gear_demo --
 //! --nocapture` prints the deviations and event times.
 
 use clutchwork::modeling::HybridSystem;
@@ -117,22 +117,51 @@ fn the_model_file_of_demo1_is_the_rust_model() {
     }
 }
 
-/// LossyGearDemo2 is not reproduced yet. Its bearing friction and its gear both hold the
-/// input shaft when it is at rest, which happens at the start and three times after: the
-/// split of the holding torque between two stuck elements on one degree of freedom is not
-/// unique (the example's documentation says so), and the engine refuses the mode
-/// (`docs/hybrid-semantics.md`, Known limitation). The reference's modes record Dymola's
-/// split (`data/reference/README.md`), so matching them needs the stuck elements solved
-/// together and that choice made the same way. Until then the run stops at the start with
-/// the error that names both.
+/// LossyGearDemo2: the bearing friction and the gear both hold the input shaft whenever it
+/// stands (at 0.0636 s and 0.3083 s), and how the holding torque splits between two stuck
+/// elements on one shaft is undetermined (the example's documentation says so). Ours: the
+/// element whose constraint the other's already imposes holds nothing, so the other holds
+/// all; when that one's torque passes its limit it breaks away and the first holds alone.
+/// The motion is the reference's: the inertia's angle and speed inside the tube by 5e-6,
+/// and the shaft stops and starts at the reference's instants. The mode columns record the
+/// split, Dymola's arbitrary one there (its bearing shows `forward` from 0.0636 s with the
+/// speed frozen at 1e-10, and `startForward` while held), so they leave the tube: the test
+/// states ours.
 #[test]
-fn lossy_gear_demo2_stops_where_two_stuck_elements_hold_one_shaft() {
+fn lossy_gear_demo2_moves_as_the_reference_with_its_own_split_of_the_holding() {
     let (model, opts) = lossy_gear_demo2().unwrap();
-    let err = simulate(&HybridSystem::new(model).unwrap(), &opts).unwrap_err();
-    let text = err.to_string();
-    println!("{text}");
-    assert!(
-        text.contains("bearingFriction") && text.contains("gear"),
-        "{text}"
-    );
+    let res = simulate(&HybridSystem::new(model).unwrap(), &opts).unwrap();
+    let cmp = compare("LossyGearDemo2", &res, 2e-3).unwrap();
+    assert_eq!(cmp.signals.len(), 6);
+    for r in cmp
+        .signals
+        .iter()
+        .filter(|r| r.signal.starts_with("Inertia2"))
+    {
+        println!(
+            "  {:<14} {:.3e} at t = {:.4}",
+            r.signal, r.max_deviation, r.max_deviation_time
+        );
+        assert!(r.passed() && r.max_deviation < 1e-5, "{r:?}");
+    }
+    // The shaft stops at 0.0636 s and 0.3083 s and moves again at 0.2304 s and 0.4727 s:
+    // ours within 1e-7 s of the reference's (its first event is its start, 5.9e-11 s).
+    let reference = &cmp.reference_events;
+    for t in [reference[1], reference[2], reference[3], reference[5]] {
+        let ours = cmp
+            .events
+            .iter()
+            .map(|e| (e - t).abs())
+            .fold(f64::INFINITY, f64::min);
+        println!("  reference event {t:.10}: ours {ours:.1e} s from it");
+        assert!(ours < 1e-7, "{t}: {:?}", cmp.events);
+    }
+    // Ours besides: the gear giving way at 0.1995 s while the bearing holds, the bearing
+    // giving way backward at 0.3331 s while the gear holds (the reference's gear gives way
+    // at 0.4562 s instead).
+    assert_eq!(cmp.events.len(), 6, "{:?}", cmp.events);
+    let modes = |name: &str| sequence(res.column(name).unwrap());
+    assert_eq!(modes("gear.mode"), [-1.0, 0.0, 1.0, 0.0, -1.0]);
+    assert_eq!(modes("bearingFriction.mode"), [-1.0, 0.0, 1.0, 0.0, -1.0]);
+    assert!(res.energy.relative_residual() < 1e-6);
 }

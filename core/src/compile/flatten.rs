@@ -18,6 +18,7 @@ use rustc_hash::FxHashMap as HashMap;
 use petgraph::unionfind::UnionFind;
 
 use crate::compile::diff::time_derivative;
+use crate::compile::eval::parametric_value;
 use crate::model::connector::{Causality, Domain};
 use crate::model::error::{ModelError, QuotedEquation};
 use crate::model::expr::{Expr, Node};
@@ -952,6 +953,29 @@ pub(crate) fn flatten(
         }
     };
 
+    // 3b. A holding constraint that another component's already imposes (it came out
+    // `0 = 0` through that component's equations) holds nothing: its force is zero, and the
+    // other carries the holding. Which one holds is undetermined (two stuck elements on one
+    // shaft); this is the choice, and when the holder breaks away the other holds by itself
+    // in the next mode. One that says nothing by its own connections (a clutch connected to
+    // itself) stays an error.
+    let params = model.param_values();
+    let flat: Vec<Substituted> = flat
+        .into_iter()
+        .map(|e| match &e.equation.release {
+            Some(release)
+                if e.vars.is_empty()
+                    && e.ders.is_empty()
+                    && parametric_value(&e.equation.residual, &params) == Some(0.0)
+                    && held_by_another(model, &e.equation, release) =>
+            {
+                let origin = e.equation.origins[0];
+                substitution.apply(&Expr::var(release.force), Some(release.clone()), origin)
+            }
+            _ => e,
+        })
+        .collect();
+
     // 4. States, then differentiate equations that bind states only (hidden constraints).
     let mut states: BTreeSet<VarId> = BTreeSet::new();
     // The equations without derivatives, with the variables they bind: the candidates.
@@ -995,6 +1019,23 @@ pub(crate) fn flatten(
         equations: flat,
         aliases: substitution.aliases(),
     }
+}
+
+/// Whether the equation, a holding constraint of the component owning `release.force`,
+/// was rewritten with the equations of another holding component (not only its own and
+/// connections').
+fn held_by_another(model: &Model, e: &FlatEquation, release: &Release) -> bool {
+    let owner = model.vars()[release.force.index()].owner;
+    let holders: BTreeSet<InstanceId> = model
+        .equations()
+        .iter()
+        .filter(|q| q.release.is_some())
+        .filter_map(|q| q.owner)
+        .collect();
+    e.origins.iter().any(|o| match o {
+        Origin::Component(i) => *i != owner && holders.contains(i),
+        _ => false,
+    })
 }
 
 /// The substitution of a mode and its equations in representatives, from the model's
