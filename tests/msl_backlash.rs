@@ -3,6 +3,8 @@
 //! to see the largest deviation of each), the contact events, and the backlash's closed
 //! forms.
 
+mod support;
+
 use clutchwork::modeling::HybridSystem;
 use clutchwork::models::msl::backlash::{backlash, compare, B, C, D, J, PHI0, TUBE};
 use clutchwork::solvers::{simulate, SimResult};
@@ -149,12 +151,7 @@ fn the_backlash_lets_go_where_its_torque_would_pull_and_coasts_across_the_gap() 
 
 #[test]
 fn the_model_file_of_the_example_reproduces_the_reference_too() {
-    let built = clutchwork::file::open(
-        std::path::Path::new("models/data/models/msl_backlash.toml"),
-        Vec::new(),
-    )
-    .unwrap_or_else(|e| panic!("{}", e.report()));
-    let res = simulate(&built.system, &built.options).unwrap();
+    let res = support::run_file("models/data/models/msl_backlash.toml");
     let cmp = compare(&res, TUBE).unwrap();
     assert_eq!(cmp.signals.len(), 4);
     for r in &cmp.signals {
@@ -163,14 +160,9 @@ fn the_model_file_of_the_example_reproduces_the_reference_too() {
     // The Rust model's run, to round-off.
     let rust = run();
     assert_eq!(contacts(&res).len(), contacts(&rust).len());
-    for name in ["elastoBacklash.phi_rel", "springDamper.w_rel"] {
-        let (a, b) = (res.column(name).unwrap(), rust.column(name).unwrap());
-        assert_eq!(a.len(), b.len());
-        for (x, y) in a.iter().zip(b) {
-            assert!(
-                (x - y).abs() <= 1e-9 * y.abs().max(1.0),
-                "{name}: {x} vs {y}"
-            );
-        }
-    }
+    support::assert_same_samples(
+        &res,
+        &rust,
+        &["elastoBacklash.phi_rel", "springDamper.w_rel"],
+    );
 }

@@ -2,6 +2,8 @@
 //! signal inside csv-compare's tube of relative width 2e-3 (run with `--nocapture` to see the
 //! largest deviation of each), the events, and the machine's closed forms.
 
+mod support;
+
 use std::error::Error;
 
 use clutchwork::modeling::HybridSystem;
@@ -13,16 +15,6 @@ fn run() -> Result<SimResult, Box<dyn Error>> {
     let (model, options) = dcee_start()?;
     let sys = HybridSystem::new(model)?;
     Ok(simulate(&sys, &options)?)
-}
-
-/// The value of `name` just before the event at `t` (the first of its two rows).
-fn before(res: &SimResult, name: &str, t: f64) -> Result<f64, Box<dyn Error>> {
-    let k = res
-        .time
-        .iter()
-        .position(|&s| s == t)
-        .ok_or("no sample at t")?;
-    Ok(res.column(name).ok_or("no column")?[k])
 }
 
 #[test]
@@ -61,7 +53,7 @@ fn dcee_start_follows_the_machine_equations() -> Result<(), Box<dyn Error>> {
     // Fully excited, the flux constant is the rated one, 2/π V·s/rad: no-load speed va/K
     // before the load step, the current that carries the load at the end (e^−8 left).
     let k = 2.0 / std::f64::consts::PI;
-    let w = before(&res, "loadInertia.w", 1.5)?;
+    let w = support::before(&res, "loadInertia.w", 1.5);
     assert!((w - VA / k).abs() < 1e-4 * VA / k, "w(1.5) = {w}");
     let i_end = res.value_at("dcee.la.i", 2.0).ok_or("no current")?;
     assert!(
@@ -70,7 +62,7 @@ fn dcee_start_follows_the_machine_equations() -> Result<(), Box<dyn Error>> {
     );
     // At the ramp's end the armature current accelerates J at the ramp's rate, J·(dva/dt)/K².
     let i_ramp = (JR + J_LOAD) * (VA / T_RAMP) / (k * k);
-    let i = before(&res, "dcee.la.i", 1.0)?;
+    let i = support::before(&res, "dcee.la.i", 1.0);
     assert!(
         (i - i_ramp).abs() < 1e-4 * i_ramp,
         "ia(1.0) = {i}, J·a/K² = {i_ramp}"
@@ -101,27 +93,16 @@ fn compared_signals_are_the_references_list() {
 
 #[test]
 fn the_model_file_of_the_example_reproduces_the_reference_too() {
-    let built = clutchwork::file::open(
-        std::path::Path::new("models/data/models/msl_dcee_start.toml"),
-        Vec::new(),
-    )
-    .unwrap_or_else(|e| panic!("{}", e.report()));
-    let res = simulate(&built.system, &built.options).unwrap();
+    let res = support::run_file("models/data/models/msl_dcee_start.toml");
     let cmp = compare(&res, TUBE).unwrap();
     assert_eq!(cmp.signals.len(), 4);
     for r in &cmp.signals {
         assert!(r.passed() && r.max_deviation < 1e-5, "{r:?}");
     }
     // The Rust model's run, to round-off.
-    let rust = run().unwrap();
-    for name in ["dcee.la.i", "loadInertia.w", FIELD_CURRENT] {
-        let (a, b) = (res.column(name).unwrap(), rust.column(name).unwrap());
-        assert_eq!(a.len(), b.len());
-        for (x, y) in a.iter().zip(b) {
-            assert!(
-                (x - y).abs() <= 1e-9 * y.abs().max(1.0),
-                "{name}: {x} vs {y}"
-            );
-        }
-    }
+    support::assert_same_samples(
+        &res,
+        &run().unwrap(),
+        &["dcee.la.i", "loadInertia.w", FIELD_CURRENT],
+    );
 }

@@ -2,6 +2,8 @@
 //! signal inside csv-compare's tube of relative width 2e-3 (run with `--nocapture` to see the
 //! largest deviation of each), plus the physics the reference shows.
 
+mod support;
+
 use std::error::Error;
 
 use clutchwork::modeling::HybridSystem;
@@ -14,16 +16,6 @@ fn run() -> Result<SimResult, Box<dyn Error>> {
     let (model, options) = dcpm_start()?;
     let sys = HybridSystem::new(model)?;
     Ok(simulate(&sys, &options)?)
-}
-
-/// The value just before an event at `t` (the first of the two rows).
-fn before(res: &SimResult, name: &str, t: f64) -> Result<f64, Box<dyn Error>> {
-    let k = res
-        .time
-        .iter()
-        .position(|&s| s == t)
-        .ok_or("no sample at t")?;
-    Ok(res.column(name).ok_or("no column")?[k])
 }
 
 #[test]
@@ -56,13 +48,13 @@ fn dcpm_start_follows_the_machine_equations() -> Result<(), Box<dyn Error>> {
     // Poles −16.7 ± 24.9j /s: transients decay by e^(−16.7·Δt).
     // End of the ramp: the current that accelerates J at the ramp's rate, J·(dva/dt)/k².
     let i_ramp = j * (VA / T_RAMP) / (k * k);
-    let i = before(&res, "dcpm.la.i", 1.0)?;
+    let i = support::before(&res, "dcpm.la.i", 1.0);
     assert!(
         (i - i_ramp).abs() < 1e-4 * i_ramp,
         "ia(1.0) = {i}, J·a/k² = {i_ramp}"
     );
     // Before the load step: the no-load speed va/k.
-    let w = before(&res, "loadInertia.w", 1.5)?;
+    let w = support::before(&res, "loadInertia.w", 1.5);
     assert!((w - VA / k).abs() < 1e-4 * VA / k, "w(1.5) = {w}");
     // Loaded: the current carrying the load, T_load/k (0.5 s after the step: e^−8 left).
     let i_end = res.value_at("dcpm.la.i", 2.0).ok_or("no current")?;

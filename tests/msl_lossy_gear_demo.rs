@@ -6,6 +6,8 @@
 //! shaft): its motion, with its own split of what two stuck elements hold (see its test). `cargo test --test msl_lossy_gear_demo --
 //! --nocapture` prints the deviations and event times.
 
+mod support;
+
 use clutchwork::modeling::HybridSystem;
 use clutchwork::models::msl::lossy_gear_demo::{compare, lossy_gear_demo1, lossy_gear_demo2};
 use clutchwork::models::reference::{reference_dir, sequence, Table};
@@ -93,28 +95,14 @@ fn the_gear_dissipates_what_the_inertias_and_sources_do_not_keep() {
 
 #[test]
 fn the_model_file_of_demo1_is_the_rust_model() {
-    let built = clutchwork::file::open(
-        std::path::Path::new("models/data/models/msl_lossy_gear_demo1.toml"),
-        Vec::new(),
-    )
-    .unwrap_or_else(|e| panic!("{}", e.report()));
-    let res = simulate(&built.system, &built.options).unwrap();
+    let res = support::run_file("models/data/models/msl_lossy_gear_demo1.toml");
     let cmp = compare("LossyGearDemo1", &res, 2e-3).unwrap();
     assert_eq!(cmp.signals.len(), 3);
     for r in &cmp.signals {
         assert!(r.passed(), "{r:?}");
     }
-    let rust = run_demo1();
-    for name in ["Inertia2.phi", "Inertia2.w", "gear.mode"] {
-        let (a, b) = (res.column(name).unwrap(), rust.column(name).unwrap());
-        assert_eq!(a.len(), b.len());
-        for (x, y) in a.iter().zip(b) {
-            assert!(
-                (x - y).abs() <= 1e-9 * y.abs().max(1.0),
-                "{name}: {x} vs {y}"
-            );
-        }
-    }
+    let names = ["Inertia2.phi", "Inertia2.w", "gear.mode"];
+    support::assert_same_samples(&res, &run_demo1(), &names);
 }
 
 /// LossyGearDemo2: the bearing friction and the gear both hold the input shaft whenever it

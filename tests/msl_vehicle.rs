@@ -5,6 +5,8 @@
 //! the stop against its closed form. `cargo test --test msl_vehicle -- --nocapture` prints
 //! the deviations and events.
 
+mod support;
+
 use clutchwork::modeling::HybridSystem;
 use clutchwork::models::msl::vehicle::{compare, vehicle_example, Rolling};
 use clutchwork::solvers::{simulate, EventKind, SimResult};
@@ -84,27 +86,16 @@ fn a_vehicle_that_sticks_stops_where_the_closed_form_says_and_stays() {
 
 #[test]
 fn the_model_file_of_the_example_reproduces_the_reference_too() {
-    let built = clutchwork::file::open(
-        std::path::Path::new("models/data/models/msl_vehicle.toml"),
-        Vec::new(),
-    )
-    .unwrap_or_else(|e| panic!("{}", e.report()));
-    let res = simulate(&built.system, &built.options).unwrap();
+    let res = support::run_file("models/data/models/msl_vehicle.toml");
     let cmp = compare(&res, 2e-3).unwrap();
     assert_eq!(cmp.signals.len(), 6);
     for r in &cmp.signals {
         assert!(r.passed() && r.max_deviation < 1e-5, "{r:?}");
     }
     // The Rust model's run, to round-off.
-    let rust = run(Rolling::Regularised);
-    for name in ["vehicle.v", "trailer.s"] {
-        let (a, b) = (res.column(name).unwrap(), rust.column(name).unwrap());
-        assert_eq!(a.len(), b.len());
-        for (x, y) in a.iter().zip(b) {
-            assert!(
-                (x - y).abs() <= 1e-9 * y.abs().max(1.0),
-                "{name}: {x} vs {y}"
-            );
-        }
-    }
+    support::assert_same_samples(
+        &res,
+        &run(Rolling::Regularised),
+        &["vehicle.v", "trailer.s"],
+    );
 }
