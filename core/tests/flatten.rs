@@ -428,3 +428,24 @@ fn a_singular_block_of_three_unknowns_is_rejected_as_dependent() {
         "{text}"
     );
 }
+
+/// Two holds on one shaft (two held bearings, stuck) state its speed's constraint twice, and
+/// how much each holds is undetermined: the one whose constraint comes out `0 = 0` through
+/// the other's holds nothing (here b: its equation is `b.tau = −shaft.flange_b.tau = 0`),
+/// the other all of the drive's torque, and the mode compiles. (A hold that says nothing by
+/// its own connections, a clutch connected to itself, stays an error: algebraic_loops.rs.)
+#[test]
+fn a_second_hold_on_one_shaft_holds_nothing() {
+    let mut m = Model::new("two holds");
+    m.add("shaft", Inertia { j: 1.0, w0: 0.0 }).unwrap();
+    m.add("drive", Torque { tau: 3.0 }).unwrap();
+    m.add("a", HeldBearing).unwrap();
+    m.add("b", HeldBearing).unwrap();
+    m.connect("drive.flange", "shaft.flange_a").unwrap();
+    m.connect("a.flange", "shaft.flange_a").unwrap();
+    m.connect("b.flange", "shaft.flange_b").unwrap();
+    let sys = HybridSystem::new(m).unwrap();
+    let d = sys.initial_discretes(0.0);
+    let mode = sys.mode(&d).unwrap_or_else(|e| panic!("{e}"));
+    insta::assert_snapshot!("second_hold", mode.dump(sys.model()));
+}

@@ -361,25 +361,6 @@ fn rigidly_joined_inertias_need_agreeing_start_values() {
     }
 }
 
-/// A bearing held at rest by static friction (a holding constraint on its flange's speed,
-/// kept by a bounded torque): modes `stuck`, `forward`, `backward`.
-struct HeldBearing;
-
-impl clutchwork_core::Component for HeldBearing {
-    fn type_name(&self) -> &'static str {
-        "HeldBearing"
-    }
-    fn build(&self, s: &mut clutchwork_core::Scope) -> Result<(), ModelError> {
-        let f = s.flange("flange")?;
-        let tau = s.var("tau", "N.m")?;
-        let mode = s.modes("mode", &["stuck", "forward", "backward"], 0)?;
-        s.eq(f.tau(), &tau)?;
-        s.holding_constraint_in(mode.is(&[0]), f.w().clone(), &tau, mode, 1, 2)?;
-        s.eq_in(mode.is(&[1]), &tau, -1.0)?;
-        s.eq_in(mode.is(&[2]), &tau, 1.0)
-    }
-}
-
 /// A lock-up elsewhere in the model does not break a held element away for the rounding its
 /// speed carries: whether a holding constraint is left violated is judged against the size
 /// of the impact (here speeds of 1000 rad/s and an impulse of some 500 N·m·s), not 1.

@@ -71,6 +71,25 @@ impl Component for StuckBrake {
     }
 }
 
+/// A bearing held at rest by static friction (a holding constraint on its flange's speed,
+/// kept by a bounded torque): modes `stuck`, `forward`, `backward`.
+pub struct HeldBearing;
+
+impl Component for HeldBearing {
+    fn type_name(&self) -> &'static str {
+        "HeldBearing"
+    }
+    fn build(&self, s: &mut Scope) -> Result<(), ModelError> {
+        let f = s.flange("flange")?;
+        let tau = s.var("tau", "N.m")?;
+        let mode = s.modes("mode", &["stuck", "forward", "backward"], 0)?;
+        s.eq(f.tau(), &tau)?;
+        s.holding_constraint_in(mode.is(&[0]), f.w().clone(), &tau, mode, 1, 2)?;
+        s.eq_in(mode.is(&[1]), &tau, -1.0)?;
+        s.eq_in(mode.is(&[2]), &tau, 1.0)
+    }
+}
+
 /// Prescribes the speed of its flange: w = w0 + slope·t.
 pub struct Speed {
     pub w0: f64,
