@@ -272,7 +272,7 @@ fn a_friction_tables_speeds_and_values_are_read_in_their_units() {
     let mut checked = 0;
     for ty in library().iter().filter(|t| t.keys.contains(&"law")) {
         let torque = ty.name == "BearingFriction";
-        let force = ty.name == "SupportFriction";
+        let force = ty.name == "SupportFriction" || ty.name == "MassWithStopAndFriction";
         let sliding = ty.name == "TranslationalBrake" || force;
         let (speeds, speed_unit) = if sliding {
             ("[\"0 km/h\", \"36 km/h\"]", "m/s")
@@ -305,7 +305,7 @@ fn a_friction_tables_speeds_and_values_are_read_in_their_units() {
         assert!(e.contains("'values'"), "{}: {e}", ty.name);
         checked += 1;
     }
-    assert_eq!(checked, 6, "the friction elements with a law");
+    assert_eq!(checked, 7, "the friction elements with a law");
 }
 
 #[test]

@@ -136,3 +136,84 @@ fn support_friction_stops_a_body_and_holds_it_up_to_its_static_force() {
     assert!((v - want).abs() < 1e-8, "{v} vs {want}");
     assert!(r.energy.relative_residual() < 1e-9);
 }
+
+#[test]
+fn a_mass_hits_its_stop_inelastically_rests_there_and_is_pulled_away() {
+    use clutchwork_components::friction::MassWithStopAndFriction;
+    use clutchwork_components::signals::Step;
+    // 2 kg, 0.2 m long, between stops at -1 m and 1 m, Coulomb friction 4 N: pushed by 10 N
+    // from rest at 0 it accelerates at 3 m/s² until its front reaches 1 m (s = 0.9 at
+    // t = √0.6 = 0.7746 s, v = 2.3238 m/s), stops dead there (½·m·v² = 5.4 J lost at the
+    // event), rests while pushed, and is pulled away when the force turns to −10 N at 1.5 s:
+    // −3 m/s² from there.
+    let mut m = Model::new("stopped");
+    let body = MassWithStopAndFriction {
+        m: 2.0,
+        l: 0.2,
+        s_min: -1.0,
+        s_max: 1.0,
+        law: FrictionLaw::Coulomb { mu: 4.0 },
+        ..MassWithStopAndFriction::default()
+    };
+    m.add("body", body).unwrap();
+    m.add(
+        "push",
+        Step {
+            height: -20.0,
+            offset: 10.0,
+            start: 1.5,
+        },
+    )
+    .unwrap();
+    m.add("force", ForceSource).unwrap();
+    m.connect("push.y", "force.f").unwrap();
+    m.connect("force.flange", "body.flange_a").unwrap();
+    let sys = HybridSystem::new(m).unwrap();
+    let r = simulate(
+        &sys,
+        &SimOptions::until(2.0).every(0.01).tolerances(1e-10, 1e-12),
+    )
+    .unwrap();
+    let hit = (r.events_of("body"))
+        .find(|e| e.transitions.iter().any(|t| t.to == "at_max"))
+        .expect("it hits the stop");
+    let t_hit = 0.6f64.sqrt();
+    assert!((hit.time - t_hit).abs() < 1e-9, "{}", hit.time);
+    assert!(
+        (hit.energy_lost - 0.5 * 2.0 * (3.0 * t_hit).powi(2)).abs() < 1e-6,
+        "{hit:?}"
+    );
+    assert_eq!(r.value_at("body.v", 1.2), Some(0.0));
+    assert!((r.value_at("body.s", 1.2).unwrap() - 0.9).abs() < 1e-9);
+    assert_eq!(r.value_at("body.stopped", 1.2), Some(1.0));
+    let away = (r.events_of("body"))
+        .find(|e| e.transitions.iter().any(|t| t.from == "at_max"))
+        .expect("it is pulled away");
+    assert!((away.time - 1.5).abs() < 1e-9, "{}", away.time);
+    let s = r.value_at("body.s", 2.0).unwrap();
+    assert!((s - (0.9 - 1.5 * 0.5 * 0.5)).abs() < 1e-8, "{s}");
+    assert!(r.energy.relative_residual() < 1e-8);
+    // A body that does not fit between its stops, or starts outside them, is refused.
+    for (bad, key) in [
+        (
+            MassWithStopAndFriction {
+                s_max: -0.9,
+                l: 0.2,
+                s_min: -1.0,
+                s0: -0.95,
+                ..Default::default()
+            },
+            "'s_max'",
+        ),
+        (
+            MassWithStopAndFriction {
+                s0: 30.0,
+                ..Default::default()
+            },
+            "'s0'",
+        ),
+    ] {
+        let e = Model::new("bad").add("body", bad).unwrap_err().to_string();
+        assert!(e.contains(key), "{e}");
+    }
+}

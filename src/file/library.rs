@@ -162,6 +162,7 @@ pub fn library() -> &'static [ComponentType] {
             friction::RollingResistance,
             friction::TranslationalBrake,
             friction::SupportFriction,
+            friction::MassWithStopAndFriction,
             thermal::HeatCapacitor,
             thermal::ThermalConductor,
             thermal::FixedTemperature,

@@ -47,4 +47,4 @@ pub use ideal::IdealClutch;
 pub use law::FrictionLaw;
 pub(crate) use rolling::rolling;
 pub use rolling::RollingResistance;
-pub use sliding::{SupportFriction, TranslationalBrake};
+pub use sliding::{MassWithStopAndFriction, SupportFriction, TranslationalBrake};
