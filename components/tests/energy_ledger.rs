@@ -27,6 +27,9 @@ fn close(a: f64, b: f64, tol: f64) -> bool {
 
 /// Every component's balance and the whole's close to `tol` of the throughput.
 fn assert_closes(ledger: &EnergyLedger, tol: f64) {
+    // The whole's residual is the components' together, summed in their order.
+    let sum = (ledger.components.iter()).fold(0.0, |total, c| total + c.residual);
+    assert_eq!(ledger.residual, sum);
     assert!(
         ledger.relative_residual() <= tol,
         "residual {:e} of {} J: {:#?}",
