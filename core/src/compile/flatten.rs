@@ -361,10 +361,6 @@ pub struct FlatEquation {
     pub origins: Vec<Origin>,
     /// For a holding constraint, how it gives way under an impulse.
     pub release: Option<Release>,
-    /// A holding constraint another component already states (step 3b of [`flatten`]): the
-    /// equation is its force `= 0`, and an impulse does not check it for release (the
-    /// other's check decides).
-    pub redundant: bool,
 }
 
 /// One mode of a model as a flat DAE over its unknowns.
@@ -893,7 +889,6 @@ impl<'b> Substitution<'b> {
                 stated: None,
                 origins: origins.into_iter().collect(),
                 release,
-                redundant: false,
             },
         }
     }
@@ -975,10 +970,7 @@ pub(crate) fn flatten(
                     && held_by_another(model, &e.equation, release) =>
             {
                 let origin = e.equation.origins[0];
-                let mut held =
-                    substitution.apply(&Expr::var(release.force), Some(release.clone()), origin);
-                held.equation.redundant = true;
-                held
+                substitution.apply(&Expr::var(release.force), Some(release.clone()), origin)
             }
             _ => e,
         })

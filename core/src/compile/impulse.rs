@@ -145,15 +145,12 @@ impl ImpulseSystem {
         let mut release_checks = Vec::new();
         for e in &flat.equations {
             if let Some(release) = &e.release {
-                // A redundant hold's constraint is the other's, which is checked.
-                if !e.redundant {
-                    release_exprs.push(e.stated.clone().unwrap_or_else(|| e.residual.clone()));
-                    release_checks.push(ReleaseCheck {
-                        discrete: release.discrete,
-                        positive: release.positive,
-                        negative: release.negative,
-                    });
-                }
+                release_exprs.push(e.stated.clone().unwrap_or_else(|| e.residual.clone()));
+                release_checks.push(ReleaseCheck {
+                    discrete: release.discrete,
+                    positive: release.positive,
+                    negative: release.negative,
+                });
             } else if let Some(g) = &e.stated {
                 let value = constraint_exprs.len();
                 constraint_exprs.push(g.clone());
