@@ -969,6 +969,9 @@ pub(crate) fn flatten(
                     && parametric_value(&e.equation.residual, &params) == Some(0.0)
                     && held_by_another(model, &e.equation, release) =>
             {
+                // It keeps its release, so that an impulse's row is still its force's impulse
+                // = 0; the impulse's check of the constraint then reads this equation, the
+                // force, which is zero: it never gives way by itself, the other's check does.
                 let origin = e.equation.origins[0];
                 substitution.apply(&Expr::var(release.force), Some(release.clone()), origin)
             }
