@@ -47,7 +47,9 @@ fn drive_starts() -> Result<(), Box<dyn std::error::Error>> {
             .collect::<Result<_, _>>()?;
         let built = open(&file, sets).map_err(|e| e.report())?;
         let r = simulate(&built.system, &built.options)?;
-        let (stop, air) = (built.options.stop, 293.15);
+        let model = built.system.model();
+        let air = model.params()[model.param_id("winding.T0")?.index()].value;
+        let stop = built.options.stop;
         let rise = r.value_at("winding.port.T", stop).ok_or("no winding")? - air;
         let peak =
             (r.column("motor.la.i").ok_or("no current")?.iter()).fold(0.0f64, |a, &b| a.max(b));
