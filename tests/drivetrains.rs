@@ -205,11 +205,7 @@ fn event_log(run: &Run) -> String {
     }
     writeln!(out, "events:").unwrap();
     for e in events {
-        let kind = match e.kind {
-            EventKind::Initial => "initial",
-            EventKind::Time => "time",
-            EventKind::State => "state",
-        };
+        let kind = e.kind.as_str();
         write!(out, "  t = {:<9} {kind}", sig6(e.time)).unwrap();
         if !e.impulses.is_empty() {
             write!(out, ", impulse, {} J lost", sig6(e.energy_lost)).unwrap();

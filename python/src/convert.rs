@@ -2,7 +2,7 @@
 //! for the samples (moved, not copied), dicts for the events and statistics.
 
 use clutchwork::modeling::Model;
-use clutchwork::solvers::{ComponentEnergy, EnergyLedger, EventKind, EventRecord, SimResult};
+use clutchwork::solvers::{ComponentEnergy, EnergyLedger, EventRecord, SimResult};
 use numpy::IntoPyArray;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
@@ -105,14 +105,7 @@ fn ledger<'py>(py: Python<'py>, e: &EnergyLedger) -> PyResult<Bound<'py, PyDict>
 fn event<'py>(py: Python<'py>, e: &EventRecord) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
     d.set_item("time", e.time)?;
-    d.set_item(
-        "kind",
-        match e.kind {
-            EventKind::Initial => "initial",
-            EventKind::Time => "time",
-            EventKind::State => "state",
-        },
-    )?;
+    d.set_item("kind", e.kind.as_str())?;
     d.set_item("causes", &e.causes)?;
     let transitions = e
         .transitions

@@ -89,6 +89,14 @@ pub enum SimError {
         /// Why.
         message: String,
     },
+    /// A session was asked for what it cannot do (to go back in time, or past its stop).
+    #[error("at t = {}: {message}", number(*.time))]
+    Session {
+        /// The session's time.
+        time: f64,
+        /// What was asked, and why not.
+        message: String,
+    },
     /// The run exceeded its event budget.
     #[error("at t = {}: more than {limit} events (if this is expected, raise max_events: the [simulation] key, or --max-events)", number(*.time))]
     TooManyEvents {

@@ -13,8 +13,11 @@ pub mod error;
 pub mod events;
 pub mod ledger;
 pub mod options;
+mod phase;
 mod probe;
+mod recorder;
 pub mod results;
+pub mod session;
 mod watch;
 
 pub use engine::{simulate, simulate_streaming, simulate_with};
@@ -25,3 +28,4 @@ pub use results::{
     interpolate, write_csv_header, write_csv_row, EventKind, EventRecord, Samples, SimResult,
     Stats, TransitionRecord,
 };
+pub use session::Session;

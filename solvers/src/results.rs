@@ -16,6 +16,21 @@ pub enum EventKind {
     Time,
     /// A zero crossing.
     State,
+    /// Inputs set by the caller of a [`Session`](crate::Session) took effect.
+    Input,
+}
+
+impl EventKind {
+    /// The kind in a word, as logs and event tables print it: `initial`, `time`, `state`
+    /// or `input`.
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            EventKind::Initial => "initial",
+            EventKind::Time => "time",
+            EventKind::State => "state",
+            EventKind::Input => "input",
+        }
+    }
 }
 
 /// One mode change at an event.
