@@ -80,9 +80,8 @@ fn a_lock_up_inside_a_communication_step_is_taken_at_its_time() -> TestResult {
 }
 
 /// A session advanced at communication points samples the grid as a whole run does: the
-/// same rows, the same events, times and values equal to the integrator's tolerance (each
-/// point restarts it; the lock-up's two rows fall a few ulps either side of the grid's
-/// 1 s).
+/// same rows, the same events, times and values equal to the integrator's tolerance (the
+/// integrator stops at each point, and goes on from there with its history).
 #[test]
 fn a_session_advanced_in_steps_reproduces_the_whole_run() -> TestResult {
     let sys = slipping_pair()?;
@@ -95,6 +94,9 @@ fn a_session_advanced_in_steps_reproduces_the_whole_run() -> TestResult {
     session.advance_to(2.0)?;
     let stepped = session.finish()?;
     assert_same_run(&whole, &stepped, 1e-9);
+    // The integrator went on from each point rather than starting again: it started where
+    // the whole run's did, at the start and after the lock-up.
+    assert_eq!(stepped.stats.restarts, whole.stats.restarts);
     // Advanced to the stop at once, a session is the whole run, to the bit.
     let mut session = Session::start(&sys, sys.model().param_values(), tight(2.0).every(0.05))?;
     session.advance_to(2.0)?;
@@ -103,24 +105,29 @@ fn a_session_advanced_in_steps_reproduces_the_whole_run() -> TestResult {
 }
 
 fn assert_same_run(a: &SimResult, b: &SimResult, tol: f64) {
-    assert_eq!(a.time.len(), b.time.len());
     assert_eq!(a.events.len(), b.events.len());
     for (x, y) in a.events.iter().zip(&b.events) {
         assert_eq!((&x.kind, &x.transitions), (&y.kind, &y.transitions));
         assert!((x.time - y.time).abs() < tol, "{} and {}", x.time, y.time);
     }
-    // Rows at an event and a grid time ulps from it may come in either order.
+    // The rows away from the events; at an event, a grid time that it falls on (or ulps
+    // from) is its two rows.
     let near_event = |t: f64| a.events.iter().any(|e| (e.time - t).abs() < tol);
-    for (k, (s, t)) in a.time.iter().zip(&b.time).enumerate() {
-        assert!((s - t).abs() < tol, "rows at {s} and {t}");
-        if near_event(*s) {
-            continue;
-        }
+    let rows = |r: &SimResult| -> Vec<usize> {
+        (0..r.time.len())
+            .filter(|&k| !near_event(r.time[k]))
+            .collect()
+    };
+    let (ka, kb) = (rows(a), rows(b));
+    assert_eq!(ka.len(), kb.len());
+    for (&i, &j) in ka.iter().zip(&kb) {
+        assert_eq!(a.time[i], b.time[j]);
         for (name, (x, y)) in a.variables.iter().zip(a.columns.iter().zip(&b.columns)) {
-            let (u, v) = (x[k], y[k]);
+            let (u, v) = (x[i], y[j]);
             assert!(
                 (u - v).abs() <= tol * (1.0 + u.abs()),
-                "{name} at {s}: {u} and {v}"
+                "{name} at {}: {u} and {v}",
+                a.time[i]
             );
         }
     }

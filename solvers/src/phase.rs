@@ -2,6 +2,7 @@
 //! communication point) to the next, the guards watched after every step and their crossings
 //! located on the dense output, the grid sampled on the way.
 
+use std::any::Any;
 use std::cell::RefCell;
 use std::sync::Arc;
 
@@ -60,8 +61,8 @@ impl Session<'_> {
         stop: PhaseStop,
         first_step: Option<f64>,
     ) -> Result<PhaseEnd, SimError> {
-        self.stats.restarts += 1;
         if mode.n_states() == 0 {
+            self.stats.restarts += 1;
             return self.algebraic_phase(mode, d, t0, stop);
         }
         let sparse = match self.opts.linear_solver {
@@ -94,6 +95,7 @@ impl Session<'_> {
         for<'b> &'b M: MatrixRef<M>,
         for<'b> &'b M::V: VectorRef<M::V>,
     {
+        let resume = self.resume.take();
         let counters = Counters::default();
         let failure = RefCell::new(None);
         let n = mode.n_states();
@@ -118,44 +120,62 @@ impl Session<'_> {
         problem.ode_options.max_number_timesteps =
             self.opts.max_steps.saturating_sub(self.stats.steps).max(1);
         let ctx = problem.eqn.context().clone();
-        let y = M::V::from_slice(x0, ctx.clone());
-        let mut dy = M::V::zeros(n, ctx.clone());
-        problem.eqn.rhs().call_inplace(&y, t0, &mut dy);
-        let e = || M::V::zeros(0, ctx.clone());
-        let common = StateCommon {
-            y,
-            dy,
-            g: e(),
-            dg: e(),
-            s: e(),
-            ds: e(),
-            sg: e(),
-            dsg: e(),
-            t: t0,
-            h: first_step.unwrap_or(1.0),
+        // A fresh state: the start values, their rates, and (unless given) the first step.
+        let mut restarted = false;
+        let mut common = || {
+            restarted = true;
+            let y = M::V::from_slice(x0, ctx.clone());
+            let mut dy = M::V::zeros(n, ctx.clone());
+            problem.eqn.rhs().call_inplace(&y, t0, &mut dy);
+            let e = || M::V::zeros(0, ctx.clone());
+            StateCommon {
+                y,
+                dy,
+                g: e(),
+                dg: e(),
+                s: e(),
+                ds: e(),
+                sg: e(),
+                dsg: e(),
+                t: t0,
+                h: first_step.unwrap_or(1.0),
+            }
         };
         let result = match self.opts.method {
             Method::Bdf => {
-                let mut state = BdfState::new_from_common(common);
-                if first_step.is_none() {
-                    let mut s = state.as_mut();
-                    s.set_step_size(1.0, &problem.atol, problem.rtol, &problem.eqn, 1);
-                    resolvable(s.h, t0);
-                }
+                let state = match resumed::<M::V, BdfState<M::V>>(resume, t0) {
+                    Some(state) => state,
+                    None => {
+                        let mut state = BdfState::new_from_common(common());
+                        if first_step.is_none() {
+                            let mut s = state.as_mut();
+                            s.set_step_size(1.0, &problem.atol, problem.rtol, &problem.eqn, 1);
+                            resolvable(s.h, t0);
+                        }
+                        state
+                    }
+                };
                 let mut solver = problem
                     .bdf_solver::<LS>(state)
                     .map_err(|e| fail(e, &failure, t0))?;
                 let r = self.step_loop(&mut solver, mode, d, t0, stop);
                 self.add_stats(solver.get_statistics(), &counters);
+                self.keep_for_resuming(&r, stop, || solver.state_clone());
                 r
             }
             Method::Esdirk34 | Method::TrBdf2 => {
-                let mut state: RkState<M::V> = RkState::new_from_common(common);
-                if first_step.is_none() {
-                    let mut s = state.as_mut();
-                    s.set_step_size(1.0, &problem.atol, problem.rtol, &problem.eqn, 3);
-                    resolvable(s.h, t0);
-                }
+                let state = match resumed::<M::V, RkState<M::V>>(resume, t0) {
+                    Some(state) => state,
+                    None => {
+                        let mut state: RkState<M::V> = RkState::new_from_common(common());
+                        if first_step.is_none() {
+                            let mut s = state.as_mut();
+                            s.set_step_size(1.0, &problem.atol, problem.rtol, &problem.eqn, 3);
+                            resolvable(s.h, t0);
+                        }
+                        state
+                    }
+                };
                 let tableau = if self.opts.method == Method::Esdirk34 {
                     Tableau::esdirk34()
                 } else {
@@ -166,9 +186,13 @@ impl Session<'_> {
                     .map_err(|e| fail(e, &failure, t0))?;
                 let r = self.step_loop(&mut solver, mode, d, t0, stop);
                 self.add_stats(solver.get_statistics(), &counters);
+                self.keep_for_resuming(&r, stop, || solver.state_clone());
                 r
             }
         };
+        if restarted {
+            self.stats.restarts += 1;
+        }
         result.map_err(|(e, t)| {
             let detail = self.describe_failure(mode, &failure);
             let diagnosis = match &e {
@@ -179,6 +203,19 @@ impl Session<'_> {
             };
             self.step_failure(mode, e, t, detail).diagnosed(diagnosis)
         })
+    }
+
+    /// Keeps the integrator's state `state()` if the phase reached a stop without an event
+    /// (a communication point), for the next phase to resume from.
+    fn keep_for_resuming<S: 'static>(
+        &mut self,
+        result: &Result<PhaseEnd, (StepFailure, f64)>,
+        stop: PhaseStop,
+        state: impl FnOnce() -> S,
+    ) {
+        if matches!(result, Ok(PhaseEnd::Reached { .. })) && !stop.event {
+            self.resume = Some(Box::new(state()));
+        }
     }
 
     /// What the evaluations noted before the integrator failed, in words.
@@ -503,6 +540,17 @@ impl From<WatchError> for StepFailure {
             WatchError::Unresolved(t) => StepFailure::Unresolved(t),
         }
     }
+}
+
+/// The integrator's state `resume` kept at the end of the last phase, if it ended at `t0`
+/// (a communication point, with no event since) and is of this method: the next phase goes
+/// on from it, with the history of its steps, as if it had not stopped.
+fn resumed<V: Vector<T = f64>, S: OdeSolverState<V> + 'static>(
+    resume: Option<Box<dyn Any>>,
+    t0: f64,
+) -> Option<S> {
+    let state = *resume?.downcast::<S>().ok()?;
+    (state.as_ref().t == t0).then_some(state)
 }
 
 /// Raises an initial step that `t0` could not resolve to 64 ulps of it. diffsol's estimate

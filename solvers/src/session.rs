@@ -2,6 +2,7 @@
 //! co-simulation's communication points), its inputs changed between, and finished. A whole
 //! run ([`crate::simulate_with`]) is a session advanced to its stop time at once.
 
+use std::any::Any;
 use std::sync::Arc;
 
 use clutchwork_core::compile::mode::CompiledMode;
@@ -45,6 +46,9 @@ pub struct Session<'s> {
     first_step: Option<f64>,
     /// The parameter values from the next input event on.
     inputs: Vec<f64>,
+    /// The integrator's state where the last phase stopped without an event (a
+    /// communication point), which the next phase resumes; any event discards it.
+    pub(crate) resume: Option<Box<dyn Any>>,
 }
 
 impl<'s> Session<'s> {
@@ -116,6 +120,7 @@ impl<'s> Session<'s> {
             mode,
             first_step: opts.first_step,
             opts,
+            resume: None,
         };
         let initial = session.event_iteration(Trigger::initial())?;
         session.rec.result.events.push(initial);
@@ -290,6 +295,7 @@ impl<'s> Session<'s> {
     /// Takes an event at the current time: the event iteration, the Zeno guard and the
     /// event budget, and the rows after it.
     fn take_event(&mut self, trigger: Trigger) -> Result<(), SimError> {
+        self.resume = None;
         let record = self.event_iteration(trigger)?;
         self.zeno.record(&record)?;
         self.rec.result.events.push(record);
