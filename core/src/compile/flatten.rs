@@ -15,8 +15,6 @@ use std::sync::Arc;
 
 use rustc_hash::FxHashMap as HashMap;
 
-use petgraph::unionfind::UnionFind;
-
 use crate::compile::diff::time_derivative;
 use crate::compile::eval::parametric_value;
 use crate::model::connector::{Causality, Domain};
@@ -243,14 +241,6 @@ fn eliminate_all(
 /// connection set, zero through variables of unconnected connectors, signal aliases.
 pub(crate) fn connection_equations(model: &Model) -> Result<Vec<SourceEquation>, ModelError> {
     let connectors = model.connectors();
-    let mut uf = UnionFind::<usize>::new(connectors.len());
-    for (a, b) in model.connections() {
-        uf.union(a.0 as usize, b.0 as usize);
-    }
-    let mut sets: BTreeSetMap = BTreeSetMap::default();
-    for i in 0..connectors.len() {
-        sets.insert(uf.find(i), i);
-    }
     let mut out = Vec::new();
     let eq = |residual: Expr, origin: Origin| SourceEquation {
         residual,
@@ -258,7 +248,8 @@ pub(crate) fn connection_equations(model: &Model) -> Result<Vec<SourceEquation>,
         origin,
         release: None,
     };
-    for members in sets.0.values() {
+    for set in model.connection_sets() {
+        let members: Vec<usize> = set.iter().map(|c| c.0 as usize).collect();
         let first = &connectors[members[0]];
         let origin = Origin::Connection(ConnectorId(members[0] as u32));
         if first.domain.is_signal() {
@@ -306,7 +297,7 @@ pub(crate) fn connection_equations(model: &Model) -> Result<Vec<SourceEquation>,
         }
         let a0 = Expr::var(first.across);
         let mut sum = Expr::zero();
-        for &m in members {
+        for &m in &members {
             let c = &connectors[m];
             if m != members[0] && c.across != first.across {
                 out.push(eq(Expr::var(c.across) - &a0, origin));
@@ -318,15 +309,6 @@ pub(crate) fn connection_equations(model: &Model) -> Result<Vec<SourceEquation>,
         out.push(eq(sum, origin));
     }
     Ok(out)
-}
-
-#[derive(Default)]
-struct BTreeSetMap(std::collections::BTreeMap<usize, Vec<usize>>);
-
-impl BTreeSetMap {
-    fn insert(&mut self, key: usize, v: usize) {
-        self.0.entry(key).or_default().push(v);
-    }
 }
 
 /// Which equations may be used to eliminate aliases.

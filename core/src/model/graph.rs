@@ -348,6 +348,38 @@ impl Model {
         &self.connections
     }
 
+    /// The connection sets: the connectors joined directly or through others, each set in
+    /// ascending order of connector id, the sets in a fixed order (of their representatives
+    /// in the union of the connections, in the order connected).
+    pub fn connection_sets(&self) -> Vec<Vec<ConnectorId>> {
+        let mut uf = petgraph::unionfind::UnionFind::<usize>::new(self.connectors.len());
+        for (a, b) in &self.connections {
+            uf.union(a.0 as usize, b.0 as usize);
+        }
+        let mut sets: std::collections::BTreeMap<usize, Vec<ConnectorId>> = Default::default();
+        for i in 0..self.connectors.len() {
+            sets.entry(uf.find(i))
+                .or_default()
+                .push(ConnectorId(i as u32));
+        }
+        sets.into_values().collect()
+    }
+
+    /// The signal inputs no output drives: the first input of each connection set of
+    /// signals without an output. A model with any cannot be built into a system; an FMU
+    /// offers them to its importer.
+    pub fn undriven_inputs(&self) -> Vec<ConnectorId> {
+        let is = |c: &ConnectorId, causality: Causality| {
+            self.connectors[c.0 as usize].causality == causality
+        };
+        self.connection_sets()
+            .into_iter()
+            .filter(|set| self.connectors[set[0].0 as usize].domain.is_signal())
+            .filter(|set| !set.iter().any(|c| is(c, Causality::Output)))
+            .filter_map(|set| set.into_iter().find(|c| is(c, Causality::Input)))
+            .collect()
+    }
+
     /// The component graph (nodes: instances; edges: connections).
     pub fn graph(&self) -> &UnGraph<InstanceId, (ConnectorId, ConnectorId)> {
         &self.graph
