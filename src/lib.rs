@@ -2,6 +2,7 @@
 
 pub mod cli;
 pub mod file;
+pub mod fmu;
 pub mod metric;
 pub mod prelude;
 

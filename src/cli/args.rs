@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use super::sweep::{Design, Sampling};
 
 /// Each command: its name, its synopsis, what it does and its options.
-const COMMANDS: [(&str, &str, &str, &str); 5] = [
+const COMMANDS: [(&str, &str, &str, &str); 6] = [
     (
         "list",
         "clutchwork list [TYPE]",
@@ -57,6 +57,18 @@ const COMMANDS: [(&str, &str, &str, &str); 5] = [
 ",
     ),
     (
+        "fmu",
+        "clutchwork fmu FILE [--out NAME.fmu] [--fmi 2|3] [--set PATH=VALUE]... [--library PATH]",
+        "export the model as an FMU for Co-Simulation (FMI 2.0 or 3.0) that runs clutchwork inside",
+        "  --out NAME.fmu     the FMU to write (default: the model's name, .fmu)
+  --fmi 2|3          the FMI version (default 2)
+  --set PATH=VALUE   change a key or a parameter first (see `clutchwork help simulate`)
+  --library PATH     the FMU library to package (default: $CLUTCHWORK_FMI_LIBRARY, else
+                     libclutchwork_fmi.so beside this program; build it with
+                     `cargo build --release -p clutchwork-fmi`)
+",
+    ),
+    (
         "figures",
         "clutchwork figures [--out DIR]",
         "the paper's figures (the in_wheel_clutch_start example's study)",
@@ -65,9 +77,11 @@ const COMMANDS: [(&str, &str, &str, &str); 5] = [
     ),
 ];
 
-/// The options that set a limit of the run, each the `[simulation]` key of its name over
-/// the file's: (option, key, what it limits). `--threads` is `sweep`'s only.
-pub const LIMIT_OPTIONS: [(&str, &str, &str); 7] = [
+/// The options that set the tolerances or a limit of the run, each the `[simulation]` key of
+/// its name over the file's: (option, key, what it sets). `--threads` is `sweep`'s only.
+pub const LIMIT_OPTIONS: [(&str, &str, &str); 9] = [
+    ("--rtol", "rtol", "the relative tolerance of the integrator"),
+    ("--atol", "atol", "its absolute tolerance"),
     (
         "--max-values",
         "max_values",
@@ -117,7 +131,11 @@ fn limits_help(command: &str) -> String {
         let default = default.map_or(String::new(), |d| {
             format!(" (default {})", clutchwork_core::model::error::number(d))
         });
-        let value = if key == "zeno_window" { "T" } else { "N" };
+        let value = match key {
+            "zeno_window" => "T",
+            "rtol" | "atol" => "TOL",
+            _ => "N",
+        };
         text.push_str(&format!(
             "  {option} {value}\n                     {what}{default}\n"
         ));
@@ -234,6 +252,19 @@ pub enum Command {
         out: PathBuf,
         /// Limits of the runs, `--threads` among them: (option, value).
         limits: Vec<(String, String)>,
+    },
+    /// Export an FMU.
+    Fmu {
+        /// The model file.
+        file: PathBuf,
+        /// The FMU to write (default: the model's name).
+        out: Option<PathBuf>,
+        /// The FMI version.
+        fmi: crate::fmu::FmiVersion,
+        /// Overrides.
+        set: Vec<String>,
+        /// The library to package.
+        library: Option<PathBuf>,
     },
     /// The paper's figures.
     Figures {
@@ -414,6 +445,33 @@ pub fn parse(args: &[String]) -> Result<Command, String> {
                 set,
                 out,
                 limits,
+            }
+        }
+        "fmu" => {
+            let file = it.file()?;
+            let (mut out, mut fmi, mut set, mut library) =
+                (None, crate::fmu::FmiVersion::V2, Vec::new(), None);
+            while let Some(opt) = it.next_option()? {
+                match opt {
+                    "--out" => out = Some(PathBuf::from(it.value(opt)?)),
+                    "--fmi" => {
+                        fmi = match it.value(opt)?.as_str() {
+                            "2" | "2.0" => crate::fmu::FmiVersion::V2,
+                            "3" | "3.0" => crate::fmu::FmiVersion::V3,
+                            v => return Err(format!("--fmi {v}: use 2 or 3")),
+                        }
+                    }
+                    "--set" => set.push(it.value(opt)?),
+                    "--library" => library = Some(PathBuf::from(it.value(opt)?)),
+                    _ => return Err(it.unknown(opt)),
+                }
+            }
+            Command::Fmu {
+                file,
+                out,
+                fmi,
+                set,
+                library,
             }
         }
         "figures" => {

@@ -1,4 +1,4 @@
-//! The `clutchwork` command line: `list`, `check`, `simulate`, `sweep` and `figures`.
+//! The `clutchwork` command line: `list`, `check`, `simulate`, `sweep`, `fmu` and `figures`.
 //!
 //! The binary only parses its arguments and prints what [`run`] returns, so every command
 //! can be run (and tested) from here.
@@ -6,6 +6,7 @@
 pub(crate) mod args;
 mod check;
 mod figures;
+mod fmu;
 mod list;
 mod output;
 mod simulate;
@@ -121,6 +122,13 @@ pub fn run(args: &[String], out: &mut dyn Write, terminal: Terminal) -> Result<(
             };
             sweep::sweep(&request, &built, out, terminal)
         }
+        Command::Fmu {
+            file,
+            out: fmu,
+            fmi,
+            set,
+            library,
+        } => fmu::export(&file, fmu, fmi, set, library, out),
         Command::Figures { out: dir } => figures::figures(&dir, out),
     }
 }

@@ -331,6 +331,17 @@ fn connection_fault(e: &ModelError, c: &Connection, prefix: &str) -> Span {
 /// Builds a loaded file into a system ready to simulate.
 pub fn build(loaded: &Loaded) -> Result<Built, Diagnostic> {
     let (model, options, places) = build_model(loaded)?;
+    build_system(loaded, model, options, places)
+}
+
+/// Builds the model of a loaded file ([`build_model`], perhaps changed since) into a system
+/// ready to simulate.
+pub fn build_system(
+    loaded: &Loaded,
+    model: Model,
+    options: SimOptions,
+    places: Places,
+) -> Result<Built, Diagnostic> {
     let limits = limits(&loaded.document)?;
     let (_, display) = recorded(&model, &loaded.document)?;
     let system =
