@@ -1184,3 +1184,138 @@ fn a_run_that_bdf_fails_and_esdirk34_completes_warns_and_writes_its_results() {
         warnings[0]
     );
 }
+
+/// The names of an archive's files, and the text of one of them.
+fn archive(path: &Path) -> (Vec<String>, impl FnMut(&str) -> String) {
+    let file = std::fs::File::open(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let mut zip = zip::ZipArchive::new(file).expect("a zip archive");
+    let names = zip.file_names().map(String::from).collect::<Vec<_>>();
+    let read = move |name: &str| {
+        let mut text = String::new();
+        std::io::Read::read_to_string(&mut zip.by_name(name).expect(name), &mut text).unwrap();
+        text
+    };
+    (names, read)
+}
+
+#[test]
+fn fmu_packages_the_description_the_library_and_the_model_with_its_includes() {
+    let dir = scratch("fmu");
+    std::fs::create_dir_all(&dir).unwrap();
+    let library = dir.join("library.so");
+    std::fs::write(&library, b"the library's bytes").unwrap();
+    for (fmi, platform, token) in [
+        ("2", "linux64", "guid"),
+        ("3", "x86_64-linux", "instantiationToken"),
+    ] {
+        let fmu = dir.join(format!("driven_{fmi}.fmu"));
+        let o = clutchwork(&[
+            "fmu",
+            "fmi/tests/data/input_driven_native.toml",
+            "--out",
+            fmu.to_str().unwrap(),
+            "--fmi",
+            fmi,
+            "--library",
+            library.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        assert!(
+            stdout(&o).contains("parameters, 0 inputs, 3 outputs"),
+            "{}",
+            stdout(&o)
+        );
+        let (mut names, mut read) = archive(&fmu);
+        names.sort();
+        assert_eq!(
+            names,
+            [
+                format!("binaries/{platform}/input_driven_native.so"),
+                "modelDescription.xml".into(),
+                "resources/clutchwork.json".into(),
+                "resources/model/input_driven.toml".into(),
+                "resources/model/input_driven_native.toml".into(),
+            ]
+        );
+        assert_eq!(
+            read(&format!("binaries/{platform}/input_driven_native.so")),
+            "the library's bytes"
+        );
+        let manifest = read("resources/clutchwork.json");
+        let manifest: serde_json::Value = serde_json::from_str(&manifest).unwrap();
+        assert_eq!(manifest["model"], "model/input_driven_native.toml");
+        let description = read("modelDescription.xml");
+        let guid = manifest["token"].as_str().unwrap();
+        assert!(
+            description.contains(&format!("{token}=\"{guid}\"")),
+            "{description}"
+        );
+        assert!(description.contains("modelName=\"input_driven_native\""));
+    }
+    // The model without its drive: the voltage and the clutch command become inputs.
+    let fmu = dir.join("inputs.fmu");
+    let o = clutchwork(&[
+        "fmu",
+        "fmi/tests/data/input_driven.toml",
+        "--out",
+        fmu.to_str().unwrap(),
+        "--library",
+        library.to_str().unwrap(),
+    ]);
+    assert!(stdout(&o).contains("2 inputs, 3 outputs"), "{}", stdout(&o));
+    let description = archive(&fmu).1("modelDescription.xml");
+    assert!(
+        description.contains(r#"name="engaged" valueReference="#),
+        "{description}"
+    );
+}
+
+#[test]
+fn fmu_refuses_a_missing_library_an_include_from_elsewhere_and_writes_nothing() {
+    let dir = scratch("fmu_refused");
+    std::fs::create_dir_all(dir.join("model")).unwrap();
+    let fmu = dir.join("x.fmu");
+    let o = clutchwork(&[
+        "fmu",
+        VEHICLE_CLUTCH,
+        "--out",
+        fmu.to_str().unwrap(),
+        "--library",
+        "/no/such/lib.so",
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(
+        stderr(&o).contains("cannot read the FMU library '/no/such/lib.so'"),
+        "{}",
+        stderr(&o)
+    );
+    assert!(!fmu.exists());
+    // A model that includes a file outside its directory.
+    std::fs::write(
+        dir.join("axle.toml"),
+        "[components]\nbody = { type = \"Inertia\" }\n",
+    )
+    .unwrap();
+    let top = dir.join("model").join("top.toml");
+    std::fs::write(&top, "[include.front]\nfile = \"../axle.toml\"\n").unwrap();
+    let library = dir.join("library.so");
+    std::fs::write(&library, b"").unwrap();
+    let o = clutchwork(&[
+        "fmu",
+        top.to_str().unwrap(),
+        "--out",
+        fmu.to_str().unwrap(),
+        "--library",
+        library.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(
+        stderr(&o).contains("move this included file there"),
+        "{}",
+        stderr(&o)
+    );
+    assert!(!fmu.exists());
+    let o = clutchwork(&["fmu", VEHICLE_CLUTCH, "--fmi", "4"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("--fmi 4: use 2 or 3"), "{}", stderr(&o));
+}

@@ -2,6 +2,7 @@
 
 use std::ffi::{c_char, c_int, c_void, CString};
 
+use clutchwork::modeling::model::error::number;
 use clutchwork::solvers::EventRecord;
 
 use crate::call::text;
@@ -122,12 +123,12 @@ pub fn log_events(instance: &Instance, events: &[EventRecord]) {
         return;
     }
     for e in events {
-        let mut message = format!("t = {} s: {} event", e.time, e.kind.as_str());
+        let mut message = format!("t = {} s: {} event", number(e.time), e.kind.as_str());
         for t in &e.transitions {
             message.push_str(&format!("; {}: {} -> {}", t.component, t.from, t.to));
         }
         if e.energy_lost != 0.0 {
-            message.push_str(&format!("; {} J lost", e.energy_lost));
+            message.push_str(&format!("; {} J lost", number(e.energy_lost)));
         }
         instance
             .log

@@ -86,8 +86,8 @@ def out_dir(tmp_path_factory):
 
 # The shipped model files, with the tolerance of both runs. The MSL vehicles' rolling force,
 # regularised over 1 mm/s, multiplies the error of the speed by about 1e4 N/(m/s) near rest:
-# at 1e-9 either run's force is off by about 7e-6 of its range (against a run at 1e-12), at
-# 1e-11 by less than 1e-6.
+# at 1e-9 the command line's force is off by 6.8e-6 of its range (against a run at 1e-12; the
+# FMU's, which stops at every 5 ms point, by 5.6e-8), at 1e-11 by less than 1e-6.
 SHIPPED = [
     ("vehicle_clutch.toml", RTOL),
     ("vehicle_direct.toml", RTOL),
@@ -307,7 +307,11 @@ def test_events_are_logged_when_asked(fmi, out_dir):
     initialise(s, fmi)
     s.doStep(0.0, 2.0)
     events = [m for st, c, m in log.messages if c == "logEvents"]
-    assert any("t = 1 s: time event; clutch: open -> locked" in m for m in events), events
+    lock = [m for m in events if m.startswith("t = 1 s: time event; clutch: open -> locked")]
+    assert len(lock) == 1, events
+    # What the lock-up loses: ½·J_e·J_v/(J_e + J_v)·w_idle², J_v = M·r_w² = 90 kg·m².
+    lost = float(lock[0].split("; ")[-1].removesuffix(" J lost"))
+    assert lost == pytest.approx(0.5 * 0.5 * 90 / 90.5 * np.pi**2, rel=1e-12)
     s.terminate()
     s.freeInstance()
 
