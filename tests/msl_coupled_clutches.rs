@@ -3,6 +3,8 @@
 //! every event time within 1e-4 s. `cargo test --test msl_coupled_clutches -- --nocapture`
 //! prints the largest deviation of each signal and the event-time differences.
 
+mod support;
+
 use clutchwork::modeling::HybridSystem;
 use clutchwork::models::msl::coupled_clutches::{compare, coupled_clutches, CLUTCHES};
 use clutchwork::models::reference::{reference_dir, sequence, Table};
@@ -69,4 +71,14 @@ fn each_clutch_runs_through_the_reference_mode_sequence() {
     assert_eq!(c1, [-1.0, 0.0, -1.0, 0.0, -1.0, 2.0]);
     let starts = sequence(res.column("clutch1.startBackward").unwrap());
     assert_eq!(starts, [0.0, 1.0, 0.0, 1.0, 0.0]);
+}
+
+#[test]
+fn the_model_file_of_the_example_is_the_rust_model() {
+    let file = support::run_file("models/data/models/msl_coupled_clutches.toml");
+    let (_, rust) = run();
+    let names = ["J1.w", "J2.w", "J3.w", "J4.w"];
+    let modes = CLUTCHES.map(|c| format!("{c}.mode"));
+    let modes: Vec<&str> = modes.iter().map(String::as_str).collect();
+    support::assert_same_samples(&file, &rust, &[&names[..], &modes].concat());
 }

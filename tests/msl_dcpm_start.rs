@@ -73,3 +73,10 @@ fn compared_signals_are_the_references_list() {
     .unwrap();
     assert_eq!(list, COMPARED);
 }
+
+#[test]
+fn the_model_file_of_the_example_is_the_rust_model() -> Result<(), Box<dyn Error>> {
+    let file = support::run_file("models/data/models/msl_dcpm_start.toml");
+    support::assert_same_samples(&file, &run()?, &COMPARED);
+    Ok(())
+}

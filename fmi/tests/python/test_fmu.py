@@ -94,6 +94,8 @@ SHIPPED = [
     ("rig_clutch.toml", RTOL),
     ("rig_direct.toml", RTOL),
     ("msl_backlash.toml", RTOL),
+    ("msl_coupled_clutches.toml", RTOL),
+    ("msl_dcpm_start.toml", RTOL),
     ("msl_dcee_start.toml", RTOL),
     ("msl_lossy_gear_demo1.toml", RTOL),
     ("msl_vehicle.toml", 1e-11),
