@@ -171,8 +171,9 @@ impl Instance {
         Ok(())
     }
 
-    /// Sets the value of `vr`, of type `ty`: a parameter before the run starts, an input at
-    /// any time (while stepping, a change is an event at the current time).
+    /// Sets the value of `vr`, of type `ty`: a file parameter before the run starts, a
+    /// component parameter or an input at any time (while stepping, a change is an event at
+    /// the current time).
     pub fn set(&mut self, vr: u32, ty: ValueType, value: f64) -> Result<(), Refusal> {
         let entry = self.entry(vr)?.clone();
         if entry.value_type != ty {
@@ -190,9 +191,10 @@ impl Instance {
         }
         let stepping = self.phase == Phase::Stepping;
         match entry.kind {
-            Kind::FileParameter(_) | Kind::Parameter(_) if stepping => {
+            Kind::FileParameter(_) if stepping => {
                 return Err(format!(
-                    "parameter '{}' is fixed: set it before exiting initialisation mode",
+                    "parameter '{}' of the model file is fixed (a change builds the model \
+                     again): set it before exiting initialisation mode",
                     entry.name
                 ))
             }

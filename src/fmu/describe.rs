@@ -6,7 +6,7 @@ use std::io;
 use quick_xml::events::{BytesDecl, Event};
 use quick_xml::Writer;
 
-use super::layout::{Causality, Entry, Layout, ValueType};
+use super::layout::{Causality, Entry, Kind, Layout, ValueType};
 use super::FmiVersion;
 
 /// What the description says beyond the variables.
@@ -190,6 +190,11 @@ fn write(layout: &Layout, about: &About, fmi: FmiVersion) -> io::Result<String> 
 /// The attributes every variable has, in FMI 2's words.
 fn attributes(vr: u32, e: &Entry) -> Vec<(&'static str, String)> {
     let (causality, variability) = match (e.causality, e.value_type) {
+        // A component parameter changes during a run as an input does; a file parameter's
+        // change builds the model again.
+        (Causality::Parameter, _) if matches!(e.kind, Kind::Parameter(_)) => {
+            ("parameter", "tunable")
+        }
         (Causality::Parameter, _) => ("parameter", "fixed"),
         (Causality::Input, ValueType::Real) => ("input", "continuous"),
         (Causality::Input, _) => ("input", "discrete"),

@@ -29,7 +29,7 @@ pub enum Kind {
 /// The FMI causality of an entry.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Causality {
-    /// Set before initialisation, fixed during the run.
+    /// Set before initialisation; a component's also between steps (tunable), a file's not.
     Parameter,
     /// Set by the importer at any time: a change is an event at the current time.
     Input,

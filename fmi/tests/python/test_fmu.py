@@ -214,7 +214,7 @@ def test_bad_use_is_an_error_with_a_message_and_the_fmu_lives_on(fmi, out_dir):
     refused(lambda: set_real(vrs["road.f_dynamic"], -1.0), log, "road: parameter 'f_dynamic' = -1 is invalid")
     initialise(s, fmi)
     refused(lambda: real(999999), log, "value reference 999999 is not a variable of this FMU")
-    refused(lambda: set_real(vrs["w_idle"], 1.0), log, "parameter 'w_idle' is fixed: set it before exiting initialisation mode")
+    refused(lambda: set_real(vrs["w_idle"], 1.0), log, "parameter 'w_idle' of the model file is fixed")
     refused(lambda: s.doStep(0.0, -0.01), log, "the communication step -0.01 must be positive")
     refused(lambda: s.doStep(0.0, 0.0), log, "the communication step 0 must be positive")
     s.doStep(0.0, 0.5)
@@ -255,11 +255,11 @@ def test_a_wrong_token_or_model_exchange_is_refused_at_instantiation(fmi, out_di
     assert "the description and the model disagree" in log.last()[2]
 
 
-def run_steps(s, fmi, vrs, names, steps, h):
+def run_steps(s, fmi, vrs, names, steps, h, start=0.0):
     get = s.getReal if fmi == "2" else s.getFloat64
     rows = []
     for k in range(steps):
-        s.doStep(k * h, h)
+        s.doStep(start + k * h, h)
         rows.append(get([vrs[n] for n in names]))
     return np.array(rows)
 
@@ -391,3 +391,32 @@ interval = "10 ms"
 record = ["drive.motor.la.i", "drive.motor.rotor.w", "drive.load.w"]
 """)
     assert_matches(result, renamed(native(twin, out_dir, row="earlier"), "drive."))
+
+
+@pytest.mark.parametrize("fmi", VERSIONS)
+def test_a_tunable_parameter_set_between_steps_is_an_event_there(fmi, out_dir):
+    fmu = export(MODELS / "vehicle_clutch.toml", fmi, out_dir)
+    description = read_model_description(str(fmu))
+    tunable = {v.name: v.variability for v in description.modelVariables if v.causality == "parameter"}
+    assert (tunable["road.f_dynamic"], tunable["w_idle"]) == ("tunable", "fixed")
+    names = ["motor.la.i", "motor.rotor.w"]
+    runs = []
+    for change in [False, True]:
+        log = Recorder()
+        s, vrs = slave(fmu, fmi, log, logging=True)
+        initialise(s, fmi, stop=10.0)
+        set_real = s.setReal if fmi == "2" else s.setFloat64
+        rows = run_steps(s, fmi, vrs, names, 500, 0.01)
+        if change:
+            set_real([vrs["road.f_dynamic"]], [0.025])
+        rows = np.vstack([rows, run_steps(s, fmi, vrs, names, 500, 0.01, start=5.0)])
+        runs.append((rows, log))
+        s.terminate()
+        s.freeInstance()
+    (same, _), (changed, log) = runs
+    np.testing.assert_array_equal(same[:500], changed[:500])
+    # More rolling resistance from 5 s: the vehicle is slower at 10 s.
+    assert changed[-1, 1] < same[-1, 1] - 1e-3
+    events = [m for st, c, m in log.messages if c == "logEvents"]
+    assert any(m.startswith("t = 5 s: input event") for m in events), events
+
