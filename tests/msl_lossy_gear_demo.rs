@@ -153,3 +153,17 @@ fn lossy_gear_demo2_moves_as_the_reference_with_its_own_split_of_the_holding() {
     assert_eq!(modes("bearingFriction.mode"), [-1.0, 0.0, 1.0, 0.0, -1.0]);
     assert!(res.energy.relative_residual() < 1e-6);
 }
+
+#[test]
+fn the_model_file_of_demo2_is_the_rust_model() {
+    let file = support::run_file("models/data/models/msl_lossy_gear_demo2.toml");
+    let (model, opts) = lossy_gear_demo2().unwrap();
+    let rust = simulate(&HybridSystem::new(model).unwrap(), &opts).unwrap();
+    let names = [
+        "Inertia1.phi",
+        "Inertia1.w",
+        "gear.mode",
+        "bearingFriction.mode",
+    ];
+    support::assert_same_samples(&file, &rust, &names);
+}

@@ -4,6 +4,8 @@
 //! mode sequences identical and the event times within 1e-4 s.
 //! `cargo test --test msl_simple_gear_shift -- --nocapture` prints the deviations.
 
+mod support;
+
 use clutchwork::modeling::HybridSystem;
 use clutchwork::models::msl::simple_gear_shift::{compare, simple_gear_shift};
 use clutchwork::models::reference::{reference_dir, sequence, Table};
@@ -62,4 +64,17 @@ fn the_modes_run_through_the_reference_sequences() {
         [2.0, -1.0, 0.0]
     );
     assert_eq!(sequence(res.column("brake.mode").unwrap()), [0.0, 1.0, 2.0]);
+}
+
+#[test]
+fn the_model_file_of_the_example_is_the_rust_model() {
+    let file = support::run_file("models/data/models/msl_simple_gear_shift.toml");
+    let names = [
+        "engine.w",
+        "load.w",
+        "idealPlanetary.ring.w",
+        "clutch.mode",
+        "brake.mode",
+    ];
+    support::assert_same_samples(&file, &run(), &names);
 }

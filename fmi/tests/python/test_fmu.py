@@ -96,8 +96,10 @@ SHIPPED = [
     ("msl_backlash.toml", RTOL),
     ("msl_coupled_clutches.toml", RTOL),
     ("msl_dcpm_start.toml", RTOL),
+    ("msl_simple_gear_shift.toml", RTOL),
     ("msl_dcee_start.toml", RTOL),
     ("msl_lossy_gear_demo1.toml", RTOL),
+    ("msl_lossy_gear_demo2.toml", RTOL),
     ("msl_vehicle.toml", 1e-11),
     ("vehicle_drive.toml", RTOL),
 ]
