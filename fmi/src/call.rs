@@ -2,12 +2,12 @@
 //! pointer, arrays taken from the importer's pointers only when they are valid, a refusal
 //! logged and answered with `fmiError`, and a panic caught before it reaches the importer.
 
-use std::ffi::{c_char, c_void, CStr};
+use std::ffi::{c_char, c_int, c_void, CStr};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
 use clutchwork::fmu::ValueType;
 
-use crate::instance::{Instance, Refusal};
+use crate::instance::{Instance, Phase, Refusal};
 use crate::log::{Logger, Status};
 
 /// "clutchwk": marks a live instance, cleared when it is freed.
@@ -73,6 +73,28 @@ pub unsafe fn with_instance(
             Status::Error
         }
     }
+}
+
+/// A call of the life cycle, `name`: `work` on the instance behind `ptr` if it is in one of
+/// `phases`, as [`with_instance`], its status as the C API returns it.
+///
+/// # Safety
+/// As for [`handle`].
+pub unsafe fn transition(
+    ptr: *mut c_void,
+    name: &str,
+    phases: &[Phase],
+    work: impl FnOnce(&mut Instance) -> Result<(), Refusal>,
+) -> c_int {
+    // SAFETY: as the caller guarantees.
+    let status = unsafe {
+        with_instance(ptr, name, |i| {
+            i.require(name, phases)?;
+            work(i)?;
+            Ok(Status::Ok)
+        })
+    };
+    status as c_int
 }
 
 /// Frees the instance behind `ptr`, if it is one.

@@ -9,7 +9,7 @@ use std::path::PathBuf;
 
 use clutchwork::fmu::{FmiVersion, ValueType};
 
-use crate::call::{get_values, set_values, slice, slice_mut, text, with_instance};
+use crate::call::{get_values, set_values, slice, slice_mut, text, transition, with_instance};
 use crate::instance::{Instance, Phase};
 use crate::log::log_events;
 use crate::log::{Fmi2Logger, Logger, Sink, Status};
@@ -29,21 +29,6 @@ pub struct CallbackFunctions {
     pub step_finished: Option<unsafe extern "C" fn(*mut c_void, c_int)>,
     pub component_environment: *mut c_void,
 }
-
-const ANY: [Phase; 5] = [
-    Phase::Instantiated,
-    Phase::Initialization,
-    Phase::Stepping,
-    Phase::Terminated,
-    Phase::Failed,
-];
-const READABLE: [Phase; 4] = [
-    Phase::Initialization,
-    Phase::Stepping,
-    Phase::Terminated,
-    Phase::Failed,
-];
-const SETTABLE: [Phase; 3] = [Phase::Instantiated, Phase::Initialization, Phase::Stepping];
 
 #[unsafe(no_mangle)]
 pub extern "C" fn fmi2GetTypesPlatform() -> *const c_char {
@@ -160,17 +145,13 @@ pub unsafe extern "C" fn fmi2SetupExperiment(
     stop_defined: Boolean,
     stop: f64,
 ) -> c_int {
+    let stop = (stop_defined != 0).then_some(stop);
+    let tolerance = (tolerance_defined != 0).then_some(tolerance);
     // SAFETY: as the importer guarantees.
     unsafe {
-        with_instance(c, "fmi2SetupExperiment", |i| {
-            i.require("fmi2SetupExperiment", &[Phase::Instantiated])?;
-            i.setup(
-                start,
-                (stop_defined != 0).then_some(stop),
-                (tolerance_defined != 0).then_some(tolerance),
-            )?;
-            Ok(Status::Ok)
-        }) as c_int
+        transition(c, "fmi2SetupExperiment", &[Phase::Instantiated], |i| {
+            i.setup(start, stop, tolerance)
+        })
     }
 }
 
@@ -180,11 +161,15 @@ pub unsafe extern "C" fn fmi2SetupExperiment(
 pub unsafe extern "C" fn fmi2EnterInitializationMode(c: Component) -> c_int {
     // SAFETY: as the importer guarantees.
     unsafe {
-        with_instance(c, "fmi2EnterInitializationMode", |i| {
-            i.require("fmi2EnterInitializationMode", &[Phase::Instantiated])?;
-            i.enter_initialization();
-            Ok(Status::Ok)
-        }) as c_int
+        transition(
+            c,
+            "fmi2EnterInitializationMode",
+            &[Phase::Instantiated],
+            |i| {
+                i.enter_initialization();
+                Ok(())
+            },
+        )
     }
 }
 
@@ -194,11 +179,12 @@ pub unsafe extern "C" fn fmi2EnterInitializationMode(c: Component) -> c_int {
 pub unsafe extern "C" fn fmi2ExitInitializationMode(c: Component) -> c_int {
     // SAFETY: as the importer guarantees.
     unsafe {
-        with_instance(c, "fmi2ExitInitializationMode", |i| {
-            i.require("fmi2ExitInitializationMode", &[Phase::Initialization])?;
-            i.exit_initialization()?;
-            Ok(Status::Ok)
-        }) as c_int
+        transition(
+            c,
+            "fmi2ExitInitializationMode",
+            &[Phase::Initialization],
+            |i| i.exit_initialization(),
+        )
     }
 }
 
@@ -208,11 +194,10 @@ pub unsafe extern "C" fn fmi2ExitInitializationMode(c: Component) -> c_int {
 pub unsafe extern "C" fn fmi2Terminate(c: Component) -> c_int {
     // SAFETY: as the importer guarantees.
     unsafe {
-        with_instance(c, "fmi2Terminate", |i| {
-            i.require("fmi2Terminate", &[Phase::Stepping])?;
+        transition(c, "fmi2Terminate", &[Phase::Stepping], |i| {
             i.terminate();
-            Ok(Status::Ok)
-        }) as c_int
+            Ok(())
+        })
     }
 }
 
@@ -221,13 +206,7 @@ pub unsafe extern "C" fn fmi2Terminate(c: Component) -> c_int {
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn fmi2Reset(c: Component) -> c_int {
     // SAFETY: as the importer guarantees.
-    unsafe {
-        with_instance(c, "fmi2Reset", |i| {
-            i.require("fmi2Reset", &ANY)?;
-            i.reset()?;
-            Ok(Status::Ok)
-        }) as c_int
-    }
+    unsafe { transition(c, "fmi2Reset", &Phase::ANY, |i| i.reset()) }
 }
 
 /// # Safety
@@ -242,7 +221,7 @@ pub unsafe extern "C" fn fmi2GetReal(
     // SAFETY: as the importer guarantees.
     unsafe {
         with_instance(c, "fmi2GetReal", |i| {
-            i.require("fmi2GetReal", &READABLE)?;
+            i.require("fmi2GetReal", &Phase::READABLE)?;
             get_values(i, (vr, value, n), ValueType::Real, |v| v)
         }) as c_int
     }
@@ -260,7 +239,7 @@ pub unsafe extern "C" fn fmi2GetInteger(
     // SAFETY: as the importer guarantees.
     unsafe {
         with_instance(c, "fmi2GetInteger", |i| {
-            i.require("fmi2GetInteger", &READABLE)?;
+            i.require("fmi2GetInteger", &Phase::READABLE)?;
             get_values(i, (vr, value, n), ValueType::Integer, |v| v as c_int)
         }) as c_int
     }
@@ -278,7 +257,7 @@ pub unsafe extern "C" fn fmi2GetBoolean(
     // SAFETY: as the importer guarantees.
     unsafe {
         with_instance(c, "fmi2GetBoolean", |i| {
-            i.require("fmi2GetBoolean", &READABLE)?;
+            i.require("fmi2GetBoolean", &Phase::READABLE)?;
             get_values(i, (vr, value, n), ValueType::Boolean, |v| {
                 Boolean::from(v != 0.0)
             })
@@ -298,7 +277,7 @@ pub unsafe extern "C" fn fmi2GetString(
     // SAFETY: as the importer guarantees.
     unsafe {
         with_instance(c, "fmi2GetString", |i| {
-            i.require("fmi2GetString", &READABLE)?;
+            i.require("fmi2GetString", &Phase::READABLE)?;
             let _ = slice_mut(value, n, "the values")?;
             match slice(vr, n, "the value references")?.first() {
                 Some(&vr) => Err(i.no_such_type(vr, "a string")),
@@ -320,7 +299,7 @@ pub unsafe extern "C" fn fmi2SetReal(
     // SAFETY: as the importer guarantees.
     unsafe {
         with_instance(c, "fmi2SetReal", |i| {
-            i.require("fmi2SetReal", &SETTABLE)?;
+            i.require("fmi2SetReal", &Phase::SETTABLE)?;
             set_values(i, (vr, value, n), ValueType::Real, |v| v)
         }) as c_int
     }
@@ -338,7 +317,7 @@ pub unsafe extern "C" fn fmi2SetInteger(
     // SAFETY: as the importer guarantees.
     unsafe {
         with_instance(c, "fmi2SetInteger", |i| {
-            i.require("fmi2SetInteger", &SETTABLE)?;
+            i.require("fmi2SetInteger", &Phase::SETTABLE)?;
             set_values(i, (vr, value, n), ValueType::Integer, f64::from)
         }) as c_int
     }
@@ -356,7 +335,7 @@ pub unsafe extern "C" fn fmi2SetBoolean(
     // SAFETY: as the importer guarantees.
     unsafe {
         with_instance(c, "fmi2SetBoolean", |i| {
-            i.require("fmi2SetBoolean", &SETTABLE)?;
+            i.require("fmi2SetBoolean", &Phase::SETTABLE)?;
             set_values(i, (vr, value, n), ValueType::Boolean, |v| {
                 f64::from(u8::from(v != 0))
             })
@@ -376,7 +355,7 @@ pub unsafe extern "C" fn fmi2SetString(
     // SAFETY: as the importer guarantees.
     unsafe {
         with_instance(c, "fmi2SetString", |i| {
-            i.require("fmi2SetString", &SETTABLE)?;
+            i.require("fmi2SetString", &Phase::SETTABLE)?;
             let _ = slice(value, n, "the values")?;
             match slice(vr, n, "the value references")?.first() {
                 Some(&vr) => Err(i.no_such_type(vr, "a string")),
@@ -397,12 +376,11 @@ pub unsafe extern "C" fn fmi2DoStep(
 ) -> c_int {
     // SAFETY: as the importer guarantees.
     unsafe {
-        with_instance(c, "fmi2DoStep", |i| {
-            i.require("fmi2DoStep", &[Phase::Stepping])?;
+        transition(c, "fmi2DoStep", &[Phase::Stepping], |i| {
             let events = i.do_step(current, step)?;
             log_events(i, &events);
-            Ok(Status::Ok)
-        }) as c_int
+            Ok(())
+        })
     }
 }
 

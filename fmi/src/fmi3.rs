@@ -11,27 +11,14 @@ use std::path::PathBuf;
 
 use clutchwork::fmu::{FmiVersion, ValueType};
 
-use crate::call::{get_values, instantiate, set_values, slice, slice_mut, text, with_instance};
+use crate::call::{
+    get_values, instantiate, set_values, slice, slice_mut, text, transition, with_instance,
+};
 use crate::instance::{Instance, Phase, Refusal};
 use crate::log::{log_events, logs_events, Fmi3Logger, Logger, Sink, Status};
 
 type Inst = *mut c_void;
 type Vr = u32;
-
-const ANY: [Phase; 5] = [
-    Phase::Instantiated,
-    Phase::Initialization,
-    Phase::Stepping,
-    Phase::Terminated,
-    Phase::Failed,
-];
-const READABLE: [Phase; 4] = [
-    Phase::Initialization,
-    Phase::Stepping,
-    Phase::Terminated,
-    Phase::Failed,
-];
-const SETTABLE: [Phase; 3] = [Phase::Instantiated, Phase::Initialization, Phase::Stepping];
 
 /// Refuses a Get or Set with other than one value per value reference.
 fn scalars(n: usize, n_values: usize) -> Result<(), Refusal> {
@@ -104,6 +91,27 @@ pub unsafe extern "C" fn fmi3InstantiateCoSimulation(
     })
 }
 
+/// Refuses an instantiation of another kind than Co-Simulation, logging `why` if the
+/// importer gave a logger.
+///
+/// # Safety
+/// `instance_name` is NUL-terminated or null.
+unsafe fn refuse(
+    instance_name: *const c_char,
+    environment: *mut c_void,
+    log_message: Option<Fmi3Logger>,
+    why: &str,
+) -> Inst {
+    // SAFETY: as the caller guarantees.
+    let name = unsafe { text(instance_name) }.unwrap_or("");
+    let log = Logger {
+        sink: log_message.map_or(Sink::None, Sink::Fmi3),
+        env: environment,
+        events: false,
+    };
+    instantiate(name, log, |_| Err(why.into()))
+}
+
 /// Not supported: logs why (if it can) and returns null.
 ///
 /// # Safety
@@ -120,15 +128,7 @@ pub unsafe extern "C" fn fmi3InstantiateModelExchange(
     log_message: Option<Fmi3Logger>,
 ) -> Inst {
     // SAFETY: as the importer guarantees.
-    let name = unsafe { text(instance_name) }.unwrap_or("");
-    let log = Logger {
-        sink: log_message.map_or(Sink::None, Sink::Fmi3),
-        env: environment,
-        events: false,
-    };
-    instantiate(name, log, |_| {
-        Err("this FMU is for Co-Simulation only, not Model Exchange".into())
-    })
+    unsafe { refuse(instance_name, environment, log_message, ME) }
 }
 
 /// Not supported: logs why (if it can) and returns null.
@@ -150,15 +150,7 @@ pub unsafe extern "C" fn fmi3InstantiateScheduledExecution(
     _unlock_preemption: *mut c_void,
 ) -> Inst {
     // SAFETY: as the importer guarantees.
-    let name = unsafe { text(instance_name) }.unwrap_or("");
-    let log = Logger {
-        sink: log_message.map_or(Sink::None, Sink::Fmi3),
-        env: environment,
-        events: false,
-    };
-    instantiate(name, log, |_| {
-        Err("this FMU is for Co-Simulation only, not Scheduled Execution".into())
-    })
+    unsafe { refuse(instance_name, environment, log_message, SE) }
 }
 
 /// # Safety
@@ -180,18 +172,22 @@ pub unsafe extern "C" fn fmi3EnterInitializationMode(
     stop_defined: bool,
     stop: f64,
 ) -> c_int {
+    let (stop, tolerance) = (
+        stop_defined.then_some(stop),
+        tolerance_defined.then_some(tolerance),
+    );
     // SAFETY: as the importer guarantees.
     unsafe {
-        with_instance(i, "fmi3EnterInitializationMode", |i| {
-            i.require("fmi3EnterInitializationMode", &[Phase::Instantiated])?;
-            i.setup(
-                start,
-                stop_defined.then_some(stop),
-                tolerance_defined.then_some(tolerance),
-            )?;
-            i.enter_initialization();
-            Ok(Status::Ok)
-        }) as c_int
+        transition(
+            i,
+            "fmi3EnterInitializationMode",
+            &[Phase::Instantiated],
+            |i| {
+                i.setup(start, stop, tolerance)?;
+                i.enter_initialization();
+                Ok(())
+            },
+        )
     }
 }
 
@@ -201,11 +197,12 @@ pub unsafe extern "C" fn fmi3EnterInitializationMode(
 pub unsafe extern "C" fn fmi3ExitInitializationMode(i: Inst) -> c_int {
     // SAFETY: as the importer guarantees.
     unsafe {
-        with_instance(i, "fmi3ExitInitializationMode", |i| {
-            i.require("fmi3ExitInitializationMode", &[Phase::Initialization])?;
-            i.exit_initialization()?;
-            Ok(Status::Ok)
-        }) as c_int
+        transition(
+            i,
+            "fmi3ExitInitializationMode",
+            &[Phase::Initialization],
+            |i| i.exit_initialization(),
+        )
     }
 }
 
@@ -215,11 +212,10 @@ pub unsafe extern "C" fn fmi3ExitInitializationMode(i: Inst) -> c_int {
 pub unsafe extern "C" fn fmi3Terminate(i: Inst) -> c_int {
     // SAFETY: as the importer guarantees.
     unsafe {
-        with_instance(i, "fmi3Terminate", |i| {
-            i.require("fmi3Terminate", &[Phase::Stepping])?;
+        transition(i, "fmi3Terminate", &[Phase::Stepping], |i| {
             i.terminate();
-            Ok(Status::Ok)
-        }) as c_int
+            Ok(())
+        })
     }
 }
 
@@ -228,13 +224,7 @@ pub unsafe extern "C" fn fmi3Terminate(i: Inst) -> c_int {
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn fmi3Reset(i: Inst) -> c_int {
     // SAFETY: as the importer guarantees.
-    unsafe {
-        with_instance(i, "fmi3Reset", |i| {
-            i.require("fmi3Reset", &ANY)?;
-            i.reset()?;
-            Ok(Status::Ok)
-        }) as c_int
-    }
+    unsafe { transition(i, "fmi3Reset", &Phase::ANY, |i| i.reset()) }
 }
 
 /// # Safety
@@ -250,7 +240,7 @@ pub unsafe extern "C" fn fmi3GetFloat64(
     // SAFETY: as the importer guarantees.
     unsafe {
         with_instance(i, "fmi3GetFloat64", |i| {
-            i.require("fmi3GetFloat64", &READABLE)?;
+            i.require("fmi3GetFloat64", &Phase::READABLE)?;
             scalars(n, n_values)?;
             get_values(i, (vr, values, n), ValueType::Real, |v| v)
         }) as c_int
@@ -270,7 +260,7 @@ pub unsafe extern "C" fn fmi3SetFloat64(
     // SAFETY: as the importer guarantees.
     unsafe {
         with_instance(i, "fmi3SetFloat64", |i| {
-            i.require("fmi3SetFloat64", &SETTABLE)?;
+            i.require("fmi3SetFloat64", &Phase::SETTABLE)?;
             scalars(n, n_values)?;
             set_values(i, (vr, values, n), ValueType::Real, |v| v)
         }) as c_int
@@ -290,7 +280,7 @@ pub unsafe extern "C" fn fmi3GetInt32(
     // SAFETY: as the importer guarantees.
     unsafe {
         with_instance(i, "fmi3GetInt32", |i| {
-            i.require("fmi3GetInt32", &READABLE)?;
+            i.require("fmi3GetInt32", &Phase::READABLE)?;
             scalars(n, n_values)?;
             get_values(i, (vr, values, n), ValueType::Integer, |v| v as i32)
         }) as c_int
@@ -310,7 +300,7 @@ pub unsafe extern "C" fn fmi3GetBoolean(
     // SAFETY: as the importer guarantees.
     unsafe {
         with_instance(i, "fmi3GetBoolean", |i| {
-            i.require("fmi3GetBoolean", &READABLE)?;
+            i.require("fmi3GetBoolean", &Phase::READABLE)?;
             scalars(n, n_values)?;
             get_values(i, (vr, values, n), ValueType::Boolean, |v| v != 0.0)
         }) as c_int
@@ -330,7 +320,7 @@ pub unsafe extern "C" fn fmi3SetInt32(
     // SAFETY: as the importer guarantees.
     unsafe {
         with_instance(i, "fmi3SetInt32", |i| {
-            i.require("fmi3SetInt32", &SETTABLE)?;
+            i.require("fmi3SetInt32", &Phase::SETTABLE)?;
             scalars(n, n_values)?;
             set_values(i, (vr, values, n), ValueType::Integer, f64::from)
         }) as c_int
@@ -350,7 +340,7 @@ pub unsafe extern "C" fn fmi3SetBoolean(
     // SAFETY: as the importer guarantees.
     unsafe {
         with_instance(i, "fmi3SetBoolean", |i| {
-            i.require("fmi3SetBoolean", &SETTABLE)?;
+            i.require("fmi3SetBoolean", &Phase::SETTABLE)?;
             scalars(n, n_values)?;
             set_values(i, (vr, values, n), ValueType::Boolean, |v| {
                 f64::from(u8::from(v))
@@ -379,7 +369,7 @@ macro_rules! no_variables_of {
                 // SAFETY: as the importer guarantees.
                 unsafe {
                     with_instance(i, stringify!($get), |i| {
-                        i.require(stringify!($get), &READABLE)?;
+                        i.require(stringify!($get), &Phase::READABLE)?;
                         scalars(n, n_values)?;
                         match slice(vr, n, "the value references")?.first() {
                             Some(&vr) => Err(i.no_such_type(vr, $what)),
@@ -404,7 +394,7 @@ macro_rules! no_variables_of {
                 // SAFETY: as the importer guarantees.
                 unsafe {
                     with_instance(i, stringify!($set), |i| {
-                        i.require(stringify!($set), &SETTABLE)?;
+                        i.require(stringify!($set), &Phase::SETTABLE)?;
                         scalars(n, n_values)?;
                         match slice(vr, n, "the value references")?.first() {
                             Some(&vr) => Err(i.no_such_type(vr, $what)),
@@ -487,6 +477,7 @@ macro_rules! unsupported {
 }
 
 const ME: &str = "this FMU is for Co-Simulation only, not Model Exchange";
+const SE: &str = "this FMU is for Co-Simulation only, not Scheduled Execution";
 const EVENT_MODE: &str = "this FMU has no event mode (hasEventMode is false)";
 const CLOCKS: &str = "this FMU has no clocks";
 const STATE: &str = "this FMU cannot get and set its state (canGetAndSetFMUState is false)";
@@ -532,5 +523,5 @@ unsupported! {
     fmi3GetNumberOfEventIndicators(n: *mut usize) => ME;
     fmi3GetNumberOfContinuousStates(n: *mut usize) => ME;
     fmi3GetOutputDerivatives(vr: *const Vr, n: usize, orders: *const i32, values: *mut f64, n_values: usize) => "output derivatives are not provided (maxOutputDerivativeOrder is 0)";
-    fmi3ActivateModelPartition(clock: Vr, time: f64) => "this FMU is for Co-Simulation only, not Scheduled Execution";
+    fmi3ActivateModelPartition(clock: Vr, time: f64) => SE;
 }

@@ -38,6 +38,26 @@ pub enum Phase {
     Failed,
 }
 
+impl Phase {
+    /// Every phase.
+    pub const ANY: [Phase; 5] = [
+        Phase::Instantiated,
+        Phase::Initialization,
+        Phase::Stepping,
+        Phase::Terminated,
+        Phase::Failed,
+    ];
+    /// Where values can be read.
+    pub const READABLE: [Phase; 4] = [
+        Phase::Initialization,
+        Phase::Stepping,
+        Phase::Terminated,
+        Phase::Failed,
+    ];
+    /// Where values can be set (which ones, the instance decides).
+    pub const SETTABLE: [Phase; 3] = [Phase::Instantiated, Phase::Initialization, Phase::Stepping];
+}
+
 /// A failed call: the message the importer's logger receives with `fmiError`.
 pub type Refusal = String;
 

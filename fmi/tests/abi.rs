@@ -71,20 +71,29 @@ fn unpacked(name: &str) -> (String, Layout) {
 }
 
 fn instantiate(resources: &str, token: &str, log: &Log) -> *mut c_void {
-    let (name, token, resources) = (
-        c"abi",
-        CString::new(token).unwrap(),
-        CString::new(resources).unwrap(),
-    );
-    // SAFETY: valid strings, and a logger with its environment that outlive the instance.
+    instantiate_with(Some(resources), Some(token), false, log)
+}
+
+/// `fmi3InstantiateCoSimulation` with the strings given (null if `None`) and a logger.
+fn instantiate_with(
+    resources: Option<&str>,
+    token: Option<&str>,
+    event_mode: bool,
+    log: &Log,
+) -> *mut c_void {
+    let text = |s: Option<&str>| s.map(|s| CString::new(s).unwrap());
+    let (token, resources) = (text(token), text(resources));
+    let pointer = |s: &Option<CString>| s.as_ref().map_or(std::ptr::null(), |s| s.as_ptr());
+    // SAFETY: valid or null strings, and a logger with its environment that outlive the
+    // instance.
     unsafe {
         fmi3InstantiateCoSimulation(
-            name.as_ptr(),
-            token.as_ptr(),
-            resources.as_ptr(),
+            c"abi".as_ptr(),
+            pointer(&token),
+            pointer(&resources),
             false,
             false,
-            false,
+            event_mode,
             false,
             std::ptr::null(),
             0,
@@ -219,53 +228,17 @@ fn an_instance_without_its_token_or_resources_is_null_and_says_why() {
         "{}",
         log.last()
     );
-    // SAFETY: null strings and a valid logger.
-    let i = unsafe {
-        fmi3InstantiateCoSimulation(
-            std::ptr::null(),
-            std::ptr::null(),
-            std::ptr::null(),
-            false,
-            false,
-            false,
-            false,
-            std::ptr::null(),
-            0,
-            &log as *const Log as *mut c_void,
-            Some(log_message),
-            std::ptr::null_mut(),
-        )
-    };
-    assert!(i.is_null());
+    assert!(instantiate_with(None, None, false, &log).is_null());
     assert!(
         log.last().contains("the instantiation token is missing"),
         "{}",
         log.last()
     );
     // Event mode, which the FMU does not have.
-    let (token, dir) = (
-        CString::new(layout.token()).unwrap(),
-        CString::new(resources).unwrap(),
-    );
-    // SAFETY: valid strings and logger.
-    let i = unsafe {
-        fmi3InstantiateCoSimulation(
-            c"abi".as_ptr(),
-            token.as_ptr(),
-            dir.as_ptr(),
-            false,
-            false,
-            true,
-            false,
-            std::ptr::null(),
-            0,
-            &log as *const Log as *mut c_void,
-            Some(log_message),
-            std::ptr::null_mut(),
-        )
-    };
-    assert!(i.is_null());
+    let token = layout.token();
+    assert!(instantiate_with(Some(&resources), Some(&token), true, &log).is_null());
     assert!(log.last().contains("no event mode"), "{}", log.last());
+    let token = CString::new(token).unwrap();
     // FMI 2 without callbacks, as Model Exchange: null, and nothing to log to.
     // SAFETY: null or valid strings, null callbacks.
     let i = unsafe {
