@@ -449,3 +449,125 @@ fn a_second_hold_on_one_shaft_holds_nothing() {
     let mode = sys.mode(&d).unwrap_or_else(|e| panic!("{e}"));
     insta::assert_snapshot!("second_hold", mode.dump(sys.model()));
 }
+
+/// A component that forgets an equation: two flanges, each with its own speed, and only the
+/// torque balance `flange_a.tau + flange_b.tau = 0` (no kinematic relation).
+struct Forgetful;
+
+impl clutchwork_core::Component for Forgetful {
+    fn type_name(&self) -> &'static str {
+        "Forgetful"
+    }
+    fn build(&self, s: &mut clutchwork_core::Scope) -> Result<(), ModelError> {
+        let a = s.flange("flange_a")?;
+        let b = s.flange("flange_b")?;
+        s.eq(a.tau() + b.tau(), 0.0)
+    }
+}
+
+fn hints(e: &ModelError) -> &[String] {
+    match e {
+        ModelError::UnderDetermined { hints, .. } => hints,
+        other => panic!("expected an under-determined model, got {other}"),
+    }
+}
+
+/// Under-determined without a redundant equation (a speed nothing determines): the hint names
+/// the free part's open connector, not its connected one, nor another component's open
+/// connector, and no connection as a self-connection.
+#[test]
+fn a_speed_nothing_determines_names_only_its_open_connector() {
+    let mut m = Model::new("forgetful");
+    m.add("c", Forgetful).unwrap();
+    m.add("wheel", Inertia { j: 1.0, w0: 0.0 }).unwrap();
+    // The wheel's flange_b is open too, but the wheel is determined.
+    m.connect("c.flange_a", "wheel.flange_a").unwrap();
+    let e = expect_err(m);
+    let text = e.to_string();
+    assert!(
+        text.contains("no equation determines c.flange_b.w; components involved: c"),
+        "{text}"
+    );
+    assert_eq!(hints(&e), ["nothing is connected to c.flange_b"], "{text}");
+}
+
+/// The same speed prescribed twice: under-determined (the second constraint says `0 = 0`),
+/// and the hint names the two components that state it.
+#[test]
+fn a_speed_prescribed_twice_names_both_prescribers() {
+    let mut m = Model::new("two_equal_speeds");
+    for name in ["speed1", "speed2"] {
+        m.add(
+            name,
+            Speed {
+                w0: 1.0,
+                slope: 0.0,
+            },
+        )
+        .unwrap();
+    }
+    m.add("inertia", Inertia { j: 1.0, w0: 1.0 }).unwrap();
+    m.connect("speed1.flange", "inertia.flange_a").unwrap();
+    m.connect("speed2.flange", "inertia.flange_b").unwrap();
+    let e = expect_err(m);
+    let text = e.to_string();
+    let hints = hints(&e);
+    assert_eq!(hints.len(), 1, "{text}");
+    assert!(
+        hints[0].ends_with(
+            "says nothing: speed1 and speed2 state the same constraint twice: keep one, \
+             or put something compliant between them"
+        ),
+        "{text}"
+    );
+}
+
+/// Two ramps of speed on one inertia (constraints that time enters, so neither becomes an
+/// alias): over-determined, and the error quotes both ramps' equations, not only the one the
+/// matching left over.
+#[test]
+fn two_speed_ramps_on_one_inertia_quote_both_constraints() {
+    let mut m = Model::new("two_ramps");
+    m.add(
+        "speed1",
+        Speed {
+            w0: 1.0,
+            slope: 1.0,
+        },
+    )
+    .unwrap();
+    m.add(
+        "speed2",
+        Speed {
+            w0: 1.0,
+            slope: 2.0,
+        },
+    )
+    .unwrap();
+    m.add("inertia", Inertia { j: 1.0, w0: 1.0 }).unwrap();
+    m.connect("speed1.flange", "inertia.flange_a").unwrap();
+    m.connect("speed2.flange", "inertia.flange_b").unwrap();
+    let e = expect_err(m);
+    let text = e.to_string();
+    let ModelError::OverDetermined { equations, .. } = &e else {
+        panic!("expected an over-determined model, got {text}");
+    };
+    let quoted: Vec<(&str, &str)> = equations
+        .iter()
+        .map(|q| (q.origin.as_str(), q.text.as_str()))
+        .collect();
+    assert_eq!(
+        quoted,
+        [
+            (
+                "speed1 + connection at speed1.flange",
+                "0 = der(inertia.w) - 1"
+            ),
+            (
+                "speed2 + connection at speed2.flange",
+                "0 = der(inertia.w) - 2"
+            ),
+        ],
+        "{text}"
+    );
+}
