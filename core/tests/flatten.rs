@@ -258,6 +258,8 @@ fn dragged_drive(by_select: bool) -> HybridSystem {
 #[test]
 fn a_mode_read_by_a_select_flattens_like_an_equation_per_mode() {
     let (select, per_mode) = (dragged_drive(true), dragged_drive(false));
+    // The two paths of flattening: from scratch in every mode, and from the shared aliases.
+    assert!(!select.shares_invariant_aliases() && per_mode.shares_invariant_aliases());
     let model = select.model();
     let p = model.param_values();
     let index = |path: &str| {
@@ -549,9 +551,16 @@ fn two_speed_ramps_on_one_inertia_quote_both_constraints() {
     m.connect("speed2.flange", "inertia.flange_b").unwrap();
     let e = expect_err(m);
     let text = e.to_string();
-    let ModelError::OverDetermined { equations, .. } = &e else {
+    let ModelError::OverDetermined {
+        equations,
+        components,
+        ..
+    } = &e
+    else {
         panic!("expected an over-determined model, got {text}");
     };
+    // The components (which a model file's error is located at), each once.
+    assert_eq!(components, &["speed1", "speed2"], "{text}");
     let quoted: Vec<(&str, &str)> = equations
         .iter()
         .map(|q| (q.origin.as_str(), q.text.as_str()))
