@@ -220,7 +220,12 @@ fn an_undeclared_dissipation_shows_as_its_residual() -> TestResult {
     assert!(lost > 40.0, "{rotor:?}");
     assert!(close(damper.residual, -lost, 1e-8), "{damper:?}");
     assert!(rotor.residual.abs() < 1e-8 * lost, "{rotor:?}");
-    assert!(e.relative_residual() > 0.8);
+    // Nothing came in but the rotor's start, so the throughput is that, and the relative
+    // residual the fraction of it the damper hid: 1 − e^(−4) here.
+    assert_eq!(e.throughput, rotor.stored_start);
+    let hidden = lost / rotor.stored_start;
+    assert!(hidden > 0.98, "{hidden}");
+    assert!(close(e.relative_residual(), hidden, 1e-8), "{e:#?}");
     Ok(())
 }
 
