@@ -580,3 +580,71 @@ fn two_speed_ramps_on_one_inertia_quote_both_constraints() {
         "{text}"
     );
 }
+
+/// Linear relations of every shape alias elimination reads, with parameters `k = 2`,
+/// `d = 4`: a variable twice in a sum (`x + x = 6`), a negated difference with a constant
+/// (`y = −(x − 1)`), a quotient by a parameter (`z/d = y`), a product with one (`k·u = z`),
+/// a sum in which a variable cancels (`(v + w) − w = 5`, so `v = 5`) and a quotient by a
+/// variable (`p/v = 2`, not affine in `p` and `v` together).
+struct Relations;
+
+impl clutchwork_core::Component for Relations {
+    fn type_name(&self) -> &'static str {
+        "Relations"
+    }
+    fn build(&self, s: &mut clutchwork_core::Scope) -> Result<(), ModelError> {
+        use clutchwork_core::model::Check;
+        let k = s.param("k", 2.0, "1", Check::Finite)?;
+        let d = s.param("d", 4.0, "1", Check::Finite)?;
+        let [x, y, z, u, v, w, p] = ["x", "y", "z", "u", "v", "w", "p"].map(|n| s.var(n, "1"));
+        let (x, y, z, u, v, w, p) = (x?, y?, z?, u?, v?, w?, p?);
+        s.eq(&x + &x, 6.0)?;
+        s.eq(&y, -(&x - 1.0))?;
+        s.eq(&z / &d, &y)?;
+        s.eq(&k * &u, &z)?;
+        s.eq((&v + &w) - &w, 5.0)?;
+        s.eq(&w, 1.0 - &p)?;
+        s.eq(&p / &v, 2.0)
+    }
+}
+
+/// What `clutchwork check --equations` prints for those relations: every affine one an
+/// alias, with its value and the equations it came from; the quotient by a variable left an
+/// equation. And the values: x = 3, y = −2, z = d·y = −8, u = z/k = −4, v = 5, p = 10,
+/// w = −9.
+#[test]
+fn linear_relations_become_aliases_with_their_values() {
+    let mut m = Model::new("relations");
+    m.add("r", Relations).unwrap();
+    let sys = HybridSystem::new(m).unwrap();
+    let d = sys.initial_discretes(0.0);
+    let mode = sys.mode(&d).unwrap_or_else(|e| panic!("{e}"));
+    let model = sys.model();
+    insta::assert_snapshot!("relations", mode.dump(model));
+    let mut out = vec![0.0; mode.values.n_outputs()];
+    let args = clutchwork_core::compile::tape::TapeArgs {
+        t: 0.0,
+        x: &[],
+        dx: &[],
+        p: &model.param_values(),
+        d: &d,
+    };
+    mode.values
+        .eval_into(&args, &mut mode.values.workspace(), &mut out)
+        .unwrap();
+    for (name, expected) in [
+        ("r.x", 3.0),
+        ("r.y", -2.0),
+        ("r.z", -8.0),
+        ("r.u", -4.0),
+        ("r.v", 5.0),
+        ("r.p", 10.0),
+        ("r.w", -9.0),
+    ] {
+        let got = out[model.var_id(name).unwrap().index()];
+        assert!(
+            (got - expected).abs() <= 1e-12,
+            "{name} = {got}, not {expected}"
+        );
+    }
+}
