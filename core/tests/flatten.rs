@@ -214,9 +214,11 @@ fn floating_circuit_with_a_coil_still_asks_for_a_ground() {
 }
 
 /// A drag `tau = c·w` on a flange whose coefficient steps up at t = 0.5 (a mode of its own),
-/// stated either as one equation reading the mode through a select or as one equation per mode.
+/// stated either as one equation reading the mode through a select or as one equation per mode;
+/// with `table`, a drag read from a table of speed, `tau = f(w)` then `2.5·f(w)`.
 struct Drag {
     by_select: bool,
+    table: bool,
 }
 
 impl clutchwork_core::Component for Drag {
@@ -226,7 +228,17 @@ impl clutchwork_core::Component for Drag {
     fn build(&self, s: &mut clutchwork_core::Scope) -> Result<(), ModelError> {
         let f = s.flange("flange")?;
         let m = s.modes("mode", &["light", "heavy"], 0)?;
-        let (light, heavy) = (2.0 * f.w(), 5.0 * f.w());
+        let (light, heavy) = if self.table {
+            let f_w = s.table(
+                "law",
+                f.w().clone(),
+                vec![0.0, 5.0, 10.0],
+                vec![0.0, 10.0, 40.0],
+            )?;
+            (f_w.clone(), 2.5 * f_w)
+        } else {
+            (2.0 * f.w(), 5.0 * f.w())
+        };
         if self.by_select {
             s.eq(f.tau(), m.select(vec![light, heavy]))?;
         } else {
@@ -245,19 +257,25 @@ impl clutchwork_core::Component for Drag {
     }
 }
 
-fn dragged_drive(by_select: bool) -> HybridSystem {
+fn dragged_drive(by_select: bool, table: bool) -> HybridSystem {
     let mut m = drive(false);
-    m.add("drag", Drag { by_select }).unwrap();
+    m.add("drag", Drag { by_select, table }).unwrap();
     m.connect("wheel.flange_b", "drag.flange").unwrap();
     HybridSystem::new(m).unwrap()
 }
 
 /// A mode read through a select in an equation active in every mode keeps that equation out
 /// of the aliases shared by all modes; either way of stating the drag gives the same modes
-/// (states, derivatives) and the same lock-up impulse.
+/// (states, aliases, derivatives) and the same lock-up impulse.
 #[test]
 fn a_mode_read_by_a_select_flattens_like_an_equation_per_mode() {
-    let (select, per_mode) = (dragged_drive(true), dragged_drive(false));
+    for table in [false, true] {
+        select_against_per_mode(table);
+    }
+}
+
+fn select_against_per_mode(table: bool) {
+    let (select, per_mode) = (dragged_drive(true, table), dragged_drive(false, table));
     // The two paths of flattening: from scratch in every mode, and from the shared aliases.
     assert!(!select.shares_invariant_aliases() && per_mode.shares_invariant_aliases());
     let model = select.model();
@@ -276,6 +294,12 @@ fn a_mode_read_by_a_select_flattens_like_an_equation_per_mode() {
         d[drag] = g;
         let (a, b) = (select.mode(&d).unwrap(), per_mode.mode(&d).unwrap());
         assert_eq!(names(model, &a.states), names(model, &b.states), "{d:?}");
+        // The select resolved to the mode's case: the same variables eliminated.
+        let aliased = |m: &clutchwork_core::compile::mode::CompiledMode| {
+            let vars: Vec<_> = m.flat().aliases.iter().map(|a| a.var).collect();
+            names(model, &vars)
+        };
+        assert_eq!(aliased(&a), aliased(&b), "{d:?}");
         let x: Vec<f64> = (0..a.n_states()).map(|k| 1.0 + 0.5 * k as f64).collect();
         let rates = |m: &clutchwork_core::compile::mode::CompiledMode| {
             let mut ws = m.rhs.workspace();
