@@ -672,3 +672,41 @@ fn linear_relations_become_aliases_with_their_values() {
         );
     }
 }
+
+/// Three shafts joined at one node, driven by 6 N·m: the node's torque balance, three
+/// unknown torques, stays an equation, printed as the sum it is; the shafts turn as one,
+/// `der(w) = 6/(1 + 2 + 3) = 1`, and each takes `J·der(w)` from the node.
+#[test]
+fn a_junction_of_three_shafts_keeps_its_torque_balance() {
+    let mut m = Model::new("junction");
+    m.add("drive", Torque { tau: 6.0 }).unwrap();
+    m.add("a", Inertia { j: 1.0, w0: 0.0 }).unwrap();
+    m.add("b", Inertia { j: 2.0, w0: 0.0 }).unwrap();
+    m.add("c", Inertia { j: 3.0, w0: 0.0 }).unwrap();
+    m.connect("drive.flange", "a.flange_a").unwrap();
+    m.connect("a.flange_b", "b.flange_a").unwrap();
+    m.connect("a.flange_b", "c.flange_a").unwrap();
+    let sys = HybridSystem::new(m).unwrap();
+    let d = sys.initial_discretes(0.0);
+    let mode = sys.mode(&d).unwrap_or_else(|e| panic!("{e}"));
+    let model = sys.model();
+    insta::assert_snapshot!("junction", mode.dump(model));
+    assert_eq!(mode.n_states(), 1);
+    let n = model.vars().len();
+    let mut out = vec![0.0; n + 1];
+    let args = clutchwork_core::compile::tape::TapeArgs {
+        t: 0.0,
+        x: &[0.5],
+        dx: &[],
+        p: &model.param_values(),
+        d: &d,
+    };
+    mode.values
+        .eval_into(&args, &mut mode.values.workspace(), &mut out)
+        .unwrap();
+    assert!((out[n] - 1.0).abs() < 1e-12, "der(w) = {}", out[n]);
+    for (name, tau) in [("b.flange_a.tau", 2.0), ("c.flange_a.tau", 3.0)] {
+        let got = out[model.var_id(name).unwrap().index()];
+        assert!((got - tau).abs() < 1e-12, "{name} = {got}");
+    }
+}
