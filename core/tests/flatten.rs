@@ -609,7 +609,8 @@ fn two_speed_ramps_on_one_inertia_quote_both_constraints() {
 /// `d = 4`: a variable twice in a sum (`x + x = 6`), a negated difference with a constant
 /// (`y = −(x − 1)`), a quotient by a parameter (`z/d = y`), a product with one (`k·u = z`),
 /// a sum in which a variable cancels (`(v + w) − w = 5`, so `v = 5`) and a quotient by a
-/// variable (`p/v = 2`, not affine in `p` and `v` together).
+/// variable (`p/v = 2`, not affine in `p` and `v` together), and a chain of aliases with
+/// offsets (`q = r2 + 1`, `r2 = t + 2`, so `q = t + 3`).
 struct Relations;
 
 impl clutchwork_core::Component for Relations {
@@ -628,14 +629,20 @@ impl clutchwork_core::Component for Relations {
         s.eq(&k * &u, &z)?;
         s.eq((&v + &w) - &w, 5.0)?;
         s.eq(&w, 1.0 - &p)?;
-        s.eq(&p / &v, 2.0)
+        s.eq(&p / &v, 2.0)?;
+        // A chain of aliases with offsets, q → r2 → t: q = r2 + 1, r2 = t + 2, t/v = 1.
+        let [t, r2, q] = ["t", "r2", "q"].map(|n| s.var(n, "1"));
+        let (t, r2, q) = (t?, r2?, q?);
+        s.eq(&q, &r2 + 1.0)?;
+        s.eq(&r2, &t + 2.0)?;
+        s.eq(&t / &v, 1.0)
     }
 }
 
 /// What `clutchwork check --equations` prints for those relations: every affine one an
 /// alias, with its value and the equations it came from; the quotient by a variable left an
 /// equation. And the values: x = 3, y = −2, z = d·y = −8, u = z/k = −4, v = 5, p = 10,
-/// w = −9.
+/// w = −9, t = 5, r2 = 7, q = 8.
 #[test]
 fn linear_relations_become_aliases_with_their_values() {
     let mut m = Model::new("relations");
@@ -664,6 +671,9 @@ fn linear_relations_become_aliases_with_their_values() {
         ("r.v", 5.0),
         ("r.p", 10.0),
         ("r.w", -9.0),
+        ("r.t", 5.0),
+        ("r.r2", 7.0),
+        ("r.q", 8.0),
     ] {
         let got = out[model.var_id(name).unwrap().index()];
         assert!(
