@@ -215,7 +215,9 @@ fn floating_circuit_with_a_coil_still_asks_for_a_ground() {
 
 /// A drag `tau = c·w` on a flange whose coefficient steps up at t = 0.5 (a mode of its own),
 /// stated either as one equation reading the mode through a select or as one equation per mode;
-/// with `table`, a drag read from a table of speed, `tau = f(w)` then `2.5·f(w)`.
+/// with `table`, a drag read from a table of speed, `tau = f(w)` then `2.5·f(w)`. A third
+/// mode, `held` (never entered by the run), has no case of its own in the select: a mode
+/// beyond the last case reads the last.
 struct Drag {
     by_select: bool,
     table: bool,
@@ -227,7 +229,7 @@ impl clutchwork_core::Component for Drag {
     }
     fn build(&self, s: &mut clutchwork_core::Scope) -> Result<(), ModelError> {
         let f = s.flange("flange")?;
-        let m = s.modes("mode", &["light", "heavy"], 0)?;
+        let m = s.modes("mode", &["light", "heavy", "held"], 0)?;
         let (light, heavy) = if self.table {
             let f_w = s.table(
                 "law",
@@ -243,7 +245,7 @@ impl clutchwork_core::Component for Drag {
             s.eq(f.tau(), m.select(vec![light, heavy]))?;
         } else {
             s.eq_in(m.is(&[0]), f.tau(), light)?;
-            s.eq_in(m.is(&[1]), f.tau(), heavy)?;
+            s.eq_in(m.is(&[1, 2]), f.tau(), heavy)?;
         }
         let cmd = s.time_table("command", vec![0.5, 0.5], vec![0.0, 1.0])?;
         s.transition(
@@ -288,7 +290,7 @@ fn select_against_per_mode(table: bool) {
             .unwrap()
     };
     let (clutch, drag) = (index("clutch.mode"), index("drag.mode"));
-    for (c, g) in [(0, 0), (0, 1), (1, 0), (1, 1)] {
+    for (c, g) in [(0, 0), (0, 1), (0, 2), (1, 0), (1, 1), (1, 2)] {
         let mut d = select.initial_discretes(0.0);
         d[clutch] = c;
         d[drag] = g;
