@@ -214,9 +214,13 @@ fn floating_circuit_with_a_coil_still_asks_for_a_ground() {
 }
 
 /// A drag `tau = c·w` on a flange whose coefficient steps up at t = 0.5 (a mode of its own),
-/// stated either as one equation reading the mode through a select or as one equation per mode.
+/// stated either as one equation reading the mode through a select or as one equation per mode;
+/// with `table`, a drag read from a table of speed, `tau = f(w)` then `2.5·f(w)`. A third
+/// mode, `held` (never entered by the run), has no case of its own in the select: a mode
+/// beyond the last case reads the last.
 struct Drag {
     by_select: bool,
+    table: bool,
 }
 
 impl clutchwork_core::Component for Drag {
@@ -225,13 +229,23 @@ impl clutchwork_core::Component for Drag {
     }
     fn build(&self, s: &mut clutchwork_core::Scope) -> Result<(), ModelError> {
         let f = s.flange("flange")?;
-        let m = s.modes("mode", &["light", "heavy"], 0)?;
-        let (light, heavy) = (2.0 * f.w(), 5.0 * f.w());
+        let m = s.modes("mode", &["light", "heavy", "held"], 0)?;
+        let (light, heavy) = if self.table {
+            let f_w = s.table(
+                "law",
+                f.w().clone(),
+                vec![0.0, 5.0, 10.0],
+                vec![0.0, 10.0, 40.0],
+            )?;
+            (f_w.clone(), 2.5 * f_w)
+        } else {
+            (2.0 * f.w(), 5.0 * f.w())
+        };
         if self.by_select {
             s.eq(f.tau(), m.select(vec![light, heavy]))?;
         } else {
             s.eq_in(m.is(&[0]), f.tau(), light)?;
-            s.eq_in(m.is(&[1]), f.tau(), heavy)?;
+            s.eq_in(m.is(&[1, 2]), f.tau(), heavy)?;
         }
         let cmd = s.time_table("command", vec![0.5, 0.5], vec![0.0, 1.0])?;
         s.transition(
@@ -245,19 +259,27 @@ impl clutchwork_core::Component for Drag {
     }
 }
 
-fn dragged_drive(by_select: bool) -> HybridSystem {
+fn dragged_drive(by_select: bool, table: bool) -> HybridSystem {
     let mut m = drive(false);
-    m.add("drag", Drag { by_select }).unwrap();
+    m.add("drag", Drag { by_select, table }).unwrap();
     m.connect("wheel.flange_b", "drag.flange").unwrap();
     HybridSystem::new(m).unwrap()
 }
 
 /// A mode read through a select in an equation active in every mode keeps that equation out
 /// of the aliases shared by all modes; either way of stating the drag gives the same modes
-/// (states, derivatives) and the same lock-up impulse.
+/// (states, aliases, derivatives) and the same lock-up impulse.
 #[test]
 fn a_mode_read_by_a_select_flattens_like_an_equation_per_mode() {
-    let (select, per_mode) = (dragged_drive(true), dragged_drive(false));
+    for table in [false, true] {
+        select_against_per_mode(table);
+    }
+}
+
+fn select_against_per_mode(table: bool) {
+    let (select, per_mode) = (dragged_drive(true, table), dragged_drive(false, table));
+    // The two paths of flattening: from scratch in every mode, and from the shared aliases.
+    assert!(!select.shares_invariant_aliases() && per_mode.shares_invariant_aliases());
     let model = select.model();
     let p = model.param_values();
     let index = |path: &str| {
@@ -268,12 +290,18 @@ fn a_mode_read_by_a_select_flattens_like_an_equation_per_mode() {
             .unwrap()
     };
     let (clutch, drag) = (index("clutch.mode"), index("drag.mode"));
-    for (c, g) in [(0, 0), (0, 1), (1, 0), (1, 1)] {
+    for (c, g) in [(0, 0), (0, 1), (0, 2), (1, 0), (1, 1), (1, 2)] {
         let mut d = select.initial_discretes(0.0);
         d[clutch] = c;
         d[drag] = g;
         let (a, b) = (select.mode(&d).unwrap(), per_mode.mode(&d).unwrap());
         assert_eq!(names(model, &a.states), names(model, &b.states), "{d:?}");
+        // The select resolved to the mode's case: the same variables eliminated.
+        let aliased = |m: &clutchwork_core::compile::mode::CompiledMode| {
+            let vars: Vec<_> = m.flat().aliases.iter().map(|a| a.var).collect();
+            names(model, &vars)
+        };
+        assert_eq!(aliased(&a), aliased(&b), "{d:?}");
         let x: Vec<f64> = (0..a.n_states()).map(|k| 1.0 + 0.5 * k as f64).collect();
         let rates = |m: &clutchwork_core::compile::mode::CompiledMode| {
             let mut ws = m.rhs.workspace();
@@ -448,4 +476,249 @@ fn a_second_hold_on_one_shaft_holds_nothing() {
     let d = sys.initial_discretes(0.0);
     let mode = sys.mode(&d).unwrap_or_else(|e| panic!("{e}"));
     insta::assert_snapshot!("second_hold", mode.dump(sys.model()));
+}
+
+/// A component that forgets an equation: two flanges, each with its own speed, and only the
+/// torque balance `flange_a.tau + flange_b.tau = 0` (no kinematic relation).
+struct Forgetful;
+
+impl clutchwork_core::Component for Forgetful {
+    fn type_name(&self) -> &'static str {
+        "Forgetful"
+    }
+    fn build(&self, s: &mut clutchwork_core::Scope) -> Result<(), ModelError> {
+        let a = s.flange("flange_a")?;
+        let b = s.flange("flange_b")?;
+        s.eq(a.tau() + b.tau(), 0.0)
+    }
+}
+
+fn hints(e: &ModelError) -> &[String] {
+    match e {
+        ModelError::UnderDetermined { hints, .. } => hints,
+        other => panic!("expected an under-determined model, got {other}"),
+    }
+}
+
+/// Under-determined without a redundant equation (a speed nothing determines): the hint names
+/// the free part's open connector, not its connected one, nor another component's open
+/// connector, and no connection as a self-connection.
+#[test]
+fn a_speed_nothing_determines_names_only_its_open_connector() {
+    let mut m = Model::new("forgetful");
+    m.add("c", Forgetful).unwrap();
+    m.add("wheel", Inertia { j: 1.0, w0: 0.0 }).unwrap();
+    // The wheel's flange_b is open too, but the wheel is determined.
+    m.connect("c.flange_a", "wheel.flange_a").unwrap();
+    let e = expect_err(m);
+    let text = e.to_string();
+    assert!(
+        text.contains("no equation determines c.flange_b.w; components involved: c"),
+        "{text}"
+    );
+    assert_eq!(hints(&e), ["nothing is connected to c.flange_b"], "{text}");
+}
+
+/// The same speed prescribed twice: under-determined (the second constraint says `0 = 0`),
+/// and the hint names the two components that state it.
+#[test]
+fn a_speed_prescribed_twice_names_both_prescribers() {
+    let mut m = Model::new("two_equal_speeds");
+    for name in ["speed1", "speed2"] {
+        m.add(
+            name,
+            Speed {
+                w0: 1.0,
+                slope: 0.0,
+            },
+        )
+        .unwrap();
+    }
+    m.add("inertia", Inertia { j: 1.0, w0: 1.0 }).unwrap();
+    m.connect("speed1.flange", "inertia.flange_a").unwrap();
+    m.connect("speed2.flange", "inertia.flange_b").unwrap();
+    let e = expect_err(m);
+    let text = e.to_string();
+    let hints = hints(&e);
+    assert_eq!(hints.len(), 1, "{text}");
+    assert!(
+        hints[0].ends_with(
+            "says nothing: speed1 and speed2 state the same constraint twice: keep one, \
+             or put something compliant between them"
+        ),
+        "{text}"
+    );
+}
+
+/// Two ramps of speed on one inertia (constraints that time enters, so neither becomes an
+/// alias): over-determined, and the error quotes both ramps' equations, not only the one the
+/// matching left over.
+#[test]
+fn two_speed_ramps_on_one_inertia_quote_both_constraints() {
+    let mut m = Model::new("two_ramps");
+    m.add(
+        "speed1",
+        Speed {
+            w0: 1.0,
+            slope: 1.0,
+        },
+    )
+    .unwrap();
+    m.add(
+        "speed2",
+        Speed {
+            w0: 1.0,
+            slope: 2.0,
+        },
+    )
+    .unwrap();
+    m.add("inertia", Inertia { j: 1.0, w0: 1.0 }).unwrap();
+    m.connect("speed1.flange", "inertia.flange_a").unwrap();
+    m.connect("speed2.flange", "inertia.flange_b").unwrap();
+    let e = expect_err(m);
+    let text = e.to_string();
+    let ModelError::OverDetermined {
+        equations,
+        components,
+        ..
+    } = &e
+    else {
+        panic!("expected an over-determined model, got {text}");
+    };
+    // The components (which a model file's error is located at), each once.
+    assert_eq!(components, &["speed1", "speed2"], "{text}");
+    let quoted: Vec<(&str, &str)> = equations
+        .iter()
+        .map(|q| (q.origin.as_str(), q.text.as_str()))
+        .collect();
+    assert_eq!(
+        quoted,
+        [
+            (
+                "speed1 + connection at speed1.flange",
+                "0 = der(inertia.w) - 1"
+            ),
+            (
+                "speed2 + connection at speed2.flange",
+                "0 = der(inertia.w) - 2"
+            ),
+        ],
+        "{text}"
+    );
+}
+
+/// Linear relations of every shape alias elimination reads, with parameters `k = 2`,
+/// `d = 4`: a variable twice in a sum (`x + x = 6`), a negated difference with a constant
+/// (`y = −(x − 1)`), a quotient by a parameter (`z/d = y`), a product with one (`k·u = z`),
+/// a sum in which a variable cancels (`(v + w) − w = 5`, so `v = 5`) and a quotient by a
+/// variable (`p/v = 2`, not affine in `p` and `v` together), and a chain of aliases with
+/// offsets (`q = r2 + 1`, `r2 = t + 2`, so `q = t + 3`).
+struct Relations;
+
+impl clutchwork_core::Component for Relations {
+    fn type_name(&self) -> &'static str {
+        "Relations"
+    }
+    fn build(&self, s: &mut clutchwork_core::Scope) -> Result<(), ModelError> {
+        use clutchwork_core::model::Check;
+        let k = s.param("k", 2.0, "1", Check::Finite)?;
+        let d = s.param("d", 4.0, "1", Check::Finite)?;
+        let [x, y, z, u, v, w, p] = ["x", "y", "z", "u", "v", "w", "p"].map(|n| s.var(n, "1"));
+        let (x, y, z, u, v, w, p) = (x?, y?, z?, u?, v?, w?, p?);
+        s.eq(&x + &x, 6.0)?;
+        s.eq(&y, -(&x - 1.0))?;
+        s.eq(&z / &d, &y)?;
+        s.eq(&k * &u, &z)?;
+        s.eq((&v + &w) - &w, 5.0)?;
+        s.eq(&w, 1.0 - &p)?;
+        s.eq(&p / &v, 2.0)?;
+        // A chain of aliases with offsets, q → r2 → t: q = r2 + 1, r2 = t + 2, t/v = 1.
+        let [t, r2, q] = ["t", "r2", "q"].map(|n| s.var(n, "1"));
+        let (t, r2, q) = (t?, r2?, q?);
+        s.eq(&q, &r2 + 1.0)?;
+        s.eq(&r2, &t + 2.0)?;
+        s.eq(&t / &v, 1.0)
+    }
+}
+
+/// What `clutchwork check --equations` prints for those relations: every affine one an
+/// alias, with its value and the equations it came from; the quotient by a variable left an
+/// equation. And the values: x = 3, y = −2, z = d·y = −8, u = z/k = −4, v = 5, p = 10,
+/// w = −9, t = 5, r2 = 7, q = 8.
+#[test]
+fn linear_relations_become_aliases_with_their_values() {
+    let mut m = Model::new("relations");
+    m.add("r", Relations).unwrap();
+    let sys = HybridSystem::new(m).unwrap();
+    let d = sys.initial_discretes(0.0);
+    let mode = sys.mode(&d).unwrap_or_else(|e| panic!("{e}"));
+    let model = sys.model();
+    insta::assert_snapshot!("relations", mode.dump(model));
+    let mut out = vec![0.0; mode.values.n_outputs()];
+    let args = clutchwork_core::compile::tape::TapeArgs {
+        t: 0.0,
+        x: &[],
+        dx: &[],
+        p: &model.param_values(),
+        d: &d,
+    };
+    mode.values
+        .eval_into(&args, &mut mode.values.workspace(), &mut out)
+        .unwrap();
+    for (name, expected) in [
+        ("r.x", 3.0),
+        ("r.y", -2.0),
+        ("r.z", -8.0),
+        ("r.u", -4.0),
+        ("r.v", 5.0),
+        ("r.p", 10.0),
+        ("r.w", -9.0),
+        ("r.t", 5.0),
+        ("r.r2", 7.0),
+        ("r.q", 8.0),
+    ] {
+        let got = out[model.var_id(name).unwrap().index()];
+        assert!(
+            (got - expected).abs() <= 1e-12,
+            "{name} = {got}, not {expected}"
+        );
+    }
+}
+
+/// Three shafts joined at one node, driven by 6 N·m: the node's torque balance, three
+/// unknown torques, stays an equation, printed as the sum it is; the shafts turn as one,
+/// `der(w) = 6/(1 + 2 + 3) = 1`, and each takes `J·der(w)` from the node.
+#[test]
+fn a_junction_of_three_shafts_keeps_its_torque_balance() {
+    let mut m = Model::new("junction");
+    m.add("drive", Torque { tau: 6.0 }).unwrap();
+    m.add("a", Inertia { j: 1.0, w0: 0.0 }).unwrap();
+    m.add("b", Inertia { j: 2.0, w0: 0.0 }).unwrap();
+    m.add("c", Inertia { j: 3.0, w0: 0.0 }).unwrap();
+    m.connect("drive.flange", "a.flange_a").unwrap();
+    m.connect("a.flange_b", "b.flange_a").unwrap();
+    m.connect("a.flange_b", "c.flange_a").unwrap();
+    let sys = HybridSystem::new(m).unwrap();
+    let d = sys.initial_discretes(0.0);
+    let mode = sys.mode(&d).unwrap_or_else(|e| panic!("{e}"));
+    let model = sys.model();
+    insta::assert_snapshot!("junction", mode.dump(model));
+    assert_eq!(mode.n_states(), 1);
+    let n = model.vars().len();
+    let mut out = vec![0.0; n + 1];
+    let args = clutchwork_core::compile::tape::TapeArgs {
+        t: 0.0,
+        x: &[0.5],
+        dx: &[],
+        p: &model.param_values(),
+        d: &d,
+    };
+    mode.values
+        .eval_into(&args, &mut mode.values.workspace(), &mut out)
+        .unwrap();
+    assert!((out[n] - 1.0).abs() < 1e-12, "der(w) = {}", out[n]);
+    for (name, tau) in [("b.flange_a.tau", 2.0), ("c.flange_a.tau", 3.0)] {
+        let got = out[model.var_id(name).unwrap().index()];
+        assert!((got - tau).abs() < 1e-12, "{name} = {got}");
+    }
 }
