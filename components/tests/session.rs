@@ -268,3 +268,28 @@ fn the_event_budget_counts_over_the_whole_session() -> TestResult {
     );
     Ok(())
 }
+
+/// A communication point before a time event ends there, the event waiting for the step
+/// that contains it: the command's step at 0.3 s engages the clutch in the step from 0.2 to
+/// 0.4, not in the one to 0.2.
+#[test]
+fn a_point_before_a_time_event_ends_there_and_the_next_step_takes_it() -> TestResult {
+    let step = Step {
+        height: 1.0,
+        offset: 0.0,
+        start: 0.3,
+    };
+    let sys = engaged_pair(step)?;
+    let mut session = Session::start(&sys, sys.model().param_values(), tight(1.0))?;
+    assert!(session.advance_to(0.2)?.is_empty());
+    assert_eq!(session.time(), 0.2);
+    assert_eq!(speed(&sys, &session, "a.w")?, 10.0);
+    let events = session.advance_to(0.4)?;
+    assert_eq!(events.len(), 1, "{events:?}");
+    assert_eq!(
+        (events[0].kind.clone(), events[0].time),
+        (EventKind::Time, 0.3)
+    );
+    assert!((speed(&sys, &session, "a.w")? - 4.0).abs() < 1e-12);
+    Ok(())
+}
