@@ -722,3 +722,23 @@ fn a_junction_of_three_shafts_keeps_its_torque_balance() {
         assert!((got - tau).abs() < 1e-12, "{name} = {got}");
     }
 }
+
+/// A grounded circuit beside a mechanical part that leaves a speed free: the fault is the
+/// speed, not a missing ground, and the hint names the part's open connector.
+#[test]
+fn a_free_speed_beside_a_grounded_circuit_does_not_ask_for_a_ground() {
+    let mut m = Model::new("circuit_and_part");
+    m.add("source", VoltageSource { v: 1.0 }).unwrap();
+    m.add("r", Resistor { r: 2.0 }).unwrap();
+    m.add("g", Ground).unwrap();
+    m.connect("source.p", "r.p").unwrap();
+    m.connect("source.n", "r.n").unwrap();
+    m.connect("source.n", "g.p").unwrap();
+    m.add("c", Forgetful).unwrap();
+    m.add("wheel", Inertia { j: 1.0, w0: 0.0 }).unwrap();
+    m.connect("c.flange_a", "wheel.flange_a").unwrap();
+    let e = expect_err(m);
+    let text = e.to_string();
+    assert!(!text.contains("Ground"), "{text}");
+    assert_eq!(hints(&e), ["nothing is connected to c.flange_b"], "{text}");
+}
