@@ -137,16 +137,19 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
 
 /// Chain runs from fresh models, so that their modes are compiled in them, reported as
 /// medians of `runs` with the build time (the model built by `build`, prepared for
-/// simulation, and its initial mode flattened and compiled), the modes it compiled, and the
-/// time of the same run again with its modes compiled.
+/// simulation, and its initial mode flattened and compiled), the modes it compiled, the
+/// process's peak memory in the run (from the build on, with the cache's default budget),
+/// and the time of the same run again with every mode compiled and kept.
 fn chain_report(
     name: &str,
     runs: usize,
     build: impl Fn() -> Result<Case, ModelError>,
 ) -> Result<(), Box<dyn std::error::Error>> {
     let (mut built, mut fresh, mut compiled) = (Vec::new(), Vec::new(), Vec::new());
+    let (mut peaks, mut modes) = (Vec::new(), 0);
     let mut last = None;
     for _ in 0..runs {
+        reset_peak_memory();
         let started = Instant::now();
         let c = build()?;
         let _ = c.system.mode(&c.system.initial_discretes(0.0))?;
@@ -154,6 +157,12 @@ fn chain_report(
         let start = Instant::now();
         let r = c.run()?;
         fresh.push(start.elapsed().as_secs_f64());
+        modes = c.system.compiled_modes();
+        peaks.extend(peak_memory_mb());
+        // Every mode compiled and kept: the cache's budget lifted, the run made once to
+        // compile them, then timed.
+        c.system.set_cache_budget(usize::MAX);
+        c.run()?;
         let again = Instant::now();
         c.run()?;
         compiled.push(again.elapsed().as_secs_f64());
@@ -162,9 +171,10 @@ fn chain_report(
     let Some((c, r)) = last else {
         return Ok(());
     };
-    let mid = |t: &mut Vec<f64>| {
-        t.sort_by(f64::total_cmp);
-        t[t.len() / 2]
+    let peak = if peaks.is_empty() {
+        String::new()
+    } else {
+        format!(",\"peak_memory_mb\":{:.0}", mid(&mut peaks))
     };
     let run = mid(&mut fresh);
     report(
@@ -172,12 +182,31 @@ fn chain_report(
         run,
         Some(&r.stats),
         &format!(
-            ",\"runs\":{runs},\"build_ms\":{:.3},\"per_simulated_second_ms\":{:.3},\"modes\":{},\"compiled_run_ms\":{:.3}",
+            ",\"runs\":{runs},\"build_ms\":{:.3},\"per_simulated_second_ms\":{:.3},\"modes\":{modes},\"compiled_run_ms\":{:.3}{peak}",
             mid(&mut built) * 1e3,
             run * 1e3 / (c.options.stop - c.options.start),
-            c.system.compiled_modes(),
             mid(&mut compiled) * 1e3
         ),
     );
     Ok(())
+}
+
+/// The median of `t`.
+fn mid(t: &mut [f64]) -> f64 {
+    t.sort_by(f64::total_cmp);
+    t[t.len() / 2]
+}
+
+/// Resets the process's peak resident memory (Linux: `/proc/self/clear_refs`; elsewhere
+/// nothing, and no peak is reported).
+fn reset_peak_memory() {
+    let _ = std::fs::write("/proc/self/clear_refs", "5");
+}
+
+/// The process's peak resident memory since the last reset, in MB (Linux only).
+fn peak_memory_mb() -> Option<f64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let kb: f64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kb / 1e3)
 }

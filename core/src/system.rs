@@ -5,9 +5,10 @@
 //! watches its guards, and at an event asks this type which transitions fire and what the
 //! state becomes.
 
-use rustc_hash::FxHashMap as HashMap;
-use std::sync::{Arc, Mutex};
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::Arc;
 
+use crate::compile::cache::Cache;
 use crate::compile::flatten::Equations;
 use crate::compile::impulse::{ImpulseReport, ImpulseSystem};
 use crate::compile::ledger::LedgerSpec;
@@ -21,25 +22,18 @@ use crate::model::params::Params;
 use crate::model::table::Table1d;
 use crate::model::{DiscreteKind, Model};
 
-/// Mode-keyed caches, shared by every run and thread.
-type Cache<T> = Mutex<HashMap<Vec<u32>, Arc<T>>>;
+/// What the system's cache holds for a mode.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+enum Piece {
+    Mode,
+    Impulse,
+}
 
-/// The cached value for `key`, built (outside the lock) on first use.
-fn cached<T>(
-    cache: &Cache<T>,
-    key: Vec<u32>,
-    build: impl FnOnce(&[u32]) -> Result<T, ModelError>,
-) -> Result<Arc<T>, ModelError> {
-    // A poisoned lock only means another thread panicked mid-insert; the map is still valid.
-    if let Some(hit) = cache.lock().unwrap_or_else(|p| p.into_inner()).get(&key) {
-        return Ok(hit.clone());
-    }
-    let built = Arc::new(build(&key)?);
-    cache
-        .lock()
-        .unwrap_or_else(|p| p.into_inner())
-        .insert(key, built.clone());
-    Ok(built)
+/// A cached piece: one cache holds both, so one budget bounds them together.
+#[derive(Clone)]
+enum Compiled {
+    Mode(Arc<CompiledMode>),
+    Impulse(Arc<ImpulseSystem>),
 }
 
 /// A table's segment as its discrete variable's value. A periodic table's segments count
@@ -64,13 +58,16 @@ pub struct Firing {
 }
 
 /// A model ready for simulation: validated, with its connection equations, and a cache of
-/// compiled modes shared by every run (and thread).
+/// compiled modes shared by every run (and thread), within a memory budget
+/// ([`HybridSystem::set_cache_budget`]).
 #[derive(Debug)]
 pub struct HybridSystem {
     model: Model,
     equations: Equations,
-    modes: Cache<CompiledMode>,
-    impulses: Cache<ImpulseSystem>,
+    /// Compiled modes and impulse problems by piece and mode.
+    cache: Cache<(Piece, Vec<u32>), Compiled>,
+    /// How many modes were compiled (a mode evicted and needed again counts again).
+    compiled: AtomicUsize,
     ledger: LedgerSpec,
     starts: Tape,
     reinits: Vec<Option<Tape>>,
@@ -115,8 +112,8 @@ impl HybridSystem {
         Ok(HybridSystem {
             model,
             equations,
-            modes: Mutex::new(HashMap::default()),
-            impulses: Mutex::new(HashMap::default()),
+            cache: Cache::new(crate::compile::cache::DEFAULT_BUDGET),
+            compiled: AtomicUsize::new(0),
             ledger,
             starts,
             reinits,
@@ -151,17 +148,70 @@ impl HybridSystem {
             .collect()
     }
 
-    /// The compiled mode for the discrete values `d` (compiled on first use).
+    /// The compiled mode for the discrete values `d` (compiled on first use, and again if
+    /// the cache dropped it since).
     pub fn mode(&self, d: &[u32]) -> Result<Arc<CompiledMode>, ModelError> {
         self.check_discretes(d)?;
-        cached(&self.modes, self.key(d), |key| {
-            CompiledMode::compile(&self.model, &self.equations, key)
-        })
+        let piece = self
+            .cache
+            .get_or_build((Piece::Mode, self.key(d)), |(_, key)| {
+                let mode = CompiledMode::compile(&self.model, &self.equations, key)?;
+                self.compiled.fetch_add(1, Ordering::Relaxed);
+                let bytes = mode.heap_bytes();
+                Ok((Compiled::Mode(Arc::new(mode)), bytes))
+            })?;
+        match piece {
+            Compiled::Mode(mode) => Ok(mode),
+            Compiled::Impulse(_) => unreachable!("the cache keys modes by Piece::Mode"),
+        }
     }
 
-    /// The number of modes compiled so far.
+    /// Sets the budget of the cache of compiled modes and impulse problems, in bytes
+    /// (128 MiB to start with): when what it holds (by [`CompiledMode::heap_bytes`] and the
+    /// impulse problems' estimate) exceeds it, the pieces used least recently are dropped,
+    /// to be compiled again if a run meets their mode again. A run holds the mode it is in
+    /// whatever the budget, so a budget of 0 keeps nothing but what runs use.
+    pub fn set_cache_budget(&self, bytes: usize) {
+        self.cache.set_budget(bytes);
+    }
+
+    /// The cache's budget in bytes ([`HybridSystem::set_cache_budget`]).
+    pub fn cache_budget(&self) -> usize {
+        self.cache.budget()
+    }
+
+    /// What the cache holds now, in bytes (estimated as its budget counts them).
+    pub fn cached_bytes(&self) -> usize {
+        self.cache.bytes()
+    }
+
+    /// How many compiled modes the cache holds now.
+    pub fn cached_modes(&self) -> usize {
+        self.cache.count(|(piece, _)| *piece == Piece::Mode)
+    }
+
+    /// The flattened equations of mode `d` and their blocks in evaluation order, as text
+    /// (`clutchwork check --equations`).
+    pub fn dump_mode(&self, d: &[u32]) -> Result<String, ModelError> {
+        self.check_discretes(d)?;
+        crate::compile::mode::dump(&self.model, &self.equations, &self.key(d))
+    }
+
+    /// The flattened mode `d`, for tools and tests.
+    #[cfg(feature = "inspect")]
+    pub fn flat_mode(&self, d: &[u32]) -> Result<crate::compile::flatten::FlatMode, ModelError> {
+        self.check_discretes(d)?;
+        Ok(crate::compile::mode::flatten_mode(
+            &self.model,
+            &self.equations,
+            &self.key(d),
+        ))
+    }
+
+    /// The number of modes compiled so far (a mode the cache dropped and a run needed again
+    /// counts each time it was compiled).
     pub fn compiled_modes(&self) -> usize {
-        self.modes.lock().unwrap_or_else(|p| p.into_inner()).len()
+        self.compiled.load(Ordering::Relaxed)
     }
 
     /// An error unless `d` holds one valid value per discrete variable.
@@ -192,9 +242,17 @@ impl HybridSystem {
 
     fn impulse_system(&self, d: &[u32]) -> Result<Arc<ImpulseSystem>, ModelError> {
         self.check_discretes(d)?;
-        cached(&self.impulses, self.key(d), |key| {
-            ImpulseSystem::build(&self.model, &self.equations, key)
-        })
+        let piece = self
+            .cache
+            .get_or_build((Piece::Impulse, self.key(d)), |(_, key)| {
+                let system = ImpulseSystem::build(&self.model, &self.equations, key)?;
+                let bytes = system.heap_bytes();
+                Ok((Compiled::Impulse(Arc::new(system)), bytes))
+            })?;
+        match piece {
+            Compiled::Impulse(system) => Ok(system),
+            Compiled::Mode(_) => unreachable!("the cache keys impulse problems by Piece::Impulse"),
+        }
     }
 
     /// The discrete values at `t0`: initial modes, and each table's segment at `t0`.

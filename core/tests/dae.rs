@@ -30,7 +30,7 @@ fn dae_form_is_consistent_with_the_explicit_ode() {
         .eval_into(&args, &mut mode.values.workspace(), &mut full)
         .unwrap();
 
-    let dae = Dae::new(sys.model(), mode.flat()).unwrap();
+    let dae = Dae::new(sys.model(), &sys.flat_mode(&d).unwrap()).unwrap();
     let compiled = dae.compile("test").unwrap();
     let y: Vec<f64> = dae.unknowns.iter().map(|v| full[v.index()]).collect();
     let mut dy = vec![0.0; y.len()];

@@ -20,19 +20,16 @@ fn open_clutch_flattens_to_three_states_with_aliases_merged() {
     let model = sys.model();
     assert_eq!(names(model, &mode.states), ["la.i", "motor.w", "wheel.w"]);
     // Square: one equation per unknown (the derivatives and the algebraic variables).
+    let flat = sys.flat_mode(&d).unwrap();
     assert_eq!(
-        mode.flat().equations.len(),
-        mode.flat().states.len() + mode.flat().algebraics.len()
+        flat.equations.len(),
+        flat.states.len() + flat.algebraics.len()
     );
+    assert_eq!(flat.equations.len(), mode.n_equations());
     // Every connection equality and two-pin current balance became an alias.
     let aliased = names(
         model,
-        &mode
-            .flat()
-            .aliases
-            .iter()
-            .map(|a| a.var)
-            .collect::<Vec<_>>(),
+        &flat.aliases.iter().map(|a| a.var).collect::<Vec<_>>(),
     );
     for v in [
         "ra.p.v",
@@ -46,7 +43,7 @@ fn open_clutch_flattens_to_three_states_with_aliases_merged() {
             "{v} should be an alias: {aliased:?}"
         );
     }
-    insta::assert_snapshot!("drive_open", mode.dump(model));
+    insta::assert_snapshot!("drive_open", sys.dump_mode(&d).unwrap());
 }
 
 #[test]
@@ -62,7 +59,7 @@ fn locked_clutch_merges_the_two_speeds() {
     d[clutch] = 1;
     let mode = sys.mode(&d).unwrap();
     assert_eq!(names(sys.model(), &mode.states), ["la.i", "motor.w"]);
-    insta::assert_snapshot!("drive_locked", mode.dump(sys.model()));
+    insta::assert_snapshot!("drive_locked", sys.dump_mode(&d).unwrap());
 }
 
 fn expect_err(model: Model) -> ModelError {
@@ -297,11 +294,12 @@ fn select_against_per_mode(table: bool) {
         let (a, b) = (select.mode(&d).unwrap(), per_mode.mode(&d).unwrap());
         assert_eq!(names(model, &a.states), names(model, &b.states), "{d:?}");
         // The select resolved to the mode's case: the same variables eliminated.
-        let aliased = |m: &clutchwork_core::compile::mode::CompiledMode| {
-            let vars: Vec<_> = m.flat().aliases.iter().map(|a| a.var).collect();
+        let aliased = |sys: &HybridSystem| {
+            let flat = sys.flat_mode(&d).unwrap();
+            let vars: Vec<_> = flat.aliases.iter().map(|a| a.var).collect();
             names(model, &vars)
         };
-        assert_eq!(aliased(&a), aliased(&b), "{d:?}");
+        assert_eq!(aliased(&select), aliased(&per_mode), "{d:?}");
         let x: Vec<f64> = (0..a.n_states()).map(|k| 1.0 + 0.5 * k as f64).collect();
         let rates = |m: &clutchwork_core::compile::mode::CompiledMode| {
             let mut ws = m.rhs.workspace();
@@ -388,7 +386,8 @@ fn observed_variables_are_computed_from_the_solution_and_never_unknowns() {
             .map(|n| model.var_id(n).unwrap())
             .collect();
         for v in &observed {
-            assert!(!mode.flat().algebraics.contains(v) && !mode.states.contains(v));
+            let flat = sys.flat_mode(&d).unwrap();
+            assert!(!flat.algebraics.contains(v) && !mode.states.contains(v));
         }
         // The mode's code and the slip, from states chosen freely.
         let x: Vec<f64> = (0..mode.n_states()).map(|k| 1.0 + k as f64).collect();
@@ -474,8 +473,8 @@ fn a_second_hold_on_one_shaft_holds_nothing() {
     m.connect("b.flange", "shaft.flange_b").unwrap();
     let sys = HybridSystem::new(m).unwrap();
     let d = sys.initial_discretes(0.0);
-    let mode = sys.mode(&d).unwrap_or_else(|e| panic!("{e}"));
-    insta::assert_snapshot!("second_hold", mode.dump(sys.model()));
+    sys.mode(&d).unwrap_or_else(|e| panic!("{e}"));
+    insta::assert_snapshot!("second_hold", sys.dump_mode(&d).unwrap());
 }
 
 /// A component that forgets an equation: two flanges, each with its own speed, and only the
@@ -653,7 +652,7 @@ fn linear_relations_become_aliases_with_their_values() {
     let d = sys.initial_discretes(0.0);
     let mode = sys.mode(&d).unwrap_or_else(|e| panic!("{e}"));
     let model = sys.model();
-    insta::assert_snapshot!("relations", mode.dump(model));
+    insta::assert_snapshot!("relations", sys.dump_mode(&d).unwrap());
     let mut out = vec![0.0; mode.values.n_outputs()];
     let args = clutchwork_core::compile::tape::TapeArgs {
         t: 0.0,
@@ -702,7 +701,7 @@ fn a_junction_of_three_shafts_keeps_its_torque_balance() {
     let d = sys.initial_discretes(0.0);
     let mode = sys.mode(&d).unwrap_or_else(|e| panic!("{e}"));
     let model = sys.model();
-    insta::assert_snapshot!("junction", mode.dump(model));
+    insta::assert_snapshot!("junction", sys.dump_mode(&d).unwrap());
     assert_eq!(mode.n_states(), 1);
     let n = model.vars().len();
     let mut out = vec![0.0; n + 1];

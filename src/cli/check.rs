@@ -124,7 +124,7 @@ pub(crate) fn check(
             mode.n_equations()
         ));
         if equations {
-            let text = mode.dump(model);
+            let text = sys.dump_mode(d).map_err(|e| locate(&e))?;
             report.extend(text.lines().map(|line| format!("    {line}")));
         }
     }

@@ -32,6 +32,15 @@ pub struct Solution {
     state_index: HashMap<VarId, usize>,
 }
 
+impl Solution {
+    /// An estimate of the heap bytes it holds (its expressions by [`Expr::dag_bytes`]).
+    pub(crate) fn heap_bytes(&self) -> usize {
+        Expr::dag_bytes(self.derivatives.iter().chain(&self.values))
+            + std::mem::size_of::<Expr>() * (self.derivatives.len() + self.values.len())
+            + self.state_index.capacity() * (std::mem::size_of::<(VarId, usize)>() + 1)
+    }
+}
+
 fn wrt(u: Unknown) -> Wrt {
     match u {
         Unknown::Der(v) => Wrt::Der(v),

@@ -361,6 +361,24 @@ pub struct FlatMode {
 }
 
 impl FlatMode {
+    /// An estimate of the heap bytes it holds (its expressions by [`Expr::dag_bytes`]).
+    pub(crate) fn heap_bytes(&self) -> usize {
+        let roots = self
+            .equations
+            .iter()
+            .flat_map(|e| std::iter::once(&e.residual).chain(&e.stated))
+            .chain(self.aliases.iter().map(|a| &a.value));
+        Expr::dag_bytes(roots)
+            + std::mem::size_of_val(self.equations.as_slice())
+            + self
+                .equations
+                .iter()
+                .map(|e| std::mem::size_of_val(e.origins.as_slice()))
+                .sum::<usize>()
+            + std::mem::size_of_val(self.aliases.as_slice())
+            + 4 * (self.discretes.len() + self.states.len() + self.algebraics.len())
+    }
+
     /// Quotes an equation with its origins, for errors.
     pub fn quote(&self, model: &Model, e: &FlatEquation) -> QuotedEquation {
         let origin: Vec<String> = e.origins.iter().map(|o| o.describe(model)).collect();

@@ -73,6 +73,8 @@ pub(crate) struct ImpulseSystem {
     alias_reps: Vec<Option<VarId>>,
     /// The whole problem, compiled on the first entry that needs it.
     newton: OnceLock<Result<Newton, ModelError>>,
+    /// An estimate of the heap bytes it holds, as built ([`ImpulseSystem::heap_bytes`]).
+    bytes: usize,
     /// Buffers of earlier impulses, for reuse ([`ImpulseSystem::with_workspace`]).
     pool: Mutex<Vec<ImpulseWorkspace>>,
 }
@@ -176,6 +178,17 @@ impl ImpulseSystem {
         let alias_exprs: Vec<Expr> = flat.aliases.iter().map(|a| a.value.clone()).collect();
         let aliases = compile(&alias_exprs, "aliases")?;
         let releases = compile(&release_exprs, "holding constraints")?;
+        let bytes = std::mem::size_of::<ImpulseSystem>()
+            + flat.heap_bytes()
+            + [&constraints, &aliases, &releases]
+                .iter()
+                .map(|t| t.heap_bytes())
+                .sum::<usize>()
+            + std::mem::size_of_val(unknowns.as_slice())
+            + std::mem::size_of_val(constraint_rows.as_slice())
+            + std::mem::size_of_val(release_checks.as_slice())
+            + 12 * alias_vars.len()
+            + mode.len();
         Ok(ImpulseSystem {
             mode,
             flat,
@@ -189,7 +202,15 @@ impl ImpulseSystem {
             alias_reps,
             newton: OnceLock::new(),
             pool: Mutex::new(Vec::new()),
+            bytes,
         })
+    }
+
+    /// An estimate of the heap bytes it holds as built (what the system's cache budget
+    /// counts): its flattened equations and tapes. The Newton problem compiled on the first
+    /// entry that needs it is not counted.
+    pub(crate) fn heap_bytes(&self) -> usize {
+        self.bytes
     }
 
     /// The whole impulse problem, compiled on first use: one row per equation, in equation

@@ -25,6 +25,19 @@ pub enum Lu {
 }
 
 impl Lu {
+    /// An estimate of the heap bytes it holds: a dense one's matrix and permutation; a sparse
+    /// one's matrix and, as for a factor with as much fill-in again, its factors.
+    pub(crate) fn heap_bytes(&self) -> usize {
+        match self {
+            Lu::Dense(d) => (d.a.len() + d.scratch.len()) * 8 + d.perm.len() * 8,
+            Lu::Sparse(s) => {
+                std::mem::size_of::<SparseLu>()
+                    + 3 * s.matrix.compute_nnz() * 16
+                    + s.matrix.ncols() * 3 * 8
+            }
+        }
+    }
+
     /// A zero `n × n` matrix whose non-zeros lie in `pattern` (`(row, col)` pairs).
     pub fn new(n: usize, pattern: &[(usize, usize)]) -> Lu {
         if n > SPARSE_ABOVE {

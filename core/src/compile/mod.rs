@@ -9,6 +9,7 @@
 //! reach their internals through the `inspect` feature.
 
 pub(crate) mod blocks;
+pub(crate) mod cache;
 pub(crate) mod causal;
 #[cfg(feature = "inspect")]
 pub(crate) mod dae;

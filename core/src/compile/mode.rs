@@ -18,6 +18,31 @@ use crate::model::hybrid::{Direction, LeafKind};
 use crate::model::ids::VarId;
 use crate::model::Model;
 
+/// The mode `d` flattened and sorted into blocks, as [`CompiledMode::compile`] solves it.
+fn analysed(
+    model: &Model,
+    equations: &Equations,
+    d: &[u32],
+) -> Result<(FlatMode, Blt), ModelError> {
+    let flat = flatten(model, equations, d, AliasLevel::Mode);
+    let blt = analyse(model, &flat)?;
+    Ok((flat, blt))
+}
+
+/// The flattened equations of mode `d` and their blocks in evaluation order, as text
+/// (`clutchwork check --equations`): flattened again, the same equations the compiled mode
+/// was solved from.
+pub(crate) fn dump(model: &Model, equations: &Equations, d: &[u32]) -> Result<String, ModelError> {
+    let (flat, blt) = analysed(model, equations, d)?;
+    Ok(crate::compile::dump::dump(model, &flat, &blt))
+}
+
+/// The flattened mode `d`, for tools and tests.
+#[cfg(feature = "inspect")]
+pub(crate) fn flatten_mode(model: &Model, equations: &Equations, d: &[u32]) -> FlatMode {
+    flatten(model, equations, d, AliasLevel::Mode)
+}
+
 /// A transition condition leaf monitored as a zero crossing.
 #[derive(Clone, Debug)]
 pub struct Guard {
@@ -50,13 +75,18 @@ pub struct SeriesBuffers {
     pub out: Vec<Series>,
 }
 
-/// One mode, flattened, analysed, solved and compiled.
+/// One mode, flattened, analysed, solved and compiled. It keeps its tapes and the solution
+/// they were compiled from, not the flattened equations and their blocks (half of a mode's
+/// memory), which [`HybridSystem::flat_mode`](crate::HybridSystem) and
+/// [`HybridSystem::dump_mode`](crate::HybridSystem::dump_mode) make again when asked for.
 #[derive(Debug)]
 pub struct CompiledMode {
-    /// The flattened equations.
-    pub(crate) flat: FlatMode,
-    /// The block lower-triangular form.
-    pub(crate) blt: Blt,
+    /// The discrete values it was compiled for.
+    discretes: Vec<u32>,
+    /// The number of algebraic variables its equations solve for.
+    n_algebraics: usize,
+    /// The number of its flattened equations.
+    n_equations: usize,
     /// The states, in the order of the ODE's state vector.
     pub states: Vec<VarId>,
     /// `x' = g(t, x)`.
@@ -79,6 +109,8 @@ pub struct CompiledMode {
     pub active: Vec<ActiveTransition>,
     /// The leaves monitored as zero crossings (those that can change between events).
     pub guards: Vec<Guard>,
+    /// An estimate of the heap bytes it holds, as compiled ([`CompiledMode::heap_bytes`]).
+    bytes: usize,
 }
 
 impl CompiledMode {
@@ -88,8 +120,7 @@ impl CompiledMode {
         equations: &Equations,
         d: &[u32],
     ) -> Result<CompiledMode, ModelError> {
-        let flat = flatten(model, equations, d, AliasLevel::Mode);
-        let blt = analyse(model, &flat)?;
+        let (flat, blt) = analysed(model, equations, d)?;
         let sol: Solution = solve(model, &flat, &blt)?;
         let layout = InputLayout::from_vars(&flat.states);
         let label = format!("mode [{}]", model.describe_mode(d));
@@ -141,10 +172,21 @@ impl CompiledMode {
             }
         }
         let leaves = tape(&leaf_exprs, "conditions")?;
+        let bytes = std::mem::size_of::<CompiledMode>()
+            + sol.heap_bytes()
+            + [&rhs, &jacobian, &values, &leaves]
+                .iter()
+                .map(|t| t.heap_bytes())
+                .sum::<usize>()
+            + std::mem::size_of_val(jacobian_pattern.as_slice())
+            + std::mem::size_of_val(guards.as_slice())
+            + std::mem::size_of_val(active.as_slice())
+            + 4 * (flat.discretes.len() + flat.states.len());
         Ok(CompiledMode {
-            states: flat.states.clone(),
-            flat,
-            blt,
+            discretes: flat.discretes,
+            n_algebraics: flat.algebraics.len(),
+            n_equations: flat.equations.len(),
+            states: flat.states,
             rhs,
             jacobian_pattern,
             jacobian,
@@ -155,7 +197,15 @@ impl CompiledMode {
             leaves,
             active,
             guards,
+            bytes,
         })
+    }
+
+    /// An estimate of the heap bytes it holds as compiled (what the system's cache budget
+    /// counts): its tapes and the solution they were compiled from. The tapes compiled on
+    /// first use later (recording a few variables, the ledger's powers) are not counted.
+    pub fn heap_bytes(&self) -> usize {
+        self.bytes
     }
 
     /// The number of states.
@@ -166,29 +216,17 @@ impl CompiledMode {
     /// The values of the discrete variables this mode was compiled for, in the model's
     /// order ([`Model::describe_mode`] names them).
     pub fn discretes(&self) -> &[u32] {
-        &self.flat.discretes
+        &self.discretes
     }
 
     /// The number of algebraic variables the mode's equations solve for.
     pub fn n_algebraics(&self) -> usize {
-        self.flat.algebraics.len()
+        self.n_algebraics
     }
 
     /// The number of equations of the flattened mode.
     pub fn n_equations(&self) -> usize {
-        self.flat.equations.len()
-    }
-
-    /// The flattened equations and their blocks in evaluation order, as text
-    /// (`clutchwork check --equations`).
-    pub fn dump(&self, model: &Model) -> String {
-        crate::compile::dump::dump(model, &self.flat, &self.blt)
-    }
-
-    /// The flattened mode, for tools and tests.
-    #[cfg(feature = "inspect")]
-    pub fn flat(&self) -> &FlatMode {
-        &self.flat
+        self.n_equations
     }
 
     /// A tape evaluating only the variables `vars` (in that order), cached: recording a few
@@ -217,7 +255,7 @@ impl CompiledMode {
     pub fn power_tape(&self, model: &Model, powers: &[Expr]) -> Result<Arc<Tape>, UnboundInput> {
         self.powers
             .get_or_init(|| {
-                let d = &self.flat.discretes;
+                let d = &self.discretes;
                 let exprs: Vec<Expr> = powers
                     .iter()
                     .map(|e| {

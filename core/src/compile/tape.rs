@@ -263,6 +263,34 @@ pub struct UnboundInput {
 }
 
 impl Tape {
+    /// The heap bytes the program holds (its prototype factorisations included, the tables it
+    /// shares with the model not): what the compiled-mode cache's budget counts.
+    pub(crate) fn heap_bytes(&self) -> usize {
+        fn vec<T>(v: &[T]) -> usize {
+            std::mem::size_of_val(v)
+        }
+        vec(&self.ops)
+            + vec(&self.cases)
+            + vec(&self.tables)
+            + self
+                .matrices
+                .iter()
+                .map(|m| std::mem::size_of::<MatrixPlan>() + vec(&m.entries))
+                .sum::<usize>()
+            + self.lus.iter().map(Lu::heap_bytes).sum::<usize>()
+            + self
+                .solves
+                .iter()
+                .map(|s| std::mem::size_of::<SolvePlan>() + vec(&s.rhs))
+                .sum::<usize>()
+            + self
+                .newtons
+                .iter()
+                .map(newton::NewtonPlan::heap_bytes)
+                .sum::<usize>()
+            + vec(&self.outputs)
+            + self.label.len()
+    }
     /// Compiles `outputs` against `layout`; `label` names the program in errors.
     pub fn compile(
         outputs: &[Expr],

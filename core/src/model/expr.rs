@@ -630,6 +630,38 @@ impl Expr {
         }
     }
 
+    /// An estimate of the heap bytes the distinct nodes reachable from `roots` take (each
+    /// node once, however many roots share it): the budget of the compiled-mode cache counts
+    /// a mode's expressions by it. Nodes the model itself also holds are counted too, so it
+    /// is an upper bound of what dropping the expressions frees.
+    pub(crate) fn dag_bytes<'a>(roots: impl IntoIterator<Item = &'a Expr>) -> usize {
+        // An `Arc`'s two counters, then the node.
+        const NODE: usize = 2 * std::mem::size_of::<usize>() + std::mem::size_of::<Node>();
+        const EXPR: usize = std::mem::size_of::<Expr>();
+        let mut seen = rustc_hash::FxHashSet::default();
+        let mut stack: Vec<&Expr> = roots.into_iter().collect();
+        let mut bytes = 0;
+        while let Some(e) = stack.pop() {
+            if !seen.insert(e.id()) {
+                continue;
+            }
+            bytes += NODE
+                + match e.node() {
+                    Node::Select(_, cases) => cases.len() * EXPR,
+                    Node::Solve(sys, _) => {
+                        sys.rhs.len() * EXPR + sys.matrix.entries.len() * (EXPR + 16)
+                    }
+                    Node::Newton(sys, _) => {
+                        (sys.residuals.len() + sys.start.len()) * EXPR
+                            + sys.jacobian.len() * (EXPR + 16)
+                    }
+                    _ => 0,
+                };
+            e.for_each_child(|c| stack.push(c));
+        }
+        bytes
+    }
+
     /// Whether the node has no children.
     fn is_leaf(&self) -> bool {
         matches!(

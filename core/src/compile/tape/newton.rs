@@ -52,6 +52,15 @@ pub(super) struct NewtonWorkspace {
 }
 
 impl NewtonPlan {
+    /// The heap bytes it holds (its program's included).
+    pub(super) fn heap_bytes(&self) -> usize {
+        std::mem::size_of::<NewtonPlan>()
+            + self.label.len()
+            + self.program.heap_bytes()
+            + std::mem::size_of_val(self.jacobian.as_slice())
+            + std::mem::size_of_val(self.hoisted.as_slice())
+    }
+
     pub(super) fn workspace(&self) -> NewtonWorkspace {
         NewtonWorkspace {
             program: self.program.workspace(),
