@@ -340,5 +340,9 @@ fn a_run_without_states_samples_its_grid_and_its_events() {
             let after = t > 0.5 || (t == 0.5 && res.time[k - 1] == 0.5);
             assert_eq!(z, if after { 2.0 } else { 0.0 }, "z({t}) from {start}");
         }
+        // Two phases, before and after the step, each started fresh (as the restarts of
+        // a run with states count them), and no integrator work.
+        assert_eq!(res.stats.restarts, 2, "from {start}: {:?}", res.stats);
+        assert_eq!(res.stats.steps, 0, "from {start}");
     }
 }
