@@ -2,6 +2,8 @@
 //! that results can be compared between commits: `cargo run --release --example bench`.
 //! `--quick` runs fewer repetitions and skips the largest chain.
 
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering::Relaxed};
 use std::time::Instant;
 
 use clutchwork::modeling::ModelError;
@@ -138,7 +140,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
 /// Chain runs from fresh models, so that their modes are compiled in them, reported as
 /// medians of `runs` with the build time (the model built by `build`, prepared for
 /// simulation, and its initial mode flattened and compiled), the modes it compiled, the
-/// process's peak memory in the run (from the build on, with the cache's default budget),
+/// peak of the heap the model and its run hold (from the build on, with the cache's default
+/// budget),
 /// and the time of the same run again with every mode compiled and kept.
 fn chain_report(
     name: &str,
@@ -149,7 +152,7 @@ fn chain_report(
     let (mut peaks, mut modes) = (Vec::new(), 0);
     let mut last = None;
     for _ in 0..runs {
-        reset_peak_memory();
+        count_memory();
         let started = Instant::now();
         let c = build()?;
         let _ = c.system.mode(&c.system.initial_discretes(0.0))?;
@@ -158,7 +161,7 @@ fn chain_report(
         let r = c.run()?;
         fresh.push(start.elapsed().as_secs_f64());
         modes = c.system.compiled_modes();
-        peaks.extend(peak_memory_mb());
+        peaks.push(peak_memory_mb());
         // Every mode compiled and kept: the cache's budget lifted, the run made once to
         // compile them, then timed.
         c.system.set_cache_budget(usize::MAX);
@@ -171,18 +174,14 @@ fn chain_report(
     let Some((c, r)) = last else {
         return Ok(());
     };
-    let peak = if peaks.is_empty() {
-        String::new()
-    } else {
-        format!(",\"peak_memory_mb\":{:.0}", mid(&mut peaks))
-    };
+    let peak = mid(&mut peaks);
     let run = mid(&mut fresh);
     report(
         name,
         run,
         Some(&r.stats),
         &format!(
-            ",\"runs\":{runs},\"build_ms\":{:.3},\"per_simulated_second_ms\":{:.3},\"modes\":{modes},\"compiled_run_ms\":{:.3}{peak}",
+            ",\"runs\":{runs},\"build_ms\":{:.3},\"per_simulated_second_ms\":{:.3},\"modes\":{modes},\"compiled_run_ms\":{:.3},\"peak_memory_mb\":{peak:.0}",
             mid(&mut built) * 1e3,
             run * 1e3 / (c.options.stop - c.options.start),
             mid(&mut compiled) * 1e3
@@ -197,16 +196,60 @@ fn mid(t: &mut [f64]) -> f64 {
     t[t.len() / 2]
 }
 
-/// Resets the process's peak resident memory (Linux: `/proc/self/clear_refs`; elsewhere
-/// nothing, and no peak is reported).
-fn reset_peak_memory() {
-    let _ = std::fs::write("/proc/self/clear_refs", "5");
+/// The system allocator, counting the bytes live and their peak while `COUNTING` is set
+/// (the chain runs), so that a run's peak memory is measured whatever the allocator keeps
+/// from earlier cases.
+struct Counting;
+
+static COUNTING: AtomicBool = AtomicBool::new(false);
+static LIVE: AtomicUsize = AtomicUsize::new(0);
+static PEAK: AtomicUsize = AtomicUsize::new(0);
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        if COUNTING.load(Relaxed) {
+            let live = LIVE.fetch_add(layout.size(), Relaxed) + layout.size();
+            PEAK.fetch_max(live, Relaxed);
+        }
+        // SAFETY: the caller's obligations are the system allocator's.
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        if COUNTING.load(Relaxed) {
+            // Bytes allocated before counting started may be freed while it runs.
+            let _ = LIVE.fetch_update(Relaxed, Relaxed, |l| Some(l.saturating_sub(layout.size())));
+        }
+        // SAFETY: as above.
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, size: usize) -> *mut u8 {
+        if COUNTING.load(Relaxed) {
+            if size > layout.size() {
+                let live = LIVE.fetch_add(size - layout.size(), Relaxed) + size - layout.size();
+                PEAK.fetch_max(live, Relaxed);
+            } else {
+                let shrunk = layout.size() - size;
+                let _ = LIVE.fetch_update(Relaxed, Relaxed, |l| Some(l.saturating_sub(shrunk)));
+            }
+        }
+        // SAFETY: as above.
+        unsafe { System.realloc(ptr, layout, size) }
+    }
 }
 
-/// The process's peak resident memory since the last reset, in MB (Linux only).
-fn peak_memory_mb() -> Option<f64> {
-    let status = std::fs::read_to_string("/proc/self/status").ok()?;
-    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
-    let kb: f64 = line.split_whitespace().nth(1)?.parse().ok()?;
-    Some(kb / 1e3)
+#[global_allocator]
+static ALLOCATOR: Counting = Counting;
+
+/// Starts counting heap bytes from zero.
+fn count_memory() {
+    LIVE.store(0, Relaxed);
+    PEAK.store(0, Relaxed);
+    COUNTING.store(true, Relaxed);
+}
+
+/// Stops counting; the peak of the bytes allocated since [`count_memory`] and live at once,
+/// in MB.
+fn peak_memory_mb() -> f64 {
+    COUNTING.store(false, Relaxed);
+    PEAK.load(Relaxed) as f64 / 1e6
 }
