@@ -209,60 +209,55 @@ pub unsafe extern "C" fn fmi2Reset(c: Component) -> c_int {
     unsafe { transition(c, "fmi2Reset", &Phase::ANY, |i| i.reset()) }
 }
 
-/// # Safety
-/// `c` is an instance; `vr` and `value` hold `n` values.
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi2GetReal(
-    c: Component,
-    vr: *const ValueReference,
-    n: usize,
-    value: *mut f64,
-) -> c_int {
-    // SAFETY: as the importer guarantees.
-    unsafe {
-        with_instance(c, "fmi2GetReal", |i| {
-            i.require("fmi2GetReal", &Phase::READABLE)?;
-            get_values(i, (vr, value, n), ValueType::Real, |v| v)
-        }) as c_int
-    }
+/// The Get and Set of a type this FMU has variables of: the values of `vr`, converted from
+/// and to the engine's `f64`, read while the instance is readable and set while it is
+/// settable.
+macro_rules! variables_of {
+    ($($get:ident, $set:ident: $ty:ty, $kind:expr, $out:expr, $into:expr;)*) => {
+        $(
+            /// # Safety
+            /// `c` is an instance; `vr` and `value` hold `n` values.
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn $get(
+                c: Component,
+                vr: *const ValueReference,
+                n: usize,
+                value: *mut $ty,
+            ) -> c_int {
+                // SAFETY: as the importer guarantees.
+                unsafe {
+                    with_instance(c, stringify!($get), |i| {
+                        i.require(stringify!($get), &Phase::READABLE)?;
+                        get_values(i, (vr, value, n), $kind, $out)
+                    }) as c_int
+                }
+            }
+
+            /// # Safety
+            /// `c` is an instance; `vr` and `value` hold `n` values.
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn $set(
+                c: Component,
+                vr: *const ValueReference,
+                n: usize,
+                value: *const $ty,
+            ) -> c_int {
+                // SAFETY: as the importer guarantees.
+                unsafe {
+                    with_instance(c, stringify!($set), |i| {
+                        i.require(stringify!($set), &Phase::SETTABLE)?;
+                        set_values(i, (vr, value, n), $kind, $into)
+                    }) as c_int
+                }
+            }
+        )*
+    };
 }
 
-/// # Safety
-/// `c` is an instance; `vr` and `value` hold `n` values.
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi2GetInteger(
-    c: Component,
-    vr: *const ValueReference,
-    n: usize,
-    value: *mut c_int,
-) -> c_int {
-    // SAFETY: as the importer guarantees.
-    unsafe {
-        with_instance(c, "fmi2GetInteger", |i| {
-            i.require("fmi2GetInteger", &Phase::READABLE)?;
-            get_values(i, (vr, value, n), ValueType::Integer, |v| v as c_int)
-        }) as c_int
-    }
-}
-
-/// # Safety
-/// `c` is an instance; `vr` and `value` hold `n` values.
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi2GetBoolean(
-    c: Component,
-    vr: *const ValueReference,
-    n: usize,
-    value: *mut Boolean,
-) -> c_int {
-    // SAFETY: as the importer guarantees.
-    unsafe {
-        with_instance(c, "fmi2GetBoolean", |i| {
-            i.require("fmi2GetBoolean", &Phase::READABLE)?;
-            get_values(i, (vr, value, n), ValueType::Boolean, |v| {
-                Boolean::from(v != 0.0)
-            })
-        }) as c_int
-    }
+variables_of! {
+    fmi2GetReal, fmi2SetReal: f64, ValueType::Real, |v| v, |v| v;
+    fmi2GetInteger, fmi2SetInteger: c_int, ValueType::Integer, |v| v as c_int, f64::from;
+    fmi2GetBoolean, fmi2SetBoolean: Boolean, ValueType::Boolean, |v| Boolean::from(v != 0.0), |v: Boolean| f64::from(u8::from(v != 0));
 }
 
 /// # Safety
@@ -283,62 +278,6 @@ pub unsafe extern "C" fn fmi2GetString(
                 Some(&vr) => Err(i.no_such_type(vr, "a string")),
                 None => Ok(Status::Ok),
             }
-        }) as c_int
-    }
-}
-
-/// # Safety
-/// `c` is an instance; `vr` and `value` hold `n` values.
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi2SetReal(
-    c: Component,
-    vr: *const ValueReference,
-    n: usize,
-    value: *const f64,
-) -> c_int {
-    // SAFETY: as the importer guarantees.
-    unsafe {
-        with_instance(c, "fmi2SetReal", |i| {
-            i.require("fmi2SetReal", &Phase::SETTABLE)?;
-            set_values(i, (vr, value, n), ValueType::Real, |v| v)
-        }) as c_int
-    }
-}
-
-/// # Safety
-/// `c` is an instance; `vr` and `value` hold `n` values.
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi2SetInteger(
-    c: Component,
-    vr: *const ValueReference,
-    n: usize,
-    value: *const c_int,
-) -> c_int {
-    // SAFETY: as the importer guarantees.
-    unsafe {
-        with_instance(c, "fmi2SetInteger", |i| {
-            i.require("fmi2SetInteger", &Phase::SETTABLE)?;
-            set_values(i, (vr, value, n), ValueType::Integer, f64::from)
-        }) as c_int
-    }
-}
-
-/// # Safety
-/// `c` is an instance; `vr` and `value` hold `n` values.
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi2SetBoolean(
-    c: Component,
-    vr: *const ValueReference,
-    n: usize,
-    value: *const Boolean,
-) -> c_int {
-    // SAFETY: as the importer guarantees.
-    unsafe {
-        with_instance(c, "fmi2SetBoolean", |i| {
-            i.require("fmi2SetBoolean", &Phase::SETTABLE)?;
-            set_values(i, (vr, value, n), ValueType::Boolean, |v| {
-                f64::from(u8::from(v != 0))
-            })
         }) as c_int
     }
 }

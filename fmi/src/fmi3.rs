@@ -227,126 +227,59 @@ pub unsafe extern "C" fn fmi3Reset(i: Inst) -> c_int {
     unsafe { transition(i, "fmi3Reset", &Phase::ANY, |i| i.reset()) }
 }
 
-/// # Safety
-/// `i` is an instance; `vr` and `values` hold `n` values.
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi3GetFloat64(
-    i: Inst,
-    vr: *const Vr,
-    n: usize,
-    values: *mut f64,
-    n_values: usize,
-) -> c_int {
-    // SAFETY: as the importer guarantees.
-    unsafe {
-        with_instance(i, "fmi3GetFloat64", |i| {
-            i.require("fmi3GetFloat64", &Phase::READABLE)?;
-            scalars(n, n_values)?;
-            get_values(i, (vr, values, n), ValueType::Real, |v| v)
-        }) as c_int
-    }
+/// The Get and Set of a type this FMU has variables of: the values of `vr`, converted from
+/// and to the engine's `f64`, read while the instance is readable and set while it is
+/// settable.
+macro_rules! variables_of {
+    ($($get:ident, $set:ident: $ty:ty, $kind:expr, $out:expr, $into:expr;)*) => {
+        $(
+            /// # Safety
+            /// `i` is an instance; `vr` and `values` hold `n` values.
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn $get(
+                i: Inst,
+                vr: *const Vr,
+                n: usize,
+                values: *mut $ty,
+                n_values: usize,
+            ) -> c_int {
+                // SAFETY: as the importer guarantees.
+                unsafe {
+                    with_instance(i, stringify!($get), |i| {
+                        i.require(stringify!($get), &Phase::READABLE)?;
+                        scalars(n, n_values)?;
+                        get_values(i, (vr, values, n), $kind, $out)
+                    }) as c_int
+                }
+            }
+
+            /// # Safety
+            /// `i` is an instance; `vr` and `values` hold `n` values.
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn $set(
+                i: Inst,
+                vr: *const Vr,
+                n: usize,
+                values: *const $ty,
+                n_values: usize,
+            ) -> c_int {
+                // SAFETY: as the importer guarantees.
+                unsafe {
+                    with_instance(i, stringify!($set), |i| {
+                        i.require(stringify!($set), &Phase::SETTABLE)?;
+                        scalars(n, n_values)?;
+                        set_values(i, (vr, values, n), $kind, $into)
+                    }) as c_int
+                }
+            }
+        )*
+    };
 }
 
-/// # Safety
-/// `i` is an instance; `vr` and `values` hold `n` values.
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi3SetFloat64(
-    i: Inst,
-    vr: *const Vr,
-    n: usize,
-    values: *const f64,
-    n_values: usize,
-) -> c_int {
-    // SAFETY: as the importer guarantees.
-    unsafe {
-        with_instance(i, "fmi3SetFloat64", |i| {
-            i.require("fmi3SetFloat64", &Phase::SETTABLE)?;
-            scalars(n, n_values)?;
-            set_values(i, (vr, values, n), ValueType::Real, |v| v)
-        }) as c_int
-    }
-}
-
-/// # Safety
-/// `i` is an instance; `vr` and `values` hold `n` values.
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi3GetInt32(
-    i: Inst,
-    vr: *const Vr,
-    n: usize,
-    values: *mut i32,
-    n_values: usize,
-) -> c_int {
-    // SAFETY: as the importer guarantees.
-    unsafe {
-        with_instance(i, "fmi3GetInt32", |i| {
-            i.require("fmi3GetInt32", &Phase::READABLE)?;
-            scalars(n, n_values)?;
-            get_values(i, (vr, values, n), ValueType::Integer, |v| v as i32)
-        }) as c_int
-    }
-}
-
-/// # Safety
-/// `i` is an instance; `vr` and `values` hold `n` values.
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi3GetBoolean(
-    i: Inst,
-    vr: *const Vr,
-    n: usize,
-    values: *mut bool,
-    n_values: usize,
-) -> c_int {
-    // SAFETY: as the importer guarantees.
-    unsafe {
-        with_instance(i, "fmi3GetBoolean", |i| {
-            i.require("fmi3GetBoolean", &Phase::READABLE)?;
-            scalars(n, n_values)?;
-            get_values(i, (vr, values, n), ValueType::Boolean, |v| v != 0.0)
-        }) as c_int
-    }
-}
-
-/// # Safety
-/// `i` is an instance; `vr` and `values` hold `n` values.
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi3SetInt32(
-    i: Inst,
-    vr: *const Vr,
-    n: usize,
-    values: *const i32,
-    n_values: usize,
-) -> c_int {
-    // SAFETY: as the importer guarantees.
-    unsafe {
-        with_instance(i, "fmi3SetInt32", |i| {
-            i.require("fmi3SetInt32", &Phase::SETTABLE)?;
-            scalars(n, n_values)?;
-            set_values(i, (vr, values, n), ValueType::Integer, f64::from)
-        }) as c_int
-    }
-}
-
-/// # Safety
-/// `i` is an instance; `vr` and `values` hold `n` values.
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi3SetBoolean(
-    i: Inst,
-    vr: *const Vr,
-    n: usize,
-    values: *const bool,
-    n_values: usize,
-) -> c_int {
-    // SAFETY: as the importer guarantees.
-    unsafe {
-        with_instance(i, "fmi3SetBoolean", |i| {
-            i.require("fmi3SetBoolean", &Phase::SETTABLE)?;
-            scalars(n, n_values)?;
-            set_values(i, (vr, values, n), ValueType::Boolean, |v| {
-                f64::from(u8::from(v))
-            })
-        }) as c_int
-    }
+variables_of! {
+    fmi3GetFloat64, fmi3SetFloat64: f64, ValueType::Real, |v| v, |v| v;
+    fmi3GetInt32, fmi3SetInt32: i32, ValueType::Integer, |v| v as i32, f64::from;
+    fmi3GetBoolean, fmi3SetBoolean: bool, ValueType::Boolean, |v| v != 0.0, |v: bool| f64::from(u8::from(v));
 }
 
 /// The Get and Set of a type this FMU has no variables of: an empty list is fine, any value
