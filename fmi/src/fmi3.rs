@@ -227,51 +227,46 @@ pub unsafe extern "C" fn fmi3Reset(i: Inst) -> c_int {
     unsafe { transition(i, "fmi3Reset", &Phase::ANY, |i| i.reset()) }
 }
 
+/// One typed Get or Set export, `fmi3<Get|Set><Type>(instance, vr, n, values, n_values)`:
+/// checks the instance's phase and that every variable is a scalar, then runs `$body`.
+macro_rules! access {
+    ($(#[$doc:meta])* $name:ident($i:ident, $vr:ident, $n:ident, $values:ident: $ptr:ty),
+     $phase:expr, $body:expr) => {
+        $(#[$doc])*
+        /// # Safety
+        /// `i` is an instance; `vr` and `values` hold `n` values.
+        #[unsafe(no_mangle)]
+        pub unsafe extern "C" fn $name(
+            i: Inst,
+            $vr: *const Vr,
+            $n: usize,
+            $values: $ptr,
+            n_values: usize,
+        ) -> c_int {
+            // SAFETY: as the importer guarantees.
+            unsafe {
+                with_instance(i, stringify!($name), |$i| {
+                    $i.require(stringify!($name), &$phase)?;
+                    scalars($n, n_values)?;
+                    $body
+                }) as c_int
+            }
+        }
+    };
+}
+
 /// The Get and Set of a type this FMU has variables of: the values of `vr`, converted from
 /// and to the engine's `f64`, read while the instance is readable and set while it is
 /// settable.
 macro_rules! variables_of {
     ($($get:ident, $set:ident: $ty:ty, $kind:expr, $out:expr, $into:expr;)*) => {
         $(
-            /// # Safety
-            /// `i` is an instance; `vr` and `values` hold `n` values.
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn $get(
-                i: Inst,
-                vr: *const Vr,
-                n: usize,
-                values: *mut $ty,
-                n_values: usize,
-            ) -> c_int {
-                // SAFETY: as the importer guarantees.
-                unsafe {
-                    with_instance(i, stringify!($get), |i| {
-                        i.require(stringify!($get), &Phase::READABLE)?;
-                        scalars(n, n_values)?;
-                        get_values(i, (vr, values, n), $kind, $out)
-                    }) as c_int
-                }
-            }
-
-            /// # Safety
-            /// `i` is an instance; `vr` and `values` hold `n` values.
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn $set(
-                i: Inst,
-                vr: *const Vr,
-                n: usize,
-                values: *const $ty,
-                n_values: usize,
-            ) -> c_int {
-                // SAFETY: as the importer guarantees.
-                unsafe {
-                    with_instance(i, stringify!($set), |i| {
-                        i.require(stringify!($set), &Phase::SETTABLE)?;
-                        scalars(n, n_values)?;
-                        set_values(i, (vr, values, n), $kind, $into)
-                    }) as c_int
-                }
-            }
+            access!($get(i, vr, n, values: *mut $ty), Phase::READABLE, {
+                get_values(i, (vr, values, n), $kind, $out)
+            });
+            access!($set(i, vr, n, values: *const $ty), Phase::SETTABLE, {
+                set_values(i, (vr, values, n), $kind, $into)
+            });
         )*
     };
 }
@@ -287,55 +282,26 @@ variables_of! {
 macro_rules! no_variables_of {
     ($($get:ident, $set:ident: $ty:ty, $what:literal;)*) => {
         $(
-            /// Gets nothing: this FMU has no variables of the type.
-            ///
-            /// # Safety
-            /// `i` is an instance; `vr` and `values` hold `n` values.
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn $get(
-                i: Inst,
-                vr: *const Vr,
-                n: usize,
-                _values: *mut $ty,
-                n_values: usize,
-            ) -> c_int {
-                // SAFETY: as the importer guarantees.
-                unsafe {
-                    with_instance(i, stringify!($get), |i| {
-                        i.require(stringify!($get), &Phase::READABLE)?;
-                        scalars(n, n_values)?;
-                        match slice(vr, n, "the value references")?.first() {
-                            Some(&vr) => Err(i.no_such_type(vr, $what)),
-                            None => Ok(Status::Ok),
-                        }
-                    }) as c_int
+            access!(
+                /// Gets nothing: this FMU has no variables of the type.
+                ///
+                $get(i, vr, n, _values: *mut $ty), Phase::READABLE, {
+                    match slice(vr, n, "the value references")?.first() {
+                        Some(&vr) => Err(i.no_such_type(vr, $what)),
+                        None => Ok(Status::Ok),
+                    }
                 }
-            }
-
-            /// Sets nothing: this FMU has no variables of the type.
-            ///
-            /// # Safety
-            /// `i` is an instance; `vr` and `values` hold `n` values.
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn $set(
-                i: Inst,
-                vr: *const Vr,
-                n: usize,
-                _values: *const $ty,
-                n_values: usize,
-            ) -> c_int {
-                // SAFETY: as the importer guarantees.
-                unsafe {
-                    with_instance(i, stringify!($set), |i| {
-                        i.require(stringify!($set), &Phase::SETTABLE)?;
-                        scalars(n, n_values)?;
-                        match slice(vr, n, "the value references")?.first() {
-                            Some(&vr) => Err(i.no_such_type(vr, $what)),
-                            None => Ok(Status::Ok),
-                        }
-                    }) as c_int
+            );
+            access!(
+                /// Sets nothing: this FMU has no variables of the type.
+                ///
+                $set(i, vr, n, _values: *const $ty), Phase::SETTABLE, {
+                    match slice(vr, n, "the value references")?.first() {
+                        Some(&vr) => Err(i.no_such_type(vr, $what)),
+                        None => Ok(Status::Ok),
+                    }
                 }
-            }
+            );
         )*
     };
 }
