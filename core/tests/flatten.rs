@@ -149,17 +149,9 @@ fn one_prescribed_speed_drives_an_inertia() {
     let mode = sys.mode(&sys.initial_discretes(0.0)).unwrap();
     // The speed constraint on the inertia's state is used differentiated: der(w) = 2, and
     // the inertia's torque is J·2 = 6.
-    let mut ws = mode.values.workspace();
     let n = sys.model().vars().len();
-    let mut out = vec![0.0; n + mode.n_states()];
-    let args = clutchwork_core::compile::tape::TapeArgs {
-        t: 0.5,
-        x: &[2.0],
-        dx: &[],
-        p: &sys.model().param_values(),
-        d: &sys.initial_discretes(0.0),
-    };
-    mode.values.eval_into(&args, &mut ws, &mut out).unwrap();
+    assert_eq!(mode.n_states(), 1);
+    let out = mode_values(&sys, &sys.initial_discretes(0.0), 0.5, &[2.0]);
     assert_eq!(out[n], 2.0);
     let tau = sys.model().var_id("speed.flange.tau").unwrap();
     assert_eq!(out[tau.index()], -6.0);
@@ -371,7 +363,6 @@ fn observed_variables_are_computed_from_the_solution_and_never_unknowns() {
     m.connect("probe.flange_b", "wheel.flange_b").unwrap();
     let sys = HybridSystem::new(m).unwrap();
     let model = sys.model();
-    let p = model.param_values();
     for locked in [0u32, 1] {
         let mut d = sys.initial_discretes(0.0);
         let clutch = model
@@ -391,15 +382,7 @@ fn observed_variables_are_computed_from_the_solution_and_never_unknowns() {
         }
         // The mode's code and the slip, from states chosen freely.
         let x: Vec<f64> = (0..mode.n_states()).map(|k| 1.0 + k as f64).collect();
-        let mut values = vec![0.0; mode.values.n_outputs()];
-        let args = clutchwork_core::compile::tape::Instant {
-            t: 0.0,
-            p: &p,
-            d: &d,
-        };
-        mode.values
-            .eval_into(&args.args(&x), &mut mode.values.workspace(), &mut values)
-            .unwrap();
+        let values = mode_values(&sys, &d, 0.0, &x);
         let value = |name: &str| values[model.var_id(name).unwrap().index()];
         assert_eq!(value("clutch.mode"), f64::from(locked));
         assert_eq!(value("probe.slip"), value("wheel.w") - value("motor.w"));
@@ -653,17 +636,8 @@ fn linear_relations_become_aliases_with_their_values() {
     let mode = sys.mode(&d).unwrap_or_else(|e| panic!("{e}"));
     let model = sys.model();
     insta::assert_snapshot!("relations", sys.dump_mode(&d).unwrap());
-    let mut out = vec![0.0; mode.values.n_outputs()];
-    let args = clutchwork_core::compile::tape::TapeArgs {
-        t: 0.0,
-        x: &[],
-        dx: &[],
-        p: &model.param_values(),
-        d: &d,
-    };
-    mode.values
-        .eval_into(&args, &mut mode.values.workspace(), &mut out)
-        .unwrap();
+    assert_eq!(mode.n_states(), 0);
+    let out = mode_values(&sys, &d, 0.0, &[]);
     for (name, expected) in [
         ("r.x", 3.0),
         ("r.y", -2.0),
@@ -704,17 +678,7 @@ fn a_junction_of_three_shafts_keeps_its_torque_balance() {
     insta::assert_snapshot!("junction", sys.dump_mode(&d).unwrap());
     assert_eq!(mode.n_states(), 1);
     let n = model.vars().len();
-    let mut out = vec![0.0; n + 1];
-    let args = clutchwork_core::compile::tape::TapeArgs {
-        t: 0.0,
-        x: &[0.5],
-        dx: &[],
-        p: &model.param_values(),
-        d: &d,
-    };
-    mode.values
-        .eval_into(&args, &mut mode.values.workspace(), &mut out)
-        .unwrap();
+    let out = mode_values(&sys, &d, 0.0, &[0.5]);
     assert!((out[n] - 1.0).abs() < 1e-12, "der(w) = {}", out[n]);
     for (name, tau) in [("b.flange_a.tau", 2.0), ("c.flange_a.tau", 3.0)] {
         let got = out[model.var_id(name).unwrap().index()];

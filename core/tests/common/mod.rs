@@ -4,7 +4,27 @@
 use clutchwork_core::compile::tape::{InputLayout, Tape, TapeArgs, TapeWorkspace};
 use clutchwork_core::inspect::eval;
 use clutchwork_core::model::Check;
-use clutchwork_core::{der, Component, Condition, Domain, Expr, Model, ModelError, Scope};
+use clutchwork_core::{
+    der, Component, Condition, Domain, Expr, HybridSystem, Model, ModelError, Scope,
+};
+
+/// Every variable's value in mode `d` at time `t` and states `x` (the model's parameters at
+/// their defaults), then each state's derivative: the compiled mode's `values` tape.
+pub fn mode_values(sys: &HybridSystem, d: &[u32], t: f64, x: &[f64]) -> Vec<f64> {
+    let mode = sys.mode(d).unwrap_or_else(|e| panic!("{e}"));
+    let mut out = vec![0.0; mode.values.n_outputs()];
+    let args = TapeArgs {
+        t,
+        x,
+        dx: &[],
+        p: &sys.model().param_values(),
+        d,
+    };
+    mode.values
+        .eval_into(&args, &mut mode.values.workspace(), &mut out)
+        .unwrap();
+    out
+}
 
 /// J·der(w) = flange_a.tau + flange_b.tau.
 pub struct Inertia {
