@@ -45,6 +45,7 @@ fn speed(sys: &HybridSystem, session: &Session, var: &str) -> Result<f64, ModelE
 fn a_lock_up_inside_a_communication_step_is_taken_at_its_time() -> TestResult {
     let sys = slipping_pair()?;
     let mut session = Session::start(&sys, sys.model().param_values(), tight(2.1))?;
+    let slipping = session.discretes().to_vec();
     for k in 1..=7 {
         let t = 0.3 * k as f64;
         let events = session.advance_to(t)?;
@@ -64,6 +65,15 @@ fn a_lock_up_inside_a_communication_step_is_taken_at_its_time() -> TestResult {
         };
         assert!((speed(&sys, &session, "a.w")? - w_a).abs() < 1e-8, "at {t}");
         assert!((speed(&sys, &session, "b.w")? - w_b).abs() < 1e-8, "at {t}");
+        // The discrete state in force: the clutch's mode, slipping (as the start's event
+        // left it), then stuck.
+        let modes = sys.model().describe_mode(session.discretes());
+        if t < 1.0 {
+            assert_eq!(session.discretes(), slipping.as_slice(), "at {t}");
+            assert!(!modes.contains("clutch.mode=stuck"), "at {t}: {modes}");
+        } else {
+            assert!(modes.contains("clutch.mode=stuck"), "at {t}: {modes}");
+        }
     }
     // The heat of the slip: 5 N·m over a relative speed falling from 10 to 0 in 1 s.
     let result = session.finish()?;
