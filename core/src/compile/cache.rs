@@ -87,15 +87,21 @@ impl<K: Hash + Eq + Clone, V: Clone> Cache<K, V> {
                 used,
             },
         );
-        state.evict();
+        let evicted = state.evict();
+        drop(state);
+        // Freed after the lock: a whole model's expressions take a while to free.
+        drop(evicted);
         Ok(value)
     }
 
     /// Sets the budget, evicting at once what exceeds it.
     pub(crate) fn set_budget(&self, budget: usize) {
-        let mut state = self.lock();
-        state.budget = budget;
-        state.evict();
+        let evicted = {
+            let mut state = self.lock();
+            state.budget = budget;
+            state.evict()
+        };
+        drop(evicted);
     }
 
     /// The budget in bytes.
@@ -128,17 +134,21 @@ impl<K: Hash + Eq + Clone, V: Clone> State<K, V> {
         Some(value)
     }
 
-    /// Drops the least recently used entries while they exceed the budget, keeping the most
-    /// recent one whatever its size (its caller holds it anyway).
-    fn evict(&mut self) {
+    /// Removes the least recently used entries while they exceed the budget, keeping the
+    /// most recent one whatever its size (its caller holds it anyway); returns them, for the
+    /// caller to drop once it has released the lock.
+    fn evict(&mut self) -> Vec<V> {
+        let mut evicted = Vec::new();
         while self.bytes > self.budget && self.entries.len() > 1 {
             let Some((_, key)) = self.by_use.pop_first() else {
-                return;
+                break;
             };
             if let Some(entry) = self.entries.remove(&key) {
                 self.bytes -= entry.bytes;
+                evicted.push(entry.value);
             }
         }
+        evicted
     }
 }
 
