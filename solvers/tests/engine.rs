@@ -703,19 +703,35 @@ fn a_guard_exactly_on_zero_at_a_step_end_fires_just_after() {
 
 #[test]
 fn max_step_chunks_end_on_the_stop_without_a_sliver() {
-    // A linear counter is integrated exactly in one step per chunk; round-off in the chunk
-    // ends must not add a sliver of a step before the stop.
+    // A linear counter is integrated exactly in one step per chunk: no step is longer than
+    // `max_step` (so at least one per chunk, the last remainder included), and round-off in
+    // the chunk ends must not add a sliver of a step before the stop.
     let mut m = Model::new("half");
     m.add("half", HalfCondition).unwrap();
     let sys = HybridSystem::new(m).unwrap();
-    for (h, chunks) in [(0.1, 10), (1.0 / 6.0, 6), (0.3, 4), (0.7, 2)] {
-        let mut opts = SimOptions::until(1.0);
-        opts.output = OutputGrid::EventsOnly;
-        opts.max_step = Some(h);
-        opts.first_step = Some(h);
-        let res = simulate(&sys, &opts).unwrap();
-        assert_eq!(res.time, [0.0, 1.0]);
-        assert!(res.stats.steps <= chunks, "h = {h}: {:?}", res.stats);
+    let cases = [
+        (0.1, 10),
+        (1.0 / 6.0, 6),
+        (0.25, 4),
+        (0.3, 4),
+        (0.7, 2),
+        (1.0 / 1024.0, 1024),
+    ];
+    for method in [Method::Bdf, Method::Esdirk34, Method::TrBdf2] {
+        for (h, chunks) in cases {
+            let mut opts = SimOptions::until(1.0);
+            opts.output = OutputGrid::EventsOnly;
+            opts.max_step = Some(h);
+            opts.first_step = Some(h);
+            opts.method = method;
+            let res = simulate(&sys, &opts).unwrap();
+            assert_eq!(res.time, [0.0, 1.0]);
+            assert_eq!(
+                res.stats.steps, chunks,
+                "{method:?}, h = {h}: {:?}",
+                res.stats
+            );
+        }
     }
 }
 
