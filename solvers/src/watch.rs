@@ -46,6 +46,11 @@ pub(crate) struct Watcher {
     x: Vec<f64>,
 }
 
+/// How close to a step's start the search for a guard that left zero the other way begins:
+/// `2⁻⁶⁰` of the step, within an ulp of the start unless the step is longer than `2⁸` times
+/// the start time.
+const SEARCH_HALVINGS: i32 = 60;
+
 fn sign(v: f64) -> f64 {
     if v > 0.0 {
         1.0
@@ -170,21 +175,21 @@ impl Watcher {
             .map(|&(_, tr)| tr)
             .filter(|&tr| tr - earliest <= together)
             .fold(earliest, f64::max);
-        self.eval(probe, state_at, event)?;
-        let mut crossed: Vec<usize> = self
-            .crossed(probe.mode, &probe.leaves)
-            .into_iter()
-            .map(|k| probe.mode.guards[k].leaf)
+        // The guards located with the first crossed, even one that round-off puts back on
+        // zero at the event's time; so did any other across there.
+        let mut crossed: Vec<usize> = located
+            .iter()
+            .filter(|&&(_, tr)| tr <= event)
+            .map(|&(k, _)| mode.guards[k].leaf)
             .collect();
-        if crossed.is_empty() {
-            // Round-off put every guard back on zero at the located time: the guards that
-            // were located there crossed.
-            crossed = located
-                .iter()
-                .filter(|&&(_, tr)| tr <= event)
-                .map(|&(k, _)| probe.mode.guards[k].leaf)
-                .collect();
-        }
+        self.eval(probe, state_at, event)?;
+        crossed.extend(
+            self.crossed(probe.mode, &probe.leaves)
+                .into_iter()
+                .map(|k| probe.mode.guards[k].leaf),
+        );
+        crossed.sort_unstable();
+        crossed.dedup();
         Ok(Some(Crossing {
             t: event,
             x: self.x.clone(),
@@ -235,15 +240,20 @@ impl Watcher {
         let mut fa = probe.leaves[leaf];
         // A guard last seen before its crossing that is on zero at the start of the step left
         // zero in it: the bracket holds; if the dense output puts it across already, it
-        // crossed on arriving there. One whose reference came from its rate on zero may have
-        // left zero the firing way and come back: find where it was on the other side.
+        // crossed on arriving there. One whose reference came from its rate on zero heads
+        // away from its crossing there, though the dense output may put it a hair across:
+        // find where it was on the other side, outward from `a` by doubling distances, so
+        // that a return however soon after `a` is bracketed.
         if !from_rate && after(direction, fa) {
             return Ok(Some(a));
         }
         if from_rate && (after(direction, fa) || fa == 0.0) {
             let mut found = None;
-            for k in 1..32 {
-                let c = a + (b - a) * k as f64 / 32.0;
+            for halvings in (1..=SEARCH_HALVINGS).rev() {
+                let c = a + (b - a) * 0.5f64.powi(halvings);
+                if c <= a {
+                    continue;
+                }
                 self.eval(probe, state_at, c)?;
                 let v = probe.leaves[leaf];
                 if !after(direction, v) && v != 0.0 {

@@ -168,24 +168,28 @@ fn a_guard_leaving_zero_the_other_way_fires_when_it_comes_back_in_the_same_step(
     }
 }
 
-/// A return shorter than the engine samples a step with (1/32 of it) is either located or
-/// reported unresolved, naming the transition: never fired where the guard did not cross.
+/// A return however soon after the start is located where the guard comes back, from on
+/// zero or a hair across: a hundredth of the step down to ten times the time (`1e-9·t₀`)
+/// over which the side of a guard on zero is judged (a sooner one heads across at once).
 #[test]
-fn a_guard_coming_back_too_fast_to_sample_is_located_or_reported() {
-    match dip_run(Dip {
-        t0: 10.0,
-        width: 0.01,
-        lift: 0.0,
-    }) {
-        Ok(res) => {
+fn a_guard_coming_back_soon_after_the_start_is_located() {
+    for width in [0.01, 1e-5, 1e-7] {
+        for lift in [0.0, 1e-13 * width] {
+            let res = dip_run(Dip {
+                t0: 10.0,
+                width,
+                lift,
+            })
+            .unwrap();
             let fired = with_transitions(&res);
-            assert_eq!(fired.len(), 1, "{:#?}", res.events);
-            assert!((fired[0].time - 10.01).abs() < 1e-12, "{:#?}", res.events);
+            assert_eq!(fired.len(), 1, "{width}, {lift}: {:#?}", res.events);
+            let at = 10.0 + width;
+            assert!(
+                (fired[0].time - at).abs() < 1e-12,
+                "{width}, {lift}: {:#?}",
+                res.events
+            );
         }
-        Err(SimError::Unresolved { transition, .. }) => {
-            assert!(transition.contains("c: rises"), "{transition}")
-        }
-        Err(e) => panic!("{e}"),
     }
 }
 
