@@ -501,6 +501,48 @@ fn a_speed_nothing_determines_names_only_its_open_connector() {
     assert_eq!(hints(&e), ["nothing is connected to c.flange_b"], "{text}");
 }
 
+/// A node that holds both flanges of one inertia, which share its speed, equates that speed
+/// with the node's once, whichever component was added first: how the node's torque splits
+/// between the two flanges is what nothing determines, beside the fault elsewhere, and no
+/// connection's `0 = 0` is said to repeat the others.
+#[test]
+fn both_flanges_of_an_inertia_on_one_node_equate_its_speed_once() {
+    for wheel_first in [false, true] {
+        let mut m = Model::new("forgetful");
+        if wheel_first {
+            m.add("wheel", Inertia { j: 1.0, w0: 0.0 }).unwrap();
+        }
+        m.add("c", Forgetful).unwrap();
+        if !wheel_first {
+            m.add("wheel", Inertia { j: 1.0, w0: 0.0 }).unwrap();
+        }
+        m.connect("c.flange_a", "wheel.flange_a").unwrap();
+        m.connect("c.flange_a", "wheel.flange_b").unwrap();
+        let e = expect_err(m);
+        let text = e.to_string();
+        let ModelError::UnderDetermined {
+            unknowns,
+            components,
+            ..
+        } = &e
+        else {
+            panic!("{text}")
+        };
+        let mut unknowns = unknowns.clone();
+        unknowns.sort();
+        assert_eq!(unknowns[0], "c.flange_b.w", "{text}");
+        assert!(
+            ["wheel.flange_a.tau", "wheel.flange_b.tau"].contains(&unknowns[1].as_str()),
+            "{text}"
+        );
+        assert_eq!(unknowns.len(), 2, "{text}");
+        let mut components = components.clone();
+        components.sort();
+        assert_eq!(components, ["c", "wheel"], "{text}");
+        assert_eq!(hints(&e), ["nothing is connected to c.flange_b"], "{text}");
+    }
+}
+
 /// The same speed prescribed twice: under-determined (the second constraint says `0 = 0`),
 /// and the hint names the two components that state it.
 #[test]

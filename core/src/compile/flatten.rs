@@ -295,11 +295,14 @@ pub(crate) fn connection_equations(model: &Model) -> Result<Vec<SourceEquation>,
             }
             continue;
         }
+        // Each across variable is equated with the first member's once: ports on one
+        // variable (an inertia's two flanges) share it already, in whatever order they come.
         let a0 = Expr::var(first.across);
+        let mut equated = BTreeSet::from([first.across]);
         let mut sum = Expr::zero();
         for &m in &members {
             let c = &connectors[m];
-            if m != members[0] && c.across != first.across {
+            if equated.insert(c.across) {
                 out.push(eq(Expr::var(c.across) - &a0, origin));
             }
             if let Some(t) = c.through {
