@@ -203,13 +203,25 @@ fn floating_circuit_with_a_coil_still_asks_for_a_ground() {
 }
 
 /// A drag `tau = c·w` on a flange whose coefficient steps up at t = 0.5 (a mode of its own),
-/// stated either as one equation reading the mode through a select or as one equation per mode;
-/// with `table`, a drag read from a table of speed, `tau = f(w)` then `2.5·f(w)`. A third
-/// mode, `held` (never entered by the run), has no case of its own in the select: a mode
-/// beyond the last case reads the last.
+/// stated either as one equation reading the mode through a select or as one equation per mode,
+/// by its [`Law`]. A third mode, `held` (never entered by the run), has no case of its own in
+/// the select: a mode beyond the last case reads the last.
 struct Drag {
     by_select: bool,
-    table: bool,
+    law: Law,
+}
+
+/// How a [`Drag`]'s torque reads its mode.
+#[derive(Clone, Copy, Debug)]
+enum Law {
+    /// `tau = 2·w`, then `5·w`.
+    Linear,
+    /// From a table of speed, `tau = f(w)`, then `2.5·f(w)`.
+    Table,
+    /// `tau = atan(2·w)`, then `atan(5·w)`: the select under a function.
+    Atan,
+    /// `tau = f(w)`, then `f(2·w)`: the select in a table's argument.
+    TableOfSpeed,
 }
 
 impl clutchwork_core::Component for Drag {
@@ -219,16 +231,27 @@ impl clutchwork_core::Component for Drag {
     fn build(&self, s: &mut clutchwork_core::Scope) -> Result<(), ModelError> {
         let f = s.flange("flange")?;
         let m = s.modes("mode", &["light", "heavy", "held"], 0)?;
-        let (light, heavy) = if self.table {
-            let f_w = s.table(
-                "law",
-                f.w().clone(),
-                vec![0.0, 5.0, 10.0],
-                vec![0.0, 10.0, 40.0],
-            )?;
-            (f_w.clone(), 2.5 * f_w)
-        } else {
-            (2.0 * f.w(), 5.0 * f.w())
+        let w = f.w().clone();
+        let (xs, ys) = (vec![0.0, 5.0, 10.0], vec![0.0, 10.0, 40.0]);
+        let (light, heavy) = match (self.law, self.by_select) {
+            (Law::Linear, _) => (2.0 * &w, 5.0 * &w),
+            (Law::Table, _) => {
+                let f_w = s.table("law", w, xs, ys)?;
+                (f_w.clone(), 2.5 * f_w)
+            }
+            (Law::Atan, true) => {
+                let tau = m.select(vec![2.0 * &w, 5.0 * &w]).atan();
+                (tau.clone(), tau)
+            }
+            (Law::Atan, false) => ((2.0 * &w).atan(), (5.0 * &w).atan()),
+            (Law::TableOfSpeed, true) => {
+                let tau = s.table("law", m.select(vec![w.clone(), 2.0 * &w]), xs, ys)?;
+                (tau.clone(), tau)
+            }
+            (Law::TableOfSpeed, false) => (
+                s.table("law", w.clone(), xs.clone(), ys.clone())?,
+                s.table("law_heavy", 2.0 * &w, xs, ys)?,
+            ),
         };
         if self.by_select {
             s.eq(f.tau(), m.select(vec![light, heavy]))?;
@@ -248,9 +271,9 @@ impl clutchwork_core::Component for Drag {
     }
 }
 
-fn dragged_drive(by_select: bool, table: bool) -> HybridSystem {
+fn dragged_drive(by_select: bool, law: Law) -> HybridSystem {
     let mut m = drive(false);
-    m.add("drag", Drag { by_select, table }).unwrap();
+    m.add("drag", Drag { by_select, law }).unwrap();
     m.connect("wheel.flange_b", "drag.flange").unwrap();
     HybridSystem::new(m).unwrap()
 }
@@ -260,13 +283,13 @@ fn dragged_drive(by_select: bool, table: bool) -> HybridSystem {
 /// (states, aliases, derivatives) and the same lock-up impulse.
 #[test]
 fn a_mode_read_by_a_select_flattens_like_an_equation_per_mode() {
-    for table in [false, true] {
-        select_against_per_mode(table);
+    for law in [Law::Linear, Law::Table, Law::Atan, Law::TableOfSpeed] {
+        select_against_per_mode(law);
     }
 }
 
-fn select_against_per_mode(table: bool) {
-    let (select, per_mode) = (dragged_drive(true, table), dragged_drive(false, table));
+fn select_against_per_mode(law: Law) {
+    let (select, per_mode) = (dragged_drive(true, law), dragged_drive(false, law));
     // The two paths of flattening: from scratch in every mode, and from the shared aliases.
     assert!(!select.shares_invariant_aliases() && per_mode.shares_invariant_aliases());
     let model = select.model();
@@ -292,6 +315,9 @@ fn select_against_per_mode(table: bool) {
             names(model, &vars)
         };
         assert_eq!(aliased(&select), aliased(&per_mode), "{d:?}");
+        // Printed (`check --equations`) with the mode's case, wherever the select was.
+        let printed = select.dump_mode(&d).unwrap();
+        assert!(!printed.contains("select("), "{law:?} {d:?}: {printed}");
         let x: Vec<f64> = (0..a.n_states()).map(|k| 1.0 + 0.5 * k as f64).collect();
         let rates = |m: &clutchwork_core::compile::mode::CompiledMode| {
             let mut ws = m.rhs.workspace();
