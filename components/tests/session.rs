@@ -98,11 +98,31 @@ fn a_session_advanced_in_steps_reproduces_the_whole_run() -> TestResult {
     let opts = tight(2.0).every(0.05);
     let whole = simulate_with(&sys, &sys.model().param_values(), &opts)?;
     let mut session = Session::start(&sys, sys.model().param_values(), opts)?;
+    let mut steps_before = 0;
     for k in 1..=13 {
         session.advance_to((0.15 * k as f64).min(2.0))?;
+        // What the session reports so far is the whole run's up to its time.
+        let t = session.time();
+        let so_far: Vec<_> = whole.events.iter().filter(|e| e.time <= t).collect();
+        assert_eq!(session.events().len(), so_far.len(), "at {t}");
+        for (x, y) in session.events().iter().zip(so_far) {
+            assert_eq!(
+                (&x.kind, &x.transitions),
+                (&y.kind, &y.transitions),
+                "at {t}"
+            );
+        }
+        let steps = session.stats().steps;
+        assert!(steps > steps_before, "at {t}: {:?}", session.stats());
+        steps_before = steps;
     }
     session.advance_to(2.0)?;
+    let (events, stats) = (session.events().to_vec(), session.stats().clone());
     let stepped = session.finish()?;
+    assert_eq!(
+        (events, stats),
+        (stepped.events.clone(), stepped.stats.clone())
+    );
     assert_same_run(&whole, &stepped, 1e-9);
     // The integrator went on from each point rather than starting again: it started where
     // the whole run's did, at the start and after the lock-up.
