@@ -67,13 +67,23 @@ fn close(a: f64, b: f64, tol: f64) -> bool {
 /// ratio) and both accelerate uniformly,
 /// `der(w_a) = ratio²·(eta_mf1·T − tau_bf1)/(J_b + ratio²·eta_mf1·J_a)`. The ledger: the gear
 /// dissipates `(1 − eta_mf1)` of the work `W_a` it takes in at `flange_a` plus
-/// `tau_bf1·phi_a`; `flange_b`'s inertia keeps the rest; every balance closes.
+/// `tau_bf1·phi_a`; `flange_b`'s inertia keeps the rest; every balance closes. `−T` gives
+/// the mirror image, rolling backward: the bearing friction opposes the speed either way.
 #[test]
 fn rolling_forward_loses_the_mesh_share_and_the_bearing_friction() -> TestResult {
+    for (direction, mode, name) in [(1.0, 1.0, "forward"), (-1.0, -1.0, "backward")] {
+        rolling_with_flange_a_driving(direction, mode, name)?;
+    }
+    Ok(())
+}
+
+fn rolling_with_flange_a_driving(direction: f64, mode: f64, name: &str) -> TestResult {
     let torque = 5.0;
     let m = drivetrain(
         LossyGear::constant(RATIO, LOSSES),
-        Constant { k: torque },
+        Constant {
+            k: direction * torque,
+        },
         A,
     )?;
     let (stop, [eta1, _, bf1, _]) = (2.0, LOSSES);
@@ -81,27 +91,28 @@ fn rolling_forward_loses_the_mesh_share_and_the_bearing_friction() -> TestResult
     let a_a = RATIO * RATIO * (eta1 * torque - bf1) / (J_B + RATIO * RATIO * eta1 * J_A);
     let tau_a = torque - J_A * a_a;
     let w_a = res.value_at("gear.w_a", stop).ok_or("no gear.w_a")?;
-    assert!(close(w_a, a_a * stop, 1e-8), "{w_a} vs {}", a_a * stop);
+    let w_end = direction * a_a * stop;
+    assert!(close(w_a, w_end, 1e-8), "{name}: {w_a} vs {w_end}");
     let w_b = res.value_at("inertia_b.w", stop).ok_or("no inertia_b.w")?;
-    assert!(close(w_b * RATIO, w_a, 1e-12), "{w_b}");
-    assert_eq!(res.value_at("gear.mode", stop), Some(1.0));
-    assert_eq!(
-        steps(&res.events[0]),
-        [("free", "stuck"), ("stuck", "forward")]
-    );
+    assert!(close(w_b * RATIO, w_a, 1e-12), "{name}: {w_b}");
+    assert_eq!(res.value_at("gear.mode", stop), Some(mode), "{name}");
+    assert_eq!(steps(&res.events[0]), [("free", "stuck"), ("stuck", name)]);
 
     let phi_a = 0.5 * a_a * stop * stop;
     let work_a = tau_a * phi_a;
     let e = &res.energy;
     let gear = e.component("gear").ok_or("no gear entry")?;
     let loss = (1.0 - eta1) * work_a + bf1 * phi_a;
-    assert!(close(gear.dissipated, loss, 1e-8), "{gear:?} vs {loss}");
+    assert!(
+        close(gear.dissipated, loss, 1e-8),
+        "{name}: {gear:?} vs {loss}"
+    );
     assert!(close(gear.port_work, gear.dissipated, 1e-8), "{gear:?}");
     let b = e.component("inertia_b").ok_or("no inertia_b entry")?;
     let kept = eta1 * work_a - bf1 * phi_a;
     assert!(
         close(b.stored_end - b.stored_start, kept, 1e-8),
-        "{b:?} vs {kept}"
+        "{name}: {b:?} vs {kept}"
     );
     assert!(e.relative_residual() <= 1e-9, "{e:#?}");
     Ok(())
