@@ -87,11 +87,15 @@ def loads(text: str, format: str = "toml", set: Optional[Mapping[str, Any]] = No
 rebuilt = 0
 
 
-def _rebuild(path: str, text: str, set: list) -> System:
-    """Unpickles a model (``System.__reduce__``): builds it again from its text."""
+def _rebuild(path: str, text: str, set: list, cache_budget: Optional[int] = None) -> System:
+    """Unpickles a model (``System.__reduce__``): builds it again from its text, with the
+    cache budget it had."""
     global rebuilt
     rebuilt += 1
-    return _native.loads(text, path, set)
+    system = _native.loads(text, path, set)
+    if cache_budget is not None:
+        system.set_cache_budget(cache_budget)
+    return system
 
 
 def list_types() -> Dict[str, str]:

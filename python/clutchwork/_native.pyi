@@ -29,6 +29,16 @@ class System:
         """What the model's files give but the model does not use."""
     def unit(self, path: str) -> str:
         """The unit of a variable or parameter."""
+    @property
+    def cache_budget(self) -> int:
+        """The budget in bytes of the cache of compiled modes (``set_cache_budget``)."""
+    def set_cache_budget(self, bytes: int) -> None:
+        """Bounds in bytes what the compiled modes a run meets may keep (128 MiB to start
+        with): beyond it the least recently used are dropped, and compiled again if met
+        again; 0 keeps only what a run is using. Results do not depend on it."""
+    @property
+    def cached_bytes(self) -> int:
+        """What the cache holds now, in bytes (estimated as its budget counts them)."""
     def simulate(self, options: Dict[str, Any], params: Dict[str, float]) -> Dict[str, Any]:
         """One run; use ``clutchwork.simulate``."""
     def _time_runs(

@@ -250,12 +250,45 @@ impl System {
         )
     }
 
-    /// Pickled as what it was built from; unpickling builds it again
+    /// The budget in bytes of the cache that keeps the modes runs met compiled
+    /// (`set_cache_budget`).
+    #[getter]
+    fn cache_budget(&self) -> usize {
+        self.0.built.system.cache_budget()
+    }
+
+    /// Bounds in bytes what the compiled modes (and their impulse problems) a run meets may
+    /// keep, 128 MiB to start with: beyond it the least recently used are dropped, and
+    /// compiled again if a run meets them again. 0 keeps only what a run is using. Results
+    /// do not depend on it; a model with many modes runs faster with a larger one.
+    fn set_cache_budget(&self, py: Python<'_>, bytes: i64) -> PyResult<()> {
+        let bytes = usize::try_from(bytes).map_err(|_| {
+            argument(
+                py,
+                format!("the cache budget is a number of bytes, at least 0, not {bytes}"),
+            )
+        })?;
+        self.0.built.system.set_cache_budget(bytes);
+        Ok(())
+    }
+
+    /// What the cache holds now, in bytes (estimated as its budget counts them).
+    #[getter]
+    fn cached_bytes(&self) -> usize {
+        self.0.built.system.cached_bytes()
+    }
+
+    /// Pickled as what it was built from, with its cache budget; unpickling builds it again
     /// (`clutchwork._api._rebuild`, which counts the rebuilds of its process).
     fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<(Bound<'py, PyAny>, Py<PyAny>)> {
         let rebuild = py.import("clutchwork._api")?.getattr("_rebuild")?;
         let c = &self.0;
-        let args = (c.path.display().to_string(), c.text.clone(), c.set.clone());
+        let args = (
+            c.path.display().to_string(),
+            c.text.clone(),
+            c.set.clone(),
+            c.built.system.cache_budget(),
+        );
         Ok((rebuild, args.into_pyobject(py)?.into_any().unbind()))
     }
 

@@ -189,6 +189,23 @@ def test_a_model_pickles_as_its_text_and_runs_the_same():
     assert same_bits(a.time, b.time) and same_bits(a["motor.la.i"], b["motor.la.i"])
 
 
+def test_the_cache_budget_bounds_what_a_system_keeps_not_its_results():
+    model = cw.load(MODELS / "vehicle_clutch.toml")
+    assert model.cache_budget == 128 * 2**20
+    kept = cw.simulate(model)
+    bounded = cw.load(MODELS / "vehicle_clutch.toml")
+    bounded.set_cache_budget(0)
+    assert bounded.cache_budget == 0
+    r = cw.simulate(bounded)
+    assert same_bits(r.time, kept.time) and same_bits(r["motor.la.i"], kept["motor.la.i"])
+    # Every mode the run met stays without a budget; with 0, only the last piece compiled.
+    assert 0 < bounded.cached_bytes < model.cached_bytes
+    assert pickle.loads(pickle.dumps(bounded)).cache_budget == 0
+    with pytest.raises(cw.ArgumentError, match="at least 0, not -1"):
+        bounded.set_cache_budget(-1)
+    assert bounded.cache_budget == 0
+
+
 def test_list_types_gives_the_command_lines_descriptions():
     printed = cli("list").stdout
     types = cw.list_types()
