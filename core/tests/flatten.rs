@@ -659,7 +659,8 @@ fn two_speed_ramps_on_one_inertia_quote_both_constraints() {
 
 /// Linear relations of every shape alias elimination reads, with parameters `k = 2`,
 /// `d = 4`: a variable twice in a sum (`x + x = 6`), a negated difference with a constant
-/// (`y = −(x − 1)`), a quotient by a parameter (`z/d = y`), a product with one (`k·u = z`),
+/// (`y = −(x − 1)`), a negated variable on the left, which the expression keeps as a
+/// negation (`−g = x`), a quotient by a parameter (`z/d = y`), a product with one (`k·u = z`),
 /// a sum in which a variable cancels (`(v + w) − w = 5`, so `v = 5`) and a quotient by a
 /// variable (`p/v = 2`, not affine in `p` and `v` together), and a chain of aliases with
 /// offsets (`q = r2 + 1`, `r2 = t + 2`, so `q = t + 3`).
@@ -677,6 +678,8 @@ impl clutchwork_core::Component for Relations {
         let (x, y, z, u, v, w, p) = (x?, y?, z?, u?, v?, w?, p?);
         s.eq(&x + &x, 6.0)?;
         s.eq(&y, -(&x - 1.0))?;
+        let g = s.var("g", "1")?;
+        s.eq(-&g, &x)?;
         s.eq(&z / &d, &y)?;
         s.eq(&k * &u, &z)?;
         s.eq((&v + &w) - &w, 5.0)?;
@@ -693,7 +696,7 @@ impl clutchwork_core::Component for Relations {
 
 /// What `clutchwork check --equations` prints for those relations: every affine one an
 /// alias, with its value and the equations it came from; the quotient by a variable left an
-/// equation. And the values: x = 3, y = −2, z = d·y = −8, u = z/k = −4, v = 5, p = 10,
+/// equation. And the values: x = 3, y = −2, g = −3, z = d·y = −8, u = z/k = −4, v = 5, p = 10,
 /// w = −9, t = 5, r2 = 7, q = 8.
 #[test]
 fn linear_relations_become_aliases_with_their_values() {
@@ -709,6 +712,7 @@ fn linear_relations_become_aliases_with_their_values() {
     for (name, expected) in [
         ("r.x", 3.0),
         ("r.y", -2.0),
+        ("r.g", -3.0),
         ("r.z", -8.0),
         ("r.u", -4.0),
         ("r.v", 5.0),
