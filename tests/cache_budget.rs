@@ -112,6 +112,17 @@ fn the_budget_bounds_the_memory_a_run_keeps() {
         "estimated {estimate} bytes, compiling kept {kept}"
     );
     drop(mode);
+    // The start's impulse problem (built by `start_values`) is counted as well, and its
+    // estimate is as close to what building it keeps.
+    let cached = case.system.cached_bytes();
+    let before = LIVE.load(Relaxed);
+    let starts = case.system.start_values(&case.params).unwrap();
+    let kept = LIVE.load(Relaxed) - before - std::mem::size_of_val(starts.as_slice());
+    let impulse = case.system.cached_bytes() - cached;
+    assert!(
+        kept / 2 <= impulse && impulse <= 2 * kept,
+        "estimated {impulse} bytes for the impulse problem, building it kept {kept}"
+    );
 
     let mut growth = Vec::new();
     for budget in [usize::MAX, 4 * estimate] {
