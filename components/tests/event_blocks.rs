@@ -11,7 +11,8 @@ use clutchwork_components::logical::{
 };
 use clutchwork_components::math::LookupTable;
 use clutchwork_components::periodic::{BooleanPulse, Pulse, Trapezoid};
-use clutchwork_components::signals::{Constant, Step};
+use clutchwork_components::rotational::TorqueStep;
+use clutchwork_components::signals::{BooleanSchedule, Constant, Ramp, Sine, Step};
 use clutchwork_core::{Component, HybridSystem, Model, ModelError};
 use clutchwork_solvers::{simulate, EventKind, SimOptions, SimResult};
 
@@ -598,6 +599,73 @@ fn periodic_sources_refuse_timings_they_cannot_repeat() {
         )
         .unwrap_err();
     assert!(e.to_string().contains("'falling'"), "{e}");
+}
+
+/// A time key (when a source starts, how long a ramp takes, a schedule's switching times)
+/// that is not a finite number is refused, naming the key, before it reaches a table.
+#[test]
+fn sources_refuse_a_time_that_is_not_a_finite_number() {
+    let nan = f64::NAN;
+    let sources: [(Box<dyn Component>, &str); 7] = [
+        (
+            Box::new(Step {
+                start: nan,
+                ..Step::default()
+            }),
+            "'start'",
+        ),
+        (
+            Box::new(Ramp {
+                start: f64::INFINITY,
+                ..Ramp::default()
+            }),
+            "'start'",
+        ),
+        (
+            Box::new(Ramp {
+                duration: nan,
+                ..Ramp::default()
+            }),
+            "'duration'",
+        ),
+        (
+            Box::new(Sine {
+                start: nan,
+                ..Sine::new(1.0, 1.0, 0.0)
+            }),
+            "'start'",
+        ),
+        (
+            Box::new(BooleanSchedule {
+                initial: false,
+                times: vec![1.0, nan],
+            }),
+            "'times[1]'",
+        ),
+        (
+            Box::new(Pulse {
+                start: f64::NEG_INFINITY,
+                ..Pulse::default()
+            }),
+            "'start'",
+        ),
+        (
+            Box::new(TorqueStep {
+                start: nan,
+                ..TorqueStep::default()
+            }),
+            "'start'",
+        ),
+    ];
+    for (source, key) in sources {
+        let name = source.type_name();
+        let e = Model::new("m").add("b", source).unwrap_err();
+        let text = e.to_string();
+        assert!(
+            text.contains(key) && text.contains("finite"),
+            "{name}: {text}"
+        );
+    }
 }
 
 #[test]

@@ -1212,15 +1212,18 @@ fn an_impulsive_lock_breaks_static_rolling_resistance_away() -> TestResult {
 
 /// A bearing whose support is not fixed but turns with a housing of its own: the friction
 /// acts between shaft and housing, so their momentum `J1·w1 + J2·w2` is conserved, they
-/// close at `T·(1/J1 + 1/J2)` and lock at the common speed. (Every other test fixes the
-/// support, where its speed and reaction torque cannot show.)
+/// close at `T·(1/J1 + 1/J2)` and lock at the common speed. The shaft is two inertias, one
+/// on each of the bearing's flanges, which turn as one body of `J1`. (Every other test
+/// fixes the support, where its speed and reaction torque cannot show, and loads one
+/// flange.)
 #[test]
 fn a_bearing_on_a_turning_housing_acts_between_the_two() -> TestResult {
     let (j1, w1, j2, w2, t_c) = (1.0, 4.0, 3.0, 0.0, 1.5);
     let m = model(
         "housing",
         vec![
-            part("shaft", Inertia::spinning(j1, w1)),
+            part("shaft", Inertia::spinning(0.25 * j1, w1)),
+            part("rotor", Inertia::spinning(0.75 * j1, w1)),
             part(
                 "bearing",
                 BearingFriction {
@@ -1233,6 +1236,7 @@ fn a_bearing_on_a_turning_housing_acts_between_the_two() -> TestResult {
         ],
         &[
             ("shaft.flange_b", "bearing.flange_a"),
+            ("bearing.flange_b", "rotor.flange_a"),
             ("bearing.support", "housing.flange_a"),
         ],
     )?;
@@ -1250,6 +1254,7 @@ fn a_bearing_on_a_turning_housing_acts_between_the_two() -> TestResult {
         res.column("shaft.w").ok_or("shaft.w")?,
         res.column("housing.w").ok_or("housing.w")?,
     );
+    assert_eq!(Some(a), res.column("rotor.w"), "one shaft");
     for (k, &t) in res.time.iter().enumerate() {
         assert!(
             (j1 * a[k] + j2 * b[k] - (j1 * w1 + j2 * w2)).abs() < 1e-9,

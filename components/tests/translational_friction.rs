@@ -1,7 +1,8 @@
 //! The translational brake against closed forms: a sliding body braked to a stop (constant
 //! deceleration, the stop's time, held after it, its kinetic energy dissipated), and a body
 //! pushed by a ramp of force breaking away at the static limit; the same for a body on
-//! support friction, whose law is the force itself.
+//! support friction, whose law is the force itself, and support friction between a body and
+//! a carrier that moves.
 
 use clutchwork_components::friction::{FrictionLaw, SupportFriction, TranslationalBrake};
 use clutchwork_components::signals::{Constant, Ramp};
@@ -134,6 +135,64 @@ fn support_friction_stops_a_body_and_holds_it_up_to_its_static_force() {
     let want = (50.0 * ((5.0f64 - 2.0).powi(2) - 2.25f64.powi(2)) - 150.0 * 0.75) / 100.0;
     let v = r.value_at("body.v", 5.0).unwrap();
     assert!((v - want).abs() < 1e-8, "{v} vs {want}");
+    assert!(r.energy.relative_residual() < 1e-9);
+}
+
+/// Support friction whose support is a carrier free to move, with the body in two parts, one
+/// on each flange: 150 N of friction between the 100 kg body at 3 m/s and the 50 kg carrier
+/// at rest slows the body by 1.5 m/s² and speeds the carrier up by 3 m/s², so they stick at
+/// 2/3 s at their common 2 m/s, with the momentum conserved and 450 − 300 = 150 J
+/// dissipated. (The tests above fix the support, where its velocity and reaction cannot
+/// show, and load one flange.)
+#[test]
+fn support_friction_on_a_moving_carrier_acts_between_body_and_carrier() {
+    let (front, rear, v0, carrier, f) = (30.0, 70.0, 3.0, 50.0, 150.0);
+    let mut m = Model::new("carried");
+    m.add("front", Mass::moving(front, v0)).unwrap();
+    m.add("rear", Mass::moving(rear, v0)).unwrap();
+    let friction = SupportFriction {
+        peak: 1.0,
+        law: FrictionLaw::Coulomb { mu: f },
+        use_heat_port: false,
+    };
+    m.add("friction", friction).unwrap();
+    m.add("carrier", Mass::moving(carrier, 0.0)).unwrap();
+    m.connect("front.flange_b", "friction.flange_a").unwrap();
+    m.connect("friction.flange_b", "rear.flange_a").unwrap();
+    m.connect("friction.support", "carrier.flange_a").unwrap();
+    let sys = HybridSystem::new(m).unwrap();
+    let r = simulate(
+        &sys,
+        &SimOptions::until(1.5).every(0.05).tolerances(1e-10, 1e-12),
+    )
+    .unwrap();
+    let body = front + rear;
+    let t_stick = v0 / (f / body + f / carrier);
+    let common = body * v0 / (body + carrier);
+    let stuck = (r.events_of("friction"))
+        .find(|e| e.transitions.iter().any(|t| t.to == "stuck"))
+        .expect("it sticks");
+    assert!((stuck.time - t_stick).abs() < 1e-9, "{}", stuck.time);
+    let (v, vc) = (r.column("front.v").unwrap(), r.column("carrier.v").unwrap());
+    assert_eq!(Some(v), r.column("rear.v"), "one body");
+    for (k, &t) in r.time.iter().enumerate() {
+        let momentum = body * v[k] + carrier * vc[k];
+        assert!((momentum - body * v0).abs() < 1e-8, "momentum at {t}");
+        let (want, want_c) = if t < stuck.time {
+            (v0 - f / body * t, f / carrier * t)
+        } else {
+            (common, common)
+        };
+        assert!(
+            (v[k] - want).abs() < 1e-8,
+            "body at {t}: {} vs {want}",
+            v[k]
+        );
+        assert!((vc[k] - want_c).abs() < 1e-8, "carrier at {t}");
+    }
+    let lost = 0.5 * body * v0 * v0 - 0.5 * (body + carrier) * common * common;
+    let dissipated = r.energy.component("friction").unwrap().dissipated;
+    assert!((dissipated - lost).abs() < 1e-6, "{dissipated} vs {lost}");
     assert!(r.energy.relative_residual() < 1e-9);
 }
 
