@@ -10,24 +10,30 @@ use clutchwork_components::translational::{FixedTranslational, ForceSource, Mass
 use clutchwork_core::{Component, HybridSystem, Model};
 use clutchwork_solvers::{simulate, EventKind, SimOptions, SimResult};
 
-/// A 100 kg body moving at `v0`, braked with `fn_max = 500 N` at full pressure, pushed by
-/// `push` (a force source's input).
-fn braked(v0: f64, law: FrictionLaw, peak: f64, push: Box<dyn Component>, stop: f64) -> SimResult {
+/// A 100 kg body moving at `v0`, braked with `fn_max = 500 N` at `pressure` (1: full),
+/// pushed by `push` (a force source's input).
+fn braked(
+    v0: f64,
+    (law, peak): (FrictionLaw, f64),
+    pressure: f64,
+    push: Box<dyn Component>,
+    stop: f64,
+) -> SimResult {
     let brake = TranslationalBrake {
         fn_max: 500.0,
         peak,
         law,
         use_heat_port: false,
     };
-    on_support(v0, Box::new(brake), true, push, stop)
+    on_support(v0, Box::new(brake), Some(pressure), push, stop)
 }
 
 /// A 100 kg body moving at `v0` on the friction element `brake` against the ground (pressed
-/// fully if `pressed`), pushed by `push` (a force source's input).
+/// at `pressure` if there is one), pushed by `push` (a force source's input).
 fn on_support(
     v0: f64,
     brake: Box<dyn Component>,
-    pressed: bool,
+    pressure: Option<f64>,
     push: Box<dyn Component>,
     stop: f64,
 ) -> SimResult {
@@ -35,8 +41,8 @@ fn on_support(
     m.add("body", Mass::moving(100.0, v0)).unwrap();
     m.add("brake", brake).unwrap();
     m.add("ground", FixedTranslational).unwrap();
-    if pressed {
-        m.add("pressure", Constant { k: 1.0 }).unwrap();
+    if let Some(k) = pressure {
+        m.add("pressure", Constant { k }).unwrap();
         m.connect("pressure.y", "brake.f_normalized").unwrap();
     }
     m.add("push", push).unwrap();
@@ -55,25 +61,30 @@ fn on_support(
 
 #[test]
 fn a_sliding_body_is_braked_to_a_stop_and_held() {
-    // μ = 0.4 on 500 N: 200 N against 100 kg moving at 3 m/s: −2 m/s² until 1.5 s.
-    let nothing = Box::new(Constant { k: 0.0 });
-    let r = braked(3.0, FrictionLaw::Coulomb { mu: 0.4 }, 1.0, nothing, 3.0);
-    for (t, v) in r.time.iter().zip(r.column("body.v").unwrap()) {
-        let want = (3.0 - 2.0 * t).max(0.0);
-        assert!((v - want).abs() < 1e-8, "t = {t}: {v} vs {want}");
+    // μ = 0.4 on 500 N: 200 N against 100 kg moving at 3 m/s: −2 m/s² until 1.5 s; at half
+    // the pressure half the force, until 3 s. Either way its kinetic energy is dissipated.
+    for pressure in [1.0, 0.5] {
+        let nothing = Box::new(Constant { k: 0.0 });
+        let law = (FrictionLaw::Coulomb { mu: 0.4 }, 1.0);
+        let r = braked(3.0, law, pressure, nothing, 4.0);
+        let a = 2.0 * pressure;
+        for (t, v) in r.time.iter().zip(r.column("body.v").unwrap()) {
+            let want = (3.0 - a * t).max(0.0);
+            assert!((v - want).abs() < 1e-8, "t = {t}: {v} vs {want}");
+        }
+        let stop = r
+            .events_of("brake")
+            .find(|e| e.kind == EventKind::State)
+            .expect("the brake sticks");
+        assert!((stop.time - 3.0 / a).abs() < 1e-9, "{}", stop.time);
+        assert_eq!(r.value_at("body.v", 4.0), Some(0.0));
+        let brake = r.energy.component("brake").unwrap();
+        assert!(
+            (brake.dissipated - 0.5 * 100.0 * 9.0).abs() < 1e-6,
+            "{brake:?}"
+        );
+        assert!(r.energy.relative_residual() < 1e-9);
     }
-    let stop = r
-        .events_of("brake")
-        .find(|e| e.kind == EventKind::State)
-        .expect("the brake sticks");
-    assert!((stop.time - 1.5).abs() < 1e-9, "{}", stop.time);
-    assert_eq!(r.value_at("body.v", 3.0), Some(0.0));
-    let brake = r.energy.component("brake").unwrap();
-    assert!(
-        (brake.dissipated - 0.5 * 100.0 * 9.0).abs() < 1e-6,
-        "{brake:?}"
-    );
-    assert!(r.energy.relative_residual() < 1e-9);
 }
 
 #[test]
@@ -86,7 +97,13 @@ fn a_pushed_body_breaks_away_at_the_static_limit() {
         offset: 0.0,
         start: 0.0,
     });
-    let r = braked(0.0, FrictionLaw::Coulomb { mu: 0.4 }, 1.25, push, 4.0);
+    let r = braked(
+        0.0,
+        (FrictionLaw::Coulomb { mu: 0.4 }, 1.25),
+        1.0,
+        push,
+        4.0,
+    );
     let away = r
         .events_of("brake")
         .find(|e| e.transitions.iter().any(|t| t.to == "forward"))
@@ -114,7 +131,7 @@ fn support_friction_stops_a_body_and_holds_it_up_to_its_static_force() {
         offset: 0.0,
         start: 2.0,
     });
-    let r = on_support(3.0, Box::new(friction), false, push, 5.0);
+    let r = on_support(3.0, Box::new(friction), None, push, 5.0);
     for (t, v) in r.time.iter().zip(r.column("body.v").unwrap()) {
         if *t <= 4.25 {
             let want = (3.0 - 1.5 * t).max(0.0);
@@ -252,25 +269,34 @@ fn a_mass_hits_its_stop_inelastically_rests_there_and_is_pulled_away() {
     let s = r.value_at("body.s", 2.0).unwrap();
     assert!((s - (0.9 - 1.5 * 0.5 * 0.5)).abs() < 1e-8, "{s}");
     assert!(r.energy.relative_residual() < 1e-8);
-    // A body that does not fit between its stops, or starts outside them, is refused.
+    // Its mode in MSL's codes: forward 1, at a stop 0, backward −1.
+    for (t, code) in [(0.5, 1.0), (1.2, 0.0), (2.0, -1.0)] {
+        assert_eq!(r.value_at("body.mode", t), Some(code), "mode at {t}");
+    }
+}
+
+/// A body 0.5 m long between stops at 0 and 2 m fits with its centre from 0.25 to 1.75 m,
+/// ends against the stops included; a start an eighth of a metre beyond either is refused,
+/// and so is a body longer than the room, which the start is not blamed for.
+#[test]
+fn a_mass_between_stops_starts_within_them_ends_included() {
+    use clutchwork_components::friction::MassWithStopAndFriction;
+    let body = |s0: f64, l: f64, s_min: f64| MassWithStopAndFriction {
+        l,
+        s_min,
+        s_max: 2.0,
+        s0,
+        ..Default::default()
+    };
+    for s0 in [0.25, 1.0, 1.75] {
+        Model::new("fits").add("body", body(s0, 0.5, 0.0)).unwrap();
+    }
     for (bad, key) in [
-        (
-            MassWithStopAndFriction {
-                s_max: -0.9,
-                l: 0.2,
-                s_min: -1.0,
-                s0: -0.95,
-                ..Default::default()
-            },
-            "'s_max'",
-        ),
-        (
-            MassWithStopAndFriction {
-                s0: 30.0,
-                ..Default::default()
-            },
-            "'s0'",
-        ),
+        (body(0.125, 0.5, 0.0), "'s0'"),
+        (body(1.875, 0.5, 0.0), "'s0'"),
+        (body(1.0, 2.5, 0.0), "'s_max'"),
+        (body(1.0, 1.5, 0.5), "'s_max'"),
+        (body(30.0, 0.0, -25.0), "'s0'"),
     ] {
         let e = Model::new("bad").add("body", bad).unwrap_err().to_string();
         assert!(e.contains(key), "{e}");
