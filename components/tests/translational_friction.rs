@@ -216,12 +216,13 @@ fn support_friction_on_a_moving_carrier_acts_between_body_and_carrier() {
 #[test]
 fn a_mass_hits_its_stop_inelastically_rests_there_and_is_pulled_away() {
     use clutchwork_components::friction::MassWithStopAndFriction;
-    use clutchwork_components::signals::Step;
+    use clutchwork_components::signals::TimeTable;
     // 2 kg, 0.2 m long, between stops at -1 m and 1 m, Coulomb friction 4 N: pushed by 10 N
     // from rest at 0 it accelerates at 3 m/s² until its front reaches 1 m (s = 0.9 at
     // t = √0.6 = 0.7746 s, v = 2.3238 m/s), stops dead there (½·m·v² = 5.4 J lost at the
-    // event), rests while pushed, and is pulled away when the force turns to −10 N at 1.5 s:
-    // −3 m/s² from there.
+    // event), and rests while pushed. From 1.5 s the force turns round to −10 N in 0.1 s
+    // (200 N/s), pulling it away where it reaches the static limit, −4 N at 1.57 s: from
+    // there it accelerates at (F + 4)/2 = −100·(t − 1.57) m/s² until 1.6 s and at −3 m/s² on.
     let mut m = Model::new("stopped");
     let body = MassWithStopAndFriction {
         m: 2.0,
@@ -234,10 +235,9 @@ fn a_mass_hits_its_stop_inelastically_rests_there_and_is_pulled_away() {
     m.add("body", body).unwrap();
     m.add(
         "push",
-        Step {
-            height: -20.0,
-            offset: 10.0,
-            start: 1.5,
+        TimeTable {
+            times: vec![0.0, 1.5, 1.6],
+            values: vec![10.0, 10.0, -10.0],
         },
     )
     .unwrap();
@@ -265,13 +265,117 @@ fn a_mass_hits_its_stop_inelastically_rests_there_and_is_pulled_away() {
     let away = (r.events_of("body"))
         .find(|e| e.transitions.iter().any(|t| t.from == "at_max"))
         .expect("it is pulled away");
-    assert!((away.time - 1.5).abs() < 1e-9, "{}", away.time);
+    assert!((away.time - 1.57).abs() < 1e-9, "{}", away.time);
+    let (v1, s1) = (-50.0 * 0.03f64.powi(2), 0.9 - 100.0 / 6.0 * 0.03f64.powi(3));
+    let v = r.value_at("body.v", 2.0).unwrap();
+    assert!((v - (v1 - 3.0 * 0.4)).abs() < 1e-8, "{v}");
     let s = r.value_at("body.s", 2.0).unwrap();
-    assert!((s - (0.9 - 1.5 * 0.5 * 0.5)).abs() < 1e-8, "{s}");
+    assert!((s - (s1 + v1 * 0.4 - 1.5 * 0.16)).abs() < 1e-8, "{s}");
     assert!(r.energy.relative_residual() < 1e-8);
     // Its mode in MSL's codes: forward 1, at a stop 0, backward −1.
     for (t, code) in [(0.5, 1.0), (1.2, 0.0), (2.0, -1.0)] {
         assert_eq!(r.value_at("body.mode", t), Some(code), "mode at {t}");
+    }
+}
+
+/// The same body, 2.5 kg with 2.5 N of Coulomb friction and a static limit of 3 N, pushed
+/// backward by 10 N shared between its two flanges: it breaks away at once, slides back at
+/// −3 m/s² until its back end reaches the stop at −1 m (s = −0.9 at √0.6 s, 6.75 J lost),
+/// and rests there while the push turns round at 20 N/s from 1.5 s, until it pushes forward
+/// by the static limit: at 2.15 s it is pushed away.
+#[test]
+fn a_mass_pushed_into_its_back_stop_is_pushed_away_at_the_static_limit() {
+    use clutchwork_components::friction::MassWithStopAndFriction;
+    use clutchwork_components::signals::TimeTable;
+    let mut m = Model::new("stopped");
+    let body = MassWithStopAndFriction {
+        m: 2.5,
+        l: 0.2,
+        s_min: -1.0,
+        s_max: 1.0,
+        peak: 1.2,
+        law: FrictionLaw::Coulomb { mu: 2.5 },
+        ..MassWithStopAndFriction::default()
+    };
+    m.add("body", body).unwrap();
+    // Each flange takes half of the push.
+    let half = TimeTable {
+        times: vec![0.0, 1.5, 2.5],
+        values: vec![-5.0, -5.0, 5.0],
+    };
+    m.add("push", half).unwrap();
+    for flange in ["a", "b"] {
+        m.add(&format!("force_{flange}"), ForceSource).unwrap();
+        m.connect("push.y", &format!("force_{flange}.f")).unwrap();
+        m.connect(
+            &format!("force_{flange}.flange"),
+            &format!("body.flange_{flange}"),
+        )
+        .unwrap();
+    }
+    let sys = HybridSystem::new(m).unwrap();
+    let r = simulate(
+        &sys,
+        &SimOptions::until(2.5).every(0.01).tolerances(1e-10, 1e-12),
+    )
+    .unwrap();
+    let hit = (r.events_of("body"))
+        .find(|e| e.transitions.iter().any(|t| t.to == "at_min"))
+        .expect("it hits the back stop");
+    let t_hit = 0.6f64.sqrt();
+    assert!((hit.time - t_hit).abs() < 1e-9, "{}", hit.time);
+    let lost = 0.5 * 2.5 * (3.0 * t_hit).powi(2);
+    assert!((hit.energy_lost - lost).abs() < 1e-6, "{hit:?}");
+    let s = r.value_at("body.s", 0.5).unwrap();
+    assert!((s + 1.5 * 0.25).abs() < 1e-9, "{s}");
+    assert_eq!(r.value_at("body.mode", 0.5), Some(-1.0));
+    for t in [1.0, 2.0, 2.14] {
+        assert_eq!(r.value_at("body.v", t), Some(0.0), "at rest at {t}");
+        assert!((r.value_at("body.s", t).unwrap() + 0.9).abs() < 1e-9);
+        assert_eq!(r.value_at("body.stopped", t), Some(-1.0));
+        assert_eq!(r.value_at("body.mode", t), Some(0.0));
+    }
+    let away = (r.events_of("body"))
+        .find(|e| e.transitions.iter().any(|t| t.from == "at_min"))
+        .expect("it is pushed away");
+    assert!((away.time - 2.15).abs() < 1e-9, "{}", away.time);
+    assert_eq!(r.value_at("body.mode", 2.3), Some(1.0));
+    assert!(r.value_at("body.v", 2.3).unwrap() > 0.0);
+    assert!(r.energy.relative_residual() < 1e-8);
+}
+
+/// A 2.5 kg body at rest between its stops, with a static limit of 3 N, pushed by a force
+/// rising at 10 N/s (or falling): it breaks away forward (backward) at 0.3 s.
+#[test]
+fn a_mass_at_rest_between_its_stops_breaks_away_at_the_static_limit() {
+    use clutchwork_components::friction::MassWithStopAndFriction;
+    use clutchwork_components::signals::TimeTable;
+    for (sign, to, code) in [(1.0, "forward", 1.0), (-1.0, "backward", -1.0)] {
+        let mut m = Model::new("at_rest");
+        let body = MassWithStopAndFriction {
+            m: 2.5,
+            peak: 1.2,
+            law: FrictionLaw::Coulomb { mu: 2.5 },
+            ..MassWithStopAndFriction::default()
+        };
+        m.add("body", body).unwrap();
+        let push = TimeTable {
+            times: vec![0.0, 1.0],
+            values: vec![0.0, 10.0 * sign],
+        };
+        m.add("push", push).unwrap();
+        m.add("force", ForceSource).unwrap();
+        m.connect("push.y", "force.f").unwrap();
+        m.connect("force.flange", "body.flange_a").unwrap();
+        let sys = HybridSystem::new(m).unwrap();
+        let r = simulate(&sys, &SimOptions::until(0.5).every(0.01)).unwrap();
+        let away = (r.events_of("body"))
+            .find(|e| e.transitions.iter().any(|t| t.from == "stuck"))
+            .expect("it breaks away");
+        assert!((away.time - 0.3).abs() < 1e-9, "{to}: {}", away.time);
+        assert!(away.transitions.iter().any(|t| t.to == to), "{away:?}");
+        assert_eq!(r.value_at("body.v", 0.29), Some(0.0), "{to}");
+        assert_eq!(r.value_at("body.mode", 0.4), Some(code), "{to}");
     }
 }
 
