@@ -730,6 +730,56 @@ fn linear_relations_become_aliases_with_their_values() {
     }
 }
 
+/// A sum of more terms than a linear form keeps without an index (16): seventeen variables
+/// `a_k = k·(1 + t)` (equations, not aliases: their offsets read time), then `b` twice, which
+/// the form meets after it indexed its terms: `a_1 + … + a_17 + b + b = 0`. And an alias
+/// whose two coefficients are neither ±1, `2·e = 3·f + 6`, with `f = 2·(1 + t)`.
+struct LongSum;
+
+impl clutchwork_core::Component for LongSum {
+    fn type_name(&self) -> &'static str {
+        "LongSum"
+    }
+    fn build(&self, s: &mut clutchwork_core::Scope) -> Result<(), ModelError> {
+        let mut sum = clutchwork_core::Expr::zero();
+        for k in 1..=17 {
+            let a = s.var(&format!("a{k}"), "1")?;
+            s.eq(&a, k as f64 * (1.0 + clutchwork_core::Expr::time()))?;
+            sum = sum + a;
+        }
+        let b = s.var("b", "1")?;
+        s.eq(sum + &b + &b, 0.0)?;
+        let (e, f) = (s.var("e", "1")?, s.var("f", "1")?);
+        s.eq(2.0 * &e, 3.0 * &f + 6.0)?;
+        s.eq(&f, 2.0 * (1.0 + clutchwork_core::Expr::time()))
+    }
+}
+
+/// The repeated `b` of a long sum adds up to `2·b`: `b = −(1 + … + 17)·(1 + t)/2`; and
+/// `e = (3·f + 6)/2 = 3·(1 + t) + 3` whichever of `e` and `f` the alias keeps.
+#[test]
+fn long_sums_and_scaled_aliases_keep_their_coefficients() {
+    let mut m = Model::new("long");
+    m.add("s", LongSum).unwrap();
+    let sys = HybridSystem::new(m).unwrap();
+    let d = sys.initial_discretes(0.0);
+    let id = |name: &str| sys.model().var_id(name).unwrap().index();
+    for t in [0.0, 1.0] {
+        let values = mode_values(&sys, &d, t, &[]);
+        for (name, want) in [
+            ("s.b", -153.0 * (1.0 + t) / 2.0),
+            ("s.e", 3.0 * (1.0 + t) + 3.0),
+            ("s.f", 2.0 * (1.0 + t)),
+        ] {
+            let got = values[id(name)];
+            assert!(
+                (got - want).abs() <= 1e-12,
+                "{name}({t}) = {got}, not {want}"
+            );
+        }
+    }
+}
+
 /// Three shafts joined at one node, driven by 6 N·m: the node's torque balance, three
 /// unknown torques, stays an equation, printed as the sum it is; the shafts turn as one,
 /// `der(w) = 6/(1 + 2 + 3) = 1`, and each takes `J·der(w)` from the node.
