@@ -1,13 +1,16 @@
 //! The energy ledger against closed forms: what an impulsive lock-up loses and where, what a
-//! damper dissipates, what a motor's supply becomes; and a component whose declarations
-//! break its balance shows a residual.
+//! damper dissipates, what a motor's supply becomes, what a speed step delivers and the
+//! throughput it makes; and a component whose declarations break its balance shows a
+//! residual.
 
 use std::error::Error;
 
 use clutchwork_components::electrical::{DcPmMachine, Ground, VoltageSource};
 use clutchwork_components::friction::{Clutch, FrictionLaw, IdealClutch};
-use clutchwork_components::rotational::{Damper, Fixed, Inertia, SpringDamper, TorqueSource};
-use clutchwork_components::signals::{BooleanSchedule, Constant, Ramp};
+use clutchwork_components::rotational::{
+    Damper, Fixed, Inertia, SpeedSource, SpringDamper, TorqueSource,
+};
+use clutchwork_components::signals::{BooleanSchedule, Constant, Ramp, Step};
 use clutchwork_core::{Component, Domain, HybridSystem, Model, ModelError, Scope};
 use clutchwork_solvers::{simulate, EnergyLedger, SimOptions, SimResult};
 
@@ -95,6 +98,52 @@ fn a_damper_dissipates_what_the_inertia_loses() -> TestResult {
     assert!(close(damper.port_work, expected, 1e-8), "{damper:?}");
     let ground = res.energy.component("ground").ok_or("no ground entry")?;
     assert!(ground.port_work.abs() < 1e-12, "{ground:?}");
+    assert_closes(&res.energy, 1e-9);
+    Ok(())
+}
+
+/// A speed source whose speed steps from 0 to 4 rad/s at 1 s drives a 0.5 kg·m² rotor and
+/// a damper of 0.5 N·m·s/rad: it delivers the rotor's 4 J at the event (lost at events,
+/// negative) and supplies the damper's 0.5·4²·2 = 16 J after it. What came in, 20 J, is the
+/// throughput: both of the source's contributions, added.
+#[test]
+fn a_speed_step_delivers_at_its_event_and_supplies_after_it() -> TestResult {
+    let (j, w, d, stop) = (0.5, 4.0, 0.5, 3.0);
+    let mut m = Model::new("speed_step");
+    m.add(
+        "step",
+        Step {
+            height: w,
+            offset: 0.0,
+            start: 1.0,
+        },
+    )?;
+    m.add("speed", SpeedSource)?;
+    m.add("rotor", Inertia::new(j))?;
+    m.add(
+        "damper",
+        Damper {
+            d,
+            use_heat_port: false,
+        },
+    )?;
+    m.add("ground", Fixed)?;
+    m.connect("step.y", "speed.w_ref")?;
+    m.connect("speed.flange", "rotor.flange_a")?;
+    m.connect("rotor.flange_b", "damper.flange_a")?;
+    m.connect("damper.flange_b", "ground.flange")?;
+    let res = run(m, stop)?;
+    let (kinetic, heat) = (0.5 * j * w * w, d * w * w * (stop - 1.0));
+    let speed = res.energy.component("speed").ok_or("no speed entry")?;
+    assert!(close(speed.lost_at_events, -kinetic, 1e-9), "{speed:?}");
+    assert!(close(speed.supplied, heat, 1e-8), "{speed:?}");
+    let damper = res.energy.component("damper").ok_or("no damper entry")?;
+    assert!(close(damper.dissipated, heat, 1e-8), "{damper:?}");
+    assert!(
+        close(res.energy.throughput, kinetic + heat, 1e-8),
+        "{}",
+        res.energy.throughput
+    );
     assert_closes(&res.energy, 1e-9);
     Ok(())
 }
