@@ -182,6 +182,8 @@ fn a_motors_supply_is_stored_and_dissipated() -> TestResult {
     let stored: f64 = e.components.iter().map(|c| c.stored_end).sum();
     let lost = e.dissipated();
     assert!(close(supplied, stored + lost, 1e-8), "{e:#?}");
+    // All that came in was supplied, and went out stored or dissipated.
+    assert!(close(e.throughput, supplied, 1e-8), "{}", e.throughput);
     for (name, lossless) in [("motor.emf", true), ("motor.ra", false), ("shaft", false)] {
         let c = e.component(name).ok_or("missing entry")?;
         assert_eq!(c.dissipated == 0.0, lossless, "{c:?}");
