@@ -4,8 +4,10 @@
 //! support friction, whose law is the force itself, and support friction between a body and
 //! a carrier that moves.
 
-use clutchwork_components::friction::{FrictionLaw, SupportFriction, TranslationalBrake};
-use clutchwork_components::signals::{Constant, Ramp};
+use clutchwork_components::friction::{
+    FrictionLaw, MassWithStopAndFriction, SupportFriction, TranslationalBrake,
+};
+use clutchwork_components::signals::{Constant, Ramp, TimeTable};
 use clutchwork_components::translational::{FixedTranslational, ForceSource, Mass};
 use clutchwork_core::{Component, HybridSystem, Model};
 use clutchwork_solvers::{simulate, EventKind, SimOptions, SimResult};
@@ -213,17 +215,42 @@ fn support_friction_on_a_moving_carrier_acts_between_body_and_carrier() {
     assert!(r.energy.relative_residual() < 1e-9);
 }
 
+/// `body` pushed on each of `flanges` (`"a"`, `"b"`) by a force source of the table `push`
+/// (N), run for `stop` seconds at tight tolerances.
+fn stop_mass_pushed(
+    body: MassWithStopAndFriction,
+    push: TimeTable,
+    flanges: &[&str],
+    stop: f64,
+) -> SimResult {
+    let mut m = Model::new("stopped");
+    m.add("body", body).unwrap();
+    m.add("push", push).unwrap();
+    for flange in flanges {
+        m.add(&format!("force_{flange}"), ForceSource).unwrap();
+        m.connect("push.y", &format!("force_{flange}.f")).unwrap();
+        m.connect(
+            &format!("force_{flange}.flange"),
+            &format!("body.flange_{flange}"),
+        )
+        .unwrap();
+    }
+    let sys = HybridSystem::new(m).unwrap();
+    simulate(
+        &sys,
+        &SimOptions::until(stop).every(0.01).tolerances(1e-10, 1e-12),
+    )
+    .unwrap()
+}
+
 #[test]
 fn a_mass_hits_its_stop_inelastically_rests_there_and_is_pulled_away() {
-    use clutchwork_components::friction::MassWithStopAndFriction;
-    use clutchwork_components::signals::TimeTable;
     // 2 kg, 0.2 m long, between stops at -1 m and 1 m, Coulomb friction 4 N: pushed by 10 N
     // from rest at 0 it accelerates at 3 m/s² until its front reaches 1 m (s = 0.9 at
     // t = √0.6 = 0.7746 s, v = 2.3238 m/s), stops dead there (½·m·v² = 5.4 J lost at the
     // event), and rests while pushed. From 1.5 s the force turns round to −10 N in 0.1 s
     // (200 N/s), pulling it away where it reaches the static limit, −4 N at 1.57 s: from
     // there it accelerates at (F + 4)/2 = −100·(t − 1.57) m/s² until 1.6 s and at −3 m/s² on.
-    let mut m = Model::new("stopped");
     let body = MassWithStopAndFriction {
         m: 2.0,
         l: 0.2,
@@ -232,24 +259,11 @@ fn a_mass_hits_its_stop_inelastically_rests_there_and_is_pulled_away() {
         law: FrictionLaw::Coulomb { mu: 4.0 },
         ..MassWithStopAndFriction::default()
     };
-    m.add("body", body).unwrap();
-    m.add(
-        "push",
-        TimeTable {
-            times: vec![0.0, 1.5, 1.6],
-            values: vec![10.0, 10.0, -10.0],
-        },
-    )
-    .unwrap();
-    m.add("force", ForceSource).unwrap();
-    m.connect("push.y", "force.f").unwrap();
-    m.connect("force.flange", "body.flange_a").unwrap();
-    let sys = HybridSystem::new(m).unwrap();
-    let r = simulate(
-        &sys,
-        &SimOptions::until(2.0).every(0.01).tolerances(1e-10, 1e-12),
-    )
-    .unwrap();
+    let push = TimeTable {
+        times: vec![0.0, 1.5, 1.6],
+        values: vec![10.0, 10.0, -10.0],
+    };
+    let r = stop_mass_pushed(body, push, &["a"], 2.0);
     let hit = (r.events_of("body"))
         .find(|e| e.transitions.iter().any(|t| t.to == "at_max"))
         .expect("it hits the stop");
@@ -285,9 +299,6 @@ fn a_mass_hits_its_stop_inelastically_rests_there_and_is_pulled_away() {
 /// by the static limit: at 2.15 s it is pushed away.
 #[test]
 fn a_mass_pushed_into_its_back_stop_is_pushed_away_at_the_static_limit() {
-    use clutchwork_components::friction::MassWithStopAndFriction;
-    use clutchwork_components::signals::TimeTable;
-    let mut m = Model::new("stopped");
     let body = MassWithStopAndFriction {
         m: 2.5,
         l: 0.2,
@@ -297,28 +308,12 @@ fn a_mass_pushed_into_its_back_stop_is_pushed_away_at_the_static_limit() {
         law: FrictionLaw::Coulomb { mu: 2.5 },
         ..MassWithStopAndFriction::default()
     };
-    m.add("body", body).unwrap();
     // Each flange takes half of the push.
     let half = TimeTable {
         times: vec![0.0, 1.5, 2.5],
         values: vec![-5.0, -5.0, 5.0],
     };
-    m.add("push", half).unwrap();
-    for flange in ["a", "b"] {
-        m.add(&format!("force_{flange}"), ForceSource).unwrap();
-        m.connect("push.y", &format!("force_{flange}.f")).unwrap();
-        m.connect(
-            &format!("force_{flange}.flange"),
-            &format!("body.flange_{flange}"),
-        )
-        .unwrap();
-    }
-    let sys = HybridSystem::new(m).unwrap();
-    let r = simulate(
-        &sys,
-        &SimOptions::until(2.5).every(0.01).tolerances(1e-10, 1e-12),
-    )
-    .unwrap();
+    let r = stop_mass_pushed(body, half, &["a", "b"], 2.5);
     let hit = (r.events_of("body"))
         .find(|e| e.transitions.iter().any(|t| t.to == "at_min"))
         .expect("it hits the back stop");
@@ -348,27 +343,18 @@ fn a_mass_pushed_into_its_back_stop_is_pushed_away_at_the_static_limit() {
 /// rising at 10 N/s (or falling): it breaks away forward (backward) at 0.3 s.
 #[test]
 fn a_mass_at_rest_between_its_stops_breaks_away_at_the_static_limit() {
-    use clutchwork_components::friction::MassWithStopAndFriction;
-    use clutchwork_components::signals::TimeTable;
     for (sign, to, code) in [(1.0, "forward", 1.0), (-1.0, "backward", -1.0)] {
-        let mut m = Model::new("at_rest");
         let body = MassWithStopAndFriction {
             m: 2.5,
             peak: 1.2,
             law: FrictionLaw::Coulomb { mu: 2.5 },
             ..MassWithStopAndFriction::default()
         };
-        m.add("body", body).unwrap();
         let push = TimeTable {
             times: vec![0.0, 1.0],
             values: vec![0.0, 10.0 * sign],
         };
-        m.add("push", push).unwrap();
-        m.add("force", ForceSource).unwrap();
-        m.connect("push.y", "force.f").unwrap();
-        m.connect("force.flange", "body.flange_a").unwrap();
-        let sys = HybridSystem::new(m).unwrap();
-        let r = simulate(&sys, &SimOptions::until(0.5).every(0.01)).unwrap();
+        let r = stop_mass_pushed(body, push, &["a"], 0.5);
         let away = (r.events_of("body"))
             .find(|e| e.transitions.iter().any(|t| t.from == "stuck"))
             .expect("it breaks away");
@@ -384,7 +370,6 @@ fn a_mass_at_rest_between_its_stops_breaks_away_at_the_static_limit() {
 /// and so is a body longer than the room, which the start is not blamed for.
 #[test]
 fn a_mass_between_stops_starts_within_them_ends_included() {
-    use clutchwork_components::friction::MassWithStopAndFriction;
     let body = |s0: f64, l: f64, s_min: f64| MassWithStopAndFriction {
         l,
         s_min,
