@@ -730,6 +730,55 @@ fn linear_relations_become_aliases_with_their_values() {
     }
 }
 
+/// A slip gauge of two stages, `flange_a` to `mid` and `mid` to `flange_b`, that adds the
+/// stages' slips with the middle speed moved to both sides,
+/// `slip + mid.w = flange_a.w + (mid.w − flange_b.w)`, where it cancels between the sum's
+/// other terms. Its flanges only measure (no torque).
+struct TwoStageGauge;
+
+impl clutchwork_core::Component for TwoStageGauge {
+    fn type_name(&self) -> &'static str {
+        "TwoStageGauge"
+    }
+    fn build(&self, s: &mut clutchwork_core::Scope) -> Result<(), ModelError> {
+        let [a, mid, b] = ["flange_a", "mid", "flange_b"].map(|n| s.flange(n));
+        let (a, mid, b) = (a?, mid?, b?);
+        for f in [&a, &mid, &b] {
+            s.eq(f.tau(), 0.0)?;
+        }
+        let slip = s.var("slip", "rad/s")?;
+        s.eq(&slip + mid.w(), a.w() + (mid.w() - b.w()))
+    }
+}
+
+/// The gauge across one rotor, its middle on an idler: its slip is the alias `0`, from its
+/// own equation and the connections that put both ends on the rotor (an alias only once
+/// those were found), not from the middle's connection: the middle speed cancelled.
+#[test]
+fn a_cancelled_variable_lends_its_alias_no_origins() {
+    let mut m = Model::new("gauged");
+    m.add("drive", Torque { tau: 2.0 }).unwrap();
+    m.add("rotor", Inertia { j: 1.0, w0: 0.0 }).unwrap();
+    m.add("gauge", TwoStageGauge).unwrap();
+    m.add("idler", Inertia { j: 3.0, w0: 5.0 }).unwrap();
+    m.connect("drive.flange", "rotor.flange_a").unwrap();
+    m.connect("rotor.flange_b", "gauge.flange_a").unwrap();
+    m.connect("gauge.flange_b", "rotor.flange_a").unwrap();
+    m.connect("gauge.mid", "idler.flange_a").unwrap();
+    let sys = HybridSystem::new(m).unwrap();
+    let d = sys.initial_discretes(0.0);
+    let dump = sys.dump_mode(&d).unwrap();
+    let slip: Vec<&str> = dump
+        .lines()
+        .filter(|l| l.trim_start().starts_with("gauge.slip ="))
+        .collect();
+    assert_eq!(
+        slip,
+        ["  gauge.slip = 0    [gauge; connection at drive.flange; connection at rotor.flange_b]"],
+        "{dump}"
+    );
+}
+
 /// A sum of more terms than a linear form keeps without an index (16): seventeen variables
 /// `a_k = k·(1 + t)` (equations, not aliases: their offsets read time), then `b` twice, which
 /// the form meets after it indexed its terms: `a_1 + … + a_17 + b + b = 0`. And an alias
