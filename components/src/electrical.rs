@@ -805,7 +805,7 @@ impl Component for Battery {
         );
         let at_start = Table1d::new("ocv", self.soc_points.clone(), self.ocv_values.clone())?
             .value_at(self.soc0.clamp(first, last));
-        s.set_start(&port.v, at_start)?;
+        s.set_guess(&port.v, at_start)?;
         let soc = s.var_start("soc", "1", soc0)?;
         let ocv = s.var("ocv", "V")?;
         let table = s.table(

@@ -361,6 +361,73 @@ fn rigidly_joined_inertias_need_agreeing_start_values() {
     }
 }
 
+/// A speed gauge on a flange that starts its speed at 100 rad/s, as an initial value
+/// (`set_start`) or as a guess (`set_guess`); it takes no torque.
+struct StartedGauge {
+    guess: bool,
+}
+
+impl clutchwork_core::Component for StartedGauge {
+    fn type_name(&self) -> &'static str {
+        "StartedGauge"
+    }
+    fn build(&self, s: &mut clutchwork_core::Scope) -> Result<(), ModelError> {
+        let f = s.flange("flange")?;
+        if self.guess {
+            s.set_guess(f.w(), 100.0)?;
+        } else {
+            s.set_start(f.w(), 100.0)?;
+        }
+        s.eq(f.tau(), 0.0)
+    }
+}
+
+/// A gauge on an inertia at 5 rad/s, added before or after it: a start of 100 rad/s is an
+/// initial value that disagrees, an error naming both; a guess gives way, and the gauge
+/// starts at the inertia's speed.
+#[test]
+fn a_guess_gives_way_to_the_speed_it_is_tied_to() {
+    for gauge_first in [false, true] {
+        let gauged = |guess: bool| {
+            let mut m = Model::new("gauged");
+            if gauge_first {
+                m.add("gauge", StartedGauge { guess }).unwrap();
+            }
+            m.add("rotor", Inertia { j: 1.0, w0: 5.0 }).unwrap();
+            if !gauge_first {
+                m.add("gauge", StartedGauge { guess }).unwrap();
+            }
+            m.connect("rotor.flange_b", "gauge.flange").unwrap();
+            let sys = HybridSystem::new(m).unwrap();
+            let start = sys.start_values(&sys.model().param_values())?;
+            // The mode's states from their start values, and every variable from those.
+            let d = sys.initial_discretes(0.0);
+            let mode = sys.mode(&d).unwrap();
+            let x: Vec<f64> = mode.states.iter().map(|v| start[v.index()]).collect();
+            let values = mode_values(&sys, &d, 0.0, &x);
+            let at = |name: &str| values[sys.model().var_id(name).unwrap().index()];
+            Ok::<_, ModelError>((at("gauge.flange.w"), at("rotor.w")))
+        };
+        match gauged(false) {
+            Err(ModelError::ConflictingStart { var, with, .. }) => {
+                let mut pair = [var, with];
+                pair.sort();
+                assert_eq!(
+                    pair,
+                    ["gauge.flange.w", "rotor.w"],
+                    "gauge first: {gauge_first}"
+                );
+            }
+            other => panic!("gauge first: {gauge_first}: {other:?}"),
+        }
+        assert_eq!(
+            gauged(true).unwrap(),
+            (5.0, 5.0),
+            "gauge first: {gauge_first}"
+        );
+    }
+}
+
 /// A lock-up elsewhere in the model does not break a held element away for the rounding its
 /// speed carries: whether a holding constraint is left violated is judged against the size
 /// of the impact (here speeds of 1000 rad/s and an impulse of some 500 N·m·s), not 1.

@@ -1202,7 +1202,7 @@ fn eliminate(
         (
             !divisible(k_other),
             !differentiated.contains(&v),
-            model.vars()[v.index()].start.is_none(),
+            start_rank(model, v),
             k_other.as_const().is_none_or(|k| k == 0.0),
             v,
         )
@@ -1245,6 +1245,17 @@ fn eliminate(
         }
         // The relation collapsed (both sides in one class, or constants): keep the equation.
         _ => false,
+    }
+}
+
+/// How much `v`'s start value asks it to stay a root: an initial value most (it must not be
+/// dropped), then a guess (a loop's iteration begins there), then none.
+fn start_rank(model: &Model, v: VarId) -> u8 {
+    let info = &model.vars()[v.index()];
+    match (&info.start, info.start_is_guess) {
+        (Some(_), false) => 0,
+        (Some(_), true) => 1,
+        (None, _) => 2,
     }
 }
 

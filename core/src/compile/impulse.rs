@@ -546,7 +546,7 @@ impl ImpulseSystem {
 
     /// Checks that variables merged as aliases were not given different start values: an
     /// eliminated variable's start must be what its representative's start (in `values`)
-    /// implies, or one of them would be silently dropped.
+    /// implies, or one of them would be silently dropped. A guess may be dropped.
     pub(crate) fn check_starts(
         &self,
         model: &Model,
@@ -558,7 +558,8 @@ impl ImpulseSystem {
             .eval(&at.args(values), &mut ws.aliases)
             .map_err(|_| self.singular(model))?;
         for (k, v) in self.alias_vars.iter().enumerate() {
-            if model.vars()[v.index()].start.is_none() {
+            let info = &model.vars()[v.index()];
+            if info.start.is_none() || info.start_is_guess {
                 continue;
             }
             let (given, implied) = (values[v.index()], self.aliases.output(&ws.aliases, k));

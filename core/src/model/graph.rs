@@ -46,6 +46,10 @@ pub struct VarInfo {
     pub kind: VarKind,
     /// The initial value (of parameters), if stated; otherwise 0.
     pub start: Option<Expr>,
+    /// Whether `start` is only where iterations begin (a guess for an algebraic variable,
+    /// such as a battery's terminal voltage), not an initial value: a tie to another
+    /// variable overrides a guess silently, but never an initial value.
+    pub start_is_guess: bool,
     /// The instance that declares it.
     pub owner: InstanceId,
     /// For an observed variable, its value as an expression of the other variables,

@@ -134,6 +134,7 @@ impl<'m> Scope<'m> {
             unit,
             kind,
             start,
+            start_is_guess: false,
             owner: self.instance,
             observed: None,
         });
@@ -228,9 +229,21 @@ impl<'m> Scope<'m> {
         Ok(())
     }
 
-    /// Sets the start value of a variable this instance declared.
+    /// Sets the start value of a variable this instance declared: its initial value, which
+    /// a variable tied to it must agree with.
     pub fn set_start(&mut self, var: &Expr, start: impl Into<Expr>) -> Result<(), ModelError> {
-        let start = start.into();
+        self.put_start(var, start.into(), false)
+    }
+
+    /// Sets where iterations for a variable this instance declared begin, without making it
+    /// an initial value: what ties it to another variable decides its value, and a guess
+    /// never conflicts with that (a battery's terminal voltage starts at its open-circuit
+    /// voltage, whatever source it is connected to).
+    pub fn set_guess(&mut self, var: &Expr, guess: impl Into<Expr>) -> Result<(), ModelError> {
+        self.put_start(var, guess.into(), true)
+    }
+
+    fn put_start(&mut self, var: &Expr, start: Expr, guess: bool) -> Result<(), ModelError> {
         let id = var.as_var().ok_or_else(|| ModelError::InvalidEquation {
             component: self.path(),
             equation: format!("{var:?}"),
@@ -250,7 +263,9 @@ impl<'m> Scope<'m> {
             });
         };
         self.check_start(&info.path.clone(), &start)?;
-        self.model.vars[id.index()].start = Some(start);
+        let info = &mut self.model.vars[id.index()];
+        info.start = Some(start);
+        info.start_is_guess = guess;
         Ok(())
     }
 
