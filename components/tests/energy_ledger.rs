@@ -1,17 +1,18 @@
 //! The energy ledger against closed forms: what an impulsive lock-up loses and where, what a
-//! damper dissipates, what a motor's supply becomes, what a speed step delivers and the
-//! throughput it makes; and a component whose declarations break its balance shows a
+//! damper dissipates, what a motor's supply becomes, what a charging battery takes, what a
+//! speed step delivers or absorbs, and the throughput each makes (also of a store that
+//! starts below zero); and a component whose declarations break its balance shows a
 //! residual.
 
 use std::error::Error;
 
-use clutchwork_components::electrical::{DcPmMachine, Ground, VoltageSource};
+use clutchwork_components::electrical::{Battery, DcPmMachine, Ground, VoltageSource};
 use clutchwork_components::friction::{Clutch, FrictionLaw, IdealClutch};
 use clutchwork_components::rotational::{
     Damper, Fixed, Inertia, SpeedSource, SpringDamper, TorqueSource,
 };
 use clutchwork_components::signals::{BooleanSchedule, Constant, Ramp, Step};
-use clutchwork_core::{Component, Domain, HybridSystem, Model, ModelError, Scope};
+use clutchwork_core::{der, Component, Domain, HybridSystem, Model, ModelError, Scope};
 use clutchwork_solvers::{simulate, EnergyLedger, SimOptions, SimResult};
 
 type TestResult = Result<(), Box<dyn Error>>;
@@ -98,7 +99,64 @@ fn a_damper_dissipates_what_the_inertia_loses() -> TestResult {
     assert!(close(damper.port_work, expected, 1e-8), "{damper:?}");
     let ground = res.energy.component("ground").ok_or("no ground entry")?;
     assert!(ground.port_work.abs() < 1e-12, "{ground:?}");
+    // What came in was the rotor's start; it went out as what the rotor kept and the heat.
+    let start = 0.5 * j * w0 * w0;
+    assert!(
+        close(res.energy.throughput, start, 1e-9),
+        "{}",
+        res.energy.throughput
+    );
     assert_closes(&res.energy, 1e-9);
+    Ok(())
+}
+
+/// A 1 kg·m² rotor at 10 rad/s rings on a grounded spring-damper (100 N·m/rad,
+/// 1 N·m·s/rad): its angle is `(ω0/ωd)·e^(−σ·t)·sin(ωd·t)`, `σ = d/2J`, `ωd = √(c/J − σ²)`.
+/// At 1.1 s the rotor keeps `½·J·ω²`, the spring `½·c·φ²` (most of it, near a turning
+/// point), and the damper has dissipated the rest; the throughput is the rotor's start. The
+/// shaft, added last, both stores and dissipates.
+#[test]
+fn a_ringing_shaft_keeps_part_and_dissipates_the_rest() -> TestResult {
+    let (j, w0, c, d, stop) = (1.0, 10.0, 100.0, 1.0, 1.1);
+    let mut m = Model::new("ringing");
+    m.add("rotor", Inertia::spinning(j, w0))?;
+    m.add("ground", Fixed)?;
+    m.add(
+        "shaft",
+        SpringDamper {
+            c,
+            d,
+            phi_rel0: 0.0,
+            phi_rel_start: None,
+            use_heat_port: false,
+        },
+    )?;
+    m.connect("rotor.flange_b", "shaft.flange_a")?;
+    m.connect("shaft.flange_b", "ground.flange")?;
+    let res = run(m, stop)?;
+    let e = &res.energy;
+    let (sigma, wd) = (d / (2.0 * j), (c / j - (d / (2.0 * j)).powi(2)).sqrt());
+    let decay = (w0 / wd) * (-sigma * stop).exp();
+    let phi = decay * (wd * stop).sin();
+    let w = decay * (wd * (wd * stop).cos() - sigma * (wd * stop).sin());
+    let (kinetic, elastic) = (0.5 * j * w * w, 0.5 * c * phi * phi);
+    let start = 0.5 * j * w0 * w0;
+    let rotor = e.component("rotor").ok_or("no rotor entry")?;
+    assert!(close(rotor.stored_end, kinetic, 1e-7), "{rotor:?}");
+    let shaft = e.component("shaft").ok_or("no shaft entry")?;
+    assert!(
+        elastic > 5.0 && close(shaft.stored_end, elastic, 1e-7),
+        "{shaft:?}"
+    );
+    let heat = start - kinetic - elastic;
+    assert!(
+        heat > 5.0 && close(shaft.dissipated, heat, 1e-7),
+        "{shaft:?}"
+    );
+    assert!(close(e.throughput, start, 1e-9), "{}", e.throughput);
+    // The ledger's two-point quadrature over each 0.01 s output step of a 10 rad/s
+    // oscillation closes to about 1e-8 of what it integrates.
+    assert_closes(e, 1e-8);
     Ok(())
 }
 
@@ -233,6 +291,150 @@ fn a_slipping_clutch_dissipates_the_difference() -> TestResult {
         close(drive.supplied, gained + clutch.dissipated, 1e-8),
         "{e:#?}"
     );
+    assert_closes(e, 1e-8);
+    Ok(())
+}
+
+/// A battery of 100 A·s (open-circuit voltage `84 + 16.8·soc` V, 50 mΩ, at 80 %) charged by
+/// 100 V: the current decays as `i0·e^(−t/τ)`, `i0 = (100 − 97.44)/R`, `τ = R·C/16.8`. The
+/// source supplies `V·i0·τ·(1 − e^(−t/τ))`; the battery's resistance dissipates
+/// `R·i0²·τ/2·(1 − e^(−2t/τ))` and its cells take the rest (a negative supply). What came
+/// in is the source's supply, the throughput. (The charger holds the terminal voltage, which
+/// the pack only guesses at its open-circuit voltage.)
+#[test]
+fn a_charging_battery_takes_what_its_resistance_does_not_dissipate() -> TestResult {
+    let (v, stop) = (100.0, 1.0);
+    let battery = Battery {
+        capacity: 100.0,
+        ..Battery::default()
+    };
+    let (r, c) = (battery.r, battery.capacity);
+    let mut m = Model::new("charge");
+    m.add("charger", VoltageSource)?;
+    m.add("voltage", Constant { k: v })?;
+    m.add("ground", Ground)?;
+    m.add("battery", battery)?;
+    m.connect("voltage.y", "charger.v")?;
+    m.connect("charger.p", "battery.p")?;
+    m.connect("charger.n", "battery.n")?;
+    m.connect("charger.n", "ground.p")?;
+    let res = run(m, stop)?;
+    let e = &res.energy;
+    let (i0, tau) = ((v - (84.0 + 16.8 * 0.8)) / r, r * c / 16.8);
+    let supplied = v * i0 * tau * (1.0 - (-stop / tau).exp());
+    let heat = r * i0 * i0 * tau / 2.0 * (1.0 - (-2.0 * stop / tau).exp());
+    let charger = e.component("charger").ok_or("no charger entry")?;
+    assert!(close(charger.supplied, supplied, 1e-8), "{charger:?}");
+    let cells = e.component("battery").ok_or("no battery entry")?;
+    assert!(close(cells.dissipated, heat, 1e-8), "{cells:?}");
+    assert!(close(cells.supplied, heat - supplied, 1e-8), "{cells:?}");
+    assert!(close(e.throughput, supplied, 1e-8), "{}", e.throughput);
+    assert_closes(e, 1e-8);
+    Ok(())
+}
+
+/// A speed source holds a 0.5 kg·m² rotor at 4 rad/s against a drive of 2 N·m, then steps
+/// to 0 at 1 s: it absorbs the drive's 8 J before the step (a negative supply) and takes the
+/// rotor's 4 J at it (lost at events). What came in, the rotor's 4 J and the drive's 8 J, is
+/// the throughput, and the same went out into the source.
+#[test]
+fn a_speed_step_down_absorbs_the_rotor_and_the_drive() -> TestResult {
+    let (j, w, tau) = (0.5, 4.0, 2.0);
+    let mut m = Model::new("speed_step_down");
+    m.add(
+        "step",
+        Step {
+            height: -w,
+            offset: w,
+            start: 1.0,
+        },
+    )?;
+    m.add("speed", SpeedSource)?;
+    m.add("rotor", Inertia::spinning(j, w))?;
+    m.add("drive", TorqueSource)?;
+    m.add("torque", Constant { k: tau })?;
+    m.connect("step.y", "speed.w_ref")?;
+    m.connect("speed.flange", "rotor.flange_a")?;
+    m.connect("torque.y", "drive.tau")?;
+    m.connect("drive.flange", "rotor.flange_b")?;
+    let res = run(m, 2.0)?;
+    let e = &res.energy;
+    let (kinetic, work) = (0.5 * j * w * w, tau * w * 1.0);
+    let speed = e.component("speed").ok_or("no speed entry")?;
+    assert!(close(speed.supplied, -work, 1e-9), "{speed:?}");
+    assert!(close(speed.lost_at_events, kinetic, 1e-9), "{speed:?}");
+    let drive = e.component("drive").ok_or("no drive entry")?;
+    assert!(close(drive.supplied, work, 1e-9), "{drive:?}");
+    assert!(
+        close(e.throughput, kinetic + work, 1e-9),
+        "{}",
+        e.throughput
+    );
+    assert_closes(e, 1e-9);
+    Ok(())
+}
+
+/// A drum of radius `r` hoisting a load `m` against gravity: it stores the load's kinetic
+/// energy and its potential `m·g·r·φ` above the datum `φ = 0`, negative below it.
+struct Hoist {
+    m: f64,
+    r: f64,
+    phi0: f64,
+}
+
+const G: f64 = 9.81;
+
+impl Component for Hoist {
+    fn type_name(&self) -> &'static str {
+        "Hoist"
+    }
+    fn build(&self, s: &mut Scope) -> Result<(), ModelError> {
+        let (m, r) = (self.m, self.r);
+        let w = s.var_start("w", "rad/s", 0.0)?;
+        let phi = s.var_start("phi", "rad", self.phi0)?;
+        let drum = s.port_on("drum", Domain::Rotational, &w)?;
+        s.eq(der(&phi), &w)?;
+        s.eq(m * r * r * der(&w), drum.tau() - m * G * r)?;
+        s.energy(0.5 * m * r * r * &w * &w + m * G * r * &phi);
+        Ok(())
+    }
+}
+
+/// A drive of twice the load's weight lifts it from 1 m below the datum for 1 s, at `g`:
+/// it rises `g/2`, to 3.905 m above, and the drive supplies `2·m·g·g/2`. The load's store
+/// started below zero (−m·g J) and ended above it, so what came in is the drive's supply and
+/// what went out the load's end plus what it held below zero at the start: the same, the
+/// throughput.
+#[test]
+fn a_store_that_starts_below_zero_gives_what_it_held_below_it() -> TestResult {
+    let (mass, stop) = (1.0, 1.0);
+    let mut m = Model::new("hoist");
+    m.add("drive", TorqueSource)?;
+    m.add("torque", Constant { k: 2.0 * mass * G })?;
+    m.add(
+        "hoist",
+        Hoist {
+            m: mass,
+            r: 1.0,
+            phi0: -1.0,
+        },
+    )?;
+    m.connect("torque.y", "drive.tau")?;
+    m.connect("drive.flange", "hoist.drum")?;
+    let res = run(m, stop)?;
+    let e = &res.energy;
+    let rise = G * stop * stop / 2.0;
+    let (start, end) = (
+        -mass * G,
+        0.5 * mass * (G * stop).powi(2) + mass * G * (rise - 1.0),
+    );
+    let hoist = e.component("hoist").ok_or("no hoist entry")?;
+    assert!(close(hoist.stored_start, start, 1e-12), "{hoist:?}");
+    assert!(close(hoist.stored_end, end, 1e-8), "{hoist:?}");
+    let supplied = 2.0 * mass * G * rise;
+    let drive = e.component("drive").ok_or("no drive entry")?;
+    assert!(close(drive.supplied, supplied, 1e-8), "{drive:?}");
+    assert!(close(e.throughput, supplied, 1e-8), "{}", e.throughput);
     assert_closes(e, 1e-8);
     Ok(())
 }
