@@ -779,6 +779,68 @@ fn a_cancelled_variable_lends_its_alias_no_origins() {
     );
 }
 
+/// `x² = 4` on one of two variables tied by `a = b`, declared in the order given, each with
+/// an initial value, a guess or no start. The tie's root is the one whose start counts
+/// most (an initial value, then a guess): the iteration begins at its start and finds the
+/// root on that side, and a guess never conflicts with the initial value it is tied to.
+struct TiedRoots {
+    a: Start,
+    b: Start,
+}
+
+#[derive(Clone, Copy, Debug)]
+enum Start {
+    Initial(f64),
+    Guess(f64),
+    None,
+}
+
+impl clutchwork_core::Component for TiedRoots {
+    fn type_name(&self) -> &'static str {
+        "TiedRoots"
+    }
+    fn build(&self, s: &mut clutchwork_core::Scope) -> Result<(), ModelError> {
+        let (a, b) = (s.var("a", "1")?, s.var("b", "1")?);
+        for (v, start) in [(&a, self.a), (&b, self.b)] {
+            match start {
+                Start::Initial(x) => s.set_start(v, x)?,
+                Start::Guess(x) => s.set_guess(v, x)?,
+                Start::None => {}
+            }
+        }
+        s.eq(&a, &b)?;
+        s.eq(&b * &b, 4.0)
+    }
+}
+
+/// The root each pair of starts leads to, in both orders: an initial value of −1.5 beside a
+/// guess of 3 finds −2 (the guess gives way); a guess of −3 beside no start finds −2 (from
+/// no start, 0, the iteration could not begin: the derivative `2·b` is zero there).
+#[test]
+fn a_tie_keeps_the_start_that_counts_most() {
+    for (first, second) in [
+        (Start::Initial(-1.5), Start::Guess(3.0)),
+        (Start::Guess(-3.0), Start::None),
+    ] {
+        for (a, b) in [(first, second), (second, first)] {
+            let mut m = Model::new("tied");
+            m.add("r", TiedRoots { a, b }).unwrap();
+            let sys = HybridSystem::new(m).unwrap();
+            let start = sys
+                .start_values(&sys.model().param_values())
+                .unwrap_or_else(|e| panic!("{a:?}, {b:?}: {e}"));
+            let d = sys.initial_discretes(0.0);
+            let mode = sys.mode(&d).unwrap();
+            let x: Vec<f64> = mode.states.iter().map(|v| start[v.index()]).collect();
+            let values = mode_values(&sys, &d, 0.0, &x);
+            for name in ["r.a", "r.b"] {
+                let got = values[sys.model().var_id(name).unwrap().index()];
+                assert!((got + 2.0).abs() < 1e-12, "{a:?}, {b:?}: {name} = {got}");
+            }
+        }
+    }
+}
+
 /// A sum of more terms than a linear form keeps without an index (16): seventeen variables
 /// `a_k = k·(1 + t)` (equations, not aliases: their offsets read time), then `b` twice, which
 /// the form meets after it indexed its terms: `a_1 + … + a_17 + b + b = 0`. And an alias
