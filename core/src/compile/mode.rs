@@ -202,8 +202,10 @@ impl CompiledMode {
     }
 
     /// An estimate of the heap bytes it holds as compiled (what the system's cache budget
-    /// counts): its tapes and the solution they were compiled from. The tapes compiled on
-    /// first use later (recording a few variables, the ledger's powers) are not counted.
+    /// counts): its tapes and the solution they were compiled from, within a factor of two
+    /// of what compiling it keeps (arrays counted by length, not by the allocator's
+    /// rounding). The tapes compiled on first use later (recording a few variables, the
+    /// ledger's powers) are not counted.
     pub fn heap_bytes(&self) -> usize {
         self.bytes
     }
