@@ -235,6 +235,28 @@ fn rc_step_voltage_and_current() -> TestResult {
     Ok(())
 }
 
+/// A capacitor charged to 5 V put across an ideal 12 V source: its start cannot hold, and
+/// the run is refused saying so, with the voltage the source fixes. A capacitor started at
+/// the source's voltage runs.
+#[test]
+fn a_capacitor_across_a_source_must_start_at_its_voltage() -> TestResult {
+    let across = |v0: f64| -> Result<SimResult, Box<dyn Error>> {
+        let mut m = Model::new("across");
+        grounded_source(&mut m, 12.0)?;
+        m.add("cap", Capacitor { c: 1.0, v0 })?;
+        m.connect("src.p", "cap.p")?;
+        m.connect("cap.n", "ground.p")?;
+        run(m, 1.0, 0.5)
+    };
+    let text = across(5.0).err().ok_or("a start of 5 V ran")?.to_string();
+    assert!(
+        text.contains("'cap.v' starts at 5, but the equations tie it to 12"),
+        "{text}"
+    );
+    assert_eq!(col(&across(12.0)?, "cap.v")?, [12.0; 3]);
+    Ok(())
+}
+
 #[test]
 fn capacitor_discharges_through_a_current_source() -> TestResult {
     // A constant current drawn from a charged capacitor: v(t) = v0 − I·t/C.

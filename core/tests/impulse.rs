@@ -350,6 +350,7 @@ fn rigidly_joined_inertias_need_agreeing_start_values() {
                 implied,
             }) => {
                 // Whichever of the two is expressed in the other's terms.
+                let with = with.expect("tied to the other inertia");
                 let pair = [(var.as_str(), start), (with.as_str(), implied)];
                 assert!(
                     pair == [("b.w", wb), ("a.w", wa)] || pair == [("a.w", wa), ("b.w", wb)],
@@ -409,7 +410,11 @@ fn a_guess_gives_way_to_the_speed_it_is_tied_to() {
             Ok::<_, ModelError>((at("gauge.flange.w"), at("rotor.w")))
         };
         match gauged(false) {
-            Err(ModelError::ConflictingStart { var, with, .. }) => {
+            Err(ModelError::ConflictingStart {
+                var,
+                with: Some(with),
+                ..
+            }) => {
                 let mut pair = [var, with];
                 pair.sort();
                 assert_eq!(

@@ -567,10 +567,7 @@ impl ImpulseSystem {
                 return Err(ModelError::ConflictingStart {
                     var: model.vars()[v.index()].path.clone(),
                     start: given,
-                    with: match self.alias_reps[k] {
-                        Some(r) => model.vars()[r.index()].path.clone(),
-                        None => "a constant".into(),
-                    },
+                    with: self.alias_reps[k].map(|r| model.vars()[r.index()].path.clone()),
                     implied,
                 });
             }

@@ -17,6 +17,19 @@ impl fmt::Display for QuotedEquation {
     }
 }
 
+/// [`ModelError::ConflictingStart`]'s message.
+fn conflicting_start(var: &str, start: f64, with: Option<&str>, implied: f64) -> String {
+    let (start, implied) = (number(start), number(implied));
+    match with {
+        Some(with) => format!(
+            "'{var}' starts at {start}, but it is tied to '{with}', whose start makes it {implied}: give them agreeing start values"
+        ),
+        None => format!(
+            "'{var}' starts at {start}, but the equations tie it to {implied}: start it there, or change what fixes it"
+        ),
+    }
+}
+
 /// A number as messages print it: the shortest digits that read back to it, in e-notation
 /// from a billion up and below 1e-5 (`1e12`, `2.5e-12`; never 300 digits), and integral
 /// values as integers ([`crate::model::expr::format_number`]) otherwise. Every error message of
@@ -224,18 +237,16 @@ pub enum ModelError {
         /// problem is singular at its values, every one when it is structurally.
         unknowns: Vec<String>,
     },
-    /// Two variables that are rigidly tied were given start values that disagree.
-    #[error(
-        "'{var}' starts at {}, but it is tied to '{with}', whose start makes it {}: give them agreeing start values",
-        number(*.start), number(*.implied)
-    )]
+    /// A variable's start value disagrees with what it is rigidly tied to: another variable's
+    /// start, or a value its equations fix (a capacitor across a voltage source).
+    #[error("{}", conflicting_start(var, *.start, with.as_deref(), *.implied))]
     ConflictingStart {
         /// The variable whose start value would be dropped.
         var: String,
         /// Its start value.
         start: f64,
-        /// The variable it is tied to (or "a constant").
-        with: String,
+        /// The variable it is tied to; none if its equations fix its value.
+        with: Option<String>,
         /// The value the tie implies for it.
         implied: f64,
     },
