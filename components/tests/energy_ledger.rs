@@ -43,6 +43,15 @@ fn assert_closes(ledger: &EnergyLedger, tol: f64) {
     );
 }
 
+/// The ledger's throughput is `expected`, to `tol` of it.
+fn assert_throughput(ledger: &EnergyLedger, expected: f64, tol: f64) {
+    assert!(
+        close(ledger.throughput, expected, tol),
+        "throughput {} J, not {expected} J",
+        ledger.throughput
+    );
+}
+
 /// Two inertias locked by an ideal clutch at t = 1: the clutch absorbs
 /// `½·J1·J2/(J1 + J2)·Δω²`, the inertias' stored energy changes by exactly what their
 /// flanges' impulses did, and the loss equals the event's `energy_lost`.
@@ -70,7 +79,7 @@ fn an_ideal_lock_up_loses_its_energy_in_the_clutch() -> TestResult {
     let event_loss: f64 = res.events.iter().map(|e| e.energy_lost).sum();
     assert!(close(ledger.lost_at_events(), event_loss, 1e-12));
     let start = 0.5 * j1 * w1 * w1 + 0.5 * j2 * w2 * w2;
-    assert!(close(ledger.throughput, start, 1e-12));
+    assert_throughput(ledger, start, 1e-12);
     assert_closes(ledger, 1e-9);
     Ok(())
 }
@@ -101,11 +110,7 @@ fn a_damper_dissipates_what_the_inertia_loses() -> TestResult {
     assert!(ground.port_work.abs() < 1e-12, "{ground:?}");
     // What came in was the rotor's start; it went out as what the rotor kept and the heat.
     let start = 0.5 * j * w0 * w0;
-    assert!(
-        close(res.energy.throughput, start, 1e-9),
-        "{}",
-        res.energy.throughput
-    );
+    assert_throughput(&res.energy, start, 1e-9);
     assert_closes(&res.energy, 1e-9);
     Ok(())
 }
@@ -153,7 +158,7 @@ fn a_ringing_shaft_keeps_part_and_dissipates_the_rest() -> TestResult {
         heat > 5.0 && close(shaft.dissipated, heat, 1e-7),
         "{shaft:?}"
     );
-    assert!(close(e.throughput, start, 1e-9), "{}", e.throughput);
+    assert_throughput(e, start, 1e-9);
     // The ledger's two-point quadrature over each 0.01 s output step of a 10 rad/s
     // oscillation closes to about 1e-8 of what it integrates.
     assert_closes(e, 1e-8);
@@ -197,11 +202,7 @@ fn a_speed_step_delivers_at_its_event_and_supplies_after_it() -> TestResult {
     assert!(close(speed.supplied, heat, 1e-8), "{speed:?}");
     let damper = res.energy.component("damper").ok_or("no damper entry")?;
     assert!(close(damper.dissipated, heat, 1e-8), "{damper:?}");
-    assert!(
-        close(res.energy.throughput, kinetic + heat, 1e-8),
-        "{}",
-        res.energy.throughput
-    );
+    assert_throughput(&res.energy, kinetic + heat, 1e-8);
     assert_closes(&res.energy, 1e-9);
     Ok(())
 }
@@ -241,7 +242,7 @@ fn a_motors_supply_is_stored_and_dissipated() -> TestResult {
     let lost = e.dissipated();
     assert!(close(supplied, stored + lost, 1e-8), "{e:#?}");
     // All that came in was supplied, and went out stored or dissipated.
-    assert!(close(e.throughput, supplied, 1e-8), "{}", e.throughput);
+    assert_throughput(e, supplied, 1e-8);
     for (name, lossless) in [("motor.emf", true), ("motor.ra", false), ("shaft", false)] {
         let c = e.component(name).ok_or("missing entry")?;
         assert_eq!(c.dissipated == 0.0, lossless, "{c:?}");
@@ -328,7 +329,7 @@ fn a_charging_battery_takes_what_its_resistance_does_not_dissipate() -> TestResu
     let cells = e.component("battery").ok_or("no battery entry")?;
     assert!(close(cells.dissipated, heat, 1e-8), "{cells:?}");
     assert!(close(cells.supplied, heat - supplied, 1e-8), "{cells:?}");
-    assert!(close(e.throughput, supplied, 1e-8), "{}", e.throughput);
+    assert_throughput(e, supplied, 1e-8);
     assert_closes(e, 1e-8);
     Ok(())
 }
@@ -339,14 +340,14 @@ fn a_charging_battery_takes_what_its_resistance_does_not_dissipate() -> TestResu
 /// the throughput, and the same went out into the source.
 #[test]
 fn a_speed_step_down_absorbs_the_rotor_and_the_drive() -> TestResult {
-    let (j, w, tau) = (0.5, 4.0, 2.0);
+    let (j, w, tau, step_at) = (0.5, 4.0, 2.0, 1.0);
     let mut m = Model::new("speed_step_down");
     m.add(
         "step",
         Step {
             height: -w,
             offset: w,
-            start: 1.0,
+            start: step_at,
         },
     )?;
     m.add("speed", SpeedSource)?;
@@ -359,17 +360,13 @@ fn a_speed_step_down_absorbs_the_rotor_and_the_drive() -> TestResult {
     m.connect("drive.flange", "rotor.flange_b")?;
     let res = run(m, 2.0)?;
     let e = &res.energy;
-    let (kinetic, work) = (0.5 * j * w * w, tau * w * 1.0);
+    let (kinetic, work) = (0.5 * j * w * w, tau * w * step_at);
     let speed = e.component("speed").ok_or("no speed entry")?;
     assert!(close(speed.supplied, -work, 1e-9), "{speed:?}");
     assert!(close(speed.lost_at_events, kinetic, 1e-9), "{speed:?}");
     let drive = e.component("drive").ok_or("no drive entry")?;
     assert!(close(drive.supplied, work, 1e-9), "{drive:?}");
-    assert!(
-        close(e.throughput, kinetic + work, 1e-9),
-        "{}",
-        e.throughput
-    );
+    assert_throughput(e, kinetic + work, 1e-9);
     assert_closes(e, 1e-9);
     Ok(())
 }
@@ -434,7 +431,7 @@ fn a_store_that_starts_below_zero_gives_what_it_held_below_it() -> TestResult {
     let supplied = 2.0 * mass * G * rise;
     let drive = e.component("drive").ok_or("no drive entry")?;
     assert!(close(drive.supplied, supplied, 1e-8), "{drive:?}");
-    assert!(close(e.throughput, supplied, 1e-8), "{}", e.throughput);
+    assert_throughput(e, supplied, 1e-8);
     assert_closes(e, 1e-8);
     Ok(())
 }
