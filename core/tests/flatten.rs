@@ -938,3 +938,48 @@ fn a_free_speed_beside_a_grounded_circuit_does_not_ask_for_a_ground() {
     assert!(!text.contains("Ground"), "{text}");
     assert_eq!(hints(&e), ["nothing is connected to c.flange_b"], "{text}");
 }
+
+/// `a + b + c = 6` in every mode, and in mode `low` `b = 1`, `c = 2`, in mode `high`
+/// `b = c`, `c = 4`: three variables, so no alias on its own, stated before the mode's
+/// equations that make it one.
+struct Lever;
+
+impl clutchwork_core::Component for Lever {
+    fn type_name(&self) -> &'static str {
+        "Lever"
+    }
+    fn build(&self, s: &mut clutchwork_core::Scope) -> Result<(), ModelError> {
+        let [a, b, c] = ["a", "b", "c"].map(|n| s.var(n, "1"));
+        let (a, b, c) = (a?, b?, c?);
+        let mode = s.modes("mode", &["low", "high"], 0)?;
+        s.eq(&a + &b + &c, 6.0)?;
+        s.eq_in(mode.is(&[0]), &b, 1.0)?;
+        s.eq_in(mode.is(&[0]), &c, 2.0)?;
+        s.eq_in(mode.is(&[1]), &b, &c)?;
+        s.eq_in(mode.is(&[1]), &c, 4.0)
+    }
+}
+
+/// An equation of every mode that was no alias by itself becomes one in a mode whose own
+/// aliases leave two of its variables one (the equations retried after a mode's links).
+#[test]
+fn a_mode_s_aliases_make_an_every_mode_equation_one() {
+    let mut m = Model::new("lever");
+    m.add("lever", Lever).unwrap();
+    let sys = HybridSystem::new(m).unwrap();
+    let model = sys.model();
+    for (mode, a) in [(0, 3.0), (1, -2.0)] {
+        let d = [mode];
+        let flat = sys.flat_mode(&d).unwrap();
+        assert!(flat.equations.is_empty(), "{}", sys.dump_mode(&d).unwrap());
+        assert_eq!(
+            names(
+                model,
+                &flat.aliases.iter().map(|a| a.var).collect::<Vec<_>>()
+            ),
+            ["lever.a", "lever.b", "lever.c"]
+        );
+        let got = mode_values(&sys, &d, 0.0, &[])[model.var_id("lever.a").unwrap().index()];
+        assert_eq!(got, a, "mode {mode}");
+    }
+}

@@ -113,8 +113,10 @@ struct InvariantAliases {
     differentiated: BTreeSet<VarId>,
     /// By source equation: whether it was used up as an alias.
     consumed: Vec<bool>,
-    /// The affine equations active in every mode that were not used up, by source index.
-    remaining: Vec<(usize, LinearForm)>,
+    /// The affine equations active in every mode that were not used up, by source index,
+    /// with the representatives their terms resolve to here: a mode retries one only once
+    /// its own aliases link one of those (otherwise it fails as it did here).
+    remaining: Vec<(usize, LinearForm, Vec<VarId>)>,
     /// The eliminated variables in representatives.
     substitution: Substitution<'static>,
     /// By representative: the variables eliminated in its terms.
@@ -150,14 +152,29 @@ impl InvariantAliases {
         let origins: Vec<Origin> = sources.iter().map(|e| e.origin).collect();
         let mut aliases = AliasSet::default();
         let mut consumed = vec![false; sources.len()];
-        let remaining = eliminate_all(
+        let forms = affine_candidates(always.into_iter());
+        eliminate_all(
             &mut aliases,
-            affine_candidates(always.into_iter()),
+            forms.iter().map(Candidate::new).collect(),
             &origins,
             &mut consumed,
             &differentiated,
             model,
         );
+        let remaining = forms
+            .into_iter()
+            .filter(|(i, _)| !consumed[*i])
+            .map(|(i, form)| {
+                let mut reps: Vec<VarId> = form
+                    .0
+                    .iter()
+                    .filter_map(|(v, _)| aliases.resolve(*v).rep)
+                    .collect();
+                reps.sort_unstable();
+                reps.dedup();
+                (i, form, reps)
+            })
+            .collect();
         let substitution = Substitution::new(&mut aliases, model.vars().len());
         let mut members: HashMap<VarId, Vec<VarId>> = HashMap::default();
         for (v, s) in substitution.iter() {
@@ -212,27 +229,58 @@ fn affine_candidates<'a>(eqs: impl Iterator<Item = (usize, &'a Expr)>) -> Vec<(u
         .collect()
 }
 
-/// Eliminates aliases with the `candidates` (index into `origins` and `consumed`, affine
-/// form), repeating until none is used up: an equation of three variables becomes an alias
-/// once two of them are known to be one. Returns the candidates left.
+/// An affine equation that may become an alias: its index into the origins and the flags of
+/// what was used up, and its affine form.
+struct Candidate<'f> {
+    at: usize,
+    form: &'f LinearForm,
+    /// For one left over by a base set (the invariant aliases), the representatives its
+    /// terms resolved to there: until one of them is linked, it resolves as it did there, and
+    /// fails again.
+    base_reps: Option<&'f [VarId]>,
+}
+
+impl<'f> Candidate<'f> {
+    fn new((at, form): &'f (usize, LinearForm)) -> Candidate<'f> {
+        Candidate {
+            at: *at,
+            form,
+            base_reps: None,
+        }
+    }
+}
+
+/// Eliminates aliases with the `candidates` (in order), repeating until none is used up: an
+/// equation of three variables becomes an alias once two of them are known to be one. Marks
+/// the ones used up in `consumed`.
 fn eliminate_all(
     aliases: &mut AliasSet<'_>,
-    mut candidates: Vec<(usize, LinearForm)>,
+    mut candidates: Vec<Candidate<'_>>,
     origins: &[Origin],
     consumed: &mut [bool],
     differentiated: &BTreeSet<VarId>,
     model: &Model,
-) -> Vec<(usize, LinearForm)> {
+) {
     let params = model.param_values();
     loop {
         let before = candidates.len();
-        candidates.retain(|(i, form)| {
-            let used = eliminate(aliases, form, origins[*i], differentiated, model, &params);
-            consumed[*i] |= used;
+        candidates.retain(|c| {
+            if c.base_reps.is_some_and(|reps| !aliases.relinks(reps)) {
+                return true;
+            }
+            let used = eliminate(
+                aliases,
+                c.form,
+                origins[c.at],
+                differentiated,
+                model,
+                &params,
+            );
+            consumed[c.at] |= used;
             !used
         });
         if candidates.len() == before {
-            return candidates;
+            return;
         }
     }
 }
@@ -741,6 +789,12 @@ impl<'b> AliasSet<'b> {
         self.link(v).is_some()
     }
 
+    /// Whether any of `reps`, representatives in the base, is linked in this set (so that
+    /// what resolves to it resolves differently here).
+    fn relinks(&self, reps: &[VarId]) -> bool {
+        reps.iter().any(|r| self.parent.contains_key(r))
+    }
+
     /// Links `v` (a representative) to another representative or a constant.
     fn insert(&mut self, v: VarId, to: Affine) {
         self.linked.push(v);
@@ -1074,13 +1128,14 @@ fn substitute_from_invariant<'a>(
         // The invariant aliases are a fixed point for the equations active in every mode;
         // the mode's own equations may extend them (and so let some of the remaining ones
         // through), in the order the equations were stated.
-        let mut candidates = affine_candidates(own.iter().map(|(k, (r, ..))| (*k, r)));
-        candidates.extend(
-            inv.remaining
-                .iter()
-                .map(|(i, form)| (position[*i], form.clone())),
-        );
-        candidates.sort_by_key(|(k, _)| *k);
+        let own_forms = affine_candidates(own.iter().map(|(k, (r, ..))| (*k, r)));
+        let mut candidates: Vec<Candidate> = own_forms.iter().map(Candidate::new).collect();
+        candidates.extend(inv.remaining.iter().map(|(i, form, reps)| Candidate {
+            at: position[*i],
+            form,
+            base_reps: Some(reps),
+        }));
+        candidates.sort_by_key(|c| c.at);
         let mut differentiated = inv.differentiated.clone();
         for (_, (r, ..)) in &own {
             differentiated.extend(r.ders());
@@ -1135,14 +1190,14 @@ fn aliases_of(
     let origins: Vec<Origin> = eqs.iter().map(|(_, _, o)| *o).collect();
     let mut consumed = vec![false; eqs.len()];
     let mut aliases = AliasSet::default();
-    let candidates = affine_candidates(
+    let forms = affine_candidates(
         (0..eqs.len())
             .filter(|&k| always[k] || level == AliasLevel::Mode)
             .map(|k| (k, &eqs[k].0)),
     );
     eliminate_all(
         &mut aliases,
-        candidates,
+        forms.iter().map(Candidate::new).collect(),
         &origins,
         &mut consumed,
         &differentiated,
