@@ -123,7 +123,7 @@ struct InvariantAliases {
     members: HashMap<VarId, Vec<VarId>>,
     /// By source equation: the equations active in every mode that were not used up, in
     /// representatives, with the variables they read before substitution.
-    substituted: Vec<Option<(Substituted, Vec<VarId>)>>,
+    substituted: Vec<Option<(FlatEquation, Vec<VarId>)>>,
 }
 
 impl InvariantAliases {
@@ -394,6 +394,10 @@ pub struct FlatEquation {
     pub origins: Vec<Origin>,
     /// For a holding constraint, how it gives way under an impulse.
     pub release: Option<Release>,
+    /// The variables whose derivatives `residual` reads (which decide the states).
+    pub ders: Arc<[VarId]>,
+    /// The variables `residual` reads.
+    pub vars: Arc<[VarId]>,
 }
 
 /// One mode of a model as a flat DAE over its unknowns.
@@ -875,15 +879,6 @@ impl Substitute {
     }
 }
 
-/// An equation of a mode in representatives, with the derivatives and variables it reads
-/// (which decide the states).
-#[derive(Clone, Debug)]
-struct Substituted {
-    equation: FlatEquation,
-    ders: Arc<[VarId]>,
-    vars: Arc<[VarId]>,
-}
-
 impl<'b> Substitution<'b> {
     /// Resolves every variable `aliases` eliminated to its class representative.
     fn new(aliases: &mut AliasSet<'_>, n_vars: usize) -> Substitution<'b> {
@@ -925,7 +920,7 @@ impl<'b> Substitution<'b> {
     }
 
     /// `residual = 0` in representatives, its origins extended by the aliases it used.
-    fn apply(&self, residual: &Expr, release: Option<Release>, origin: Origin) -> Substituted {
+    fn apply(&self, residual: &Expr, release: Option<Release>, origin: Origin) -> FlatEquation {
         let mut origins = BTreeSet::from([origin]);
         let residual = residual.map_leaves(&mut |n| match n {
             Node::Var(v) => self.get(*v).map(|s| {
@@ -938,15 +933,13 @@ impl<'b> Substitution<'b> {
             }),
             _ => None,
         });
-        Substituted {
+        FlatEquation {
             ders: residual.ders().into(),
             vars: residual.vars().into(),
-            equation: FlatEquation {
-                residual,
-                stated: None,
-                origins: origins.into_iter().collect(),
-                release,
-            },
+            residual,
+            stated: None,
+            origins: origins.into_iter().collect(),
+            release,
         }
     }
 
@@ -1017,19 +1010,19 @@ pub(crate) fn flatten(
     // in the next mode. One that says nothing by its own connections (a clutch connected to
     // itself) stays an error.
     let params = model.param_values();
-    let flat: Vec<Substituted> = flat
+    let mut flat: Vec<FlatEquation> = flat
         .into_iter()
-        .map(|e| match &e.equation.release {
+        .map(|e| match &e.release {
             Some(release)
                 if e.vars.is_empty()
                     && e.ders.is_empty()
-                    && parametric_value(&e.equation.residual, &params) == Some(0.0)
-                    && held_by_another(model, &e.equation, release) =>
+                    && parametric_value(&e.residual, &params) == Some(0.0)
+                    && held_by_another(model, &e, release) =>
             {
                 // It keeps its release, so that an impulse's row is still its force's impulse
                 // = 0; the impulse's check of the constraint then reads this equation, the
                 // force, which is zero: it never gives way by itself, the other's check does.
-                let origin = e.equation.origins[0];
+                let origin = e.origins[0];
                 substitution.apply(&Expr::var(release.force), Some(release.clone()), origin)
             }
             _ => e,
@@ -1046,7 +1039,6 @@ pub(crate) fn flatten(
         }
         states.extend(e.ders.iter().copied());
     }
-    let mut flat: Vec<FlatEquation> = flat.into_iter().map(|e| e.equation).collect();
     loop {
         let before = velocity_level.len();
         velocity_level.retain(|(i, vars)| {
@@ -1055,7 +1047,9 @@ pub(crate) fn flatten(
             }
             let e = &mut flat[*i];
             let dg = time_derivative(&e.residual);
-            states.extend(dg.ders());
+            e.ders = dg.ders().into();
+            e.vars = dg.vars().into();
+            states.extend(e.ders.iter().copied());
             e.stated = Some(std::mem::replace(&mut e.residual, dg));
             false
         });
@@ -1108,7 +1102,7 @@ fn substitute_from_invariant<'a>(
     resolved: &dyn Fn(usize) -> ActiveEquation,
     level: AliasLevel,
     sources: &[SourceEquation],
-) -> (Substitution<'a>, Vec<Substituted>) {
+) -> (Substitution<'a>, Vec<FlatEquation>) {
     // The mode's own equations, by position among the active ones.
     let own: Vec<(usize, ActiveEquation)> = active
         .iter()

@@ -255,12 +255,12 @@ impl ImpulseSystem {
                         }
                         continue;
                     } else {
-                        for v in e.residual.ders() {
+                        for &v in e.ders.iter() {
                             if let Some(c) = columns.of(Unknown::Post(v)) {
                                 coefficient(c, diff(&e.residual, Wrt::Der(v)));
                             }
                         }
-                        for v in e.residual.vars() {
+                        for &v in e.vars.iter() {
                             if let Some(c) = columns.of(Unknown::Impulse(v)) {
                                 coefficient(c, diff(&e.residual, Wrt::Var(v)));
                             }

@@ -58,18 +58,12 @@ fn incidence(flat: &FlatMode, index_of: &dyn Fn(Unknown) -> Option<usize>) -> Ve
     flat.equations
         .iter()
         .map(|e| {
-            let mut set = BTreeSet::new();
-            for v in e.residual.ders() {
-                if let Some(i) = index_of(Unknown::Der(v)) {
-                    set.insert(i);
-                }
-            }
-            for v in e.residual.vars() {
-                if let Some(i) = index_of(Unknown::Var(v)) {
-                    set.insert(i);
-                }
-            }
-            set.into_iter().collect()
+            let ders = e.ders.iter().filter_map(|&v| index_of(Unknown::Der(v)));
+            let vars = e.vars.iter().filter_map(|&v| index_of(Unknown::Var(v)));
+            let mut row: Vec<usize> = ders.chain(vars).collect();
+            row.sort_unstable();
+            row.dedup();
+            row
         })
         .collect()
 }
