@@ -10,7 +10,7 @@ use std::sync::Arc;
 
 use crate::compile::cache::Cache;
 use crate::compile::flatten::Equations;
-use crate::compile::impulse::{ImpulseReport, ImpulseSystem};
+use crate::compile::impulse::{ImpulseReport, ImpulseSystem, SharedAliasValues};
 use crate::compile::ledger::LedgerSpec;
 use crate::compile::mode::CompiledMode;
 use crate::compile::tape::{InputLayout, Instant, Tape, TapeArgs};
@@ -69,6 +69,8 @@ pub struct HybridSystem {
     /// How many modes were compiled (a mode evicted and needed again counts again).
     compiled: AtomicUsize,
     ledger: LedgerSpec,
+    /// The impulse problems' alias values, where every mode's are the same.
+    impulse_aliases: SharedAliasValues,
     starts: Tape,
     reinits: Vec<Option<Tape>>,
 }
@@ -115,6 +117,7 @@ impl HybridSystem {
             cache: Cache::new(crate::compile::cache::DEFAULT_BUDGET),
             compiled: AtomicUsize::new(0),
             ledger,
+            impulse_aliases: SharedAliasValues::new(),
             starts,
             reinits,
         })
@@ -245,7 +248,8 @@ impl HybridSystem {
         let piece = self
             .cache
             .get_or_build((Piece::Impulse, self.key(d)), |(_, key)| {
-                let system = ImpulseSystem::build(&self.model, &self.equations, key)?;
+                let system =
+                    ImpulseSystem::build(&self.model, &self.equations, &self.impulse_aliases, key)?;
                 let bytes = system.heap_bytes();
                 Ok((Compiled::Impulse(Arc::new(system)), bytes))
             })?;

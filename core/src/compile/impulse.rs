@@ -8,12 +8,12 @@
 //! brakes it conserves the momentum the constraints allow and dissipates the rest.
 
 use crate::compile::diff::{diff, Wrt};
-use crate::compile::flatten::{flatten, AliasLevel, Equations, FlatMode};
+use crate::compile::flatten::{flatten, Alias, AliasLevel, Equations, FlatMode};
 use crate::model::error::ModelError;
 use crate::model::expr::Expr;
 use crate::model::ids::{DiscreteId, VarId};
 use rustc_hash::FxHashMap as HashMap;
-use std::sync::{Mutex, OnceLock};
+use std::sync::{Arc, Mutex, OnceLock};
 
 use crate::compile::blocks::BlockSolver;
 use crate::compile::ledger::LedgerSpec;
@@ -49,6 +49,67 @@ struct ReleaseCheck {
     negative: u32,
 }
 
+/// The values of the variables eliminated as aliases in an impulse problem, from their
+/// representatives. An impulse is flattened with the aliases valid on both sides of the
+/// instant: where those are the model's invariant ones, they are the same in every mode, and
+/// one of these serves every mode's problem ([`AliasValues::shared`]).
+#[derive(Debug)]
+pub(crate) struct AliasValues {
+    tape: Tape,
+    vars: Vec<VarId>,
+    /// The representative each alias is expressed in (`None` for a parametric constant).
+    reps: Vec<Option<VarId>>,
+}
+
+/// The model's [`AliasValues`] over its invariant aliases, compiled with the first impulse
+/// problem that needs them.
+pub(crate) type SharedAliasValues = OnceLock<Arc<AliasValues>>;
+
+impl AliasValues {
+    /// Compiles the values of `aliases`; `mode` and `unknowns` name the problem if that fails.
+    fn compile(
+        model: &Model,
+        mode: &str,
+        unknowns: &[Unknown],
+        aliases: &[Alias],
+    ) -> Result<AliasValues, ModelError> {
+        let exprs: Vec<Expr> = aliases.iter().map(|a| a.value.clone()).collect();
+        Ok(AliasValues {
+            tape: compile_over_all(model, mode, unknowns, &exprs, "aliases")?,
+            vars: aliases.iter().map(|a| a.var).collect(),
+            reps: aliases
+                .iter()
+                .map(|a| a.value.vars().into_iter().next())
+                .collect(),
+        })
+    }
+
+    /// `flat`'s alias values: the model's shared ones where its aliases are the invariant
+    /// ones (compiled on first use), otherwise its own.
+    fn of(
+        model: &Model,
+        equations: &Equations,
+        shared: &SharedAliasValues,
+        mode: &str,
+        unknowns: &[Unknown],
+        flat: &FlatMode,
+    ) -> Result<Arc<AliasValues>, ModelError> {
+        let compile = || AliasValues::compile(model, mode, unknowns, &flat.aliases).map(Arc::new);
+        if !equations.shares_invariant_aliases() {
+            return compile();
+        }
+        if let Some(values) = shared.get() {
+            return Ok(values.clone());
+        }
+        let values = compile()?;
+        Ok(shared.get_or_init(|| values).clone())
+    }
+
+    fn heap_bytes(&self) -> usize {
+        self.tape.heap_bytes() + 12 * self.vars.len()
+    }
+}
+
 /// The compiled impulse problem of entering one mode. The new mode's velocity-level
 /// constraints are compiled with it; the rest of the problem (every equation's impulse row and
 /// the Newton matrix's solver) only when an entry finds a constraint violated: most mode
@@ -67,10 +128,7 @@ pub(crate) struct ImpulseSystem {
     releases: Tape,
     release_checks: Vec<ReleaseCheck>,
     /// Values of the variables eliminated as aliases, from their representatives.
-    aliases: Tape,
-    alias_vars: Vec<VarId>,
-    /// The representative each alias is expressed in (`None` for a parametric constant).
-    alias_reps: Vec<Option<VarId>>,
+    aliases: Arc<AliasValues>,
     /// The whole problem, compiled on the first entry that needs it.
     newton: OnceLock<Result<Newton, ModelError>>,
     /// An estimate of the heap bytes it holds, as built ([`ImpulseSystem::heap_bytes`]).
@@ -127,6 +185,7 @@ impl ImpulseSystem {
     pub(crate) fn build(
         model: &Model,
         equations: &Equations,
+        shared: &SharedAliasValues,
         d: &[u32],
     ) -> Result<ImpulseSystem, ModelError> {
         let flat: FlatMode = flatten(model, equations, d, AliasLevel::Invariant);
@@ -169,25 +228,22 @@ impl ImpulseSystem {
         let compile =
             |outs: &[Expr], what: &str| compile_over_all(model, &mode, &unknowns, outs, what);
         let constraints = compile(&constraint_exprs, "constraints")?;
-        let alias_vars: Vec<VarId> = flat.aliases.iter().map(|a| a.var).collect();
-        let alias_reps: Vec<Option<VarId>> = flat
-            .aliases
-            .iter()
-            .map(|a| a.value.vars().into_iter().next())
-            .collect();
-        let alias_exprs: Vec<Expr> = flat.aliases.iter().map(|a| a.value.clone()).collect();
-        let aliases = compile(&alias_exprs, "aliases")?;
+        let aliases = AliasValues::of(model, equations, shared, &mode, &unknowns, &flat)?;
         let releases = compile(&release_exprs, "holding constraints")?;
+        // Shared alias values are the model's, not this problem's.
+        let own_aliases = if equations.shares_invariant_aliases() {
+            0
+        } else {
+            aliases.heap_bytes()
+        };
         let bytes = std::mem::size_of::<ImpulseSystem>()
             + flat.heap_bytes()
-            + [&constraints, &aliases, &releases]
-                .iter()
-                .map(|t| t.heap_bytes())
-                .sum::<usize>()
+            + constraints.heap_bytes()
+            + releases.heap_bytes()
+            + own_aliases
             + std::mem::size_of_val(unknowns.as_slice())
             + std::mem::size_of_val(constraint_rows.as_slice())
             + std::mem::size_of_val(release_checks.as_slice())
-            + 12 * alias_vars.len()
             + mode.len();
         Ok(ImpulseSystem {
             mode,
@@ -198,8 +254,6 @@ impl ImpulseSystem {
             releases,
             release_checks,
             aliases,
-            alias_vars,
-            alias_reps,
             newton: OnceLock::new(),
             pool: Mutex::new(Vec::new()),
             bytes,
@@ -315,7 +369,7 @@ impl ImpulseSystem {
     fn workspace(&self) -> ImpulseWorkspace {
         ImpulseWorkspace {
             constraints: self.constraints.workspace(),
-            aliases: self.aliases.workspace(),
+            aliases: self.aliases.tape.workspace(),
             releases: self.releases.workspace(),
             newton: None,
         }
@@ -367,11 +421,13 @@ impl ImpulseSystem {
             self.jump(model, ws, at, &pre, values, &mut u)?;
         }
         // Aliases follow their representatives.
-        self.aliases
+        let aliases = &self.aliases;
+        aliases
+            .tape
             .eval(&at.args(values), &mut ws.aliases)
             .map_err(|_| self.singular(model))?;
-        for (k, v) in self.alias_vars.iter().enumerate() {
-            values[v.index()] = self.aliases.output(&ws.aliases, k);
+        for (k, v) in aliases.vars.iter().enumerate() {
+            values[v.index()] = aliases.tape.output(&ws.aliases, k);
         }
         let impulses = if holds {
             Vec::new()
@@ -426,15 +482,18 @@ impl ImpulseSystem {
             }
         }
         let zero_frame = vec![0.0; n_values];
-        let mut on_impulses = vec![0.0; self.alias_vars.len()];
-        let mut on_zero = vec![0.0; self.alias_vars.len()];
-        self.aliases
+        let aliases = &self.aliases;
+        let mut on_impulses = vec![0.0; aliases.vars.len()];
+        let mut on_zero = vec![0.0; aliases.vars.len()];
+        aliases
+            .tape
             .eval_into(&at.args(&impulse_frame), &mut ws.aliases, &mut on_impulses)
             .map_err(|_| self.singular(model))?;
-        self.aliases
+        aliases
+            .tape
             .eval_into(&at.args(&zero_frame), &mut ws.aliases, &mut on_zero)
             .map_err(|_| self.singular(model))?;
-        for (k, v) in self.alias_vars.iter().enumerate() {
+        for (k, v) in aliases.vars.iter().enumerate() {
             impulse_frame[v.index()] = on_impulses[k] - on_zero[k];
         }
         Ok(model
@@ -554,20 +613,22 @@ impl ImpulseSystem {
         at: Instant,
         values: &[f64],
     ) -> Result<(), ModelError> {
-        self.aliases
+        let aliases = &self.aliases;
+        aliases
+            .tape
             .eval(&at.args(values), &mut ws.aliases)
             .map_err(|_| self.singular(model))?;
-        for (k, v) in self.alias_vars.iter().enumerate() {
+        for (k, v) in aliases.vars.iter().enumerate() {
             let info = &model.vars()[v.index()];
             if info.start.is_none() || info.start_is_guess {
                 continue;
             }
-            let (given, implied) = (values[v.index()], self.aliases.output(&ws.aliases, k));
+            let (given, implied) = (values[v.index()], aliases.tape.output(&ws.aliases, k));
             if (given - implied).abs() > 1e-12 * given.abs().max(implied.abs()) {
                 return Err(ModelError::ConflictingStart {
                     var: model.vars()[v.index()].path.clone(),
                     start: given,
-                    with: self.alias_reps[k].map(|r| model.vars()[r.index()].path.clone()),
+                    with: aliases.reps[k].map(|r| model.vars()[r.index()].path.clone()),
                     implied,
                 });
             }
