@@ -613,7 +613,9 @@ impl Expr {
         // expressions of a system (every node of the system reaches them).
         let mut seen = rustc_hash::FxHashSet::default();
         // (node, whether its children are done, whether it is an expression of a system)
-        let mut stack: Vec<(&Expr, bool, bool)> = vec![(self, false, false)];
+        // Room for a typical equation's walk, so that the stack rarely grows.
+        let mut stack: Vec<(&Expr, bool, bool)> = Vec::with_capacity(32);
+        stack.push((self, false, false));
         while let Some((e, done, in_system)) = stack.pop() {
             if done {
                 f(e);

@@ -49,12 +49,12 @@ pub(crate) struct Walker<'a, V> {
 }
 
 impl<'a, V> Walker<'a, V> {
-    /// Empty stacks.
+    /// Empty stacks, with room for a typical equation's walk (so that they rarely grow).
     pub(crate) fn new() -> Self {
         Walker {
-            tasks: Vec::new(),
-            values: Vec::new(),
-            children: Vec::new(),
+            tasks: Vec::with_capacity(32),
+            values: Vec::with_capacity(16),
+            children: Vec::with_capacity(4),
         }
     }
 
