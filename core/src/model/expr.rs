@@ -730,8 +730,29 @@ impl Expr {
     /// Rebuilds the expression bottom-up, replacing each leaf for which `f` returns a value.
     /// Shared sub-expressions stay shared.
     pub fn map_leaves(&self, f: &mut dyn FnMut(&Node) -> Option<Expr>) -> Expr {
-        if self.is_leaf() {
-            return f(self.node()).unwrap_or_else(|| self.clone());
+        let mut leaf = |e: &Expr| f(e.node()).unwrap_or_else(|| e.clone());
+        // An operation on leaves (most aliases, many equations' terms) needs no walk.
+        match self.node() {
+            _ if self.is_leaf() => return leaf(self),
+            Node::Unary(op, a) if a.is_leaf() => {
+                let ma = leaf(a);
+                return if ma.ptr_eq(a) {
+                    self.clone()
+                } else {
+                    Expr::unary(*op, ma)
+                };
+            }
+            Node::Binary(op, a, b) if a.is_leaf() && b.is_leaf() => {
+                // A leaf both operands share is mapped once, as a walk maps a shared node.
+                let ma = leaf(a);
+                let mb = if b.ptr_eq(a) { ma.clone() } else { leaf(b) };
+                return if ma.ptr_eq(a) && mb.ptr_eq(b) {
+                    self.clone()
+                } else {
+                    Expr::binary(*op, ma, mb)
+                };
+            }
+            _ => {}
         }
         let mut map = MapLeaves {
             f,
