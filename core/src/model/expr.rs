@@ -606,8 +606,22 @@ impl Expr {
 
     /// Calls `f` on every node once, children before parents.
     pub fn visit(&self, f: &mut dyn FnMut(&Expr)) {
-        if self.is_leaf() {
-            return f(self);
+        // A leaf, or an operation on leaves, needs no stack (a leaf both operands share is
+        // visited once).
+        match self.node() {
+            _ if self.is_leaf() => return f(self),
+            Node::Unary(_, a) if a.is_leaf() => {
+                f(a);
+                return f(self);
+            }
+            Node::Binary(_, a, b) if a.is_leaf() && b.is_leaf() => {
+                f(a);
+                if !b.ptr_eq(a) {
+                    f(b);
+                }
+                return f(self);
+            }
+            _ => {}
         }
         // Only nodes that can be reached twice are remembered: shared ones, and the
         // expressions of a system (every node of the system reaches them).
