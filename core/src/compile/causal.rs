@@ -53,6 +53,10 @@ fn is_leaf(n: &Node, u: Unknown) -> bool {
         || matches!((n, u), (Node::Var(a), Unknown::Var(b)) if *a == b)
 }
 
+/// Blocks of more unknowns than this find which unknowns each residual reads before
+/// differentiating it (smaller ones differentiate by each: cheaper than looking).
+const SPARSE_BLOCK: usize = 4;
+
 /// Solves the blocks in order.
 pub fn solve(model: &Model, flat: &FlatMode, blt: &Blt) -> Result<Solution, ModelError> {
     let params = model.param_values();
@@ -73,11 +77,33 @@ pub fn solve(model: &Model, flat: &FlatMode, blt: &Blt) -> Result<Solution, Mode
             .iter()
             .map(|&e| substitute(&flat.equations[e].residual, &known))
             .collect();
-        // The coefficients ∂F/∂u; linear if none of them reads a block unknown.
+        // The coefficients ∂F/∂u; linear if none of them reads a block unknown. In a large
+        // block a residual is differentiated only by the unknowns it reads (a few each).
+        let sparse = unknowns.len() > SPARSE_BLOCK;
+        let column: HashMap<Unknown, usize> = match sparse {
+            true => unknowns.iter().enumerate().map(|(c, &u)| (u, c)).collect(),
+            false => HashMap::default(),
+        };
         let mut entries = Vec::new();
         let mut linear = true;
         for (r, f) in residuals.iter().enumerate() {
-            for (c, &u) in unknowns.iter().enumerate() {
+            let mut columns = Vec::new();
+            if !sparse {
+                columns.extend(0..unknowns.len());
+            } else {
+                f.visit(&mut |e| {
+                    let u = match e.node() {
+                        Node::Der(v) => Unknown::Der(*v),
+                        Node::Var(v) => Unknown::Var(*v),
+                        _ => return,
+                    };
+                    columns.extend(column.get(&u));
+                });
+                columns.sort_unstable();
+                columns.dedup();
+            }
+            for c in columns {
+                let u = unknowns[c];
                 let a = diff(f, wrt(u));
                 if a.is_const(0.0) {
                     continue;
