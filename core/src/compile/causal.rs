@@ -57,6 +57,42 @@ fn is_leaf(n: &Node, u: Unknown) -> bool {
 /// differentiating it (smaller ones differentiate by each: cheaper than looking).
 const SPARSE_BLOCK: usize = 4;
 
+/// A block's unknowns, to find a leaf's column: by a scan in a small block, by hash in a
+/// large one.
+struct BlockUnknowns<'u> {
+    unknowns: &'u [Unknown],
+    column: HashMap<Unknown, usize>,
+}
+
+impl<'u> BlockUnknowns<'u> {
+    fn new(unknowns: &'u [Unknown]) -> BlockUnknowns<'u> {
+        let column = if unknowns.len() > SPARSE_BLOCK {
+            unknowns.iter().enumerate().map(|(c, &u)| (u, c)).collect()
+        } else {
+            HashMap::default()
+        };
+        BlockUnknowns { unknowns, column }
+    }
+
+    fn sparse(&self) -> bool {
+        self.unknowns.len() > SPARSE_BLOCK
+    }
+
+    /// The column of the block unknown the leaf `n` is, if it is one.
+    fn column_of(&self, n: &Node) -> Option<usize> {
+        if self.sparse() {
+            let u = match n {
+                Node::Der(v) => Unknown::Der(*v),
+                Node::Var(v) => Unknown::Var(*v),
+                _ => return None,
+            };
+            self.column.get(&u).copied()
+        } else {
+            self.unknowns.iter().position(|&u| is_leaf(n, u))
+        }
+    }
+}
+
 /// Solves the blocks in order.
 pub fn solve(model: &Model, flat: &FlatMode, blt: &Blt) -> Result<Solution, ModelError> {
     let params = model.param_values();
@@ -79,36 +115,24 @@ pub fn solve(model: &Model, flat: &FlatMode, blt: &Blt) -> Result<Solution, Mode
             .collect();
         // The coefficients ∂F/∂u; linear if none of them reads a block unknown. In a large
         // block a residual is differentiated only by the unknowns it reads (a few each).
-        let sparse = unknowns.len() > SPARSE_BLOCK;
-        let column: HashMap<Unknown, usize> = match sparse {
-            true => unknowns.iter().enumerate().map(|(c, &u)| (u, c)).collect(),
-            false => HashMap::default(),
-        };
+        let block_unknowns = BlockUnknowns::new(&unknowns);
         let mut entries = Vec::new();
         let mut linear = true;
         for (r, f) in residuals.iter().enumerate() {
             let mut columns = Vec::new();
-            if !sparse {
-                columns.extend(0..unknowns.len());
-            } else {
-                f.visit(&mut |e| {
-                    let u = match e.node() {
-                        Node::Der(v) => Unknown::Der(*v),
-                        Node::Var(v) => Unknown::Var(*v),
-                        _ => return,
-                    };
-                    columns.extend(column.get(&u));
-                });
+            if block_unknowns.sparse() {
+                f.visit(&mut |e| columns.extend(block_unknowns.column_of(e.node())));
                 columns.sort_unstable();
                 columns.dedup();
+            } else {
+                columns.extend(0..unknowns.len());
             }
             for c in columns {
-                let u = unknowns[c];
-                let a = diff(f, wrt(u));
+                let a = diff(f, wrt(unknowns[c]));
                 if a.is_const(0.0) {
                     continue;
                 }
-                if unknowns.iter().any(|&w| a.depends_on(&|n| is_leaf(n, w))) {
+                if linear && a.depends_on(&|n| block_unknowns.column_of(n).is_some()) {
                     linear = false;
                 }
                 entries.push((r, c, a));
@@ -125,9 +149,7 @@ pub fn solve(model: &Model, flat: &FlatMode, blt: &Blt) -> Result<Solution, Mode
         // b = −F(u = 0)
         let rhs: Vec<Expr> = residuals
             .iter()
-            .map(|f| {
-                -f.map_leaves(&mut |n| unknowns.iter().any(|&u| is_leaf(n, u)).then(Expr::zero))
-            })
+            .map(|f| -f.map_leaves(&mut |n| block_unknowns.column_of(n).map(|_| Expr::zero())))
             .collect();
         if let Some(reason) = singular_at_parameters(&params, &entries, &rhs, unknowns.len()) {
             return Err(singular_loop(model, flat, block, &unknowns, reason));
