@@ -718,11 +718,26 @@ impl Expr {
         out
     }
 
-    /// Whether any `Var` or `Der` node satisfies `pred`.
+    /// Whether any node satisfies `pred`: a walk that stops at the first that does.
     pub fn depends_on(&self, pred: &dyn Fn(&Node) -> bool) -> bool {
-        let mut found = false;
-        self.visit(&mut |e| found |= pred(e.node()));
-        found
+        if self.is_leaf() {
+            return pred(self.node());
+        }
+        // As in `visit`: shared nodes and a system's expressions are looked at once.
+        let mut seen = rustc_hash::FxHashSet::default();
+        let mut stack: Vec<(&Expr, bool)> = Vec::with_capacity(32);
+        stack.push((self, false));
+        while let Some((e, in_system)) = stack.pop() {
+            if (in_system || e.is_shared()) && !seen.insert(e.id()) {
+                continue;
+            }
+            if pred(e.node()) {
+                return true;
+            }
+            let system = matches!(e.node(), Node::Solve(..) | Node::Newton(..));
+            e.for_each_child(|c| stack.push((c, system)));
+        }
+        false
     }
 
     /// Whether the expression is free of variables, derivatives and time (parameters allowed).
