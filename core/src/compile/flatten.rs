@@ -736,18 +736,17 @@ impl Origins {
             (None, _) => other.clone(),
             (_, None) => self.clone(),
             (Some(a), Some(b)) if Arc::ptr_eq(a, b) => self.clone(),
-            _ => self
-                .iter()
-                .chain(other.iter())
-                .collect::<BTreeSet<_>>()
-                .into(),
+            _ => self.iter().chain(other.iter()).collect::<Vec<_>>().into(),
         }
     }
 }
 
-impl From<BTreeSet<Origin>> for Origins {
-    fn from(set: BTreeSet<Origin>) -> Origins {
-        Origins((!set.is_empty()).then(|| set.into_iter().collect()))
+impl From<Vec<Origin>> for Origins {
+    /// The equations in `list`, each once.
+    fn from(mut list: Vec<Origin>) -> Origins {
+        list.sort_unstable();
+        list.dedup();
+        Origins((!list.is_empty()).then(|| list.into()))
     }
 }
 
@@ -1216,7 +1215,7 @@ fn eliminate(
     let mut index: HashMap<VarId, usize> = HashMap::default();
     let indexed = terms.len() > INDEXED_ABOVE;
     let mut c = constant.clone();
-    let mut all_origins = BTreeSet::from([origin]);
+    let mut all_origins = vec![origin];
     for (v, a) in terms {
         let r = aliases.resolve(*v);
         all_origins.extend(r.origins.iter());
