@@ -214,6 +214,10 @@ pub struct Tape {
 pub struct TapeWorkspace {
     regs: Vec<f64>,
     lus: Vec<Lu>,
+    /// By matrix, the entries its factors in `lus` were computed from (empty if none are
+    /// held): an evaluation whose entries are the same, bit for bit, reuses the factors (a
+    /// locked group's matrix of inertias is the same at every step).
+    factored: Vec<Vec<f64>>,
     solutions: Vec<Vec<f64>>,
     newtons: Vec<newton::NewtonWorkspace>,
 }
@@ -235,6 +239,35 @@ enum Key {
 
 /// A matrix's dimension and `(row, column, register)` entries.
 type MatrixKey = (usize, Vec<(u32, u32, u32)>);
+
+/// Factorises `lu` with the matrix `entries` (`(row, column, register)`, values by `value`),
+/// unless `factored` holds those very values, bit for bit, from its last factorisation (then
+/// its factors are those of this matrix already); `false` if the matrix is singular.
+fn factor_unless_same(
+    lu: &mut Lu,
+    factored: &mut Vec<f64>,
+    entries: &[(u32, u32, u32)],
+    value: impl Fn(usize) -> f64,
+) -> bool {
+    let same = factored.len() == entries.len()
+        && entries
+            .iter()
+            .zip(factored.iter())
+            .all(|(&(_, _, reg), v)| value(reg as usize).to_bits() == v.to_bits());
+    if same {
+        return true;
+    }
+    factored.clear();
+    lu.clear();
+    for &(row, col, reg) in entries {
+        lu.set(row as usize, col as usize, value(reg as usize));
+    }
+    if !lu.factor() {
+        return false;
+    }
+    factored.extend(entries.iter().map(|&(_, _, reg)| value(reg as usize)));
+    true
+}
 
 /// Builds a tape, merging structurally equal nodes.
 struct Compiler<'a> {
@@ -376,6 +409,7 @@ impl Tape {
         TapeWorkspace {
             regs: vec![0.0; self.ops.len()],
             lus: self.lus.clone(),
+            factored: vec![Vec::new(); self.lus.len()],
             solutions: self.solves.iter().map(|s| vec![0.0; s.rhs.len()]).collect(),
             newtons: self
                 .newtons
@@ -462,7 +496,8 @@ impl Tape {
                     }
                 }
                 Op::Solve(plan) => {
-                    self.solve(plan as usize, r, &mut ws.lus, &mut ws.solutions)?;
+                    let (lus, factored) = (&mut ws.lus, &mut ws.factored);
+                    self.solve(plan as usize, r, lus, factored, &mut ws.solutions)?;
                     0.0
                 }
                 Op::SolveOut { plan, index } => ws.solutions[plan as usize][index as usize],
@@ -483,6 +518,7 @@ impl Tape {
         plan: usize,
         r: &[f64],
         lus: &mut [Lu],
+        factored: &mut [Vec<f64>],
         solutions: &mut [Vec<f64>],
     ) -> Result<(), EvalError> {
         let sp = &self.solves[plan];
@@ -495,13 +531,8 @@ impl Tape {
         };
         // Plans are emitted in creation order, so the factorising plan of a matrix runs first.
         if sp.factor {
-            let mp = &self.matrices[m];
-            let lu = &mut lus[m];
-            lu.clear();
-            for &(row, col, reg) in &mp.entries {
-                lu.set(row as usize, col as usize, r[reg as usize]);
-            }
-            if !lu.factor() {
+            let entries = &self.matrices[m].entries;
+            if !factor_unless_same(&mut lus[m], &mut factored[m], entries, |reg| r[reg]) {
                 return Err(singular());
             }
         }

@@ -11,7 +11,7 @@
 //! zero, a division by one) is NaN, and every coefficient after it too.
 
 use super::newton::NewtonWorkspace;
-use super::{EvalError, Op, Tape, NONE};
+use super::{factor_unless_same, EvalError, Op, Tape, NONE};
 use crate::compile::linalg::Lu;
 use crate::model::expr::pow;
 
@@ -48,6 +48,9 @@ pub fn side(s: &Series) -> f64 {
 pub(crate) struct SeriesWorkspace {
     regs: Vec<Series>,
     lus: Vec<Lu>,
+    /// By matrix, the leading coefficients its factors were computed from (as in
+    /// [`TapeWorkspace`](super::TapeWorkspace)).
+    factored: Vec<Vec<f64>>,
     solutions: Vec<Vec<Series>>,
     column: Vec<f64>,
     newtons: Vec<NewtonWorkspace>,
@@ -233,6 +236,7 @@ impl Tape {
         SeriesWorkspace {
             regs: vec![[0.0; SERIES_LEN]; self.ops.len()],
             lus: self.lus.clone(),
+            factored: vec![Vec::new(); self.lus.len()],
             solutions: self
                 .solves
                 .iter()
@@ -396,14 +400,11 @@ impl Tape {
         let singular = || EvalError::Singular {
             label: format!("{}: the linear system for {}", self.label, mp.label),
         };
+        // Each plan factorises `A₀` unless its factors are at hand (the plans of one matrix
+        // may be reached in any order here).
+        let regs = &ws.regs;
         let lu = &mut ws.lus[m];
-        // Each plan factorises its own copy: series solves are rare, and the plans of one
-        // matrix may be reached in any order here.
-        lu.clear();
-        for &(row, col, reg) in &mp.entries {
-            lu.set(row as usize, col as usize, ws.regs[reg as usize][0]);
-        }
-        if !lu.factor() {
+        if !factor_unless_same(lu, &mut ws.factored[m], &mp.entries, |reg| regs[reg][0]) {
             return Err(singular());
         }
         let rows = sp.rhs.len();
@@ -495,6 +496,45 @@ mod tests {
             [1.0, 1.5, 0.375, -0.0625, 0.0234375],
         );
         close(series_of(&x.pow(2.0), h), [0.0, 0.0, 1.0, 0.0, 0.0]);
+    }
+
+    /// `[[2 + x, 1], [1, 3]]·z = [1, x]` has `z0 = (3 − x)/(5 + 3x)`: its series at two
+    /// points in one workspace (the second must not reuse the first's factors) match the
+    /// closed form's.
+    #[test]
+    fn a_linear_system_s_series_follows_its_matrix() {
+        use crate::model::expr::{LinearSystem, SparseMatrix};
+        use std::sync::Arc;
+        let x = Expr::var(VarId(0));
+        let system = Arc::new(LinearSystem {
+            matrix: Arc::new(SparseMatrix {
+                label: "test".into(),
+                n: 2,
+                entries: vec![
+                    (0, 0, 2.0 + &x),
+                    (0, 1, Expr::c(1.0)),
+                    (1, 0, Expr::c(1.0)),
+                    (1, 1, Expr::c(3.0)),
+                ],
+            }),
+            rhs: vec![Expr::c(1.0), x.clone()],
+        });
+        let z0 = Expr::solve(system, 0);
+        let closed = (3.0 - &x) / (5.0 + 3.0 * &x);
+        let layout = InputLayout::from_vars(&[VarId(0)]);
+        let tape = Tape::compile(&[z0], &layout, "test").unwrap();
+        let mut ws = tape.series_workspace();
+        for x0 in [0.5, 2.0, 2.0, -0.5] {
+            let at = [x0, 1.0, 0.0, 0.0, 0.0];
+            let args = SeriesArgs {
+                t: 0.0,
+                x: &[at],
+                p: &[],
+                d: &[],
+            };
+            tape.eval_series(&args, SERIES_LEN, &mut ws).unwrap();
+            close(tape.output_series(&ws, 0), series_of(&closed, at));
+        }
     }
 
     #[test]
