@@ -920,7 +920,7 @@ impl<'b> Substitution<'b> {
 
     /// `residual = 0` in representatives, its origins extended by the aliases it used.
     fn apply(&self, residual: &Expr, release: Option<Release>, origin: Origin) -> FlatEquation {
-        let mut origins = BTreeSet::from([origin]);
+        let mut origins = vec![origin];
         let residual = residual.map_leaves(&mut |n| match n {
             Node::Var(v) => self.get(*v).map(|s| {
                 origins.extend(s.origins.iter());
@@ -937,7 +937,11 @@ impl<'b> Substitution<'b> {
             vars: residual.vars().into(),
             residual,
             stated: None,
-            origins: origins.into_iter().collect(),
+            origins: {
+                origins.sort_unstable();
+                origins.dedup();
+                origins
+            },
             release,
         }
     }
