@@ -297,7 +297,7 @@ fn singular_loop(
     let mut components = std::collections::BTreeSet::new();
     let mut connections = std::collections::BTreeSet::new();
     for &e in block {
-        for o in &flat.equations[e].origins {
+        for o in flat.equations[e].origins.iter() {
             match o {
                 Origin::Component(i) => {
                     components.insert(model.instance_path(*i));

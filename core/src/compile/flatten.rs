@@ -390,8 +390,9 @@ pub struct FlatEquation {
     pub residual: Expr,
     /// The velocity-level form, if the residual is its time derivative.
     pub stated: Option<Expr>,
-    /// The component or connection stating it, and those whose aliases it was rewritten with.
-    pub origins: Vec<Origin>,
+    /// The component or connection stating it, and those whose aliases it was rewritten with
+    /// (shared by the modes that reuse the equation).
+    pub origins: Arc<[Origin]>,
     /// For a holding constraint, how it gives way under an impulse.
     pub release: Option<Release>,
     /// The variables whose derivatives `residual` reads (which decide the states).
@@ -428,7 +429,7 @@ impl FlatMode {
             + self
                 .equations
                 .iter()
-                .map(|e| std::mem::size_of_val(e.origins.as_slice()))
+                .map(|e| std::mem::size_of_val(&*e.origins))
                 .sum::<usize>()
             + std::mem::size_of_val(self.aliases.as_slice())
             + 4 * (self.discretes.len() + self.states.len() + self.algebraics.len())
@@ -940,7 +941,7 @@ impl<'b> Substitution<'b> {
             origins: {
                 origins.sort_unstable();
                 origins.dedup();
-                origins
+                origins.into()
             },
             release,
         }

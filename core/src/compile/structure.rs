@@ -320,7 +320,7 @@ fn missing_or_doubled(
 ) -> Vec<String> {
     let mut open: BTreeSet<&str> = BTreeSet::new();
     for &e in redundant {
-        for o in &flat.equations[e].origins {
+        for o in flat.equations[e].origins.iter() {
             if let Origin::Unconnected(c) = o {
                 open.insert(&model.connectors()[c.0 as usize].path);
             }
