@@ -10,7 +10,7 @@ use std::sync::Arc;
 
 use crate::compile::cache::Cache;
 use crate::compile::flatten::Equations;
-use crate::compile::impulse::{ImpulseReport, ImpulseSystem, SharedAliasValues};
+use crate::compile::impulse::{ImpulseReport, ImpulseShared, ImpulseSystem};
 use crate::compile::ledger::LedgerSpec;
 use crate::compile::mode::CompiledMode;
 use crate::compile::tape::{InputLayout, Instant, Tape, TapeArgs};
@@ -69,8 +69,8 @@ pub struct HybridSystem {
     /// How many modes were compiled (a mode evicted and needed again counts again).
     compiled: AtomicUsize,
     ledger: LedgerSpec,
-    /// The impulse problems' alias values, where every mode's are the same.
-    impulse_aliases: SharedAliasValues,
+    /// What every mode's impulse problem shares.
+    impulse_shared: ImpulseShared,
     starts: Tape,
     reinits: Vec<Option<Tape>>,
 }
@@ -80,7 +80,7 @@ impl HybridSystem {
     pub fn new(model: Model) -> Result<HybridSystem, ModelError> {
         let equations = Equations::new(&model)?;
         let all: Vec<VarId> = (0..model.vars().len() as u32).map(VarId).collect();
-        let layout = InputLayout::from_vars(&all);
+        let layout = Arc::new(InputLayout::from_vars(&all));
         let ledger = LedgerSpec::new(&model, |owner, e| {
             unbound(&model, Some(owner), "its stored energy", e)
         })?;
@@ -117,7 +117,7 @@ impl HybridSystem {
             cache: Cache::new(crate::compile::cache::DEFAULT_BUDGET),
             compiled: AtomicUsize::new(0),
             ledger,
-            impulse_aliases: SharedAliasValues::new(),
+            impulse_shared: ImpulseShared::new(layout),
             starts,
             reinits,
         })
@@ -249,7 +249,7 @@ impl HybridSystem {
             .cache
             .get_or_build((Piece::Impulse, self.key(d)), |(_, key)| {
                 let system =
-                    ImpulseSystem::build(&self.model, &self.equations, &self.impulse_aliases, key)?;
+                    ImpulseSystem::build(&self.model, &self.equations, &self.impulse_shared, key)?;
                 let bytes = system.heap_bytes();
                 Ok((Compiled::Impulse(Arc::new(system)), bytes))
             })?;

@@ -52,7 +52,7 @@ struct ReleaseCheck {
 /// The values of the variables eliminated as aliases in an impulse problem, from their
 /// representatives. An impulse is flattened with the aliases valid on both sides of the
 /// instant: where those are the model's invariant ones, they are the same in every mode, and
-/// one of these serves every mode's problem ([`AliasValues::shared`]).
+/// one of these serves every mode's problem ([`ImpulseShared`]).
 #[derive(Debug)]
 pub(crate) struct AliasValues {
     tape: Tape,
@@ -61,21 +61,37 @@ pub(crate) struct AliasValues {
     reps: Vec<Option<VarId>>,
 }
 
-/// The model's [`AliasValues`] over its invariant aliases, compiled with the first impulse
-/// problem that needs them.
-pub(crate) type SharedAliasValues = OnceLock<Arc<AliasValues>>;
+/// What the impulse problems of one model share: the layout of all its variables (which
+/// every impulse tape reads), and the [`AliasValues`] of its invariant aliases, compiled
+/// with the first problem that needs them.
+#[derive(Debug)]
+pub(crate) struct ImpulseShared {
+    all_vars: Arc<InputLayout>,
+    aliases: OnceLock<Arc<AliasValues>>,
+}
+
+impl ImpulseShared {
+    /// Over `all_vars`, the layout reading each of the model's variables by its index.
+    pub(crate) fn new(all_vars: Arc<InputLayout>) -> ImpulseShared {
+        ImpulseShared {
+            all_vars,
+            aliases: OnceLock::new(),
+        }
+    }
+}
 
 impl AliasValues {
     /// Compiles the values of `aliases`; `mode` and `unknowns` name the problem if that fails.
     fn compile(
         model: &Model,
+        all_vars: &InputLayout,
         mode: &str,
         unknowns: &[Unknown],
         aliases: &[Alias],
     ) -> Result<AliasValues, ModelError> {
         let exprs: Vec<Expr> = aliases.iter().map(|a| a.value.clone()).collect();
         Ok(AliasValues {
-            tape: compile_over_all(model, mode, unknowns, &exprs, "aliases")?,
+            tape: compile_over_all(model, all_vars, mode, unknowns, &exprs, "aliases")?,
             vars: aliases.iter().map(|a| a.var).collect(),
             reps: aliases
                 .iter()
@@ -89,20 +105,23 @@ impl AliasValues {
     fn of(
         model: &Model,
         equations: &Equations,
-        shared: &SharedAliasValues,
+        shared: &ImpulseShared,
         mode: &str,
         unknowns: &[Unknown],
         flat: &FlatMode,
     ) -> Result<Arc<AliasValues>, ModelError> {
-        let compile = || AliasValues::compile(model, mode, unknowns, &flat.aliases).map(Arc::new);
+        let compile = || {
+            AliasValues::compile(model, &shared.all_vars, mode, unknowns, &flat.aliases)
+                .map(Arc::new)
+        };
         if !equations.shares_invariant_aliases() {
             return compile();
         }
-        if let Some(values) = shared.get() {
+        if let Some(values) = shared.aliases.get() {
             return Ok(values.clone());
         }
         let values = compile()?;
-        Ok(shared.get_or_init(|| values).clone())
+        Ok(shared.aliases.get_or_init(|| values).clone())
     }
 
     fn heap_bytes(&self) -> usize {
@@ -129,6 +148,8 @@ pub(crate) struct ImpulseSystem {
     release_checks: Vec<ReleaseCheck>,
     /// Values of the variables eliminated as aliases, from their representatives.
     aliases: Arc<AliasValues>,
+    /// The model's layout of all its variables, for the Newton problem's tape.
+    all_vars: Arc<InputLayout>,
     /// The whole problem, compiled on the first entry that needs it.
     newton: OnceLock<Result<Newton, ModelError>>,
     /// An estimate of the heap bytes it holds, as built ([`ImpulseSystem::heap_bytes`]).
@@ -185,7 +206,7 @@ impl ImpulseSystem {
     pub(crate) fn build(
         model: &Model,
         equations: &Equations,
-        shared: &SharedAliasValues,
+        shared: &ImpulseShared,
         d: &[u32],
     ) -> Result<ImpulseSystem, ModelError> {
         let flat: FlatMode = flatten(model, equations, d, AliasLevel::Invariant);
@@ -225,8 +246,10 @@ impl ImpulseSystem {
                 constraint_rows.push(Row::Constraint { value, gradient });
             }
         }
-        let compile =
-            |outs: &[Expr], what: &str| compile_over_all(model, &mode, &unknowns, outs, what);
+        let all_vars = &shared.all_vars;
+        let compile = |outs: &[Expr], what: &str| {
+            compile_over_all(model, all_vars, &mode, &unknowns, outs, what)
+        };
         let constraints = compile(&constraint_exprs, "constraints")?;
         let aliases = AliasValues::of(model, equations, shared, &mode, &unknowns, &flat)?;
         let releases = compile(&release_exprs, "holding constraints")?;
@@ -254,6 +277,7 @@ impl ImpulseSystem {
             releases,
             release_checks,
             aliases,
+            all_vars: shared.all_vars.clone(),
             newton: OnceLock::new(),
             pool: Mutex::new(Vec::new()),
             bytes,
@@ -324,6 +348,7 @@ impl ImpulseSystem {
                 }
                 let coefficients = compile_over_all(
                     model,
+                    &self.all_vars,
                     &self.mode,
                     &self.unknowns,
                     &coefficient_exprs,
@@ -667,14 +692,13 @@ fn constraint_residual(
 /// singular impulse problem of `mode`.
 fn compile_over_all(
     model: &Model,
+    all_vars: &InputLayout,
     mode: &str,
     unknowns: &[Unknown],
     outs: &[Expr],
     what: &str,
 ) -> Result<Tape, ModelError> {
-    let all: Vec<VarId> = (0..model.vars().len() as u32).map(VarId).collect();
-    let layout = InputLayout::from_vars(&all);
-    Tape::compile(outs, &layout, format!("impulse of [{mode}] {what}")).map_err(|_| {
+    Tape::compile(outs, all_vars, format!("impulse of [{mode}] {what}")).map_err(|_| {
         ModelError::SingularImpulse {
             mode: mode.to_string(),
             unknowns: describe(model, unknowns),
