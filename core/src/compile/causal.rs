@@ -61,35 +61,33 @@ const SPARSE_BLOCK: usize = 4;
 /// large one.
 struct BlockUnknowns<'u> {
     unknowns: &'u [Unknown],
-    column: HashMap<Unknown, usize>,
+    /// By unknown, its column, in a block of more than [`SPARSE_BLOCK`] unknowns.
+    column: Option<HashMap<Unknown, usize>>,
 }
 
 impl<'u> BlockUnknowns<'u> {
     fn new(unknowns: &'u [Unknown]) -> BlockUnknowns<'u> {
-        let column = if unknowns.len() > SPARSE_BLOCK {
-            unknowns.iter().enumerate().map(|(c, &u)| (u, c)).collect()
-        } else {
-            HashMap::default()
-        };
+        let column = (unknowns.len() > SPARSE_BLOCK)
+            .then(|| unknowns.iter().enumerate().map(|(c, &u)| (u, c)).collect());
         BlockUnknowns { unknowns, column }
     }
 
+    /// Whether the block is large enough to look up which unknowns a residual reads.
     fn sparse(&self) -> bool {
-        self.unknowns.len() > SPARSE_BLOCK
+        self.column.is_some()
     }
 
     /// The column of the block unknown the leaf `n` is, if it is one.
     fn column_of(&self, n: &Node) -> Option<usize> {
-        if self.sparse() {
-            let u = match n {
-                Node::Der(v) => Unknown::Der(*v),
-                Node::Var(v) => Unknown::Var(*v),
-                _ => return None,
-            };
-            self.column.get(&u).copied()
-        } else {
-            self.unknowns.iter().position(|&u| is_leaf(n, u))
-        }
+        let Some(column) = &self.column else {
+            return self.unknowns.iter().position(|&u| is_leaf(n, u));
+        };
+        let u = match n {
+            Node::Der(v) => Unknown::Der(*v),
+            Node::Var(v) => Unknown::Var(*v),
+            _ => return None,
+        };
+        column.get(&u).copied()
     }
 }
 
