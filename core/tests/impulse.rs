@@ -479,3 +479,37 @@ fn clutches_locking_in_parallel_make_a_singular_impulse_naming_them() {
         other => panic!("{other:?}"),
     }
 }
+
+/// A rotor whose gauge reads its speed through a gear chosen by the mode: `gauge =
+/// select(mode, [w, 2·w])` in every mode, so the model's aliases differ from mode to mode
+/// and each is flattened from scratch.
+struct GearedGauge;
+
+impl clutchwork_core::Component for GearedGauge {
+    fn type_name(&self) -> &'static str {
+        "GearedGauge"
+    }
+    fn build(&self, s: &mut clutchwork_core::Scope) -> Result<(), ModelError> {
+        let w = s.var_start("w", "rad/s", 3.0)?;
+        let gauge = s.var("gauge", "rad/s")?;
+        let mode = s.modes("gear", &["direct", "double"], 0)?;
+        s.eq(clutchwork_core::model::expr::der(&w), 0.0)?;
+        s.eq(&gauge, mode.select(vec![w.clone(), 2.0 * &w]))
+    }
+}
+
+/// Entering each mode sets the aliases by that mode's relation, not by the first one an
+/// impulse problem was built for (a model whose aliases are its invariant ones shares them).
+#[test]
+fn aliases_that_differ_by_mode_follow_the_mode_entered() {
+    let mut m = Model::new("geared");
+    m.add("rotor", GearedGauge).unwrap();
+    let sys = HybridSystem::new(m).unwrap();
+    let p = sys.model().param_values();
+    let mut values = vec![0.0; sys.model().vars().len()];
+    values[sys.model().var_id("rotor.w").unwrap().index()] = 3.0;
+    for (gear, gauge) in [(0, 3.0), (1, 6.0), (0, 3.0)] {
+        sys.impulse(0.0, &p, &[gear], &mut values).unwrap();
+        assert_eq!(value(&sys, &values, "rotor.gauge"), gauge, "gear {gear}");
+    }
+}
