@@ -743,9 +743,10 @@ impl Origins {
 }
 
 impl From<Vec<Origin>> for Origins {
-    /// The equations in `list`, each once.
+    /// The equations in `list`, each once. The list is mostly a few sorted runs (the
+    /// origins of the aliases it gathers), which the stable sort merges in linear time.
     fn from(mut list: Vec<Origin>) -> Origins {
-        list.sort_unstable();
+        list.sort();
         list.dedup();
         Origins((!list.is_empty()).then(|| list.into()))
     }
@@ -939,7 +940,8 @@ impl<'b> Substitution<'b> {
             residual,
             stated: None,
             origins: {
-                origins.sort_unstable();
+                // A few sorted runs (the aliases' origins): merged by the stable sort.
+                origins.sort();
                 origins.dedup();
                 origins.into()
             },
