@@ -654,11 +654,13 @@ impl Expr {
         // An `Arc`'s two counters, then the node.
         const NODE: usize = 2 * std::mem::size_of::<usize>() + std::mem::size_of::<Node>();
         const EXPR: usize = std::mem::size_of::<Expr>();
+        // As in `visit`, only nodes that can be reached twice are remembered: shared ones and
+        // a system's expressions (a node held once is reached through its one parent).
         let mut seen = rustc_hash::FxHashSet::default();
-        let mut stack: Vec<&Expr> = roots.into_iter().collect();
+        let mut stack: Vec<(&Expr, bool)> = roots.into_iter().map(|e| (e, false)).collect();
         let mut bytes = 0;
-        while let Some(e) = stack.pop() {
-            if !seen.insert(e.id()) {
+        while let Some((e, in_system)) = stack.pop() {
+            if (in_system || e.is_shared()) && !seen.insert(e.id()) {
                 continue;
             }
             bytes += NODE
@@ -673,7 +675,8 @@ impl Expr {
                     }
                     _ => 0,
                 };
-            e.for_each_child(|c| stack.push(c));
+            let system = matches!(e.node(), Node::Solve(..) | Node::Newton(..));
+            e.for_each_child(|c| stack.push((c, system)));
         }
         bytes
     }
