@@ -939,12 +939,7 @@ impl<'b> Substitution<'b> {
             vars: residual.vars().into(),
             residual,
             stated: None,
-            origins: {
-                // A few sorted runs (the aliases' origins): merged by the stable sort.
-                origins.sort();
-                origins.dedup();
-                origins.into()
-            },
+            origins: Origins::from(origins).shared(),
             release,
         }
     }
