@@ -105,7 +105,7 @@ impl<'m> Probe<'m> {
     pub fn sides(&mut self, t: f64, x: &[f64]) -> Result<(), EvalError> {
         self.leaves(t, x)?;
         let at = self.at(t);
-        self.mode.leaf_series(at, x, 2, &mut self.series)?;
+        self.mode.leaf_series(at, x, 2, None, &mut self.series)?;
         let near = 1e-12 * t.abs().max(1.0);
         let mut any = false;
         for (j, &v) in self.leaves.iter().enumerate() {
@@ -114,7 +114,10 @@ impl<'m> Probe<'m> {
             any |= self.on_zero[j];
         }
         if any {
-            self.mode.leaf_series(at, x, SERIES_LEN, &mut self.series)?;
+            // Only the leaves on zero need the higher orders.
+            let on_zero = Some(&self.on_zero[..]);
+            self.mode
+                .leaf_series(at, x, SERIES_LEN, on_zero, &mut self.series)?;
         }
         let ahead = AHEAD * t.abs().max(1.0);
         for (j, &v) in self.leaves.iter().enumerate() {

@@ -9,8 +9,8 @@ use crate::compile::diff::jacobian;
 use crate::compile::flatten::{flatten, AliasLevel, Equations, FlatMode};
 use crate::compile::structure::{analyse, Blt};
 use crate::compile::tape::{
-    constant_series, EvalError, InputLayout, Instant, Series, SeriesArgs, SeriesWorkspace, Tape,
-    UnboundInput,
+    constant_series, Cone, EvalError, InputLayout, Instant, Series, SeriesArgs, SeriesWorkspace,
+    Tape, UnboundInput,
 };
 use crate::model::error::ModelError;
 use crate::model::expr::Expr;
@@ -71,6 +71,11 @@ pub struct SeriesBuffers {
     rhs: SeriesWorkspace,
     leaves: SeriesWorkspace,
     states: Vec<Series>,
+    /// The leaves asked for, and what of the leaves' tape they need.
+    leaf_cone: Cone,
+    /// By order `k`, the states whose coefficient `k + 1` the leaves asked for need, and
+    /// what of the ODE's tape they need.
+    rhs_cones: Vec<(Vec<usize>, Cone)>,
     /// The series of each leaf, after [`CompiledMode::leaf_series`].
     pub out: Vec<Series>,
 }
@@ -277,25 +282,36 @@ impl CompiledMode {
             rhs: self.rhs.series_workspace(),
             leaves: self.leaves.series_workspace(),
             states: vec![[0.0; crate::compile::tape::SERIES_LEN]; self.n_states()],
+            leaf_cone: Cone::default(),
+            rhs_cones: vec![Default::default(); crate::compile::tape::SERIES_LEN - 1],
             out: vec![[0.0; crate::compile::tape::SERIES_LEN]; self.leaves.n_outputs()],
         }
     }
 
-    /// The first `n` Taylor coefficients of every condition leaf along this mode's
-    /// trajectory from `(at.t, x)`, into `ws.out`: the states' coefficients come from the
+    /// The first `n` Taylor coefficients of the condition leaves along this mode's
+    /// trajectory from `(at.t, x)`, into `ws.out`: of every leaf, or of those `only` marks
+    /// (the others' entries are left as they were). The states' coefficients come from the
     /// ODE one order at a time (`x_{k+1} = g_k/(k + 1)`), then the leaves are evaluated on
-    /// them. They tell which side of zero a leaf that sits on zero is about to take.
+    /// them. They tell which side of zero a leaf that sits on zero is about to take. For a
+    /// few leaves, only the states they read are expanded, and to each order only those
+    /// the higher orders read: the leaves' series are the same, bit for bit, at the cost of
+    /// what they depend on.
     pub fn leaf_series(
         &self,
         at: Instant,
         x: &[f64],
         n: usize,
+        only: Option<&[bool]>,
         ws: &mut SeriesBuffers,
     ) -> Result<(), EvalError> {
         let n = n.clamp(1, crate::compile::tape::SERIES_LEN);
         for (s, &xi) in ws.states.iter_mut().zip(x) {
             *s = constant_series(xi);
         }
+        if let Some(only) = only {
+            self.cones_for(only, n, ws);
+        }
+        let partial = only.is_some();
         for k in 0..n - 1 {
             let args = SeriesArgs {
                 t: at.t,
@@ -303,9 +319,16 @@ impl CompiledMode {
                 p: at.p,
                 d: at.d,
             };
-            self.rhs.eval_series(&args, k + 1, &mut ws.rhs)?;
-            for i in 0..ws.states.len() {
+            let (wanted, cone) = &ws.rhs_cones[k];
+            self.rhs
+                .eval_series_of(&args, k + 1, partial.then_some(cone), &mut ws.rhs)?;
+            let mut next = |i: usize| {
                 ws.states[i][k + 1] = self.rhs.output_series(&ws.rhs, i)[k] / (k + 1) as f64;
+            };
+            if partial {
+                wanted.iter().for_each(|&i| next(i));
+            } else {
+                (0..self.n_states()).for_each(next);
             }
         }
         let args = SeriesArgs {
@@ -314,11 +337,34 @@ impl CompiledMode {
             p: at.p,
             d: at.d,
         };
-        self.leaves.eval_series(&args, n, &mut ws.leaves)?;
+        let cone = partial.then_some(&ws.leaf_cone);
+        self.leaves.eval_series_of(&args, n, cone, &mut ws.leaves)?;
         for (j, out) in ws.out.iter_mut().enumerate() {
-            *out = self.leaves.output_series(&ws.leaves, j);
+            if only.is_none_or(|only| only[j]) {
+                *out = self.leaves.output_series(&ws.leaves, j);
+            }
         }
         Ok(())
+    }
+
+    /// The cones [`CompiledMode::leaf_series`] evaluates for the leaves `only` marks, to
+    /// `n` coefficients: the leaves read states to order `n − 1`; coefficient `k + 1` of a
+    /// state is its derivative's coefficient `k`, which reads states to order `k`.
+    fn cones_for(&self, only: &[bool], n: usize, ws: &mut SeriesBuffers) {
+        let marked = (0..self.leaves.n_outputs()).filter(|&j| only[j]);
+        self.leaves.cone_into(marked, &mut ws.leaf_cone);
+        let mut wanted: Vec<bool> = (0..self.n_states())
+            .map(|i| ws.leaf_cone.reads(i))
+            .collect();
+        for k in (0..n - 1).rev() {
+            let (states, cone) = &mut ws.rhs_cones[k];
+            states.clear();
+            states.extend((0..wanted.len()).filter(|&i| wanted[i]));
+            self.rhs.cone_into(states.iter().copied(), cone);
+            for (i, w) in wanted.iter_mut().enumerate() {
+                *w |= cone.reads(i);
+            }
+        }
     }
 
     /// Picks this mode's state vector out of a vector of every variable's value.

@@ -75,6 +75,11 @@ impl NewtonPlan {
         }
     }
 
+    /// The registers of the enclosing program it reads (the loops its program reads).
+    pub(super) fn hoisted(&self) -> &[u32] {
+        &self.hoisted
+    }
+
     /// What the program reads of the enclosing program's inputs: parameters, inputs (below
     /// the unknowns' slots), derivative inputs and discrete values.
     pub(super) fn needs(&self) -> [usize; 4] {

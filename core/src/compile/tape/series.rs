@@ -11,7 +11,7 @@
 //! zero, a division by one) is NaN, and every coefficient after it too.
 
 use super::newton::NewtonWorkspace;
-use super::{factor_unless_same, EvalError, Op, Tape, NONE};
+use super::{factor_unless_same, Cone, EvalError, Op, Tape, NONE};
 use crate::compile::linalg::Lu;
 use crate::model::expr::pow;
 
@@ -260,6 +260,18 @@ impl Tape {
         n: usize,
         ws: &mut SeriesWorkspace,
     ) -> Result<(), EvalError> {
+        self.eval_series_of(a, n, None, ws)
+    }
+
+    /// [`Tape::eval_series`] of the instructions in `cone` only (all if `None`): the outputs
+    /// the cone was made for get the same series; the other registers keep what they held.
+    pub(crate) fn eval_series_of(
+        &self,
+        a: &SeriesArgs,
+        n: usize,
+        cone: Option<&Cone>,
+        ws: &mut SeriesWorkspace,
+    ) -> Result<(), EvalError> {
         let n = n.clamp(1, SERIES_LEN);
         let given = [a.p.len(), a.x.len(), 0, a.d.len()];
         const WHAT: [&str; 4] = [
@@ -283,7 +295,15 @@ impl Tape {
                 label: self.label.clone(),
             });
         }
+        if cone.is_some_and(|c| c.needed.len() != self.ops.len()) {
+            return Err(EvalError::ForeignWorkspace {
+                label: self.label.clone(),
+            });
+        }
         for i in 0..self.ops.len() {
+            if cone.is_some_and(|c| !c.needed[i]) {
+                continue;
+            }
             let v = match self.ops[i] {
                 Op::Solve(plan) => {
                     self.solve_series(plan as usize, n, ws)?;
