@@ -17,6 +17,7 @@ use rustc_hash::FxHashMap as HashMap;
 
 use crate::compile::diff::time_derivative;
 use crate::compile::eval::parametric_value;
+use crate::compile::provenance::Provenance;
 use crate::model::connector::{Causality, Domain};
 use crate::model::error::{ModelError, QuotedEquation};
 use crate::model::expr::{Expr, Node};
@@ -380,7 +381,7 @@ pub struct Alias {
     /// Its value as an expression of the representative (or a parametric constant).
     pub value: Expr,
     /// The equations used to eliminate it.
-    pub origins: Arc<[Origin]>,
+    pub origins: Provenance,
 }
 
 /// An equation of a flattened mode.
@@ -392,7 +393,7 @@ pub struct FlatEquation {
     pub stated: Option<Expr>,
     /// The component or connection stating it, and those whose aliases it was rewritten with
     /// (shared by the modes that reuse the equation).
-    pub origins: Arc<[Origin]>,
+    pub origins: Provenance,
     /// For a holding constraint, how it gives way under an impulse.
     pub release: Option<Release>,
     /// The variables whose derivatives `residual` reads (which decide the states).
@@ -426,10 +427,9 @@ impl FlatMode {
             .chain(self.aliases.iter().map(|a| &a.value));
         Expr::dag_bytes(roots)
             + std::mem::size_of_val(self.equations.as_slice())
-            + self
-                .equations
-                .iter()
-                .map(|e| std::mem::size_of_val(&*e.origins))
+            + (self.equations.iter().map(|e| &e.origins))
+                .chain(self.aliases.iter().map(|a| &a.origins))
+                .map(Provenance::heap_bytes)
                 .sum::<usize>()
             + std::mem::size_of_val(self.aliases.as_slice())
             + 4 * (self.discretes.len() + self.states.len() + self.algebraics.len())
@@ -717,41 +717,6 @@ impl AffineForms {
     }
 }
 
-/// The equations behind an alias, sorted and shared by the aliases composed from them.
-#[derive(Clone, Debug, Default)]
-struct Origins(Option<Arc<[Origin]>>);
-
-impl Origins {
-    fn iter(&self) -> impl Iterator<Item = Origin> + '_ {
-        self.0.iter().flat_map(|o| o.iter().copied())
-    }
-
-    /// The equations as a shared slice.
-    fn shared(&self) -> Arc<[Origin]> {
-        self.0.clone().unwrap_or_else(|| Arc::from([]))
-    }
-
-    /// Both sets of equations.
-    fn union(&self, other: &Origins) -> Origins {
-        match (&self.0, &other.0) {
-            (None, _) => other.clone(),
-            (_, None) => self.clone(),
-            (Some(a), Some(b)) if Arc::ptr_eq(a, b) => self.clone(),
-            _ => self.iter().chain(other.iter()).collect::<Vec<_>>().into(),
-        }
-    }
-}
-
-impl From<Vec<Origin>> for Origins {
-    /// The equations in `list`, each once. The list is mostly a few sorted runs (the
-    /// origins of the aliases it gathers), which the stable sort merges in linear time.
-    fn from(mut list: Vec<Origin>) -> Origins {
-        list.sort();
-        list.dedup();
-        Origins((!list.is_empty()).then(|| list.into()))
-    }
-}
-
 /// The value of a variable in terms of its class representative: `factor·rep + offset`,
 /// or a constant (`rep == None`).
 #[derive(Clone, Debug)]
@@ -759,7 +724,7 @@ struct Affine {
     rep: Option<VarId>,
     factor: Expr,
     offset: Expr,
-    origins: Origins,
+    origins: Provenance,
 }
 
 /// Weighted union-find over variables, over an optional base set it reads but never changes
@@ -826,7 +791,7 @@ impl<'b> AliasSet<'b> {
                 rep: Some(v),
                 factor: Expr::one(),
                 offset: Expr::zero(),
-                origins: Origins::default(),
+                origins: Provenance::default(),
             };
         };
         for (u, link) in chain.into_iter().rev() {
@@ -857,7 +822,7 @@ struct Substitute {
     der: Expr,
     /// The representative (`None` for a parametric constant).
     rep: Option<VarId>,
-    origins: Origins,
+    origins: Provenance,
 }
 
 impl Substitute {
@@ -922,14 +887,14 @@ impl<'b> Substitution<'b> {
 
     /// `residual = 0` in representatives, its origins extended by the aliases it used.
     fn apply(&self, residual: &Expr, release: Option<Release>, origin: Origin) -> FlatEquation {
-        let mut origins = vec![origin];
+        let mut used: Vec<&Provenance> = Vec::new();
         let residual = residual.map_leaves(&mut |n| match n {
             Node::Var(v) => self.get(*v).map(|s| {
-                origins.extend(s.origins.iter());
+                used.push(&s.origins);
                 s.value.clone()
             }),
             Node::Der(v) => self.get(*v).map(|s| {
-                origins.extend(s.origins.iter());
+                used.push(&s.origins);
                 s.der.clone()
             }),
             _ => None,
@@ -939,7 +904,7 @@ impl<'b> Substitution<'b> {
             vars: residual.vars().into(),
             residual,
             stated: None,
-            origins: Origins::from(origins).shared(),
+            origins: Provenance::joining(Some(origin), used),
             release,
         }
     }
@@ -951,7 +916,7 @@ impl<'b> Substitution<'b> {
             .map(|(v, s)| Alias {
                 var: *v,
                 value: s.value.clone(),
-                origins: s.origins.shared(),
+                origins: s.origins.clone(),
             })
             .collect();
         list.sort_by_key(|a| a.var);
@@ -1023,7 +988,7 @@ pub(crate) fn flatten(
                 // It keeps its release, so that an impulse's row is still its force's impulse
                 // = 0; the impulse's check of the constraint then reads this equation, the
                 // force, which is zero: it never gives way by itself, the other's check does.
-                let origin = e.origins[0];
+                let origin = e.origins.list()[0];
                 substitution.apply(&Expr::var(release.force), Some(release.clone()), origin)
             }
             _ => e,
@@ -1217,10 +1182,10 @@ fn eliminate(
     let mut index: HashMap<VarId, usize> = HashMap::default();
     let indexed = terms.len() > INDEXED_ABOVE;
     let mut c = constant.clone();
-    let mut all_origins = vec![origin];
+    let mut used: Vec<Provenance> = Vec::with_capacity(terms.len());
     for (v, a) in terms {
         let r = aliases.resolve(*v);
-        all_origins.extend(r.origins.iter());
+        used.push(r.origins);
         c = c + a * &r.offset;
         if let Some(rep) = r.rep {
             let k = a * &r.factor;
@@ -1269,7 +1234,7 @@ fn eliminate(
                     rep: None,
                     factor: Expr::zero(),
                     offset: -(c / k),
-                    origins: all_origins.into(),
+                    origins: Provenance::joining(Some(origin), &used),
                 },
             );
             true
@@ -1288,7 +1253,7 @@ fn eliminate(
                     rep: Some(root),
                     factor: -(kr / kg),
                     offset: -(&c / kg),
-                    origins: all_origins.into(),
+                    origins: Provenance::joining(Some(origin), &used),
                 },
             );
             true
