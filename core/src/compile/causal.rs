@@ -261,7 +261,14 @@ fn singular_at_parameters(
     rhs: &[Expr],
     n: usize,
 ) -> Option<&'static str> {
-    if !entries.is_empty() {
+    if let ([(_, _, a)], 1) = (entries, n) {
+        // One entry (a block of one unknown): singular where it is zero, as its 1 × 1
+        // factorisation finds.
+        let a = parametric_value(a, p)?;
+        if a != 0.0 && a.is_finite() {
+            return None;
+        }
+    } else if !entries.is_empty() {
         let pattern: Vec<(usize, usize)> = entries.iter().map(|&(r, c, _)| (r, c)).collect();
         let mut lu = Lu::new(n, &pattern);
         for (r, c, a) in entries {
@@ -350,5 +357,29 @@ impl Solution {
             }),
             _ => None,
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn one_by_one(a: f64) -> Option<&'static str> {
+        singular_at_parameters(&[], &[(0, 0, Expr::from(a))], &[Expr::from(1.0)], 1)
+    }
+
+    #[test]
+    fn a_block_of_one_unknown_is_singular_where_its_coefficient_is_zero_or_not_finite() {
+        assert_eq!(one_by_one(2.0), None);
+        assert_eq!(one_by_one(-1e-300), None);
+        for a in [0.0, f64::INFINITY, f64::NAN] {
+            assert!(
+                one_by_one(a).is_some_and(|r| r.contains("no solution")),
+                "{a}"
+            );
+        }
+        // A single entry does not make a block of two regular.
+        let two = singular_at_parameters(&[], &[(0, 0, Expr::from(2.0))], &[], 2);
+        assert!(two.is_some_and(|r| r.contains("linearly dependent")));
     }
 }
