@@ -11,7 +11,7 @@ use clutchwork_core::{HybridSystem, VarId};
 
 use crate::error::SimError;
 use crate::ledger::LedgerRun;
-use crate::probe::Probe;
+use crate::probe::{LeafSides, Probe};
 use crate::results::{EventKind, EventRecord, TransitionRecord};
 
 fn model_error(time: f64, source: clutchwork_core::ModelError) -> SimError {
@@ -29,6 +29,9 @@ pub(crate) struct Trigger<'a> {
     /// Whether the discrete state was moved to new time-table segments before the event, so
     /// that the mode is entered (its constraints may have jumped) even if no transition fires.
     pub segments_changed: bool,
+    /// The leaves of the mode in force and their sides at the instant, if event location
+    /// found them at these values and discrete state (the first pass need not again).
+    pub sides: Option<LeafSides>,
 }
 
 impl Trigger<'_> {
@@ -39,6 +42,7 @@ impl Trigger<'_> {
             causes: Vec::new(),
             crossed: &|_| false,
             segments_changed: false,
+            sides: None,
         }
     }
 }
@@ -58,14 +62,15 @@ pub(crate) struct EventIteration<'a, 'l> {
 impl EventIteration<'_, '_> {
     /// Runs the event iteration at `t`: fires transitions until none fires, applying
     /// re-initialisations and impulses after each pass. `values` (every variable) and `d`
-    /// are updated in place. Returns the event's record.
+    /// are updated in place. Returns the event's record, and the leaves of the mode it ends
+    /// in with their sides at the values it ends with.
     pub(crate) fn run(
         &mut self,
         t: f64,
         d: &mut [u32],
         values: &mut [f64],
         trigger: Trigger,
-    ) -> Result<EventRecord, SimError> {
+    ) -> Result<(EventRecord, LeafSides), SimError> {
         let (sys, p) = (self.sys, self.p);
         let ledger = &mut *self.ledger;
         let Trigger {
@@ -73,6 +78,7 @@ impl EventIteration<'_, '_> {
             causes,
             crossed,
             segments_changed,
+            mut sides,
         } = trigger;
         let n_vars = sys.model().vars().len();
         let mut record = EventRecord {
@@ -103,22 +109,28 @@ impl EventIteration<'_, '_> {
             mode = enter(sys, t, p, d, values, &mut record, Some(ledger))?;
         }
         let mut pass = 0;
-        loop {
-            let x = gather(&mode, values);
-            let fail = |e| SimError::unevaluable(sys, &mode, t, e);
-            let mut probe = Probe::new(&mode, p, d, n_vars, &[]).map_err(fail)?;
-            probe.sides(t, &x).map_err(fail)?;
+        let settled = loop {
+            let at = match sides.take() {
+                Some(known) => known,
+                None => {
+                    let x = gather(&mode, values);
+                    let fail = |e| SimError::unevaluable(sys, &mode, t, e);
+                    let mut probe = Probe::new(&mode, p, d, n_vars, &[]).map_err(fail)?;
+                    probe.sides(t, &x).map_err(fail)?;
+                    probe.leaf_sides()
+                }
+            };
             let first = pass == 0;
             let firings = sys.firings(
                 &mode,
                 d,
-                &probe.leaves,
-                &probe.sides,
+                &at.leaves,
+                &at.sides,
                 &|k| first && crossed(k),
                 first,
             );
             if firings.is_empty() {
-                break;
+                break at;
             }
             pass += 1;
             if pass > self.max_iterations {
@@ -151,7 +163,7 @@ impl EventIteration<'_, '_> {
                     .map_err(|e| model_error(t, e))?;
             }
             mode = enter(sys, t, p, d, values, &mut record, Some(ledger))?;
-        }
+        };
         let stored = |e| SimError::unevaluable(sys, &mode, t, e);
         ledger
             .event_ends(Instant { t, p, d }, values)
@@ -161,7 +173,7 @@ impl EventIteration<'_, '_> {
         if lost.abs() > 1e-12 * energy_before.abs() {
             record.energy_lost = lost;
         }
-        Ok(record)
+        Ok((record, settled))
     }
 }
 

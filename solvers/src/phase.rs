@@ -23,7 +23,7 @@ use crate::equations::{Counters, EngineMatrix, Failure, ModeEquations};
 use crate::error::SimError;
 use crate::ledger::PowerProbe;
 use crate::options::{LinearSolver, Method};
-use crate::probe::Probe;
+use crate::probe::{LeafSides, Probe};
 use crate::session::Session;
 use crate::watch::{Crossing, StateAt, WatchError, Watcher};
 
@@ -31,12 +31,13 @@ use crate::watch::{Crossing, StateAt, WatchError, Watcher};
 pub(crate) enum PhaseEnd {
     /// At the phase's stop time.
     Reached { t: f64, x: Vec<f64> },
-    /// At a zero crossing that fires a transition: the state just after it, and the guard
-    /// leaves that crossed.
+    /// At a zero crossing that fires a transition: the state just after it, the guard
+    /// leaves that crossed, and every leaf with its side there.
     Crossing {
         t: f64,
         x: Vec<f64>,
         crossed: Vec<usize>,
+        sides: LeafSides,
     },
 }
 
@@ -268,13 +269,15 @@ impl Session<'_> {
         let mut buf = Eqn::V::zeros(n, solver.state().y.context().clone());
         let mut x = vec![0.0; n];
         copy_out(solver.state().y, &mut x);
+        let known = self.settled_sides(t0, &x, d);
         let (mut watcher, immediate) =
-            Watcher::start(&mut probe, t0, &x).map_err(|e| (e.into(), t0))?;
+            Watcher::start(&mut probe, t0, &x, known.as_ref()).map_err(|e| (e.into(), t0))?;
         if self.fires(&probe, d, &immediate) {
             return Ok(PhaseEnd::Crossing {
                 t: t0,
                 x,
                 crossed: immediate,
+                sides: probe.leaf_sides(),
             });
         }
         let chunk = self.opts.max_step.unwrap_or(f64::INFINITY);
@@ -317,6 +320,7 @@ impl Session<'_> {
                     t: c.t,
                     x: c.x,
                     crossed: c.crossed,
+                    sides: probe.leaf_sides(),
                 });
             }
             let at_stop = matches!(reason, OdeSolverStopReason::TstopReached) && t >= stop.t;
@@ -411,14 +415,16 @@ impl Session<'_> {
         let p = Arc::clone(&self.p);
         let mut probe = Probe::new(mode, &p, d, self.n_vars, &self.rec.selected)
             .map_err(|e| SimError::unevaluable(self.sys, mode, t0, e))?;
+        let known = self.settled_sides(t0, &[], d);
         let fail = |e: StepFailure, t: f64| self.step_failure(mode, e, t, None);
         let (mut watcher, immediate) =
-            Watcher::start(&mut probe, t0, &[]).map_err(|e| fail(e.into(), t0))?;
+            Watcher::start(&mut probe, t0, &[], known.as_ref()).map_err(|e| fail(e.into(), t0))?;
         if self.fires(&probe, d, &immediate) {
             return Ok(PhaseEnd::Crossing {
                 t: t0,
                 x: Vec::new(),
                 crossed: immediate,
+                sides: probe.leaf_sides(),
             });
         }
         let mut powers = self.power_probe(mode).map_err(|e| fail(e, t0))?;
@@ -442,6 +448,7 @@ impl Session<'_> {
                     t: c.t,
                     x: Vec::new(),
                     crossed: c.crossed,
+                    sides: probe.leaf_sides(),
                 });
             }
             self.emit(&mut probe, &mut state_at, t, t >= stop.t && stop.event)

@@ -1,6 +1,7 @@
 //! Evaluation of one mode at given states, with reusable buffers (nothing is allocated per
-//! step): every variable's value, and the condition leaves with the side of zero each takes
-//! just after an instant.
+//! step; each tape's buffers on its first use, so that a probe asked for values only makes
+//! none for the leaves): every variable's value, and the condition leaves with the side of
+//! zero each takes just after an instant.
 
 use std::sync::Arc;
 
@@ -8,15 +9,24 @@ use clutchwork_core::compile::mode::{CompiledMode, SeriesBuffers};
 use clutchwork_core::compile::tape::{EvalError, Instant, Series, Tape, TapeWorkspace, SERIES_LEN};
 use clutchwork_core::VarId;
 
+/// The condition leaves of a mode at an instant and the side of zero each takes just after
+/// it, as [`Probe::sides`] found them.
+#[derive(Clone, Debug)]
+pub(crate) struct LeafSides {
+    pub leaves: Vec<f64>,
+    pub sides: Vec<f64>,
+    pub on_zero: Vec<bool>,
+}
+
 /// Evaluates a mode at `(t, x)` for fixed parameters and discrete values.
 pub(crate) struct Probe<'m> {
     /// The mode.
     pub mode: &'m CompiledMode,
     p: &'m [f64],
     d: &'m [u32],
-    values_ws: TapeWorkspace,
-    leaves_ws: TapeWorkspace,
-    series: SeriesBuffers,
+    values_ws: Option<TapeWorkspace>,
+    leaves_ws: Option<TapeWorkspace>,
+    series: Option<SeriesBuffers>,
     /// Every model variable, then the derivative of each state (after [`Probe::values`]).
     pub values: Vec<f64>,
     /// The condition leaves (after [`Probe::leaves`]).
@@ -50,9 +60,9 @@ impl<'m> Probe<'m> {
             mode,
             p,
             d,
-            values_ws: mode.values.workspace(),
-            leaves_ws: mode.leaves.workspace(),
-            series: mode.series_buffers(),
+            values_ws: None,
+            leaves_ws: None,
+            series: None,
             values: vec![0.0; n_vars + mode.n_states()],
             leaves: vec![0.0; mode.leaves.n_outputs()],
             sides: vec![0.0; mode.leaves.n_outputs()],
@@ -82,17 +92,17 @@ impl<'m> Probe<'m> {
     /// Every variable's value at `(t, x)`, into `self.values`.
     pub fn values(&mut self, t: f64, x: &[f64]) -> Result<(), EvalError> {
         let args = self.at(t).args(x);
-        self.mode
-            .values
-            .eval_into(&args, &mut self.values_ws, &mut self.values)
+        let values = &self.mode.values;
+        let ws = self.values_ws.get_or_insert_with(|| values.workspace());
+        values.eval_into(&args, ws, &mut self.values)
     }
 
     /// The condition leaves at `(t, x)`, into `self.leaves`.
     pub fn leaves(&mut self, t: f64, x: &[f64]) -> Result<(), EvalError> {
         let args = self.at(t).args(x);
-        self.mode
-            .leaves
-            .eval_into(&args, &mut self.leaves_ws, &mut self.leaves)
+        let leaves = &self.mode.leaves;
+        let ws = self.leaves_ws.get_or_insert_with(|| leaves.workspace());
+        leaves.eval_into(&args, ws, &mut self.leaves)
     }
 
     /// The leaves at `(t, x)` into `self.leaves`, and the side of zero each takes just after
@@ -105,29 +115,47 @@ impl<'m> Probe<'m> {
     pub fn sides(&mut self, t: f64, x: &[f64]) -> Result<(), EvalError> {
         self.leaves(t, x)?;
         let at = self.at(t);
-        self.mode.leaf_series(at, x, 2, None, &mut self.series)?;
+        let mode = self.mode;
+        let series = self.series.get_or_insert_with(|| mode.series_buffers());
+        mode.leaf_series(at, x, 2, None, series)?;
         let near = 1e-12 * t.abs().max(1.0);
         let mut any = false;
         for (j, &v) in self.leaves.iter().enumerate() {
-            let rate = self.series.out[j][1];
+            let rate = series.out[j][1];
             self.on_zero[j] = v == 0.0 || v.abs() <= rate.abs() * near;
             any |= self.on_zero[j];
         }
         if any {
             // Only the leaves on zero need the higher orders.
             let on_zero = Some(&self.on_zero[..]);
-            self.mode
-                .leaf_series(at, x, SERIES_LEN, on_zero, &mut self.series)?;
+            mode.leaf_series(at, x, SERIES_LEN, on_zero, series)?;
         }
         let ahead = AHEAD * t.abs().max(1.0);
         for (j, &v) in self.leaves.iter().enumerate() {
             self.sides[j] = if self.on_zero[j] {
-                side_ahead(&self.series.out[j], ahead)
+                side_ahead(&series.out[j], ahead)
             } else {
                 v.signum()
             };
         }
         Ok(())
+    }
+
+    /// The leaves and their sides after [`Probe::sides`].
+    pub fn leaf_sides(&self) -> LeafSides {
+        LeafSides {
+            leaves: self.leaves.clone(),
+            sides: self.sides.clone(),
+            on_zero: self.on_zero.clone(),
+        }
+    }
+
+    /// Takes `known` as what [`Probe::sides`] would find (found at the same instant, state
+    /// and discrete values in this mode).
+    pub fn take_sides(&mut self, known: &LeafSides) {
+        self.leaves.copy_from_slice(&known.leaves);
+        self.sides.copy_from_slice(&known.sides);
+        self.on_zero.copy_from_slice(&known.on_zero);
     }
 }
 

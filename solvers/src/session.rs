@@ -14,6 +14,7 @@ use crate::events::{evaluate_all, gather, EventIteration, Trigger, ZenoGuard};
 use crate::ledger::LedgerRun;
 use crate::options::{OutputGrid, SimOptions};
 use crate::phase::{PhaseEnd, PhaseStop};
+use crate::probe::LeafSides;
 use crate::recorder::Recorder;
 use crate::results::{EventKind, EventRecord, Samples, SimResult, Stats};
 
@@ -49,6 +50,18 @@ pub struct Session<'s> {
     /// The integrator's state where the last phase stopped without an event (a
     /// communication point), which the next phase resumes; any event discards it.
     pub(crate) resume: Option<Box<dyn Any>>,
+    /// The leaves of the mode in force and their sides where the last event left the run,
+    /// for the next phase to start from.
+    settled: Option<Settled>,
+}
+
+/// The leaves and their sides at an instant, state, discrete state and parameter values.
+struct Settled {
+    t: f64,
+    x: Vec<f64>,
+    d: Vec<u32>,
+    p: Arc<[f64]>,
+    sides: LeafSides,
 }
 
 impl<'s> Session<'s> {
@@ -121,6 +134,7 @@ impl<'s> Session<'s> {
             first_step: opts.first_step,
             opts,
             resume: None,
+            settled: None,
         };
         let initial = session.event_iteration(Trigger::initial())?;
         session.rec.result.events.push(initial);
@@ -202,6 +216,7 @@ impl<'s> Session<'s> {
             causes,
             crossed: &|_| false,
             segments_changed: true,
+            sides: None,
         })?;
         Ok(self.rec.result.events.last())
     }
@@ -255,9 +270,14 @@ impl<'s> Session<'s> {
             let first_step = self.first_step.take();
             self.phase(&mode, &d, t, &x0, stop, first_step)?
         };
-        let (t, x, crossed) = match end {
-            PhaseEnd::Reached { t, x } => (t, x, None),
-            PhaseEnd::Crossing { t, x, crossed } => (t, x, Some(crossed)),
+        let (t, x, crossed, sides) = match end {
+            PhaseEnd::Reached { t, x } => (t, x, None, None),
+            PhaseEnd::Crossing {
+                t,
+                x,
+                crossed,
+                sides,
+            } => (t, x, Some(crossed), Some(sides)),
         };
         self.t = t;
         // The values just before the event, in the mode that was integrated.
@@ -289,6 +309,9 @@ impl<'s> Session<'s> {
             causes,
             crossed: &|k| crossed.contains(&k),
             segments_changed,
+            // Found in the mode in force at these values and discrete state, unless segments
+            // moved.
+            sides: sides.filter(|_| !segments_changed),
         })
     }
 
@@ -313,7 +336,7 @@ impl<'s> Session<'s> {
     /// Runs the event iteration at the current time and enters the mode it ends in, with
     /// the values consistent with it.
     fn event_iteration(&mut self, trigger: Trigger) -> Result<EventRecord, SimError> {
-        let record = EventIteration {
+        let (record, sides) = EventIteration {
             sys: self.sys,
             p: &self.p,
             max_iterations: self.opts.max_event_iterations,
@@ -324,7 +347,25 @@ impl<'s> Session<'s> {
             time: self.t,
             source,
         })?;
+        self.settled = Some(Settled {
+            t: self.t,
+            x: gather(&self.mode, &self.values),
+            d: self.d.clone(),
+            p: Arc::clone(&self.p),
+            sides,
+        });
         Ok(record)
+    }
+
+    /// The leaves and sides the last event found, if the run is still where it left it:
+    /// at `t`, state `x` and discrete state `d`, with the same parameter values.
+    pub(crate) fn settled_sides(&mut self, t: f64, x: &[f64], d: &[u32]) -> Option<LeafSides> {
+        let s = self.settled.take()?;
+        let same = |a: &[f64], b: &[f64]| {
+            a.len() == b.len() && a.iter().zip(b).all(|(u, v)| u.to_bits() == v.to_bits())
+        };
+        (s.t.to_bits() == t.to_bits() && same(&s.x, x) && s.d == d && Arc::ptr_eq(&s.p, &self.p))
+            .then_some(s.sides)
     }
 
     /// Ends the run at the current time: its samples (the last row, if the grid did not

@@ -6,7 +6,7 @@ use clutchwork_core::compile::mode::{CompiledMode, Guard};
 use clutchwork_core::compile::tape::EvalError;
 use clutchwork_core::Direction;
 
-use crate::probe::Probe;
+use crate::probe::{LeafSides, Probe};
 
 /// Why watching failed.
 #[derive(Debug)]
@@ -89,12 +89,17 @@ impl Watcher {
     /// value lists the guards on zero heading across, which cross at once. A guard on zero
     /// that is not moving counts as before its crossing, so it fires as soon as it leaves
     /// zero the firing way.
+    /// `known`: the sides at `(t0, x0)` if found already (by the event that ended there).
     pub fn start(
         probe: &mut Probe,
         t0: f64,
         x0: &[f64],
+        known: Option<&LeafSides>,
     ) -> Result<(Watcher, Vec<usize>), WatchError> {
-        probe.sides(t0, x0)?;
+        match known {
+            Some(known) => probe.take_sides(known),
+            None => probe.sides(t0, x0)?,
+        }
         let mut immediate = Vec::new();
         let mut from_rate = Vec::with_capacity(probe.mode.guards.len());
         let reference = probe
