@@ -145,6 +145,15 @@ mod tests {
     }
 
     #[test]
+    fn a_union_of_one_is_that_one_and_of_none_nothing() {
+        let a = own(4);
+        let same = Provenance::joining(None, [&a, &Provenance::default(), &a]);
+        assert_eq!(same.address(), a.address());
+        assert!(Provenance::joining(None, [&Provenance::default()]).0.is_none());
+        assert!(Provenance::default().union(&Provenance::default()).0.is_none());
+    }
+
+    #[test]
     fn a_deep_chain_is_listed_and_dropped_without_recursion() {
         let mut chain = own(0);
         for k in 1..200_000 {
