@@ -21,6 +21,6 @@ pub mod impulse;
 pub mod ledger;
 pub(crate) mod linalg;
 pub mod mode;
-pub mod provenance;
+pub(crate) mod provenance;
 pub(crate) mod structure;
 pub mod tape;

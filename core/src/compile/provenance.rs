@@ -149,8 +149,13 @@ mod tests {
         let a = own(4);
         let same = Provenance::joining(None, [&a, &Provenance::default(), &a]);
         assert_eq!(same.address(), a.address());
-        assert!(Provenance::joining(None, [&Provenance::default()]).0.is_none());
-        assert!(Provenance::default().union(&Provenance::default()).0.is_none());
+        assert!(Provenance::joining(None, [&Provenance::default()])
+            .0
+            .is_none());
+        assert!(Provenance::default()
+            .union(&Provenance::default())
+            .0
+            .is_none());
     }
 
     #[test]

@@ -19,7 +19,7 @@ use crate::model::walk::{all_children, Memo, PostOrder, Walker};
 mod cone;
 mod newton;
 mod series;
-pub use cone::Cone;
+pub(crate) use cone::Cone;
 pub use series::{constant as constant_series, side, Series, SERIES_LEN};
 pub(crate) use series::{SeriesArgs, SeriesWorkspace};
 

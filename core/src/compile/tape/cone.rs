@@ -9,7 +9,7 @@ use super::{Op, Tape};
 /// The instructions some outputs of a tape need, and the inputs they read
 /// ([`Tape::cone_into`]); reusable buffers.
 #[derive(Debug, Clone, Default)]
-pub struct Cone {
+pub(crate) struct Cone {
     /// By instruction: whether it is needed.
     pub(super) needed: Vec<bool>,
     /// By input slot: whether a needed instruction reads it.
