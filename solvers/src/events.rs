@@ -11,7 +11,7 @@ use clutchwork_core::{HybridSystem, VarId};
 
 use crate::error::SimError;
 use crate::ledger::LedgerRun;
-use crate::probe::{LeafSides, Probe};
+use crate::probe::{Probe, SidesAt};
 use crate::results::{EventKind, EventRecord, TransitionRecord};
 
 fn model_error(time: f64, source: clutchwork_core::ModelError) -> SimError {
@@ -29,9 +29,9 @@ pub(crate) struct Trigger<'a> {
     /// Whether the discrete state was moved to new time-table segments before the event, so
     /// that the mode is entered (its constraints may have jumped) even if no transition fires.
     pub segments_changed: bool,
-    /// The leaves of the mode in force and their sides at the instant, if event location
-    /// found them at these values and discrete state (the first pass need not again).
-    pub sides: Option<LeafSides>,
+    /// The leaves of the mode in force and their sides, as event location found them (the
+    /// first pass takes them if the run is still where they were found).
+    pub sides: Option<SidesAt>,
 }
 
 impl Trigger<'_> {
@@ -63,14 +63,14 @@ impl EventIteration<'_, '_> {
     /// Runs the event iteration at `t`: fires transitions until none fires, applying
     /// re-initialisations and impulses after each pass. `values` (every variable) and `d`
     /// are updated in place. Returns the event's record, and the leaves of the mode it ends
-    /// in with their sides at the values it ends with.
+    /// in with their sides where it ends.
     pub(crate) fn run(
         &mut self,
         t: f64,
         d: &mut [u32],
         values: &mut [f64],
         trigger: Trigger,
-    ) -> Result<(EventRecord, LeafSides), SimError> {
+    ) -> Result<(EventRecord, SidesAt), SimError> {
         let (sys, p) = (self.sys, self.p);
         let ledger = &mut *self.ledger;
         let Trigger {
@@ -110,10 +110,10 @@ impl EventIteration<'_, '_> {
         }
         let mut pass = 0;
         let settled = loop {
-            let at = match sides.take() {
+            let x = gather(&mode, values);
+            let at = match sides.take().and_then(|s| s.at(t, &x, d, p)) {
                 Some(known) => known,
                 None => {
-                    let x = gather(&mode, values);
                     let fail = |e| SimError::unevaluable(sys, &mode, t, e);
                     let mut probe = Probe::new(&mode, p, d, n_vars, &[]).map_err(fail)?;
                     probe.sides(t, &x).map_err(fail)?;
@@ -130,7 +130,7 @@ impl EventIteration<'_, '_> {
                 first,
             );
             if firings.is_empty() {
-                break at;
+                break SidesAt::new(t, &x, d, p, at);
             }
             pass += 1;
             if pass > self.max_iterations {

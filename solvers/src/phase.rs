@@ -23,7 +23,7 @@ use crate::equations::{Counters, EngineMatrix, Failure, ModeEquations};
 use crate::error::SimError;
 use crate::ledger::PowerProbe;
 use crate::options::{LinearSolver, Method};
-use crate::probe::{LeafSides, Probe};
+use crate::probe::{Probe, SidesAt};
 use crate::session::Session;
 use crate::watch::{Crossing, StateAt, WatchError, Watcher};
 
@@ -37,7 +37,7 @@ pub(crate) enum PhaseEnd {
         t: f64,
         x: Vec<f64>,
         crossed: Vec<usize>,
-        sides: LeafSides,
+        sides: SidesAt,
     },
 }
 
@@ -269,15 +269,15 @@ impl Session<'_> {
         let mut buf = Eqn::V::zeros(n, solver.state().y.context().clone());
         let mut x = vec![0.0; n];
         copy_out(solver.state().y, &mut x);
-        let known = self.settled_sides(t0, &x, d);
+        let known = self.settled.take().and_then(|s| s.at(t0, &x, d, &p));
         let (mut watcher, immediate) =
             Watcher::start(&mut probe, t0, &x, known.as_ref()).map_err(|e| (e.into(), t0))?;
         if self.fires(&probe, d, &immediate) {
             return Ok(PhaseEnd::Crossing {
+                sides: probe.sides_at(t0, &x),
                 t: t0,
                 x,
                 crossed: immediate,
-                sides: probe.leaf_sides(),
             });
         }
         let chunk = self.opts.max_step.unwrap_or(f64::INFINITY);
@@ -317,10 +317,10 @@ impl Session<'_> {
                 .map_err(|e| (e, t))?;
             if let Some(c) = firing {
                 return Ok(PhaseEnd::Crossing {
+                    sides: probe.sides_at(c.t, &c.x),
                     t: c.t,
                     x: c.x,
                     crossed: c.crossed,
-                    sides: probe.leaf_sides(),
                 });
             }
             let at_stop = matches!(reason, OdeSolverStopReason::TstopReached) && t >= stop.t;
@@ -415,7 +415,7 @@ impl Session<'_> {
         let p = Arc::clone(&self.p);
         let mut probe = Probe::new(mode, &p, d, self.n_vars, &self.rec.selected)
             .map_err(|e| SimError::unevaluable(self.sys, mode, t0, e))?;
-        let known = self.settled_sides(t0, &[], d);
+        let known = self.settled.take().and_then(|s| s.at(t0, &[], d, &p));
         let fail = |e: StepFailure, t: f64| self.step_failure(mode, e, t, None);
         let (mut watcher, immediate) =
             Watcher::start(&mut probe, t0, &[], known.as_ref()).map_err(|e| fail(e.into(), t0))?;
@@ -424,7 +424,7 @@ impl Session<'_> {
                 t: t0,
                 x: Vec::new(),
                 crossed: immediate,
-                sides: probe.leaf_sides(),
+                sides: probe.sides_at(t0, &[]),
             });
         }
         let mut powers = self.power_probe(mode).map_err(|e| fail(e, t0))?;
@@ -448,7 +448,7 @@ impl Session<'_> {
                     t: c.t,
                     x: Vec::new(),
                     crossed: c.crossed,
-                    sides: probe.leaf_sides(),
+                    sides: probe.sides_at(c.t, &[]),
                 });
             }
             self.emit(&mut probe, &mut state_at, t, t >= stop.t && stop.event)

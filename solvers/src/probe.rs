@@ -18,6 +18,41 @@ pub(crate) struct LeafSides {
     pub on_zero: Vec<bool>,
 }
 
+/// [`LeafSides`] with where they were found. A mode's leaves and their sides are a function
+/// of the instant, the state, the discrete state (which names the mode) and the parameters,
+/// so they serve again where all of these are the same, bit for bit.
+#[derive(Clone, Debug)]
+pub(crate) struct SidesAt {
+    t: f64,
+    x: Vec<f64>,
+    d: Vec<u32>,
+    p: Vec<f64>,
+    sides: LeafSides,
+}
+
+impl SidesAt {
+    /// `sides`, found at `t` for state `x`, discrete state `d` and parameters `p`.
+    pub fn new(t: f64, x: &[f64], d: &[u32], p: &[f64], sides: LeafSides) -> SidesAt {
+        SidesAt {
+            t,
+            x: x.to_vec(),
+            d: d.to_vec(),
+            p: p.to_vec(),
+            sides,
+        }
+    }
+
+    /// The sides, if they were found at exactly `t`, `x`, `d` and `p`.
+    pub fn at(self, t: f64, x: &[f64], d: &[u32], p: &[f64]) -> Option<LeafSides> {
+        let same = |a: &[f64], b: &[f64]| {
+            a.len() == b.len() && a.iter().zip(b).all(|(u, v)| u.to_bits() == v.to_bits())
+        };
+        let here =
+            self.t.to_bits() == t.to_bits() && same(&self.x, x) && self.d == d && same(&self.p, p);
+        here.then_some(self.sides)
+    }
+}
+
 /// Evaluates a mode at `(t, x)` for fixed parameters and discrete values.
 pub(crate) struct Probe<'m> {
     /// The mode.
@@ -150,6 +185,11 @@ impl<'m> Probe<'m> {
         }
     }
 
+    /// The leaves and their sides after [`Probe::sides`] at `(t, x)`, with where.
+    pub fn sides_at(&self, t: f64, x: &[f64]) -> SidesAt {
+        SidesAt::new(t, x, self.d, self.p, self.leaf_sides())
+    }
+
     /// Takes `known` as what [`Probe::sides`] would find (found at the same instant, state
     /// and discrete values in this mode).
     pub fn take_sides(&mut self, known: &LeafSides) {
@@ -182,6 +222,29 @@ fn side_ahead(s: &Series, dt: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn sides_serve_again_only_where_they_were_found() {
+        let sides = LeafSides {
+            leaves: vec![0.0, 2.0],
+            sides: vec![1.0, 1.0],
+            on_zero: vec![true, false],
+        };
+        let found = SidesAt::new(0.5, &[1.0, -0.0], &[1, 0], &[3.0], sides);
+        let at = |t: f64, x: &[f64], d: &[u32], p: &[f64]| found.clone().at(t, x, d, p);
+        let again = at(0.5, &[1.0, -0.0], &[1, 0], &[3.0]).unwrap();
+        assert_eq!(
+            (again.leaves, again.on_zero),
+            (vec![0.0, 2.0], vec![true, false])
+        );
+        let next = f64::from_bits(0.5f64.to_bits() + 1);
+        assert!(at(next, &[1.0, -0.0], &[1, 0], &[3.0]).is_none());
+        // −0 and 0 are equal, but not the same state.
+        assert!(at(0.5, &[1.0, 0.0], &[1, 0], &[3.0]).is_none());
+        assert!(at(0.5, &[1.0], &[1, 0], &[3.0]).is_none());
+        assert!(at(0.5, &[1.0, -0.0], &[1, 1], &[3.0]).is_none());
+        assert!(at(0.5, &[1.0, -0.0], &[1, 0], &[4.0]).is_none());
+    }
 
     #[test]
     fn a_rate_of_round_off_gives_way_to_the_next_order() {

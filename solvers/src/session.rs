@@ -14,7 +14,7 @@ use crate::events::{evaluate_all, gather, EventIteration, Trigger, ZenoGuard};
 use crate::ledger::LedgerRun;
 use crate::options::{OutputGrid, SimOptions};
 use crate::phase::{PhaseEnd, PhaseStop};
-use crate::probe::LeafSides;
+use crate::probe::SidesAt;
 use crate::recorder::Recorder;
 use crate::results::{EventKind, EventRecord, Samples, SimResult, Stats};
 
@@ -51,17 +51,8 @@ pub struct Session<'s> {
     /// communication point), which the next phase resumes; any event discards it.
     pub(crate) resume: Option<Box<dyn Any>>,
     /// The leaves of the mode in force and their sides where the last event left the run,
-    /// for the next phase to start from.
-    settled: Option<Settled>,
-}
-
-/// The leaves and their sides at an instant, state, discrete state and parameter values.
-struct Settled {
-    t: f64,
-    x: Vec<f64>,
-    d: Vec<u32>,
-    p: Arc<[f64]>,
-    sides: LeafSides,
+    /// for the next phase to start from if it starts there.
+    pub(crate) settled: Option<SidesAt>,
 }
 
 impl<'s> Session<'s> {
@@ -309,9 +300,7 @@ impl<'s> Session<'s> {
             causes,
             crossed: &|k| crossed.contains(&k),
             segments_changed,
-            // Found in the mode in force at these values and discrete state, unless segments
-            // moved.
-            sides: sides.filter(|_| !segments_changed),
+            sides,
         })
     }
 
@@ -336,7 +325,7 @@ impl<'s> Session<'s> {
     /// Runs the event iteration at the current time and enters the mode it ends in, with
     /// the values consistent with it.
     fn event_iteration(&mut self, trigger: Trigger) -> Result<EventRecord, SimError> {
-        let (record, sides) = EventIteration {
+        let (record, settled) = EventIteration {
             sys: self.sys,
             p: &self.p,
             max_iterations: self.opts.max_event_iterations,
@@ -347,25 +336,8 @@ impl<'s> Session<'s> {
             time: self.t,
             source,
         })?;
-        self.settled = Some(Settled {
-            t: self.t,
-            x: gather(&self.mode, &self.values),
-            d: self.d.clone(),
-            p: Arc::clone(&self.p),
-            sides,
-        });
+        self.settled = Some(settled);
         Ok(record)
-    }
-
-    /// The leaves and sides the last event found, if the run is still where it left it:
-    /// at `t`, state `x` and discrete state `d`, with the same parameter values.
-    pub(crate) fn settled_sides(&mut self, t: f64, x: &[f64], d: &[u32]) -> Option<LeafSides> {
-        let s = self.settled.take()?;
-        let same = |a: &[f64], b: &[f64]| {
-            a.len() == b.len() && a.iter().zip(b).all(|(u, v)| u.to_bits() == v.to_bits())
-        };
-        (s.t.to_bits() == t.to_bits() && same(&s.x, x) && s.d == d && Arc::ptr_eq(&s.p, &self.p))
-            .then_some(s.sides)
     }
 
     /// Ends the run at the current time: its samples (the last row, if the grid did not
