@@ -111,7 +111,7 @@ mod tests {
     use super::*;
     use crate::compile::tape::InputLayout;
     use crate::model::expr::Expr;
-    use crate::model::ids::VarId;
+    use crate::model::ids::{DiscreteId, VarId};
 
     fn var(k: u32) -> Expr {
         Expr::var(VarId(k))
@@ -137,5 +137,21 @@ mod tests {
         tape.cone_into([0], &mut cone);
         assert_eq!(cone.needed.iter().filter(|&&n| n).count(), 3);
         assert!(!cone.reads(2));
+    }
+
+    #[test]
+    fn a_select_reads_every_case() {
+        let layout = InputLayout::from_vars(&[VarId(0), VarId(1), VarId(2)]);
+        let outputs = [
+            var(1) * 3.0,
+            Expr::select(DiscreteId(0), vec![var(0).exp(), var(2) * 2.0]),
+        ];
+        let tape = Tape::compile(&outputs, &layout, "test").unwrap();
+        let mut cone = Cone::default();
+        tape.cone_into([1], &mut cone);
+        assert_eq!(
+            (0..3).map(|k| cone.reads(k)).collect::<Vec<_>>(),
+            [true, false, true]
+        );
     }
 }
