@@ -62,6 +62,12 @@ fn a_few_leaves_series_are_the_whole_expansion_s() {
         p: &p,
         d: &d,
     };
+    let mut buffers = mode.series_buffers();
+    let short = mode.leaf_series(at, &x, 3, Some(&[true]), &mut buffers);
+    assert!(
+        short.is_err_and(|e| e.to_string().contains("1 were given")),
+        "a mark for each leaf"
+    );
     for n in [2, 3, SERIES_LEN] {
         let mut whole = mode.series_buffers();
         mode.leaf_series(at, &x, n, None, &mut whole).unwrap();

@@ -76,6 +76,8 @@ pub struct SeriesBuffers {
     /// By order `k`, the states whose coefficient `k + 1` the leaves asked for need, and
     /// what of the ODE's tape they need.
     rhs_cones: Vec<(Vec<usize>, Cone)>,
+    /// By state, whether the orders being planned need it.
+    wanted: Vec<bool>,
     /// The series of each leaf, after [`CompiledMode::leaf_series`].
     pub out: Vec<Series>,
 }
@@ -284,6 +286,7 @@ impl CompiledMode {
             states: vec![[0.0; crate::compile::tape::SERIES_LEN]; self.n_states()],
             leaf_cone: Cone::default(),
             rhs_cones: vec![Default::default(); crate::compile::tape::SERIES_LEN - 1],
+            wanted: Vec::new(),
             out: vec![[0.0; crate::compile::tape::SERIES_LEN]; self.leaves.n_outputs()],
         }
     }
@@ -305,6 +308,14 @@ impl CompiledMode {
         ws: &mut SeriesBuffers,
     ) -> Result<(), EvalError> {
         let n = n.clamp(1, crate::compile::tape::SERIES_LEN);
+        if let Some(only) = only.filter(|o| o.len() != self.leaves.n_outputs()) {
+            return Err(EvalError::ShortInput {
+                label: self.leaves.label().to_string(),
+                what: "marks of the leaves asked for (one per leaf)",
+                needed: self.leaves.n_outputs(),
+                given: only.len(),
+            });
+        }
         for (s, &xi) in ws.states.iter_mut().zip(x) {
             *s = constant_series(xi);
         }
@@ -353,9 +364,9 @@ impl CompiledMode {
     fn cones_for(&self, only: &[bool], n: usize, ws: &mut SeriesBuffers) {
         let marked = (0..self.leaves.n_outputs()).filter(|&j| only[j]);
         self.leaves.cone_into(marked, &mut ws.leaf_cone);
-        let mut wanted: Vec<bool> = (0..self.n_states())
-            .map(|i| ws.leaf_cone.reads(i))
-            .collect();
+        let wanted = &mut ws.wanted;
+        wanted.clear();
+        wanted.extend((0..self.n_states()).map(|i| ws.leaf_cone.reads(i)));
         for k in (0..n - 1).rev() {
             let (states, cone) = &mut ws.rhs_cones[k];
             states.clear();

@@ -396,6 +396,11 @@ impl Tape {
         self.outputs.len()
     }
 
+    /// The name of the program in errors.
+    pub fn label(&self) -> &str {
+        &self.label
+    }
+
     /// The number of instructions.
     pub fn len(&self) -> usize {
         self.ops.len()
