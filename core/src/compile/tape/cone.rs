@@ -117,22 +117,25 @@ mod tests {
         Expr::var(VarId(k))
     }
 
+    /// A tape of `outputs` over three inputs.
+    fn tape_of(outputs: &[Expr]) -> Tape {
+        let layout = InputLayout::from_vars(&[VarId(0), VarId(1), VarId(2)]);
+        Tape::compile(outputs, &layout, "test").unwrap()
+    }
+
+    /// Which of the three inputs the cone reads.
+    fn reads(cone: &Cone) -> Vec<bool> {
+        (0..3).map(|k| cone.reads(k)).collect()
+    }
+
     #[test]
     fn an_output_reads_only_the_inputs_it_depends_on() {
-        let layout = InputLayout::from_vars(&[VarId(0), VarId(1), VarId(2)]);
-        let outputs = [var(0) * var(1), var(2).sin(), var(1) + 1.0];
-        let tape = Tape::compile(&outputs, &layout, "test").unwrap();
+        let tape = tape_of(&[var(0) * var(1), var(2).sin(), var(1) + 1.0]);
         let mut cone = Cone::default();
         tape.cone_into([2], &mut cone);
-        assert_eq!(
-            (0..3).map(|k| cone.reads(k)).collect::<Vec<_>>(),
-            [false, true, false]
-        );
+        assert_eq!(reads(&cone), [false, true, false]);
         tape.cone_into([0, 1], &mut cone);
-        assert_eq!(
-            (0..3).map(|k| cone.reads(k)).collect::<Vec<_>>(),
-            [true, true, true]
-        );
+        assert_eq!(reads(&cone), [true, true, true]);
         // The sine and the input it reads are not needed by the first output.
         tape.cone_into([0], &mut cone);
         assert_eq!(cone.needed.iter().filter(|&&n| n).count(), 3);
@@ -141,17 +144,12 @@ mod tests {
 
     #[test]
     fn a_select_reads_every_case() {
-        let layout = InputLayout::from_vars(&[VarId(0), VarId(1), VarId(2)]);
-        let outputs = [
+        let tape = tape_of(&[
             var(1) * 3.0,
             Expr::select(DiscreteId(0), vec![var(0).exp(), var(2) * 2.0]),
-        ];
-        let tape = Tape::compile(&outputs, &layout, "test").unwrap();
+        ]);
         let mut cone = Cone::default();
         tape.cone_into([1], &mut cone);
-        assert_eq!(
-            (0..3).map(|k| cone.reads(k)).collect::<Vec<_>>(),
-            [true, false, true]
-        );
+        assert_eq!(reads(&cone), [true, false, true]);
     }
 }
