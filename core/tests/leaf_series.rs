@@ -65,8 +65,11 @@ fn a_few_leaves_series_are_the_whole_expansion_s() {
     let mut buffers = mode.series_buffers();
     let short = mode.leaf_series(at, &x, 3, Some(&[true]), &mut buffers);
     assert!(
-        short.is_err_and(|e| e.to_string().contains("1 were given")),
-        "a mark for each leaf"
+        short.is_err_and(|e| {
+            let text = e.to_string();
+            text.contains("conditions") && text.contains("1 were given")
+        }),
+        "a mark for each leaf, naming the leaves' tape"
     );
     for n in [2, 3, SERIES_LEN] {
         let mut whole = mode.series_buffers();
